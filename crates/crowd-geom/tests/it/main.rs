@@ -1,0 +1,3 @@
+//! Integration tests of `crowd-geom`: property tests over random inputs.
+
+mod properties;
