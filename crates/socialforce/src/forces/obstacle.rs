@@ -1,0 +1,45 @@
+//! The obstacle force: exponential repulsion from every wall sample point in range.
+
+use crowd_geom::distance_point_segment;
+
+use crate::config::ObstacleForceConfig;
+use crate::forces::normalize;
+use crate::sim::Wall;
+use crate::{Real, Vec2};
+
+/// Writes `factor · Σ_points ê·exp(−δ/σ)` per agent, over the sample points with surface
+/// distance `δ = ‖p − o‖ − r` below `threshold + r` (PySocialForce's test, which makes the
+/// centre-distance cut-off `threshold + 2r`).
+///
+/// A wall whose segment is out of range as a whole is skipped without visiting its points;
+/// the result is the same, because every sample point lies on the segment.
+pub(crate) fn obstacle(
+    positions: &[Vec2],
+    walls: &[Wall],
+    points: &[Vec2],
+    agent_radius: Real,
+    cfg: &ObstacleForceConfig,
+    out: &mut [Vec2],
+) {
+    let cutoff = cfg.threshold + agent_radius;
+    for (f, p) in out.iter_mut().zip(positions) {
+        let mut acc = Vec2::ZERO;
+        for wall in walls {
+            let gap = distance_point_segment(*p, wall.segment.start, wall.segment.end);
+            // Margin against round-off between the segment distance and the point norms.
+            if gap - agent_radius >= cutoff + 1e-9 {
+                continue;
+            }
+            for o in &points[wall.points.clone()] {
+                let (e, dist) = normalize(*p - *o);
+                let surface = dist - agent_radius;
+                if surface < cutoff {
+                    let w = (-surface / cfg.sigma).exp();
+                    acc.x += e.x * w;
+                    acc.y += e.y * w;
+                }
+            }
+        }
+        *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
+    }
+}

@@ -1,0 +1,571 @@
+//! The simulator: agents, groups and walls, validated once, then stepped without allocating.
+
+use std::ops::Range;
+
+use crowd_geom::{Segment, sample_segment_pysocialforce};
+use serde::{Deserialize, Serialize};
+
+use crate::config::{Profile, SocialForceConfig};
+use crate::forces::group::{self, Groups};
+use crate::forces::social::{self, CorrectedSocial};
+use crate::forces::{desired, normalize, obstacle};
+use crate::{Error, Real, Result, Vec2};
+
+/// One agent's initial state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Agent {
+    /// Position in m.
+    pub position: Vec2,
+    /// Velocity in m/s.
+    pub velocity: Vec2,
+    /// Goal position in m (fixed for the whole run).
+    pub goal: Vec2,
+    /// Preferred walking speed in m/s; `None` takes the initial speed (and, in the
+    /// `corrected` profile, `scene.default_preferred_speed` for an agent at rest).
+    pub preferred_speed: Option<Real>,
+    /// An external agent (a robot) exerts forces on the others, but the simulator does not
+    /// move it: the caller sets its state with [`Sim::set_agent`].
+    pub external: bool,
+}
+
+impl Agent {
+    /// An agent at `position` moving with `velocity` towards `goal`.
+    pub fn new(position: Vec2, velocity: Vec2, goal: Vec2) -> Self {
+        Self {
+            position,
+            velocity,
+            goal,
+            preferred_speed: None,
+            external: false,
+        }
+    }
+
+    /// Sets the preferred speed (m/s).
+    pub fn with_preferred_speed(mut self, speed: Real) -> Self {
+        self.preferred_speed = Some(speed);
+        self
+    }
+
+    /// Marks the agent as externally driven (see [`Agent::external`]).
+    pub fn external(mut self) -> Self {
+        self.external = true;
+        self
+    }
+}
+
+/// Each force on each agent, as evaluated on one state (factors applied, m/s²).
+///
+/// `total` is their sum in PySocialForce's order
+/// `((((0 + desired) + social) + obstacle) + group_coherence) + group_repulsive) + group_gaze`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Forces {
+    /// Attraction to the goal.
+    pub desired: Vec<Vec2>,
+    /// Repulsion by the other agents.
+    pub social: Vec<Vec2>,
+    /// Repulsion by the walls.
+    pub obstacle: Vec<Vec2>,
+    /// Attraction to the group centre.
+    pub group_coherence: Vec<Vec2>,
+    /// Repulsion by group members standing too close.
+    pub group_repulsive: Vec<Vec2>,
+    /// Keeping the group in view.
+    pub group_gaze: Vec<Vec2>,
+    /// The sum of the six.
+    pub total: Vec<Vec2>,
+}
+
+impl Forces {
+    fn zeros(n: usize) -> Self {
+        let z = vec![Vec2::ZERO; n];
+        Self {
+            desired: z.clone(),
+            social: z.clone(),
+            obstacle: z.clone(),
+            group_coherence: z.clone(),
+            group_repulsive: z.clone(),
+            group_gaze: z.clone(),
+            total: z,
+        }
+    }
+}
+
+/// A wall: its segment and the range of its sample points.
+#[derive(Debug, Clone)]
+pub(crate) struct Wall {
+    pub(crate) segment: Segment,
+    pub(crate) points: Range<usize>,
+}
+
+/// Values that the profile decides once at construction.
+#[derive(Debug, Clone)]
+struct Effective {
+    stop_distance: Real,
+    coherence_factor: Real,
+    gaze_factor: Real,
+    social: CorrectedSocial,
+}
+
+/// The group social force simulator.
+///
+/// Build it with [`Sim::new`] (which validates everything), then call [`Sim::step`]; the
+/// state and the forces of the last step are available through accessors.
+///
+/// Why every force is kept apart: the evaluation harness reports the social force on each
+/// pedestrian and on the robot, and the golden tests compare each force with the package.
+/// Keeping six small arrays costs far less than the forces themselves.
+#[derive(Debug, Clone)]
+pub struct Sim {
+    cfg: SocialForceConfig,
+    eff: Effective,
+    positions: Vec<Vec2>,
+    velocities: Vec<Vec2>,
+    goals: Vec<Vec2>,
+    desired_speeds: Vec<Real>,
+    max_speeds: Vec<Real>,
+    external: Vec<bool>,
+    group_members: Vec<usize>,
+    group_ranges: Vec<Range<usize>>,
+    walls: Vec<Wall>,
+    wall_points: Vec<Vec2>,
+    forces: Forces,
+    goal_dir: Vec<(Vec2, Real)>,
+    order: Vec<usize>,
+    steps: u64,
+}
+
+impl Sim {
+    /// Validates the inputs and builds a simulator.
+    ///
+    /// Errors name the agent, group or obstacle at fault: a non-finite position, velocity,
+    /// goal or preferred speed, a negative preferred speed, a group index out of range or
+    /// repeated, an empty group, a zero-length or non-finite wall, an invalid config value.
+    pub fn new(
+        cfg: SocialForceConfig,
+        agents: &[Agent],
+        groups: &[Vec<usize>],
+        obstacles: &[Segment],
+    ) -> Result<Self> {
+        cfg.validate()?;
+        validate_agents(agents)?;
+        let n = agents.len();
+        let mut group_members = Vec::new();
+        let mut group_ranges = Vec::with_capacity(groups.len());
+        for (g, members) in groups.iter().enumerate() {
+            if members.is_empty() {
+                return Err(Error::EmptyGroup { group: g });
+            }
+            for (k, &m) in members.iter().enumerate() {
+                if m >= n {
+                    return Err(Error::GroupIndexOutOfRange {
+                        group: g,
+                        agent: m,
+                        n_agents: n,
+                    });
+                }
+                if members[..k].contains(&m) {
+                    return Err(Error::GroupRepeatedAgent { group: g, agent: m });
+                }
+            }
+            let start = group_members.len();
+            group_members.extend_from_slice(members);
+            group_ranges.push(start..group_members.len());
+        }
+        let mut walls = Vec::with_capacity(obstacles.len());
+        let mut wall_points = Vec::new();
+        for (o, seg) in obstacles.iter().enumerate() {
+            if !(seg.start.is_finite() && seg.end.is_finite()) {
+                return Err(Error::BadObstacle {
+                    obstacle: o,
+                    reason: format!("non-finite end point in {seg:?}"),
+                });
+            }
+            if seg.start == seg.end {
+                return Err(Error::BadObstacle {
+                    obstacle: o,
+                    reason: format!("zero length at {:?}", seg.start),
+                });
+            }
+            let start = wall_points.len();
+            wall_points.extend(sample_segment_pysocialforce(seg, cfg.scene.resolution));
+            walls.push(Wall {
+                segment: *seg,
+                points: start..wall_points.len(),
+            });
+        }
+
+        let multiplier = cfg.scene.max_speed_multiplier;
+        let (desired_speeds, max_speeds): (Vec<Real>, Vec<Real>) = agents
+            .iter()
+            .map(|a| {
+                let initial = a.velocity.x.hypot(a.velocity.y);
+                match cfg.profile {
+                    Profile::PySocialForce => {
+                        let max = multiplier * a.preferred_speed.unwrap_or(initial);
+                        (max, max)
+                    }
+                    Profile::Corrected => {
+                        let pref = match a.preferred_speed {
+                            Some(s) => s,
+                            None if initial > 0.0 => initial,
+                            None => cfg.scene.default_preferred_speed,
+                        };
+                        (pref, multiplier * pref)
+                    }
+                }
+            })
+            .unzip();
+        let eff = match cfg.profile {
+            Profile::PySocialForce => Effective {
+                stop_distance: 0.5,
+                coherence_factor: 1.0,
+                gaze_factor: 1.0,
+                social: CorrectedSocial::new(&cfg.social_force),
+            },
+            Profile::Corrected => Effective {
+                stop_distance: cfg.scene.goal_stop_distance,
+                coherence_factor: cfg.group_coherence_force.factor,
+                gaze_factor: cfg.group_gaze_force.factor,
+                social: CorrectedSocial::new(&cfg.social_force),
+            },
+        };
+        Ok(Self {
+            eff,
+            positions: agents.iter().map(|a| a.position).collect(),
+            velocities: agents.iter().map(|a| a.velocity).collect(),
+            goals: agents.iter().map(|a| a.goal).collect(),
+            desired_speeds,
+            max_speeds,
+            external: agents.iter().map(|a| a.external).collect(),
+            group_members,
+            group_ranges,
+            walls,
+            wall_points,
+            forces: Forces::zeros(n),
+            goal_dir: vec![(Vec2::ZERO, 0.0); n],
+            order: Vec::with_capacity(n),
+            steps: 0,
+            cfg,
+        })
+    }
+
+    /// Advances the simulation by one step of `scene.step_width` seconds.
+    ///
+    /// All forces are evaluated on the current state, then each agent's velocity becomes
+    /// `v + Δt·F`, capped at its maximum speed and set to zero for good once the agent is
+    /// within the stop distance of its goal; the position moves with the new velocity
+    /// (semi-implicit Euler). External agents are not moved.
+    pub fn step(&mut self) {
+        self.compute_forces();
+        let dt = self.cfg.scene.step_width;
+        for i in 0..self.positions.len() {
+            if self.external[i] {
+                continue;
+            }
+            let f = self.forces.total[i];
+            let v = self.velocities[i];
+            let mut w = Vec2::new(v.x + dt * f.x, v.y + dt * f.y);
+            let speed = (w.x * w.x + w.y * w.y).sqrt();
+            let k = if speed == 0.0 {
+                0.0
+            } else {
+                numpy_min(1.0, self.max_speeds[i] / speed)
+            };
+            w = Vec2::new(w.x * k, w.y * k);
+            if self.goal_dir[i].1 < self.eff.stop_distance {
+                w = Vec2::ZERO;
+            }
+            self.positions[i] = Vec2::new(
+                self.positions[i].x + w.x * dt,
+                self.positions[i].y + w.y * dt,
+            );
+            self.velocities[i] = w;
+        }
+        self.steps += 1;
+        debug_assert!(
+            self.positions
+                .iter()
+                .chain(&self.velocities)
+                .all(|v| v.is_finite()),
+            "non-finite state after step {}",
+            self.steps
+        );
+    }
+
+    /// Runs `n` steps.
+    pub fn step_n(&mut self, n: usize) {
+        for _ in 0..n {
+            self.step();
+        }
+    }
+
+    /// Evaluates every force on the current state into [`Sim::forces`] without moving anyone.
+    pub fn compute_forces(&mut self) {
+        for (gd, (p, g)) in self
+            .goal_dir
+            .iter_mut()
+            .zip(self.positions.iter().zip(&self.goals))
+        {
+            *gd = normalize(*g - *p);
+        }
+        let cfg = &self.cfg;
+        let f = &mut self.forces;
+        desired::desired(
+            &self.velocities,
+            &self.goal_dir,
+            &self.desired_speeds,
+            &cfg.desired_force,
+            &mut f.desired,
+        );
+        match cfg.profile {
+            Profile::PySocialForce => social::social_pysocialforce(
+                &self.positions,
+                &self.velocities,
+                &cfg.social_force,
+                &mut f.social,
+            ),
+            Profile::Corrected => social::social_corrected(
+                &self.eff.social,
+                &self.positions,
+                &self.velocities,
+                &mut self.order,
+                &mut f.social,
+            ),
+        }
+        obstacle::obstacle(
+            &self.positions,
+            &self.walls,
+            &self.wall_points,
+            cfg.scene.agent_radius,
+            &cfg.obstacle_force,
+            &mut f.obstacle,
+        );
+        let groups = Groups {
+            members: &self.group_members,
+            ranges: &self.group_ranges,
+        };
+        if cfg.scene.enable_group {
+            match cfg.profile {
+                Profile::PySocialForce => group::coherence_pysocialforce(
+                    &self.positions,
+                    &groups,
+                    self.eff.coherence_factor,
+                    &mut f.group_coherence,
+                ),
+                Profile::Corrected => group::coherence_corrected(
+                    &self.positions,
+                    &groups,
+                    self.eff.coherence_factor,
+                    &mut f.group_coherence,
+                ),
+            }
+            group::repulsive(
+                &self.positions,
+                &groups,
+                cfg.group_repulsive_force.threshold,
+                cfg.group_repulsive_force.factor,
+                &mut f.group_repulsive,
+            );
+            group::gaze(
+                &self.positions,
+                &self.goal_dir,
+                &groups,
+                self.eff.gaze_factor,
+                cfg.profile == Profile::Corrected,
+                &mut f.group_gaze,
+            );
+        } else {
+            f.group_coherence.fill(Vec2::ZERO);
+            f.group_repulsive.fill(Vec2::ZERO);
+            f.group_gaze.fill(Vec2::ZERO);
+        }
+        for i in 0..f.total.len() {
+            let mut t = Vec2::ZERO;
+            for part in [
+                &f.desired,
+                &f.social,
+                &f.obstacle,
+                &f.group_coherence,
+                &f.group_repulsive,
+                &f.group_gaze,
+            ] {
+                t.x += part[i].x;
+                t.y += part[i].y;
+            }
+            f.total[i] = t;
+        }
+    }
+
+    /// Overwrites the state of every agent (e.g. to evaluate forces on a recorded frame).
+    ///
+    /// Speeds and groups are kept. Errors if a length differs or a value is not finite.
+    pub fn set_state(&mut self, positions: &[Vec2], velocities: &[Vec2]) -> Result<()> {
+        let n = self.positions.len();
+        for (field, xs) in [("position", positions), ("velocity", velocities)] {
+            if xs.len() != n {
+                return Err(Error::InvalidConfig {
+                    field: "set_state",
+                    value: xs.len() as Real,
+                    expected: "one position and one velocity per agent",
+                });
+            }
+            if let Some((agent, v)) = xs.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+                return Err(Error::NonFiniteAgent {
+                    agent,
+                    field,
+                    value: format!("{v:?}"),
+                });
+            }
+        }
+        self.positions.copy_from_slice(positions);
+        self.velocities.copy_from_slice(velocities);
+        Ok(())
+    }
+
+    /// Sets one agent's position and velocity, typically an external agent's (a robot)
+    /// before the next step. Non-finite values are ignored and reported as an error.
+    pub fn set_agent(&mut self, agent: usize, position: Vec2, velocity: Vec2) -> Result<()> {
+        if agent >= self.positions.len() {
+            return Err(Error::GroupIndexOutOfRange {
+                group: usize::MAX,
+                agent,
+                n_agents: self.positions.len(),
+            });
+        }
+        for (field, v) in [("position", position), ("velocity", velocity)] {
+            if !v.is_finite() {
+                return Err(Error::NonFiniteAgent {
+                    agent,
+                    field,
+                    value: format!("{v:?}"),
+                });
+            }
+        }
+        self.positions[agent] = position;
+        self.velocities[agent] = velocity;
+        Ok(())
+    }
+
+    /// The social force on agent `i` from agent `j` alone on the current state (factor
+    /// applied), by the active profile's formula: e.g. the robot's share of a pedestrian's
+    /// social force. Zero for `i == j`.
+    pub fn social_force_between(&self, i: usize, j: usize) -> Vec2 {
+        if i == j {
+            return Vec2::ZERO;
+        }
+        let (pi, vi, pj, vj) = (
+            self.positions[i],
+            self.velocities[i],
+            self.positions[j],
+            self.velocities[j],
+        );
+        match self.cfg.profile {
+            Profile::PySocialForce => {
+                let f = social::pair_pysocialforce(pi, vi, pj, vj, &self.cfg.social_force);
+                Vec2::new(
+                    f.x * self.cfg.social_force.factor,
+                    f.y * self.cfg.social_force.factor,
+                )
+            }
+            Profile::Corrected => self.eff.social.pair(pi, vi, pj, vj).unwrap_or(Vec2::ZERO),
+        }
+    }
+
+    /// The configuration the simulator runs with.
+    pub fn config(&self) -> &SocialForceConfig {
+        &self.cfg
+    }
+    /// Number of agents.
+    pub fn n_agents(&self) -> usize {
+        self.positions.len()
+    }
+    /// Steps taken so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Simulated time in s.
+    pub fn time(&self) -> Real {
+        self.steps as Real * self.cfg.scene.step_width
+    }
+    /// Positions (m).
+    pub fn positions(&self) -> &[Vec2] {
+        &self.positions
+    }
+    /// Velocities (m/s).
+    pub fn velocities(&self) -> &[Vec2] {
+        &self.velocities
+    }
+    /// Goals (m).
+    pub fn goals(&self) -> &[Vec2] {
+        &self.goals
+    }
+    /// Speeds the desired force accelerates towards (m/s).
+    pub fn desired_speeds(&self) -> &[Real] {
+        &self.desired_speeds
+    }
+    /// Speed caps (m/s).
+    pub fn max_speeds(&self) -> &[Real] {
+        &self.max_speeds
+    }
+    /// Whether each agent has stopped for good at its goal (within the stop distance).
+    pub fn arrived(&self, agent: usize) -> bool {
+        (self.goals[agent] - self.positions[agent]).length() < self.eff.stop_distance
+    }
+    /// The forces evaluated by the last [`Sim::step`] or [`Sim::compute_forces`].
+    pub fn forces(&self) -> &Forces {
+        &self.forces
+    }
+    /// Wall sample points, wall after wall.
+    pub fn obstacle_points(&self) -> &[Vec2] {
+        &self.wall_points
+    }
+    /// Number of groups.
+    pub fn n_groups(&self) -> usize {
+        self.group_ranges.len()
+    }
+    /// Members of group `g`, in the order given.
+    pub fn group(&self, g: usize) -> &[usize] {
+        &self.group_members[self.group_ranges[g].clone()]
+    }
+}
+
+/// numpy's `minimum`: NaN if either is NaN (Rust's `min` would return the other value).
+#[inline]
+fn numpy_min(a: Real, b: Real) -> Real {
+    if a.is_nan() || b.is_nan() {
+        Real::NAN
+    } else {
+        a.min(b)
+    }
+}
+
+fn validate_agents(agents: &[Agent]) -> Result<()> {
+    for (i, a) in agents.iter().enumerate() {
+        for (field, v) in [
+            ("position", a.position),
+            ("velocity", a.velocity),
+            ("goal", a.goal),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::NonFiniteAgent {
+                    agent: i,
+                    field,
+                    value: format!("{v:?}"),
+                });
+            }
+        }
+        if let Some(s) = a.preferred_speed {
+            if !s.is_finite() {
+                return Err(Error::NonFiniteAgent {
+                    agent: i,
+                    field: "preferred_speed",
+                    value: format!("{s}"),
+                });
+            }
+            if s < 0.0 {
+                return Err(Error::NegativeSpeed { agent: i, value: s });
+            }
+        }
+    }
+    Ok(())
+}
