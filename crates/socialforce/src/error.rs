@@ -27,7 +27,7 @@ pub enum Error {
         /// Index of the agent.
         agent: usize,
         /// The value given.
-        value: f64,
+        value: crate::Real,
     },
     /// A group lists an agent index that does not exist.
     #[error("group {group}: agent index {agent} is out of range (there are {n_agents} agents)")]
@@ -67,7 +67,7 @@ pub enum Error {
         /// Dotted path of the field, e.g. `scene.step_width`.
         field: &'static str,
         /// The value given.
-        value: f64,
+        value: crate::Real,
         /// What it should be.
         expected: &'static str,
     },

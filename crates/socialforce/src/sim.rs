@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Profile, SocialForceConfig};
 use crate::forces::group::{self, Groups};
 use crate::forces::social::{self, CorrectedSocial};
-use crate::forces::{desired, normalize, obstacle};
+use crate::forces::{desired, fast_norm, hypot, normalize_with, obstacle};
 use crate::{Error, Real, Result, Vec2};
 
 /// One agent's initial state.
@@ -198,7 +198,7 @@ impl Sim {
         let (desired_speeds, max_speeds): (Vec<Real>, Vec<Real>) = agents
             .iter()
             .map(|a| {
-                let initial = a.velocity.x.hypot(a.velocity.y);
+                let initial = hypot(a.velocity);
                 match cfg.profile {
                     Profile::PySocialForce => {
                         let max = multiplier * a.preferred_speed.unwrap_or(initial);
@@ -301,12 +301,19 @@ impl Sim {
 
     /// Evaluates every force on the current state into [`Sim::forces`] without moving anyone.
     pub fn compute_forces(&mut self) {
+        match self.cfg.profile {
+            Profile::PySocialForce => self.compute_forces_with(hypot),
+            Profile::Corrected => self.compute_forces_with(fast_norm),
+        }
+    }
+
+    fn compute_forces_with(&mut self, norm: impl Fn(Vec2) -> Real + Copy) {
         for (gd, (p, g)) in self
             .goal_dir
             .iter_mut()
             .zip(self.positions.iter().zip(&self.goals))
         {
-            *gd = normalize(*g - *p);
+            *gd = normalize_with(*g - *p, norm);
         }
         let cfg = &self.cfg;
         let f = &mut self.forces;
@@ -338,6 +345,7 @@ impl Sim {
             &self.wall_points,
             cfg.scene.agent_radius,
             &cfg.obstacle_force,
+            norm,
             &mut f.obstacle,
         );
         let groups = Groups {
@@ -364,6 +372,7 @@ impl Sim {
                 &groups,
                 cfg.group_repulsive_force.threshold,
                 cfg.group_repulsive_force.factor,
+                norm,
                 &mut f.group_repulsive,
             );
             group::gaze(
@@ -372,6 +381,7 @@ impl Sim {
                 &groups,
                 self.eff.gaze_factor,
                 cfg.profile == Profile::Corrected,
+                norm,
                 &mut f.group_gaze,
             );
         } else {

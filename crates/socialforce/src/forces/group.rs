@@ -7,7 +7,7 @@
 
 use std::ops::Range;
 
-use crate::forces::normalize;
+use crate::forces::normalize_with;
 use crate::{Real, Vec2};
 
 /// Members of every group, flattened.
@@ -89,6 +89,7 @@ pub(crate) fn repulsive(
     groups: &Groups<'_>,
     threshold: Real,
     factor: Real,
+    norm: impl Fn(Vec2) -> Real + Copy,
     out: &mut [Vec2],
 ) {
     out.fill(Vec2::ZERO);
@@ -98,7 +99,7 @@ pub(crate) fn repulsive(
             for (b, &j) in members.iter().enumerate() {
                 if a != b {
                     let diff = positions[i] - positions[j];
-                    if normalize(diff).1 <= threshold {
+                    if norm(diff) <= threshold {
                         acc.x += diff.x;
                         acc.y += diff.y;
                     }
@@ -123,6 +124,7 @@ pub(crate) fn gaze(
     groups: &Groups<'_>,
     factor: Real,
     guard_at_goal: bool,
+    norm: impl Fn(Vec2) -> Real + Copy,
     out: &mut [Vec2],
 ) {
     out.fill(Vec2::ZERO);
@@ -132,7 +134,7 @@ pub(crate) fn gaze(
         }
         for (a, &i) in members.iter().enumerate() {
             let others = centre(positions, members, Some(a));
-            let (q, dist) = normalize(others - positions[i]);
+            let (q, dist) = normalize_with(others - positions[i], norm);
             let (e, goal_dist) = goal_dir[i];
             if guard_at_goal && goal_dist == 0.0 {
                 continue;

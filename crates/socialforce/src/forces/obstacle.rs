@@ -3,7 +3,7 @@
 use crowd_geom::distance_point_segment;
 
 use crate::config::ObstacleForceConfig;
-use crate::forces::normalize;
+use crate::forces::normalize_with;
 use crate::sim::Wall;
 use crate::{Real, Vec2};
 
@@ -19,6 +19,7 @@ pub(crate) fn obstacle(
     points: &[Vec2],
     agent_radius: Real,
     cfg: &ObstacleForceConfig,
+    norm: impl Fn(Vec2) -> Real + Copy,
     out: &mut [Vec2],
 ) {
     let cutoff = cfg.threshold + agent_radius;
@@ -31,7 +32,7 @@ pub(crate) fn obstacle(
                 continue;
             }
             for o in &points[wall.points.clone()] {
-                let (e, dist) = normalize(*p - *o);
+                let (e, dist) = normalize_with(*p - *o, norm);
                 let surface = dist - agent_radius;
                 if surface < cutoff {
                     let w = (-surface / cfg.sigma).exp();

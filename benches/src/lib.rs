@@ -1,0 +1,127 @@
+//! The benchmark cases of groupnav and a small timing loop, shared by the criterion benches
+//! (`cargo bench -p groupnav-benches`) and `cargo xtask bench`.
+//!
+//! Layer 5: it may use any library crate of the workspace, and nothing depends on it but
+//! `xtask`.
+#![warn(missing_docs)]
+
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use socialforce::scenarios::circle_crossing;
+use socialforce::{Profile, Sim, SocialForceConfig};
+
+/// Steps run before timing starts, so that agents interact (2 s of simulated time).
+pub const WARMUP_STEPS: usize = 5;
+
+/// One simulator benchmark case: circle crossing with groups of two.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct SocialForceCase {
+    /// Number of agents.
+    pub n_agents: usize,
+    /// With four 10 m walls around the origin.
+    pub walls: bool,
+    /// Which profile runs.
+    pub profile: Profile,
+}
+
+impl SocialForceCase {
+    /// A short name, e.g. `corrected/n200/walls`.
+    pub fn name(&self) -> String {
+        let profile = match self.profile {
+            Profile::PySocialForce => "pysocialforce",
+            Profile::Corrected => "corrected",
+        };
+        let walls = if self.walls { "walls" } else { "open" };
+        format!("{profile}/n{}/{walls}", self.n_agents)
+    }
+
+    /// The simulator of this case after the warm-up steps.
+    pub fn build(&self) -> Sim {
+        let scene = circle_crossing(self.n_agents, self.walls);
+        let cfg = SocialForceConfig {
+            profile: self.profile,
+            ..SocialForceConfig::default()
+        };
+        let mut sim = Sim::new(cfg, &scene.agents, &scene.groups, &scene.obstacles)
+            .expect("the benchmark scenes are valid");
+        sim.step_n(WARMUP_STEPS);
+        sim
+    }
+}
+
+/// Agent counts of the simulator benchmark.
+pub const AGENT_COUNTS: [usize; 7] = [5, 10, 20, 50, 100, 200, 1000];
+
+/// All cases: both profiles (the `pysocialforce` profile, all-pairs by design, up to 200
+/// agents), with and without walls.
+pub fn socialforce_cases() -> Vec<SocialForceCase> {
+    let mut cases = Vec::new();
+    for profile in [Profile::Corrected, Profile::PySocialForce] {
+        for n_agents in AGENT_COUNTS {
+            if profile == Profile::PySocialForce && n_agents > 200 {
+                continue;
+            }
+            for walls in [false, true] {
+                cases.push(SocialForceCase {
+                    n_agents,
+                    walls,
+                    profile,
+                });
+            }
+        }
+    }
+    cases
+}
+
+/// Times `Sim::step` on copies of `sim`: each sample clones it (untimed) and times
+/// `steps_per_sample` consecutive steps; returns the time per step of each sample.
+pub fn time_steps(sim: &Sim, steps_per_sample: usize, samples: usize) -> Vec<Duration> {
+    (0..samples)
+        .map(|_| {
+            let mut s = sim.clone();
+            let start = Instant::now();
+            for _ in 0..steps_per_sample {
+                s.step();
+            }
+            let elapsed = start.elapsed();
+            std::hint::black_box(s.positions());
+            elapsed / steps_per_sample as u32
+        })
+        .collect()
+}
+
+/// Median of durations (the mean of the two middle ones for an even count).
+pub fn median(xs: &[Duration]) -> Duration {
+    let mut v = xs.to_vec();
+    v.sort_unstable();
+    match v.len() {
+        0 => Duration::ZERO,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_of_odd_and_even() {
+        let d = Duration::from_micros;
+        assert_eq!(median(&[d(3), d(1), d(2)]), d(2));
+        assert_eq!(
+            median(&[d(4), d(1), d(2), d(3)]),
+            Duration::from_nanos(2500)
+        );
+    }
+
+    #[test]
+    fn cases_build_and_step() {
+        for case in socialforce_cases().into_iter().filter(|c| c.n_agents <= 20) {
+            let sim = case.build();
+            assert_eq!(sim.n_agents(), case.n_agents);
+            assert_eq!(time_steps(&sim, 2, 2).len(), 2);
+        }
+    }
+}

@@ -1,0 +1,219 @@
+//! `cargo xtask bench socialforce [--json] [--vs-pysocialforce]`: times `Sim::step` on the
+//! benchmark cases (release build, one thread) and prints medians and agent-steps per
+//! second; optionally times PySocialForce 1.1.2 on the same scenes in the same run.
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use anyhow::{Context, Result, bail};
+use groupnav_benches::{SocialForceCase, WARMUP_STEPS, median, socialforce_cases, time_steps};
+use serde::Serialize;
+use socialforce::Profile;
+use socialforce::scenarios::circle_crossing;
+
+#[derive(clap::Args)]
+pub(crate) struct Args {
+    /// Which suite: `socialforce`.
+    suite: String,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    json: bool,
+    /// Also time PySocialForce 1.1.2 (installed into target/pysocialforce-venv) on the same
+    /// scenes and print the ratio.
+    #[arg(long)]
+    vs_pysocialforce: bool,
+    /// Only cases with at most this many agents.
+    #[arg(long)]
+    max_agents: Option<usize>,
+    /// Time budget per case in seconds (more samples, steadier medians).
+    #[arg(long, default_value_t = 0.5)]
+    budget: f64,
+}
+
+/// Consecutive steps timed per sample (8 s of simulated time after the warm-up).
+const STEPS_PER_SAMPLE: usize = 20;
+
+#[derive(Serialize)]
+struct Row {
+    case: String,
+    profile: &'static str,
+    n_agents: usize,
+    walls: bool,
+    samples: usize,
+    median_step_us: f64,
+    agent_steps_per_s: f64,
+    pysocialforce_step_us: Option<f64>,
+    speedup_vs_pysocialforce: Option<f64>,
+}
+
+pub(crate) fn run(args: &Args) -> Result<()> {
+    if args.suite != "socialforce" {
+        bail!(
+            "unknown bench suite `{}` (available: socialforce)",
+            args.suite
+        );
+    }
+    let cases: Vec<SocialForceCase> = socialforce_cases()
+        .into_iter()
+        .filter(|c| args.max_agents.is_none_or(|m| c.n_agents <= m))
+        .collect();
+    let python = if args.vs_pysocialforce {
+        Some(time_pysocialforce(&cases)?)
+    } else {
+        None
+    };
+    let mut rows = Vec::new();
+    for case in &cases {
+        let sim = case.build();
+        let probe = median(&time_steps(&sim, STEPS_PER_SAMPLE, 3));
+        let per_sample = probe.as_secs_f64() * STEPS_PER_SAMPLE as f64;
+        let samples = ((args.budget / per_sample.max(1e-9)) as usize).clamp(11, 2001);
+        let step = median(&time_steps(&sim, STEPS_PER_SAMPLE, samples));
+        let step_s = step.as_secs_f64();
+        let py = python.as_ref().and_then(|p| p.get(&py_key(case)).copied());
+        rows.push(Row {
+            case: case.name(),
+            profile: match case.profile {
+                Profile::PySocialForce => "pysocialforce",
+                Profile::Corrected => "corrected",
+            },
+            n_agents: case.n_agents,
+            walls: case.walls,
+            samples,
+            median_step_us: step_s * 1e6,
+            agent_steps_per_s: case.n_agents as f64 / step_s,
+            pysocialforce_step_us: py.map(|s| s * 1e6),
+            speedup_vs_pysocialforce: py.map(|s| s / step_s),
+        });
+        if !args.json {
+            print_row(rows.last().expect("just pushed"), rows.len() == 1);
+        }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    Ok(())
+}
+
+fn print_row(r: &Row, header: bool) {
+    if header {
+        println!(
+            "{:<30} {:>7} {:>12} {:>16} {:>14} {:>9}",
+            "case", "samples", "step (µs)", "agent-steps/s", "pysf step (µs)", "speedup"
+        );
+    }
+    let py = r
+        .pysocialforce_step_us
+        .map_or("-".to_owned(), |v| format!("{v:.1}"));
+    let speedup = r
+        .speedup_vs_pysocialforce
+        .map_or("-".to_owned(), |v| format!("{v:.0}x"));
+    println!(
+        "{:<30} {:>7} {:>12.3} {:>16.0} {:>14} {:>9}",
+        r.case, r.samples, r.median_step_us, r.agent_steps_per_s, py, speedup
+    );
+    let _ = std::io::stdout().flush();
+}
+
+/// PySocialForce runs each scene once: the key ignores the Rust profile.
+fn py_key(case: &SocialForceCase) -> String {
+    format!(
+        "n{}/{}",
+        case.n_agents,
+        if case.walls { "walls" } else { "open" }
+    )
+}
+
+/// Installs PySocialForce into `target/pysocialforce-venv` if needed and times every scene
+/// there (up to 200 agents: beyond that one step takes seconds).
+fn time_pysocialforce(
+    cases: &[SocialForceCase],
+) -> Result<std::collections::BTreeMap<String, f64>> {
+    let root = crate::workspace_root();
+    let venv = root.join("target/pysocialforce-venv");
+    let python = venv.join("bin/python");
+    if !python.exists() {
+        eprintln!("installing pysocialforce 1.1.2 into {} ...", venv.display());
+        run_checked(
+            Command::new("python3").args(["-m", "venv"]).arg(&venv),
+            "python3 -m venv",
+        )?;
+    }
+    let have = Command::new(&python)
+        .args(["-c", "import pysocialforce"])
+        .output()?;
+    if !have.status.success() {
+        run_checked(
+            Command::new(&python).args([
+                "-m",
+                "pip",
+                "install",
+                "-q",
+                "pysocialforce==1.1.2",
+                "matplotlib",
+            ]),
+            "pip install pysocialforce==1.1.2",
+        )?;
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    let mut jobs = Vec::new();
+    for case in cases.iter().filter(|c| c.n_agents <= 200) {
+        let key = py_key(case);
+        if !seen.insert(key.clone()) {
+            continue;
+        }
+        let scene = circle_crossing(case.n_agents, case.walls);
+        let state: Vec<[f64; 6]> = scene
+            .agents
+            .iter()
+            .map(|a| {
+                [
+                    a.position.x,
+                    a.position.y,
+                    a.velocity.x,
+                    a.velocity.y,
+                    a.goal.x,
+                    a.goal.y,
+                ]
+            })
+            .collect();
+        let obstacles: Vec<[f64; 4]> = scene
+            .obstacles
+            .iter()
+            .map(|o| o.to_pysocialforce())
+            .collect();
+        let samples = if case.n_agents >= 100 { 3 } else { 7 };
+        jobs.push(serde_json::json!({
+            "name": key, "initial_state": state, "groups": scene.groups, "obstacles": obstacles,
+            "warmup": WARMUP_STEPS, "steps_per_sample": STEPS_PER_SAMPLE, "samples": samples,
+        }));
+    }
+    eprintln!("timing PySocialForce on {} scenes ...", jobs.len());
+    let script = root.join("xtask/python/time_pysocialforce.py");
+    let mut child = Command::new(&python)
+        .arg(&script)
+        .current_dir(root.join("target"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::inherit())
+        .spawn()
+        .context("cannot start the PySocialForce timing script")?;
+    child
+        .stdin
+        .take()
+        .context("no stdin")?
+        .write_all(serde_json::to_string(&jobs)?.as_bytes())?;
+    let out = child.wait_with_output()?;
+    if !out.status.success() {
+        bail!("the PySocialForce timing script failed");
+    }
+    serde_json::from_slice(&out.stdout).context("the timing script printed invalid JSON")
+}
+
+fn run_checked(cmd: &mut Command, what: &str) -> Result<()> {
+    let status = cmd.status().with_context(|| format!("cannot run {what}"))?;
+    if !status.success() {
+        bail!("{what} failed");
+    }
+    Ok(())
+}

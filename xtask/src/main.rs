@@ -1,0 +1,58 @@
+//! `cargo xtask`: the user-facing commands of groupnav (thin glue over the library crates).
+
+mod bench;
+mod layers;
+mod replay;
+mod tidy;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "cargo xtask",
+    about = "groupnav: group-aware robot navigation in crowds"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Replay a scenario in the PySocialForce golden format and print its trajectory as JSON.
+    SfReplay(replay::Args),
+    /// Run a benchmark suite and print a table (or JSON).
+    Bench(bench::Args),
+    /// Check that every crate depends only on lower layers (docs/ARCHITECTURE.md).
+    CheckLayers,
+    /// Check the source conventions: `//!` headers, no bare f64 in sim crates.
+    Tidy,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::SfReplay(args) => replay::run(&args),
+        Command::Bench(args) => bench::run(&args),
+        Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
+        Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The workspace root (the parent of this crate's directory).
+pub(crate) fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("xtask lives in the workspace root")
+        .to_path_buf()
+}

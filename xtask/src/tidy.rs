@@ -1,0 +1,102 @@
+//! Source conventions that `cargo test` enforces: every `.rs` file opens with a `//!` doc,
+//! and the simulation crates spell their float type `Real`, never `f64`.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Result, bail};
+
+/// Crates whose `src/` must use `Real` instead of `f64`.
+const REAL_ONLY: &[&str] = &["crates/crowd-geom", "crates/socialforce", "crates/crowdnav"];
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let mut entries: Vec<_> = entries.filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            if path.file_name().is_some_and(|n| n == "target") {
+                continue;
+            }
+            rust_files(&path, out);
+        } else if path.extension().is_some_and(|e| e == "rs") {
+            out.push(path);
+        }
+    }
+}
+
+/// Whether a line of code (comments removed) names `f64` as a type.
+fn bare_f64(line: &str) -> bool {
+    let code = line.split("//").next().unwrap_or("");
+    let code = code.replace("f64::consts", "");
+    code.match_indices("f64").any(|(i, _)| {
+        let before = code[..i].chars().next_back();
+        let after = code[i + 3..].chars().next();
+        let word = |c: Option<char>| c.is_some_and(|c| c.is_alphanumeric() || c == '_');
+        !word(before) && !word(after)
+    })
+}
+
+/// Runs the checks; the error lists every offending file and line.
+pub(crate) fn check(root: &Path) -> Result<()> {
+    let mut files = Vec::new();
+    for dir in ["crates", "xtask", "benches"] {
+        rust_files(&root.join(dir), &mut files);
+    }
+    let mut problems = Vec::new();
+    for file in &files {
+        let text = std::fs::read_to_string(file)?;
+        let rel = file.strip_prefix(root).unwrap_or(file);
+        if !text.trim_start().starts_with("//!") {
+            problems.push(format!(
+                "{}: does not open with a `//!` comment",
+                rel.display()
+            ));
+        }
+        let rel_str = rel.to_string_lossy().replace('\\', "/");
+        if REAL_ONLY
+            .iter()
+            .any(|c| rel_str.starts_with(&format!("{c}/src/")))
+        {
+            let mut in_tests = false;
+            for (n, line) in text.lines().enumerate() {
+                if line.starts_with("#[cfg(test)]") {
+                    in_tests = true;
+                }
+                if !in_tests && bare_f64(line) && !line.contains("pub type Real = f64;") {
+                    problems.push(format!(
+                        "{}:{}: bare `f64`, use `Real`",
+                        rel.display(),
+                        n + 1
+                    ));
+                }
+            }
+        }
+    }
+    if problems.is_empty() {
+        Ok(())
+    } else {
+        bail!("tidy:\n  {}", problems.join("\n  "))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sources_are_tidy() {
+        check(&crate::workspace_root()).unwrap();
+    }
+
+    #[test]
+    fn f64_detection() {
+        assert!(bare_f64("let x: f64 = 1.0;"));
+        assert!(!bare_f64(
+            "use parry2d_f64::x; let y = std::f64::consts::PI;"
+        ));
+        assert!(!bare_f64("let x = 1.0; // an f64"));
+        assert!(!bare_f64("let x = 2.0_f64;"));
+    }
+}
