@@ -23,14 +23,20 @@ pub struct SocialForceCase {
     pub walls: bool,
     /// Which profile runs.
     pub profile: Profile,
+    /// `social_force.cutoff_distance` in m (corrected profile), `None` for none.
+    pub cutoff: Option<f64>,
 }
+
+/// The cut-off distance of the benchmark's cut-off cases, in m.
+pub const BENCH_CUTOFF: f64 = 8.0;
 
 impl SocialForceCase {
     /// A short name, e.g. `corrected/n200/walls`.
     pub fn name(&self) -> String {
-        let profile = match self.profile {
-            Profile::PySocialForce => "pysocialforce",
-            Profile::Corrected => "corrected",
+        let profile = match (self.profile, self.cutoff) {
+            (Profile::PySocialForce, _) => "pysocialforce".to_owned(),
+            (Profile::Corrected, None) => "corrected".to_owned(),
+            (Profile::Corrected, Some(c)) => format!("corrected-cut{c}m"),
         };
         let walls = if self.walls { "walls" } else { "open" };
         format!("{profile}/n{}/{walls}", self.n_agents)
@@ -39,10 +45,13 @@ impl SocialForceCase {
     /// The simulator of this case after the warm-up steps.
     pub fn build(&self) -> Sim {
         let scene = circle_crossing(self.n_agents, self.walls);
-        let cfg = SocialForceConfig {
+        let mut cfg = SocialForceConfig {
             profile: self.profile,
             ..SocialForceConfig::default()
         };
+        if let Some(c) = self.cutoff {
+            cfg.social_force.cutoff_distance = c;
+        }
         let mut sim = Sim::new(cfg, &scene.agents, &scene.groups, &scene.obstacles)
             .expect("the benchmark scenes are valid");
         sim.step_n(WARMUP_STEPS);
@@ -53,21 +62,23 @@ impl SocialForceCase {
 /// Agent counts of the simulator benchmark.
 pub const AGENT_COUNTS: [usize; 7] = [5, 10, 20, 50, 100, 200, 1000];
 
-/// All cases: both profiles (the `pysocialforce` profile, all-pairs by design, up to 200
-/// agents), with and without walls.
+/// All cases, with and without walls: the corrected profile without and with a
+/// [`BENCH_CUTOFF`] cut-off, and the `pysocialforce` profile (all pairs by design, up to 200
+/// agents).
 pub fn socialforce_cases() -> Vec<SocialForceCase> {
     let mut cases = Vec::new();
-    for profile in [Profile::Corrected, Profile::PySocialForce] {
+    let variants = [
+        (Profile::Corrected, None),
+        (Profile::Corrected, Some(BENCH_CUTOFF)),
+        (Profile::PySocialForce, None),
+    ];
+    for (profile, cutoff) in variants {
         for n_agents in AGENT_COUNTS {
             if profile == Profile::PySocialForce && n_agents > 200 {
                 continue;
             }
             for walls in [false, true] {
-                cases.push(SocialForceCase {
-                    n_agents,
-                    walls,
-                    profile,
-                });
+                cases.push(SocialForceCase { n_agents, walls, profile, cutoff });
             }
         }
     }

@@ -25,6 +25,9 @@ pub(crate) struct Args {
     /// Only cases with at most this many agents.
     #[arg(long)]
     max_agents: Option<usize>,
+    /// Only cases whose name contains this.
+    #[arg(long)]
+    filter: Option<String>,
     /// Time budget per case in seconds (more samples, steadier medians).
     #[arg(long, default_value_t = 0.5)]
     budget: f64,
@@ -37,6 +40,7 @@ const STEPS_PER_SAMPLE: usize = 20;
 struct Row {
     case: String,
     profile: &'static str,
+    cutoff_m: Option<f64>,
     n_agents: usize,
     walls: bool,
     samples: usize,
@@ -56,6 +60,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let cases: Vec<SocialForceCase> = socialforce_cases()
         .into_iter()
         .filter(|c| args.max_agents.is_none_or(|m| c.n_agents <= m))
+        .filter(|c| args.filter.as_ref().is_none_or(|f| c.name().contains(f.as_str())))
         .collect();
     let python = if args.vs_pysocialforce {
         Some(time_pysocialforce(&cases)?)
@@ -77,6 +82,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 Profile::PySocialForce => "pysocialforce",
                 Profile::Corrected => "corrected",
             },
+            cutoff_m: case.cutoff,
             n_agents: case.n_agents,
             walls: case.walls,
             samples,

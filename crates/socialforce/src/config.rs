@@ -130,6 +130,11 @@ pub struct SocialTermConfig {
     /// (default: 1e-9; `corrected` profile only; 0 computes every pair).
     /// With n agents each force differs from the all-pairs sum by less than (n − 1) × this.
     pub pair_force_epsilon: Real,
+    /// Pairs farther apart than this, in m, are ignored (default: `inf`, i.e. none;
+    /// `corrected` profile only).
+    /// A finite value switches the pair search to a uniform grid of this cell size, for large
+    /// crowds; it changes the model, because pairs approaching fast still interact at 10 m.
+    pub cutoff_distance: Real,
 }
 
 impl Default for SocialTermConfig {
@@ -141,6 +146,7 @@ impl Default for SocialTermConfig {
             n: 2.0,
             n_prime: 3.0,
             pair_force_epsilon: 1e-9,
+            cutoff_distance: Real::INFINITY,
         }
     }
 }
@@ -276,6 +282,13 @@ impl SocialForceConfig {
         non_negative("social_force.n", so.n)?;
         non_negative("social_force.n_prime", so.n_prime)?;
         non_negative("social_force.pair_force_epsilon", so.pair_force_epsilon)?;
+        if !(so.cutoff_distance > 0.0) {
+            return Err(Error::InvalidConfig {
+                field: "social_force.cutoff_distance",
+                value: so.cutoff_distance,
+                expected: "must be > 0 (inf for no cut-off)",
+            });
+        }
         finite("obstacle_force.factor", self.obstacle_force.factor)?;
         positive("obstacle_force.sigma", self.obstacle_force.sigma)?;
         finite("obstacle_force.threshold", self.obstacle_force.threshold)?;

@@ -130,7 +130,7 @@ pub struct Sim {
     wall_points: Vec<Vec2>,
     forces: Forces,
     goal_dir: Vec<(Vec2, Real)>,
-    order: Vec<usize>,
+    search: social::PairSearch,
     steps: u64,
 }
 
@@ -243,7 +243,7 @@ impl Sim {
             wall_points,
             forces: Forces::zeros(n),
             goal_dir: vec![(Vec2::ZERO, 0.0); n],
-            order: Vec::with_capacity(n),
+            search: social::PairSearch::default(),
             steps: 0,
             cfg,
         })
@@ -335,7 +335,7 @@ impl Sim {
                 &self.eff.social,
                 &self.positions,
                 &self.velocities,
-                &mut self.order,
+                &mut self.search,
                 &mut f.social,
             ),
         }

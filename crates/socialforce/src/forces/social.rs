@@ -81,6 +81,8 @@ pub(crate) struct CorrectedSocial {
     max_exponent: Real,
     /// `min(n, n′)`, for the lower bound of the exponent.
     n_min: Real,
+    /// Pairs farther apart than this are ignored (infinite: none).
+    pub(crate) cutoff: Real,
 }
 
 impl CorrectedSocial {
@@ -98,13 +100,14 @@ impl CorrectedSocial {
             factor: cfg.factor,
             max_exponent,
             n_min: cfg.n.min(cfg.n_prime),
+            cutoff: cfg.cutoff_distance,
         }
     }
 
     /// Distance beyond which no pair can matter when no agent is faster than `max_speed`:
     /// the exponent is at least `ℓ/B` and `B ≤ γ(λ·2·max_speed + 1)`.
     pub(crate) fn interaction_range(&self, max_speed: Real) -> Real {
-        self.gamma * (self.lambda * 2.0 * max_speed + 1.0) * self.max_exponent
+        (self.gamma * (self.lambda * 2.0 * max_speed + 1.0) * self.max_exponent).min(self.cutoff)
     }
 
     /// Force on i from j (factor applied), or `None` when it is provably below ε.
@@ -118,6 +121,9 @@ impl CorrectedSocial {
         let d = pi - pj;
         let u = vj - vi;
         let dist_sq = d.length_squared();
+        if dist_sq > self.cutoff * self.cutoff {
+            return None;
+        }
         // ℓ/B ≥ ℓ/(γ(λ|u| + 1)) and (λ|u| + 1)² ≤ 2(λ²|u|² + 1): a test without square roots.
         let reach = self.gamma * self.max_exponent;
         if dist_sq > 2.0 * reach * reach * (self.lambda * self.lambda * u.length_squared() + 1.0) {
@@ -144,34 +150,78 @@ impl CorrectedSocial {
     }
 }
 
+/// Scratch space of the corrected pair search, kept between steps.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PairSearch {
+    /// Agent indices in sweep order (x-sorted), or grid entries `(cell y, cell x, agent)`.
+    order: Vec<usize>,
+    cells: Vec<(i64, i64, usize)>,
+}
+
 /// The corrected social force on every agent.
 ///
-/// Agents are swept in order of x (`order` is scratch space of length n): once the x gap to
-/// the next agent exceeds the interaction range no later agent can matter.
 /// Each unordered pair is evaluated once and applied with opposite signs.
+/// Without a cut-off distance the agents are swept in order of x: once the x gap to the next
+/// agent exceeds the interaction range no later agent can matter.
+/// With one, agents are sorted into square cells of that size and each cell is paired with
+/// itself and its four forward neighbours.
+/// Both orders depend only on the state, so results are deterministic.
 pub(crate) fn social_corrected(
     params: &CorrectedSocial,
     positions: &[Vec2],
     velocities: &[Vec2],
-    order: &mut Vec<usize>,
+    search: &mut PairSearch,
     out: &mut [Vec2],
 ) {
     out.fill(Vec2::ZERO);
-    let max_speed = velocities.iter().map(|v| v.length()).fold(0.0, Real::max);
-    let range = params.interaction_range(max_speed);
-    order.clear();
-    order.extend(0..positions.len());
-    order.sort_unstable_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)));
-    for (k, &i) in order.iter().enumerate() {
-        let (pi, vi) = (positions[i], velocities[i]);
-        for &j in &order[k + 1..] {
-            let pj = positions[j];
-            if pj.x - pi.x > range {
-                break;
+    let mut apply = |i: usize, j: usize| {
+        if let Some(f) = params.pair(positions[i], velocities[i], positions[j], velocities[j]) {
+            out[i] += f;
+            out[j] -= f;
+        }
+    };
+    if params.cutoff.is_finite() {
+        let cell = params.cutoff;
+        let cells = &mut search.cells;
+        cells.clear();
+        cells.extend(
+            positions
+                .iter()
+                .enumerate()
+                .map(|(i, p)| ((p.y / cell).floor() as i64, (p.x / cell).floor() as i64, i)),
+        );
+        cells.sort_unstable();
+        let first_at = |cy: i64, cx: i64| cells.partition_point(|&(y, x, _)| (y, x) < (cy, cx));
+        for (k, &(cy, cx, i)) in cells.iter().enumerate() {
+            // Rest of the own cell and the cell to the right: contiguous in sorted order.
+            let end = first_at(cy, cx.saturating_add(2));
+            for &(_, _, j) in &cells[k + 1..end] {
+                apply(i, j);
             }
-            if let Some(f) = params.pair(pi, vi, pj, velocities[j]) {
-                out[i] += f;
-                out[j] -= f;
+            // The three cells of the next row.
+            let next = cy.saturating_add(1);
+            let (from, to) = (
+                first_at(next, cx.saturating_sub(1)),
+                first_at(next, cx.saturating_add(2)),
+            );
+            for &(_, _, j) in &cells[from..to] {
+                apply(i, j);
+            }
+        }
+    } else {
+        let max_speed = velocities.iter().map(|v| v.length()).fold(0.0, Real::max);
+        let range = params.interaction_range(max_speed);
+        let order = &mut search.order;
+        order.clear();
+        order.extend(0..positions.len());
+        order.sort_unstable_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)));
+        for (k, &i) in order.iter().enumerate() {
+            let pi = positions[i];
+            for &j in &order[k + 1..] {
+                if positions[j].x - pi.x > range {
+                    break;
+                }
+                apply(i, j);
             }
         }
     }
@@ -180,4 +230,62 @@ pub(crate) fn social_corrected(
 #[inline]
 fn square(x: Real) -> Real {
     x * x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every unordered pair, no search structure: what the grid and the sweep must equal.
+    fn brute_force(params: &CorrectedSocial, p: &[Vec2], v: &[Vec2]) -> Vec<Vec2> {
+        let mut out = vec![Vec2::ZERO; p.len()];
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                if let Some(f) = params.pair(p[i], v[i], p[j], v[j]) {
+                    out[i] += f;
+                    out[j] -= f;
+                }
+            }
+        }
+        out
+    }
+
+    fn scene(n: usize) -> (Vec<Vec2>, Vec<Vec2>) {
+        // A deterministic spread of positions over ±40 m and velocities up to 1.5 m/s.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        let p = (0..n)
+            .map(|_| Vec2::new(80.0 * next() - 40.0, 80.0 * next() - 40.0))
+            .collect();
+        let v = (0..n)
+            .map(|_| Vec2::new(3.0 * next() - 1.5, 3.0 * next() - 1.5))
+            .collect();
+        (p, v)
+    }
+
+    #[test]
+    fn grid_and_sweep_equal_brute_force() {
+        let (p, v) = scene(400);
+        for cutoff in [Real::INFINITY, 10.0, 3.0, 0.7] {
+            let cfg = SocialTermConfig {
+                cutoff_distance: cutoff,
+                ..SocialTermConfig::default()
+            };
+            let params = CorrectedSocial::new(&cfg);
+            let want = brute_force(&params, &p, &v);
+            let mut got = vec![Vec2::ZERO; p.len()];
+            social_corrected(&params, &p, &v, &mut PairSearch::default(), &mut got);
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (*g - *w).length() <= 1e-12 * w.length().max(1.0),
+                    "cutoff {cutoff}: {g:?} vs {w:?}"
+                );
+            }
+        }
+    }
 }
