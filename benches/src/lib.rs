@@ -78,7 +78,12 @@ pub fn socialforce_cases() -> Vec<SocialForceCase> {
                 continue;
             }
             for walls in [false, true] {
-                cases.push(SocialForceCase { n_agents, walls, profile, cutoff });
+                cases.push(SocialForceCase {
+                    n_agents,
+                    walls,
+                    profile,
+                    cutoff,
+                });
             }
         }
     }

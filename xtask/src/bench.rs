@@ -60,7 +60,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let cases: Vec<SocialForceCase> = socialforce_cases()
         .into_iter()
         .filter(|c| args.max_agents.is_none_or(|m| c.n_agents <= m))
-        .filter(|c| args.filter.as_ref().is_none_or(|f| c.name().contains(f.as_str())))
+        .filter(|c| {
+            args.filter
+                .as_ref()
+                .is_none_or(|f| c.name().contains(f.as_str()))
+        })
         .collect();
     let python = if args.vs_pysocialforce {
         Some(time_pysocialforce(&cases)?)

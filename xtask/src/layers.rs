@@ -31,7 +31,7 @@ fn metadata(root: &Path, no_deps: bool) -> Result<Value> {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let mut cmd = Command::new(cargo);
     cmd.current_dir(root)
-        .args(["metadata", "--format-version", "1", "--offline"]);
+        .args(["metadata", "--format-version", "1"]);
     if no_deps {
         cmd.arg("--no-deps");
     }
