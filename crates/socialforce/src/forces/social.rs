@@ -143,7 +143,7 @@ impl CorrectedSocial {
         if radial + square(self.n_min * b * sin) > self.max_exponent {
             return None;
         }
-        let theta = angle(sin, e.dot(t));
+        let theta = sin.atan2(e.dot(t));
         let k_v = (-radial - square(self.n_prime * b * theta)).exp();
         let k_a = -np_sign(theta) * (-radial - square(self.n * b * theta)).exp();
         Some(self.factor * (k_v * t + k_a * t.perp()))
@@ -227,30 +227,6 @@ pub(crate) fn social_corrected(
     }
 }
 
-/// `atan2(sin, cos)` for a unit-length pair: a Taylor series of `atan(sin/cos)` when the
-/// angle is small (the common case for pairs that matter: a large angle damps the force as
-/// `exp(−(n·B·θ)²)`), glibc's `atan2` otherwise.
-///
-/// For `|z| ≤ 1/8` the series to `z²¹/21` leaves a remainder below `z²³/23 < 3e-22·|z|`,
-/// far under one ulp; the Horner evaluation is a few multiply-adds where `atan2` costs
-/// several times more (it was a quarter of the step time in profiles).
-#[inline]
-fn angle(sin: Real, cos: Real) -> Real {
-    if cos > 0.0 && sin.abs() <= 0.125 * cos {
-        let z = sin / cos;
-        let z2 = z * z;
-        let mut acc: Real = 1.0 / 21.0; // k = 10
-        for k in (0..10).rev() {
-            // (−1)^k / (2k + 1)
-            let coef = if k % 2 == 0 { 1.0 } else { -1.0 } / (2 * k + 1) as Real;
-            acc = acc.mul_add(z2, coef);
-        }
-        z * acc
-    } else {
-        sin.atan2(cos)
-    }
-}
-
 #[inline]
 fn square(x: Real) -> Real {
     x * x
@@ -290,20 +266,6 @@ mod tests {
             .map(|_| Vec2::new(3.0 * next() - 1.5, 3.0 * next() - 1.5))
             .collect();
         (p, v)
-    }
-
-    #[test]
-    fn small_angle_series_matches_atan2() {
-        let mut worst: Real = 0.0;
-        for k in 0..20_001 {
-            let theta = -0.2 + 0.4 * k as Real / 20_000.0;
-            let (sin, cos) = theta.sin_cos();
-            let (got, want) = (angle(sin, cos), sin.atan2(cos));
-            worst = worst.max((got - want).abs() / want.abs().max(1e-300));
-        }
-        assert!(worst <= 4.5e-16, "relative error {worst:e}");
-        assert_eq!(angle(0.0, 0.0), 0.0);
-        assert_eq!(angle(0.5, -1.0), 0.5f64.atan2(-1.0));
     }
 
     #[test]
