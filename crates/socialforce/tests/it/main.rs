@@ -3,4 +3,5 @@
 
 mod bad_input;
 mod golden;
+mod no_alloc;
 mod properties;
