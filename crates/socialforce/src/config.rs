@@ -282,7 +282,7 @@ impl SocialForceConfig {
         non_negative("social_force.n", so.n)?;
         non_negative("social_force.n_prime", so.n_prime)?;
         non_negative("social_force.pair_force_epsilon", so.pair_force_epsilon)?;
-        if !(so.cutoff_distance > 0.0) {
+        if so.cutoff_distance.is_nan() || so.cutoff_distance <= 0.0 {
             return Err(Error::InvalidConfig {
                 field: "social_force.cutoff_distance",
                 value: so.cutoff_distance,

@@ -9,7 +9,7 @@ use crate::{Real, Vec2};
 /// Force on agent i from agent j, PySocialForce's way, without the factor.
 ///
 /// The angle is the raw difference of two `atan2` values (not wrapped), the velocity
-/// difference is `−1.0·(v_i − v_j)` so that signed zeros come out as in the package, and the
+/// difference is `−(v_i − v_j)` (the package's `−1.0·(v_i − v_j)`, bit for bit) so that signed zeros come out as in the package, and the
 /// operation order is the package's.
 /// The one departure: when the interaction vector is zero (two agents on one spot with equal
 /// velocities) the package divides 0 by 0 and every agent turns NaN within two steps; here
@@ -23,7 +23,7 @@ pub(crate) fn pair_pysocialforce(
     cfg: &SocialTermConfig,
 ) -> Vec2 {
     let (e, dist) = normalize(pi - pj);
-    let u = Vec2::new(-1.0 * (vi.x - vj.x), -1.0 * (vi.y - vj.y));
+    let u = Vec2::new(-(vi.x - vj.x), -(vi.y - vj.y));
     let w = Vec2::new(
         cfg.lambda_importance * u.x + e.x,
         cfg.lambda_importance * u.y + e.y,
@@ -34,12 +34,9 @@ pub(crate) fn pair_pysocialforce(
     }
     let theta = t.y.atan2(t.x) - e.y.atan2(e.x);
     let b = cfg.gamma * length;
-    let k_v = ((-1.0 * dist) / b - square(cfg.n_prime * b * theta)).exp();
-    let k_a = -np_sign(theta) * ((-1.0 * dist) / b - square(cfg.n * b * theta)).exp();
-    Vec2::new(
-        k_v * t.x + k_a * (-1.0 * t.y),
-        k_v * t.y + k_a * (1.0 * t.x),
-    )
+    let k_v = ((-dist) / b - square(cfg.n_prime * b * theta)).exp();
+    let k_a = -np_sign(theta) * ((-dist) / b - square(cfg.n * b * theta)).exp();
+    Vec2::new(k_v * t.x + k_a * (-t.y), k_v * t.y + k_a * t.x)
 }
 
 /// The social force on every agent, PySocialForce's way: for each i, the sum over all
