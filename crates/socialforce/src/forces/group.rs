@@ -46,18 +46,22 @@ pub(crate) fn coherence_pysocialforce(
     factor: Real,
     out: &mut [Vec2],
 ) {
-    coherence(positions, groups, factor, out, |_| 0.0);
+    coherence(positions, groups, factor, out, |_, threshold| {
+        ((0.0 - threshold).tanh() + 1.0) / 2.0
+    });
 }
 
-/// Coherence as intended (pedsim_ros): `(c − p) · (tanh(‖c − p‖ − (k − 1)/2) + 1)/2`.
+/// Coherence as intended (pedsim_ros): `(c − p) · (tanh(‖c − p‖ − (k − 1)/2) + 1)/2`,
+/// evaluated as the equal logistic `1/(1 + exp(−2(‖c − p‖ − (k − 1)/2)))` (one `exp`
+/// instead of a `tanh`, which costs three times as much).
 pub(crate) fn coherence_corrected(
     positions: &[Vec2],
     groups: &Groups<'_>,
     factor: Real,
     out: &mut [Vec2],
 ) {
-    coherence(positions, groups, factor, out, |to_centre| {
-        to_centre.x.hypot(to_centre.y)
+    coherence(positions, groups, factor, out, |to_centre, threshold| {
+        1.0 / (1.0 + (-2.0 * (to_centre.length() - threshold)).exp())
     });
 }
 
@@ -66,7 +70,7 @@ fn coherence(
     groups: &Groups<'_>,
     factor: Real,
     out: &mut [Vec2],
-    distance: impl Fn(Vec2) -> Real,
+    softened: impl Fn(Vec2, Real) -> Real,
 ) {
     out.fill(Vec2::ZERO);
     for members in groups.iter() {
@@ -74,9 +78,9 @@ fn coherence(
         let c = centre(positions, members, None);
         for &m in members {
             let to_centre = c - positions[m];
-            let softened = ((distance(to_centre) - threshold).tanh() + 1.0) / 2.0;
-            out[m].x += to_centre.x * softened;
-            out[m].y += to_centre.y * softened;
+            let w = softened(to_centre, threshold);
+            out[m].x += to_centre.x * w;
+            out[m].y += to_centre.y * w;
         }
     }
     scale(out, factor);

@@ -111,10 +111,18 @@ impl CorrectedSocial {
     ///
     /// The angle is wrapped into (−π, π] by taking it as `atan2(ê × t̂, ê · t̂)`, which makes
     /// the force rotation invariant and antisymmetric: the force on j from i is the negative.
-    /// The exponent is bounded below by `ℓ/B + (min(n, n′)·B·sin θ)²` (as |θ| ≥ |sin θ|)
-    /// before any transcendental function is called.
     #[inline]
     pub(crate) fn pair(&self, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Option<Vec2> {
+        self.prepare(pi, vi, pj, vj).map(|p| self.finish(&p))
+    }
+
+    /// The cheap half of [`CorrectedSocial::pair`]: geometry and the bound, no
+    /// transcendental function.
+    ///
+    /// The exponent is bounded below by `ℓ/B + (min(n, n′)·B·sin θ)²` (as |θ| ≥ |sin θ|);
+    /// a pair whose bound exceeds the limit is `None`.
+    #[inline]
+    fn prepare(&self, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Option<Prepared> {
         let d = pi - pj;
         let u = vj - vi;
         let dist_sq = d.length_squared();
@@ -127,23 +135,100 @@ impl CorrectedSocial {
             return None;
         }
         let dist = dist_sq.sqrt();
-        let e = if dist > 0.0 { d / dist } else { Vec2::ZERO };
+        let e = if dist > 0.0 {
+            d * dist.recip()
+        } else {
+            Vec2::ZERO
+        };
         let w = self.lambda * u + e;
         let length = w.length();
         if length == 0.0 {
             return None;
         }
-        let t = w / length;
+        let t = w * length.recip();
         let b = self.gamma * length;
         let radial = dist / b;
         let sin = e.perp_dot(t);
         if radial + square(self.n_min * b * sin) > self.max_exponent {
             return None;
         }
-        let theta = sin.atan2(e.dot(t));
-        let k_v = (-radial - square(self.n_prime * b * theta)).exp();
-        let k_a = -np_sign(theta) * (-radial - square(self.n * b * theta)).exp();
-        Some(self.factor * (k_v * t + k_a * t.perp()))
+        Some(Prepared {
+            t,
+            b,
+            radial,
+            sin,
+            cos: e.dot(t),
+        })
+    }
+
+    /// The expensive half: the angle and the two exponentials.
+    #[inline]
+    fn finish(&self, p: &Prepared) -> Vec2 {
+        let theta = p.sin.atan2(p.cos);
+        let k_v = (-p.radial - square(self.n_prime * p.b * theta)).exp();
+        let k_a = -np_sign(theta) * (-p.radial - square(self.n * p.b * theta)).exp();
+        self.factor * (k_v * p.t + k_a * p.t.perp())
+    }
+}
+
+/// What [`CorrectedSocial::prepare`] hands to [`CorrectedSocial::finish`].
+#[derive(Debug, Clone, Copy, Default)]
+struct Prepared {
+    t: Vec2,
+    b: Real,
+    radial: Real,
+    sin: Real,
+    cos: Real,
+}
+
+/// Pairs that passed the bound, evaluated together once the buffer is full.
+///
+/// Why two passes: one pair is a long chain of square roots, divisions, `atan2` and `exp`.
+/// Doing the cheap geometry for many pairs first and the transcendental functions after
+/// lets the processor overlap independent pairs; the buffer lives on the stack, so the step
+/// still never allocates.
+struct Batch {
+    len: usize,
+    ids: [(u32, u32); BATCH],
+    pre: [Prepared; BATCH],
+}
+
+const BATCH: usize = 64;
+
+impl Batch {
+    fn new() -> Self {
+        Self {
+            len: 0,
+            ids: [(0, 0); BATCH],
+            pre: [Prepared::default(); BATCH],
+        }
+    }
+
+    #[inline]
+    fn push(
+        &mut self,
+        params: &CorrectedSocial,
+        i: usize,
+        j: usize,
+        p: Prepared,
+        out: &mut [Vec2],
+    ) {
+        self.ids[self.len] = (i as u32, j as u32);
+        self.pre[self.len] = p;
+        self.len += 1;
+        if self.len == BATCH {
+            self.flush(params, out);
+        }
+    }
+
+    fn flush(&mut self, params: &CorrectedSocial, out: &mut [Vec2]) {
+        for k in 0..self.len {
+            let f = params.finish(&self.pre[k]);
+            let (i, j) = self.ids[k];
+            out[i as usize] += f;
+            out[j as usize] -= f;
+        }
+        self.len = 0;
     }
 }
 
@@ -171,10 +256,10 @@ pub(crate) fn social_corrected(
     out: &mut [Vec2],
 ) {
     out.fill(Vec2::ZERO);
+    let mut batch = Batch::new();
     let mut apply = |i: usize, j: usize| {
-        if let Some(f) = params.pair(positions[i], velocities[i], positions[j], velocities[j]) {
-            out[i] += f;
-            out[j] -= f;
+        if let Some(p) = params.prepare(positions[i], velocities[i], positions[j], velocities[j]) {
+            batch.push(params, i, j, p, out);
         }
     };
     if params.cutoff.is_finite() {
@@ -222,6 +307,7 @@ pub(crate) fn social_corrected(
             }
         }
     }
+    batch.flush(params, out);
 }
 
 #[inline]
