@@ -120,14 +120,15 @@ pub(crate) fn repulsive(
 /// direction and distance, `ℓ` the distance to the other members' centre and `α` the cosine
 /// between the two directions (`np.dot`, an FMA on the recording machine).
 ///
-/// At the goal `D = 0` and the package gives `0/0 = NaN`; `guard_at_goal` (corrected
-/// profile) gives 0 there instead.
+/// At the goal `D = 0` and the package gives `0/0 = NaN`; `corrected` gives 0 there
+/// instead, and takes the cosine as a plain dot product (an FMA is a library call on the
+/// baseline x86-64 target).
 pub(crate) fn gaze(
     positions: &[Vec2],
     goal_dir: &[(Vec2, Real)],
     groups: &Groups<'_>,
     factor: Real,
-    guard_at_goal: bool,
+    corrected: bool,
     norm: impl Fn(Vec2) -> Real + Copy,
     out: &mut [Vec2],
 ) {
@@ -140,10 +141,14 @@ pub(crate) fn gaze(
             let others = centre(positions, members, Some(a));
             let (q, dist) = normalize_with(others - positions[i], norm);
             let (e, goal_dist) = goal_dir[i];
-            if guard_at_goal && goal_dist == 0.0 {
+            if corrected && goal_dist == 0.0 {
                 continue;
             }
-            let alpha = e.y.mul_add(q.y, e.x * q.x);
+            let alpha = if corrected {
+                e.dot(q)
+            } else {
+                e.y.mul_add(q.y, e.x * q.x)
+            };
             let s = (dist * alpha) / goal_dist;
             out[i].x += s * e.x;
             out[i].y += s * e.y;

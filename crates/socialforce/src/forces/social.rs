@@ -187,23 +187,25 @@ struct Prepared {
 /// Doing the cheap geometry for many pairs first and the transcendental functions after
 /// lets the processor overlap independent pairs; the buffer lives on the stack, so the step
 /// still never allocates.
+#[derive(Debug, Clone)]
 struct Batch {
-    len: usize,
-    ids: [(u32, u32); BATCH],
-    pre: [Prepared; BATCH],
+    ids: Vec<(u32, u32)>,
+    pre: Vec<Prepared>,
 }
 
+/// Pairs per batch: enough to overlap many pairs, small enough to stay in L1.
 const BATCH: usize = 64;
 
-impl Batch {
-    fn new() -> Self {
+impl Default for Batch {
+    fn default() -> Self {
         Self {
-            len: 0,
-            ids: [(0, 0); BATCH],
-            pre: [Prepared::default(); BATCH],
+            ids: Vec::with_capacity(BATCH),
+            pre: Vec::with_capacity(BATCH),
         }
     }
+}
 
+impl Batch {
     #[inline]
     fn push(
         &mut self,
@@ -213,22 +215,21 @@ impl Batch {
         p: Prepared,
         out: &mut [Vec2],
     ) {
-        self.ids[self.len] = (i as u32, j as u32);
-        self.pre[self.len] = p;
-        self.len += 1;
-        if self.len == BATCH {
+        self.ids.push((i as u32, j as u32));
+        self.pre.push(p);
+        if self.ids.len() == BATCH {
             self.flush(params, out);
         }
     }
 
     fn flush(&mut self, params: &CorrectedSocial, out: &mut [Vec2]) {
-        for k in 0..self.len {
-            let f = params.finish(&self.pre[k]);
-            let (i, j) = self.ids[k];
+        for (p, &(i, j)) in self.pre.iter().zip(&self.ids) {
+            let f = params.finish(p);
             out[i as usize] += f;
             out[j as usize] -= f;
         }
-        self.len = 0;
+        self.ids.clear();
+        self.pre.clear();
     }
 }
 
@@ -238,6 +239,7 @@ pub(crate) struct PairSearch {
     /// Agent indices in sweep order (x-sorted), or grid entries `(cell y, cell x, agent)`.
     order: Vec<usize>,
     cells: Vec<(i64, i64, usize)>,
+    batch: Batch,
 }
 
 /// The corrected social force on every agent.
@@ -256,7 +258,7 @@ pub(crate) fn social_corrected(
     out: &mut [Vec2],
 ) {
     out.fill(Vec2::ZERO);
-    let mut batch = Batch::new();
+    let batch = &mut search.batch;
     let mut apply = |i: usize, j: usize| {
         if let Some(p) = params.prepare(positions[i], velocities[i], positions[j], velocities[j]) {
             batch.push(params, i, j, p, out);
