@@ -579,3 +579,18 @@ fn validate_agents(agents: &[Agent]) -> Result<()> {
     }
     Ok(())
 }
+
+/// The social force on an agent at `pi` moving at `vi` from one at `pj` moving at `vj`
+/// (factor applied), by the formula of `cfg.profile`, without building a simulator: e.g. for
+/// a robot controller that walks like a pedestrian.
+pub fn social_force_pair(cfg: &SocialForceConfig, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Vec2 {
+    match cfg.profile {
+        Profile::PySocialForce => {
+            let f = social::pair_pysocialforce(pi, vi, pj, vj, &cfg.social_force);
+            Vec2::new(f.x * cfg.social_force.factor, f.y * cfg.social_force.factor)
+        }
+        Profile::Corrected => CorrectedSocial::new(&cfg.social_force)
+            .pair(pi, vi, pj, vj)
+            .unwrap_or(Vec2::ZERO),
+    }
+}

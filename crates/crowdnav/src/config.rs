@@ -1,0 +1,367 @@
+//! The environment's configuration: scenario, grouping, robot, actions and reward, one TOML
+//! table each; `configs/crowdnav.toml` equals [`EnvConfig::default`] (tested).
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use socialforce::SocialForceConfig;
+
+use crate::{Error, Real, Result};
+
+/// Where pedestrians start and go.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ScenarioKind {
+    /// Starts on a circle, goals at the antipode (the paper's setting).
+    CircleCrossing,
+    /// Starts on one side of a square, goals on the other.
+    SquareCrossing,
+}
+
+/// How pedestrians are grouped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Grouping {
+    /// One group holding every pedestrian (the paper's "single").
+    Single,
+    /// Group sizes drawn as Poisson(λ) + 1 until the pedestrians are used up (the paper's
+    /// "stochastic").
+    Stochastic,
+    /// Every pedestrian alone (no group forces, no group space).
+    None,
+}
+
+/// How the five speeds of the discrete action space are spaced.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SpeedSpacing {
+    /// Evenly from `min_speed` to v_pref (the paper: 0.2 to 1.0 m/s).
+    Linear,
+    /// CrowdNav's `(exp((i+1)/n) − 1)/(e − 1) · v_pref` (0.129 … 1.0 m/s).
+    Exponential,
+}
+
+/// Full environment configuration (default: `configs/crowdnav.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvConfig {
+    /// Scenario and episode timing.
+    pub scene: SceneConfig,
+    /// Pedestrians and their grouping.
+    pub humans: HumanConfig,
+    /// The robot.
+    pub robot: RobotConfig,
+    /// The discrete action space.
+    pub actions: ActionConfig,
+    /// The reward of the paper's Eq. (1).
+    pub reward: RewardConfig,
+    /// The pedestrian simulator (its `scene.step_width` is replaced by `scene.time_step`).
+    pub socialforce: SocialForceConfig,
+}
+
+/// Scenario and timing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SceneConfig {
+    /// Scenario kind (default: `circle_crossing`).
+    pub kind: ScenarioKind,
+    /// Radius of the crossing circle in m (default: 4).
+    pub circle_radius: Real,
+    /// Side of the crossing square in m (default: 10).
+    pub square_width: Real,
+    /// Environment step in s (default: 0.25).
+    pub time_step: Real,
+    /// Episode length limit in s (default: 25).
+    pub time_limit: Real,
+    /// Smallest centre distance in m between any two agents' starts, and between any two
+    /// goals, when a scene is sampled (default: 0.8 = two radii + 0.2 m discomfort, CrowdNav's
+    /// bound).
+    pub min_separation: Real,
+}
+
+impl Default for SceneConfig {
+    fn default() -> Self {
+        Self {
+            kind: ScenarioKind::CircleCrossing,
+            circle_radius: 4.0,
+            square_width: 10.0,
+            time_step: 0.25,
+            time_limit: 25.0,
+            min_separation: 0.8,
+        }
+    }
+}
+
+/// Pedestrians.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HumanConfig {
+    /// Number of pedestrians (default: 5).
+    pub n_humans: usize,
+    /// Observation rows: pedestrians are padded to this many (default: 10).
+    pub max_humans: usize,
+    /// Grouping (default: `stochastic`).
+    pub grouping: Grouping,
+    /// λ of the Poisson group-size draw (default: 1.2).
+    pub poisson_lambda: Real,
+    /// Radius in m (default: 0.3).
+    pub radius: Real,
+    /// Preferred speed in m/s (default: 1.0).
+    pub v_pref: Real,
+}
+
+impl Default for HumanConfig {
+    fn default() -> Self {
+        Self {
+            n_humans: 5,
+            max_humans: 10,
+            grouping: Grouping::Stochastic,
+            poisson_lambda: 1.2,
+            radius: 0.3,
+            v_pref: 1.0,
+        }
+    }
+}
+
+/// The robot: a holonomic disc.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotConfig {
+    /// Radius in m (default: 0.3).
+    pub radius: Real,
+    /// Preferred (and maximum) speed in m/s (default: 1.0).
+    pub v_pref: Real,
+    /// Whether pedestrians see the robot, i.e. whether it exerts social force on them
+    /// (default: true, as in the authors' environment).
+    pub visible: bool,
+}
+
+impl Default for RobotConfig {
+    fn default() -> Self {
+        Self {
+            radius: 0.3,
+            v_pref: 1.0,
+            visible: true,
+        }
+    }
+}
+
+/// The discrete action space: stop, plus headings × speeds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActionConfig {
+    /// Number of speeds (default: 5).
+    pub speed_samples: usize,
+    /// Number of headings evenly spaced over [0, 2π) (default: 16).
+    pub rotation_samples: usize,
+    /// Spacing of the speeds (default: `linear`).
+    pub spacing: SpeedSpacing,
+    /// Lowest speed in m/s of the linear spacing (default: 0.2).
+    pub min_speed: Real,
+}
+
+impl Default for ActionConfig {
+    fn default() -> Self {
+        Self {
+            speed_samples: 5,
+            rotation_samples: 16,
+            spacing: SpeedSpacing::Linear,
+            min_speed: 0.2,
+        }
+    }
+}
+
+/// The paper's reward, Eq. (1); every constant is here.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// C_prog: per metre of progress towards the goal (default: 0.1).
+    pub progress: Real,
+    /// C_goal: on reaching the goal (default: 1.0).
+    pub goal: Real,
+    /// C_disc: per metre inside the discomfort distance, per pedestrian (default: 0.5).
+    pub discomfort: Real,
+    /// C_coll: per pedestrian closer than d_coll (default: 0.25).
+    pub collision: Real,
+    /// C_group: per group whose convex hull is closer than d_coll (default: 0.25; 0 gives
+    /// the group-unaware control).
+    pub group: Real,
+    /// d_coll: centre distance in m of a collision, and of reaching the goal (default: 0.6).
+    pub d_coll: Real,
+    /// d_disc: centre distance in m below which a pedestrian is uncomfortable (default: 0.8).
+    pub d_disc: Real,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        Self {
+            progress: 0.1,
+            goal: 1.0,
+            discomfort: 0.5,
+            collision: 0.25,
+            group: 0.25,
+            d_coll: 0.6,
+            d_disc: 0.8,
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Parses and validates a TOML document; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
+        let cfg: Self = toml::from_str(text).map_err(|e| Error::ConfigParse {
+            path: origin.to_path_buf(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Reads and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::ConfigIo {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// The simulator configuration the environment runs: `socialforce` with its step set to
+    /// the environment's time step.
+    pub fn sim_config(&self) -> SocialForceConfig {
+        let mut cfg = self.socialforce.clone();
+        cfg.scene.step_width = self.scene.time_step;
+        cfg
+    }
+
+    /// Checks every value, naming the first field out of range.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.scene;
+        positive("scene.circle_radius", s.circle_radius)?;
+        positive("scene.square_width", s.square_width)?;
+        positive("scene.time_step", s.time_step)?;
+        positive("scene.time_limit", s.time_limit)?;
+        non_negative("scene.min_separation", s.min_separation)?;
+        let h = &self.humans;
+        if h.n_humans == 0 {
+            return Err(invalid("humans.n_humans", 0.0, "must be at least 1"));
+        }
+        if h.max_humans < h.n_humans {
+            return Err(invalid(
+                "humans.max_humans",
+                h.max_humans as Real,
+                &format!("must be >= humans.n_humans ({})", h.n_humans),
+            ));
+        }
+        positive("humans.poisson_lambda", h.poisson_lambda)?;
+        positive("humans.radius", h.radius)?;
+        non_negative("humans.v_pref", h.v_pref)?;
+        positive("robot.radius", self.robot.radius)?;
+        positive("robot.v_pref", self.robot.v_pref)?;
+        let a = &self.actions;
+        if a.speed_samples == 0 || a.rotation_samples == 0 {
+            return Err(invalid(
+                "actions.speed_samples",
+                a.speed_samples as Real,
+                "speeds and rotations must be >= 1",
+            ));
+        }
+        non_negative("actions.min_speed", a.min_speed)?;
+        let r = &self.reward;
+        for (field, v) in [
+            ("reward.progress", r.progress),
+            ("reward.goal", r.goal),
+            ("reward.discomfort", r.discomfort),
+            ("reward.collision", r.collision),
+            ("reward.group", r.group),
+        ] {
+            if !v.is_finite() {
+                return Err(invalid(field, v, "must be finite"));
+            }
+        }
+        positive("reward.d_coll", r.d_coll)?;
+        if !(r.d_disc >= r.d_coll) {
+            return Err(invalid(
+                "reward.d_disc",
+                r.d_disc,
+                "must be >= reward.d_coll",
+            ));
+        }
+        // Room on the start circle: every agent needs min_separation of arc.
+        if s.kind == ScenarioKind::CircleCrossing {
+            let room =
+                (std::f64::consts::TAU * s.circle_radius / s.min_separation.max(1e-9)).floor();
+            if (h.n_humans + 1) as Real > room {
+                return Err(invalid(
+                    "humans.n_humans",
+                    h.n_humans as Real,
+                    &format!(
+                        "more pedestrians than fit on a circle of radius {} m at {} m apart",
+                        s.circle_radius, s.min_separation
+                    ),
+                ));
+            }
+        }
+        self.sim_config().validate()?;
+        Ok(())
+    }
+}
+
+fn invalid(field: &'static str, value: Real, expected: &str) -> Error {
+    Error::InvalidConfig {
+        field,
+        value,
+        expected: expected.to_owned(),
+    }
+}
+
+fn positive(field: &'static str, value: Real) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, value, "must be finite and > 0"))
+    }
+}
+
+fn non_negative(field: &'static str, value: Real) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(invalid(field, value, "must be finite and >= 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_config_equals_default() {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/crowdnav.toml"
+        ));
+        assert_eq!(
+            EnvConfig::from_toml_file(path).unwrap(),
+            EnvConfig::default()
+        );
+    }
+
+    #[test]
+    fn bad_values_name_their_field() {
+        let check = |text: &str, field: &str| {
+            let err = EnvConfig::from_toml_str(text, Path::new("env.toml"))
+                .unwrap_err()
+                .to_string();
+            assert!(err.contains(field), "{err}");
+        };
+        check("[robot]\nradius = -0.3\n", "robot.radius");
+        check("[humans]\nn_humans = 0\n", "humans.n_humans");
+        check(
+            "[humans]\nn_humans = 60\nmax_humans = 60\n",
+            "more pedestrians than fit",
+        );
+        check("[reward]\nd_disc = 0.5\n", "reward.d_disc");
+        check("[reward]\nprogres = 0.1\n", "progres");
+    }
+}

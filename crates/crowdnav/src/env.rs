@@ -1,0 +1,369 @@
+//! The environment: reset to a sampled scene, step the robot and the pedestrians together,
+//! reward, end the episode, and expose observations and a per-step record.
+
+use crowd_geom::{ConvexHull, min_distance_moving_points};
+use socialforce::{Agent, Sim};
+
+use crate::action::{Action, ActionSpace, clip_velocity};
+use crate::config::EnvConfig;
+use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, rotate};
+use crate::record::StepRecord;
+use crate::reward::RewardTerms;
+use crate::scenario::{Scene, sample_scene};
+use crate::{Error, Real, Result, Vec2};
+
+/// How an episode ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The robot came within `reward.d_coll` of its goal.
+    Success,
+    /// The robot's disc touched a pedestrian's at some instant of a step.
+    Collision,
+    /// `scene.time_limit` passed.
+    Timeout,
+    /// A position or velocity became NaN or infinite (a bug, counted apart).
+    NonFinite,
+    /// The policy gave a NaN or infinite velocity.
+    InvalidAction,
+}
+
+/// The result of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Step {
+    /// The reward (the sum of `terms`).
+    pub reward: Real,
+    /// The reward's terms.
+    pub terms: RewardTerms,
+    /// `Some` when this step ended the episode.
+    pub outcome: Option<Outcome>,
+}
+
+/// The group crossing environment.
+///
+/// Pedestrians are simulated by [`socialforce::Sim`]; the robot is an external agent in it
+/// (when `robot.visible`), so pedestrians feel its social force while the robot moves only
+/// by its actions.
+#[derive(Debug, Clone)]
+pub struct Env {
+    cfg: EnvConfig,
+    seed: u64,
+    actions: ActionSpace,
+    episode: u64,
+    scene: Scene,
+    sim: Sim,
+    robot: RobotState,
+    time: Real,
+    steps: u64,
+    outcome: Option<Outcome>,
+    hulls: Vec<ConvexHull>,
+    scratch: Vec<Vec2>,
+    recording: bool,
+    record: StepRecord,
+}
+
+impl Env {
+    /// An environment with master seed `seed`, reset to episode 0.
+    pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self> {
+        cfg.validate()?;
+        let actions = ActionSpace::new(&cfg.actions, cfg.robot.v_pref);
+        let scene = sample_scene(&cfg, seed, 0)?;
+        let sim = build_sim(&cfg, &scene)?;
+        let robot = initial_robot(&cfg, &scene);
+        let mut env = Self {
+            cfg,
+            seed,
+            actions,
+            episode: 0,
+            scene,
+            sim,
+            robot,
+            time: 0.0,
+            steps: 0,
+            outcome: None,
+            hulls: Vec::new(),
+            scratch: Vec::new(),
+            recording: false,
+            record: StepRecord::default(),
+        };
+        env.reset(0)?;
+        Ok(env)
+    }
+
+    /// Starts episode `episode`: the scene depends only on (seed, episode).
+    pub fn reset(&mut self, episode: u64) -> Result<()> {
+        self.episode = episode;
+        self.scene = sample_scene(&self.cfg, self.seed, episode)?;
+        self.sim = build_sim(&self.cfg, &self.scene)?;
+        self.robot = initial_robot(&self.cfg, &self.scene);
+        self.time = 0.0;
+        self.steps = 0;
+        self.outcome = None;
+        self.hulls = self
+            .scene
+            .multi_member_groups()
+            .map(|_| ConvexHull::default())
+            .collect();
+        self.record.clear();
+        Ok(())
+    }
+
+    /// Advances the episode by one time step under `action`.
+    ///
+    /// Order: pedestrians react to the robot's current state and all move (socialforce),
+    /// the robot moves by its action, a collision is any instant of the step at which the
+    /// robot's disc overlaps a pedestrian's (both move linearly), and the reward terms use
+    /// the distances at the end of the step.
+    /// Outcome priority: invalid action, non-finite state, collision, success, timeout.
+    /// Stepping a finished episode changes nothing and reports its outcome again.
+    pub fn step(&mut self, action: Action) -> Result<Step> {
+        if let Some(outcome) = self.outcome {
+            return Ok(Step {
+                reward: 0.0,
+                terms: RewardTerms::default(),
+                outcome: Some(outcome),
+            });
+        }
+        let velocity = match action {
+            Action::Discrete(index) => self.actions.velocity(index)?,
+            Action::Velocity(v) => match clip_velocity(v, self.cfg.robot.v_pref) {
+                Some(v) => v,
+                None => return Ok(self.finish(Outcome::InvalidAction)),
+            },
+        };
+        let dt = self.cfg.scene.time_step;
+        let n = self.cfg.humans.n_humans;
+        let robot_before = self.robot.position;
+        let robot_after = robot_before + velocity * dt;
+        if self.cfg.robot.visible {
+            self.sim.set_agent(n, robot_before, self.robot.velocity)?;
+        }
+        if self.recording {
+            self.record.begin(&self.sim, n, self.cfg.robot.visible);
+        }
+        self.scratch.clear();
+        self.scratch.extend_from_slice(&self.sim.positions()[..n]);
+        self.sim.step();
+        self.robot.position = robot_after;
+        self.robot.velocity = velocity;
+        self.time += dt;
+        self.steps += 1;
+        let humans = &self.sim.positions()[..n];
+        let finite = robot_after.is_finite() && humans.iter().all(|p| p.is_finite());
+        let (r_robot, r_human) = (self.cfg.robot.radius, self.cfg.humans.radius);
+        let collided = finite
+            && self.scratch.iter().zip(humans).any(|(h0, h1)| {
+                min_distance_moving_points(robot_before, robot_after, *h0, *h1) < r_robot + r_human
+            });
+        let goal = self.robot.goal;
+        for (hull, members) in self
+            .hulls
+            .iter_mut()
+            .zip(self.scene.groups.iter().filter(|g| g.len() >= 2))
+        {
+            self.scratch.clear();
+            self.scratch.extend(members.iter().map(|&m| humans[m]));
+            hull.recompute(&self.scratch);
+        }
+        let terms = RewardTerms::compute(
+            &self.cfg.reward,
+            (goal - robot_before).length(),
+            (goal - robot_after).length(),
+            humans.iter().map(|h| (*h - robot_after).length()),
+            self.hulls
+                .iter()
+                .map(|hull| hull.distance_to_point(robot_after)),
+        );
+        let outcome = if !finite {
+            Some(Outcome::NonFinite)
+        } else if collided {
+            Some(Outcome::Collision)
+        } else if (goal - robot_after).length() < self.cfg.reward.d_coll {
+            Some(Outcome::Success)
+        } else if self.time >= self.cfg.scene.time_limit - 1e-9 {
+            Some(Outcome::Timeout)
+        } else {
+            None
+        };
+        self.outcome = outcome;
+        if self.recording {
+            // Moving the record out keeps its buffers and frees `self` for reading.
+            let mut record = std::mem::take(&mut self.record);
+            record.finish(self, &terms, outcome);
+            self.record = record;
+        }
+        let reward = if finite { terms.total() } else { 0.0 };
+        Ok(Step {
+            reward,
+            terms,
+            outcome,
+        })
+    }
+
+    fn finish(&mut self, outcome: Outcome) -> Step {
+        self.outcome = Some(outcome);
+        Step {
+            reward: 0.0,
+            terms: RewardTerms::default(),
+            outcome: Some(outcome),
+        }
+    }
+
+    /// Turns the per-step record on or off (off by default; on costs a few µs per step).
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
+    }
+
+    /// The record of the last step, when recording is on.
+    pub fn record(&self) -> Option<&StepRecord> {
+        self.recording.then_some(&self.record)
+    }
+
+    /// Writes the rotated joint state, one 13-feature row per pedestrian slot
+    /// (`humans.max_humans` rows), and the mask (1 for a real pedestrian, 0 for padding).
+    /// `out` needs `max_humans × 13` values and `mask` `max_humans`.
+    pub fn write_joint_state(&self, out: &mut [f32], mask: &mut [f32]) {
+        let n = self.cfg.humans.n_humans;
+        let (pos, vel) = (self.sim.positions(), self.sim.velocities());
+        for (slot, (row, m)) in out
+            .chunks_exact_mut(JOINT_STATE_LEN)
+            .zip(mask.iter_mut())
+            .enumerate()
+        {
+            if slot < n {
+                rotate(
+                    &self.robot,
+                    pos[slot],
+                    vel[slot],
+                    self.cfg.humans.radius,
+                    row,
+                );
+                *m = 1.0;
+            } else {
+                row.fill(0.0);
+                *m = 0.0;
+            }
+        }
+    }
+
+    /// Writes the raw states: the robot's 9 values into `robot`, and each pedestrian slot's
+    /// `[px, py, vx, vy, r]` into `humans` (zeros for padding).
+    pub fn write_raw(&self, robot: &mut [f32], humans: &mut [f32]) {
+        self.robot.write_raw(robot);
+        let n = self.cfg.humans.n_humans;
+        let (pos, vel) = (self.sim.positions(), self.sim.velocities());
+        for (slot, row) in humans.chunks_exact_mut(HUMAN_STATE_LEN).enumerate() {
+            if slot < n {
+                let v = [
+                    pos[slot].x,
+                    pos[slot].y,
+                    vel[slot].x,
+                    vel[slot].y,
+                    self.cfg.humans.radius,
+                ];
+                for (o, x) in row.iter_mut().zip(v) {
+                    *o = x as f32;
+                }
+            } else {
+                row.fill(0.0);
+            }
+        }
+    }
+
+    /// Size of the joint-state buffer: `max_humans × 13`.
+    pub fn joint_state_len(&self) -> usize {
+        self.cfg.humans.max_humans * JOINT_STATE_LEN
+    }
+
+    /// Size of the raw buffers: robot 9, pedestrians `max_humans × 5`.
+    pub fn raw_lens(&self) -> (usize, usize) {
+        (
+            ROBOT_STATE_LEN,
+            self.cfg.humans.max_humans * HUMAN_STATE_LEN,
+        )
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+    /// The discrete action space.
+    pub fn action_space(&self) -> &ActionSpace {
+        &self.actions
+    }
+    /// The current scene (starts, goals, groups).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+    /// The pedestrian simulator (the robot, when visible, is its last agent).
+    pub fn sim(&self) -> &Sim {
+        &self.sim
+    }
+    /// The robot's state.
+    pub fn robot(&self) -> &RobotState {
+        &self.robot
+    }
+    /// Pedestrian positions (m).
+    pub fn human_positions(&self) -> &[Vec2] {
+        &self.sim.positions()[..self.cfg.humans.n_humans]
+    }
+    /// Pedestrian velocities (m/s).
+    pub fn human_velocities(&self) -> &[Vec2] {
+        &self.sim.velocities()[..self.cfg.humans.n_humans]
+    }
+    /// Convex hulls of the multi-member groups at the end of the last step.
+    pub fn group_hulls(&self) -> &[ConvexHull] {
+        &self.hulls
+    }
+    /// Simulated time in the episode (s).
+    pub fn time(&self) -> Real {
+        self.time
+    }
+    /// Steps taken in the episode.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// The episode index.
+    pub fn episode(&self) -> u64 {
+        self.episode
+    }
+    /// How the episode ended, if it has.
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+}
+
+fn initial_robot(cfg: &EnvConfig, scene: &Scene) -> RobotState {
+    RobotState {
+        position: scene.robot_start,
+        velocity: Vec2::ZERO,
+        radius: cfg.robot.radius,
+        goal: scene.robot_goal,
+        v_pref: cfg.robot.v_pref,
+        theta: std::f64::consts::FRAC_PI_2,
+    }
+}
+
+/// Pedestrians start walking at their preferred speed towards their goal; the robot, when
+/// visible, is the last agent, external.
+fn build_sim(cfg: &EnvConfig, scene: &Scene) -> Result<Sim> {
+    let v_pref = cfg.humans.v_pref;
+    let mut agents: Vec<Agent> = scene
+        .starts
+        .iter()
+        .zip(&scene.goals)
+        .map(|(s, g)| {
+            let dir = (*g - *s).normalize_or_zero();
+            Agent::new(*s, v_pref * dir, *g).with_preferred_speed(v_pref)
+        })
+        .collect();
+    if cfg.robot.visible {
+        agents.push(
+            Agent::new(scene.robot_start, Vec2::ZERO, scene.robot_goal)
+                .with_preferred_speed(0.0)
+                .external(),
+        );
+    }
+    let groups: Vec<Vec<usize>> = scene.multi_member_groups().cloned().collect();
+    Sim::new(cfg.sim_config(), &agents, &groups, &[]).map_err(Error::from)
+}

@@ -1,0 +1,63 @@
+//! The crate's error type: what configuration, scene sampling or an action can reject.
+
+use std::path::PathBuf;
+
+use crate::Real;
+
+/// Result alias of this crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Why an environment could not be configured, reset or stepped.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A configuration value is out of its range.
+    #[error("config field `{field}` = {value}: {expected}")]
+    InvalidConfig {
+        /// Dotted path of the field, e.g. `reward.d_coll`.
+        field: &'static str,
+        /// The value given.
+        value: Real,
+        /// What it should be.
+        expected: String,
+    },
+    /// A configuration file could not be read.
+    #[error("cannot read config {path}: {source}")]
+    ConfigIo {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A configuration file is not valid TOML for this config (names line, column and key).
+    #[error("invalid config {path}: {message}")]
+    ConfigParse {
+        /// The file.
+        path: PathBuf,
+        /// toml's message.
+        message: String,
+    },
+    /// The sampler could not place every pedestrian without overlap.
+    #[error(
+        "cannot place {n_humans} pedestrians without overlap after {attempts} attempts (episode {episode}): the scene is too crowded"
+    )]
+    SceneTooCrowded {
+        /// Pedestrians requested.
+        n_humans: usize,
+        /// Placement attempts made.
+        attempts: usize,
+        /// Episode index.
+        episode: u64,
+    },
+    /// A discrete action index outside `0..n_actions`.
+    #[error("action index {index} is out of range (the action space has {n_actions} actions)")]
+    ActionOutOfRange {
+        /// The index given.
+        index: usize,
+        /// Number of actions.
+        n_actions: usize,
+    },
+    /// The simulator rejected the scene (a bug in the sampler if it happens).
+    #[error(transparent)]
+    Sim(#[from] socialforce::Error),
+}

@@ -1,0 +1,48 @@
+//! `crowdnav`: the group crossing environment of the paper, a CrowdNav-style gym
+//! environment with pedestrian groups simulated by `socialforce`.
+//!
+//! Layer 2 of groupnav: it depends on `crowd-geom` and `socialforce` only, and never on
+//! candle or the policy crates; observations leave it as `f32` buffers.
+//!
+//! ```
+//! use crowdnav::{Action, Env, EnvConfig};
+//!
+//! let mut env = Env::new(EnvConfig::default(), 0).unwrap();
+//! let up = env.action_space().nearest(crowdnav::Vec2::new(0.0, 1.0)); // full speed to the goal
+//! loop {
+//!     let step = env.step(Action::Discrete(up)).unwrap();
+//!     if let Some(outcome) = step.outcome {
+//!         println!("episode ended: {outcome:?} after {} s", env.time());
+//!         break;
+//!     }
+//! }
+//! ```
+#![warn(missing_docs)]
+
+mod action;
+mod config;
+mod env;
+mod error;
+mod obs;
+pub mod policies;
+mod record;
+mod reward;
+mod scenario;
+pub mod seed;
+mod vec_env;
+
+pub use action::{Action, ActionSpace, clip_velocity};
+pub use config::{
+    ActionConfig, EnvConfig, Grouping, HumanConfig, RewardConfig, RobotConfig, ScenarioKind,
+    SceneConfig, SpeedSpacing,
+};
+pub use crowd_geom::{Real, Vec2};
+pub use env::{Env, Outcome, Step};
+pub use error::{Error, Result};
+pub use obs::{
+    HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, SELF_STATE_LEN, rotate,
+};
+pub use record::StepRecord;
+pub use reward::RewardTerms;
+pub use scenario::{Scene, sample_group_sizes, sample_scene};
+pub use vec_env::VecEnv;

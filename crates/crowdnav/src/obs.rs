@@ -1,0 +1,147 @@
+//! Observations: the paper's raw states (Ped_i and Rob) and SARL's robot-centric rotated
+//! joint state (CrowdNav's `rotate`), written into caller-owned `f32` buffers.
+
+use crate::{Real, Vec2};
+
+/// Length of the robot's raw state `[px, py, vx, vy, r, gx, gy, v_pref, θ]`.
+pub const ROBOT_STATE_LEN: usize = 9;
+/// Length of a pedestrian's raw state `[px, py, vx, vy, r]`.
+pub const HUMAN_STATE_LEN: usize = 5;
+/// Length of one row of the rotated joint state.
+pub const JOINT_STATE_LEN: usize = 13;
+/// Of which the first are the robot's own features, repeated on every row.
+pub const SELF_STATE_LEN: usize = 6;
+
+/// The robot's full state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotState {
+    /// Position (m).
+    pub position: Vec2,
+    /// Velocity (m/s).
+    pub velocity: Vec2,
+    /// Radius (m).
+    pub radius: Real,
+    /// Goal (m).
+    pub goal: Vec2,
+    /// Preferred speed (m/s).
+    pub v_pref: Real,
+    /// Heading (rad); constant π/2 for the holonomic robot.
+    pub theta: Real,
+}
+
+impl RobotState {
+    /// Writes `[px, py, vx, vy, r, gx, gy, v_pref, θ]`.
+    pub fn write_raw(&self, out: &mut [f32]) {
+        let v = [
+            self.position.x,
+            self.position.y,
+            self.velocity.x,
+            self.velocity.y,
+            self.radius,
+            self.goal.x,
+            self.goal.y,
+            self.v_pref,
+            self.theta,
+        ];
+        for (o, x) in out[..ROBOT_STATE_LEN].iter_mut().zip(v) {
+            *o = x as f32;
+        }
+    }
+}
+
+/// CrowdNav's `rotate` for a holonomic robot: the 13 features of one (robot, pedestrian) row
+/// in the frame whose x-axis points from the robot to its goal.
+///
+/// Order: `dg, v_pref, θ' (0 for holonomic), r, vx', vy', px1', py1', vx1', vy1', r1, da,
+/// r + r1`.
+pub fn rotate(
+    robot: &RobotState,
+    human_pos: Vec2,
+    human_vel: Vec2,
+    human_radius: Real,
+    out: &mut [f32],
+) {
+    let to_goal = robot.goal - robot.position;
+    let rot = to_goal.y.atan2(to_goal.x);
+    let (sin, cos) = rot.sin_cos();
+    let turn = |v: Vec2| Vec2::new(v.x * cos + v.y * sin, v.y * cos - v.x * sin);
+    let v = turn(robot.velocity);
+    let p1 = turn(human_pos - robot.position);
+    let v1 = turn(human_vel);
+    let row = [
+        to_goal.length(),
+        robot.v_pref,
+        0.0,
+        robot.radius,
+        v.x,
+        v.y,
+        p1.x,
+        p1.y,
+        v1.x,
+        v1.y,
+        human_radius,
+        (robot.position - human_pos).length(),
+        robot.radius + human_radius,
+    ];
+    for (o, x) in out[..JOINT_STATE_LEN].iter_mut().zip(row) {
+        *o = x as f32;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotate_against_hand_computed_values() {
+        // Goal straight up: rot = π/2, so world (x, y) becomes (y, −x).
+        let robot = RobotState {
+            position: Vec2::new(0.0, -4.0),
+            velocity: Vec2::new(0.5, 1.0),
+            radius: 0.3,
+            goal: Vec2::new(0.0, 4.0),
+            v_pref: 1.0,
+            theta: std::f64::consts::FRAC_PI_2,
+        };
+        let mut row = [0f32; 13];
+        rotate(
+            &robot,
+            Vec2::new(1.0, -2.0),
+            Vec2::new(-1.0, 0.0),
+            0.3,
+            &mut row,
+        );
+        let want = [
+            8.0,
+            1.0,
+            0.0,
+            0.3,
+            1.0,
+            -0.5,
+            2.0,
+            -1.0,
+            0.0,
+            1.0,
+            0.3,
+            5f32.sqrt(),
+            0.6,
+        ];
+        for (k, (g, w)) in row.iter().zip(want).enumerate() {
+            assert!((g - w).abs() < 1e-6, "feature {k}: {g} vs {w}");
+        }
+        // Goal to the left (rot = π): x flips, y flips.
+        let robot = RobotState {
+            goal: Vec2::new(-8.0, -4.0),
+            ..robot
+        };
+        rotate(&robot, Vec2::new(1.0, -4.0), Vec2::ZERO, 0.3, &mut row);
+        assert!(
+            (row[6] + 1.0).abs() < 1e-6 && row[7].abs() < 1e-6,
+            "{row:?}"
+        );
+        assert!(
+            (row[4] + 0.5).abs() < 1e-6 && (row[5] + 1.0).abs() < 1e-6,
+            "{row:?}"
+        );
+    }
+}

@@ -1,0 +1,209 @@
+//! Scene sampling: group sizes, starts and goals of the pedestrians, and the robot's start
+//! and goal, reproducible from (seed, episode) alone.
+
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Poisson};
+
+use crate::config::{EnvConfig, Grouping, ScenarioKind};
+use crate::seed::stream_rng;
+use crate::{Error, Real, Result, Vec2};
+
+/// One sampled scene.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scene {
+    /// Pedestrian start positions (m), indexed contiguously by group.
+    pub starts: Vec<Vec2>,
+    /// Pedestrian goals (m).
+    pub goals: Vec<Vec2>,
+    /// Every group as a list of pedestrian indices, singletons included.
+    pub groups: Vec<Vec<usize>>,
+    /// Robot start (m).
+    pub robot_start: Vec2,
+    /// Robot goal (m).
+    pub robot_goal: Vec2,
+}
+
+impl Scene {
+    /// Groups of two or more: those with group forces and a group space.
+    pub fn multi_member_groups(&self) -> impl Iterator<Item = &Vec<usize>> {
+        self.groups.iter().filter(|g| g.len() >= 2)
+    }
+}
+
+/// Group sizes: `single` is one group of everyone; `stochastic` draws Poisson(λ) + 1 until
+/// the pedestrians are used up, the last group taking the remainder; `none` is all ones.
+pub fn sample_group_sizes(
+    n_humans: usize,
+    grouping: Grouping,
+    lambda: Real,
+    rng: &mut ChaCha8Rng,
+) -> Vec<usize> {
+    match grouping {
+        Grouping::Single => vec![n_humans],
+        Grouping::None => vec![1; n_humans],
+        Grouping::Stochastic => {
+            let poisson = Poisson::new(lambda).expect("lambda validated > 0");
+            let mut sizes = Vec::new();
+            let mut remaining = n_humans;
+            while remaining > 0 {
+                let draw = poisson.sample(rng) as usize + 1;
+                let size = draw.min(remaining);
+                sizes.push(size);
+                remaining -= size;
+            }
+            sizes
+        }
+    }
+}
+
+/// Attempts per group placement, and whole-scene restarts, before giving up.
+const GROUP_ATTEMPTS: usize = 200;
+const SCENE_ATTEMPTS: usize = 50;
+
+/// Samples episode `episode` of the configured setting with master seed `seed`.
+///
+/// Each group draws a centre (on the circle, or on one side of the square) and a goal
+/// centre (the antipode, or a point on the other side); its members are laid out around the
+/// centre, each at least `min_separation` from the others, and keep the same offsets at the
+/// goal. A group whose starts or goals come closer than `min_separation` to anyone already
+/// placed (the robot's start and goal included) is re-drawn.
+pub fn sample_scene(cfg: &EnvConfig, seed: u64, episode: u64) -> Result<Scene> {
+    let mut rng = stream_rng(seed, "scene", episode);
+    let h = &cfg.humans;
+    let radius = cfg.scene.circle_radius;
+    let robot_start = Vec2::new(0.0, -radius);
+    let robot_goal = Vec2::new(0.0, radius);
+    let sep = cfg.scene.min_separation;
+    let sizes = sample_group_sizes(h.n_humans, h.grouping, h.poisson_lambda, &mut rng);
+    'scene: for _ in 0..SCENE_ATTEMPTS {
+        let mut starts: Vec<Vec2> = Vec::with_capacity(h.n_humans);
+        let mut goals: Vec<Vec2> = Vec::with_capacity(h.n_humans);
+        let mut groups = Vec::with_capacity(sizes.len());
+        for &size in &sizes {
+            let mut placed = false;
+            for _ in 0..GROUP_ATTEMPTS {
+                let Some(offsets) = formation(size, sep, &mut rng) else {
+                    continue;
+                };
+                let (centre, goal_centre) = group_centres(cfg, &mut rng);
+                let ok = offsets.iter().all(|o| {
+                    let (s, g) = (centre + *o, goal_centre + *o);
+                    let clear =
+                        |p: Vec2, others: &[Vec2]| others.iter().all(|q| (p - *q).length() >= sep);
+                    clear(s, &starts)
+                        && clear(g, &goals)
+                        && clear(s, &[robot_start, robot_goal])
+                        && clear(g, &[robot_start, robot_goal])
+                });
+                if ok {
+                    let first = starts.len();
+                    starts.extend(offsets.iter().map(|o| centre + *o));
+                    goals.extend(offsets.iter().map(|o| goal_centre + *o));
+                    groups.push((first..first + size).collect());
+                    placed = true;
+                    break;
+                }
+            }
+            if !placed {
+                continue 'scene;
+            }
+        }
+        return Ok(Scene {
+            starts,
+            goals,
+            groups,
+            robot_start,
+            robot_goal,
+        });
+    }
+    Err(Error::SceneTooCrowded {
+        n_humans: h.n_humans,
+        attempts: SCENE_ATTEMPTS * GROUP_ATTEMPTS,
+        episode,
+    })
+}
+
+/// The start and goal centres of one group.
+fn group_centres(cfg: &EnvConfig, rng: &mut ChaCha8Rng) -> (Vec2, Vec2) {
+    match cfg.scene.kind {
+        ScenarioKind::CircleCrossing => {
+            let angle = rng.random_range(0.0..std::f64::consts::TAU);
+            let c = cfg.scene.circle_radius * Vec2::new(angle.cos(), angle.sin());
+            (c, -c)
+        }
+        ScenarioKind::SquareCrossing => {
+            let w = cfg.scene.square_width;
+            let sign = if rng.random_bool(0.5) { 1.0 } else { -1.0 };
+            let start = Vec2::new(
+                rng.random::<Real>() * w / 2.0 * sign,
+                (rng.random::<Real>() - 0.5) * w,
+            );
+            let goal = Vec2::new(
+                rng.random::<Real>() * w / 2.0 * -sign,
+                (rng.random::<Real>() - 0.5) * w,
+            );
+            (start, goal)
+        }
+    }
+}
+
+/// Offsets of `size` members around their centre: the first at the centre, each next one
+/// 1–1.25 × `sep` from a random earlier member, at least `sep` from all; centred on their mean.
+fn formation(size: usize, sep: Real, rng: &mut ChaCha8Rng) -> Option<Vec<Vec2>> {
+    let mut offsets = vec![Vec2::ZERO];
+    for _ in 1..size {
+        let mut found = None;
+        for _ in 0..100 {
+            let base = offsets[rng.random_range(0..offsets.len())];
+            let angle = rng.random_range(0.0..std::f64::consts::TAU);
+            let o = base
+                + sep * (1.0 + 0.25 * rng.random::<Real>()) * Vec2::new(angle.cos(), angle.sin());
+            if offsets.iter().all(|q| (o - *q).length() >= sep) {
+                found = Some(o);
+                break;
+            }
+        }
+        offsets.push(found?);
+    }
+    let mean = offsets.iter().copied().sum::<Vec2>() / size as Real;
+    Some(offsets.into_iter().map(|o| o - mean).collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_sum_to_the_count() {
+        let mut rng = stream_rng(1, "t", 0);
+        for n in 1..15 {
+            for grouping in [Grouping::Single, Grouping::Stochastic, Grouping::None] {
+                let sizes = sample_group_sizes(n, grouping, 1.2, &mut rng);
+                assert_eq!(sizes.iter().sum::<usize>(), n);
+                assert!(sizes.iter().all(|&s| s >= 1));
+            }
+        }
+    }
+
+    #[test]
+    fn scenes_are_separated_and_reproducible() {
+        for kind in [ScenarioKind::CircleCrossing, ScenarioKind::SquareCrossing] {
+            let mut cfg = EnvConfig::default();
+            cfg.scene.kind = kind;
+            cfg.humans.n_humans = 10;
+            for episode in 0..30 {
+                let scene = sample_scene(&cfg, 3, episode).unwrap();
+                assert_eq!(scene, sample_scene(&cfg, 3, episode).unwrap());
+                let mut all = scene.starts.clone();
+                all.push(scene.robot_start);
+                for i in 0..all.len() {
+                    for j in i + 1..all.len() {
+                        assert!((all[i] - all[j]).length() >= 0.8 - 1e-12);
+                    }
+                }
+                assert_eq!(scene.groups.iter().map(Vec::len).sum::<usize>(), 10);
+            }
+        }
+    }
+}
