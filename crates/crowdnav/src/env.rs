@@ -92,8 +92,27 @@ impl Env {
 
     /// Starts episode `episode`: the scene depends only on (seed, episode).
     pub fn reset(&mut self, episode: u64) -> Result<()> {
+        let scene = sample_scene(&self.cfg, self.seed, episode)?;
+        self.reset_to_scene(episode, scene)
+    }
+
+    /// Starts an episode on a given scene (hand-built scenes, tests, replays); `episode` is
+    /// only recorded. Its pedestrian count must equal `humans.n_humans`.
+    pub fn reset_to_scene(&mut self, episode: u64, scene: Scene) -> Result<()> {
+        if scene.starts.len() != self.cfg.humans.n_humans || scene.goals.len() != scene.starts.len()
+        {
+            return Err(Error::InvalidConfig {
+                field: "humans.n_humans",
+                value: self.cfg.humans.n_humans as Real,
+                expected: format!(
+                    "the scene has {} starts and {} goals",
+                    scene.starts.len(),
+                    scene.goals.len()
+                ),
+            });
+        }
         self.episode = episode;
-        self.scene = sample_scene(&self.cfg, self.seed, episode)?;
+        self.scene = scene;
         self.sim = build_sim(&self.cfg, &self.scene)?;
         self.robot = initial_robot(&self.cfg, &self.scene);
         self.time = 0.0;

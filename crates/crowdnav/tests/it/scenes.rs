@@ -72,3 +72,124 @@ fn bad_actions() {
         Some(Outcome::InvalidAction)
     );
 }
+
+use crowdnav::{Scene, Vec2};
+
+/// One pedestrian and the robot on a hand-built scene, with pedestrians frozen in place
+/// (preferred speed 0) so that only the robot moves.
+fn frozen_env(starts: Vec<Vec2>, groups: Vec<Vec<usize>>) -> Env {
+    let mut cfg = EnvConfig::default();
+    cfg.humans.n_humans = starts.len();
+    cfg.humans.v_pref = 0.0;
+    cfg.robot.visible = false;
+    let mut env = Env::new(cfg, 0).unwrap();
+    let scene = Scene {
+        goals: starts.clone(),
+        starts,
+        groups,
+        robot_start: Vec2::new(0.0, -4.0),
+        robot_goal: Vec2::new(0.0, 4.0),
+    };
+    env.reset_to_scene(0, scene).unwrap();
+    env
+}
+
+#[test]
+fn collision_inside_a_step_is_caught() {
+    // A pedestrian 0.9 m ahead: one step at 1 m/s moves the robot 0.25 m, to 0.65 m away,
+    // still clear of the 0.6 m sum of radii.
+    let mut env = frozen_env(vec![Vec2::new(0.0, -3.1)], vec![vec![0]]);
+    let up = env.action_space().nearest(Vec2::new(0.0, 1.0));
+    let step = env.step(Action::Discrete(up)).unwrap();
+    assert_eq!(step.outcome, None);
+    // Next step the robot would end at 0.4 m: a collision, and the reward's collision term.
+    let step = env.step(Action::Discrete(up)).unwrap();
+    assert_eq!(step.outcome, Some(Outcome::Collision));
+    assert_eq!(step.terms.collision, -0.25);
+    // Passing *through* a pedestrian within one step (both ends clear) also collides: put a
+    // pedestrian 0.1 m beside the path midway, with a fast continuous action.
+    let mut cfg = env.config().clone();
+    cfg.robot.v_pref = 8.0;
+    let mut fast = Env::new(cfg, 0).unwrap();
+    let scene = Scene {
+        starts: vec![Vec2::new(0.1, -3.0)],
+        goals: vec![Vec2::new(0.1, -3.0)],
+        groups: vec![vec![0]],
+        robot_start: Vec2::new(0.0, -4.0),
+        robot_goal: Vec2::new(0.0, 4.0),
+    };
+    fast.reset_to_scene(0, scene).unwrap();
+    let step = fast.step(Action::Velocity(Vec2::new(0.0, 8.0))).unwrap();
+    assert_eq!(
+        step.outcome,
+        Some(Outcome::Collision),
+        "end point is 1 m past the pedestrian"
+    );
+}
+
+#[test]
+fn group_term_when_passing_between_a_pair() {
+    // Two members 1.6 m apart straddle the robot's path: their hull is the segment between
+    // them, which the robot's centre lies on, so d^g = 0 < d_coll.
+    let mut env = frozen_env(
+        vec![Vec2::new(-0.8, -3.0), Vec2::new(0.8, -3.0)],
+        vec![vec![0, 1]],
+    );
+    env.set_recording(true);
+    let up = env.action_space().nearest(Vec2::new(0.0, 1.0));
+    let mut group_steps = 0;
+    let mut entries = 0;
+    for _ in 0..8 {
+        let step = env.step(Action::Discrete(up)).unwrap();
+        if step.terms.group < 0.0 {
+            group_steps += 1;
+            assert_eq!(step.terms.group, -0.25);
+        }
+        entries += env
+            .record()
+            .unwrap()
+            .group_entries
+            .iter()
+            .filter(|e| **e)
+            .count();
+        // The members stay 0.8 m from the path: discomfort at 0.8 m counts 0 per metre.
+        assert!(step.terms.discomfort <= 0.0);
+    }
+    // Within d_coll (0.6 m) of the segment: y in (-3.6, -2.4) for the robot's centre, which
+    // moves 0.25 m per step from -4.0: ends at -3.75, -3.5, …, -2.0: steps 2..=6 are inside.
+    assert_eq!(group_steps, 5, "steps with the group term");
+    assert!(
+        entries >= 1,
+        "the group space (within 0.3 m of the segment) was entered"
+    );
+    // The same walk with C_group = 0 has no group term.
+    let mut cfg = env.config().clone();
+    cfg.reward.group = 0.0;
+    let mut control = Env::new(cfg, 0).unwrap();
+    control.reset_to_scene(0, env.scene().clone()).unwrap();
+    for _ in 0..8 {
+        assert_eq!(control.step(Action::Discrete(up)).unwrap().terms.group, 0.0);
+    }
+}
+
+#[test]
+fn progress_and_goal_terms_on_an_empty_path() {
+    let mut env = frozen_env(vec![Vec2::new(3.0, 0.0)], vec![vec![0]]);
+    let up = env.action_space().nearest(Vec2::new(0.0, 1.0));
+    let mut total_progress = 0.0;
+    let mut steps = 0;
+    loop {
+        let step = env.step(Action::Discrete(up)).unwrap();
+        total_progress += step.terms.progress;
+        steps += 1;
+        if let Some(o) = step.outcome {
+            assert_eq!(o, Outcome::Success);
+            assert_eq!(step.terms.goal, 1.0);
+            break;
+        }
+        assert_eq!(step.terms.goal, 0.0);
+    }
+    // From 8 m to below 0.6 m at 0.25 m per step: 30 steps, 7.5 m of progress, 0.1 per metre.
+    assert_eq!(steps, 30);
+    assert!((total_progress - 0.75).abs() < 1e-9, "{total_progress}");
+}
