@@ -118,6 +118,100 @@ pub fn median(xs: &[Duration]) -> Duration {
     }
 }
 
+/// One environment benchmark case.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CrowdNavCase {
+    /// Pedestrians.
+    pub n_humans: usize,
+    /// `single` (one group) or `stochastic` grouping.
+    pub grouping: crowdnav::Grouping,
+    /// Environments stepped together (1: a plain `Env`).
+    pub n_envs: usize,
+}
+
+impl CrowdNavCase {
+    /// A short name, e.g. `n10/stochastic/x16`.
+    pub fn name(&self) -> String {
+        let grouping = match self.grouping {
+            crowdnav::Grouping::Single => "single",
+            crowdnav::Grouping::Stochastic => "stochastic",
+            crowdnav::Grouping::None => "none",
+        };
+        format!("n{}/{grouping}/x{}", self.n_humans, self.n_envs)
+    }
+
+    /// The configuration of this case (the shipped defaults otherwise).
+    pub fn config(&self) -> crowdnav::EnvConfig {
+        let mut cfg = crowdnav::EnvConfig::default();
+        cfg.humans.n_humans = self.n_humans;
+        cfg.humans.grouping = self.grouping;
+        cfg
+    }
+}
+
+/// The environment cases: 5 and 10 pedestrians, both groupings, alone and 16 at once.
+pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
+    let mut cases = Vec::new();
+    for n_envs in [1, 16] {
+        for n_humans in [5, 10] {
+            for grouping in [crowdnav::Grouping::Single, crowdnav::Grouping::Stochastic] {
+                cases.push(CrowdNavCase {
+                    n_humans,
+                    grouping,
+                    n_envs,
+                });
+            }
+        }
+    }
+    cases
+}
+
+/// The action the benchmark's robot takes: the discrete action nearest to "straight to the
+/// goal", so that episodes end by success, collision or timeout like real ones.
+pub fn bench_action(env: &crowdnav::Env) -> crowdnav::Action {
+    let r = env.robot();
+    let v = (r.goal - r.position).normalize_or_zero() * r.v_pref;
+    crowdnav::Action::Discrete(env.action_space().nearest(v))
+}
+
+/// Times `steps` environment steps (action choice, step, observation; reset when an episode
+/// ends) and returns the time per step.
+pub fn time_env_steps(env: &mut crowdnav::Env, steps: usize) -> Duration {
+    let mut obs = vec![0f32; env.joint_state_len()];
+    let mut mask = vec![0f32; env.config().humans.max_humans];
+    let mut episode = env.episode();
+    let start = Instant::now();
+    for _ in 0..steps {
+        let step = env.step(bench_action(env)).expect("valid action");
+        if step.outcome.is_some() {
+            episode += 1;
+            env.reset(episode).expect("valid scenes");
+        }
+        env.write_joint_state(&mut obs, &mut mask);
+    }
+    let elapsed = start.elapsed();
+    std::hint::black_box(&obs);
+    elapsed / steps as u32
+}
+
+/// Times `rounds` steps of a vector of environments; returns the time per environment step.
+pub fn time_vec_env_steps(venv: &mut crowdnav::VecEnv, rounds: usize) -> Duration {
+    let blank = crowdnav::Step {
+        reward: 0.0,
+        terms: crowdnav::RewardTerms::default(),
+        outcome: None,
+    };
+    let mut out = vec![blank; venv.len()];
+    let mut actions = Vec::with_capacity(venv.len());
+    let start = Instant::now();
+    for _ in 0..rounds {
+        actions.clear();
+        actions.extend(venv.envs().iter().map(bench_action));
+        venv.step(&actions, &mut out).expect("valid actions");
+    }
+    start.elapsed() / (rounds * venv.len()) as u32
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -130,6 +224,14 @@ mod tests {
             median(&[d(4), d(1), d(2), d(3)]),
             Duration::from_nanos(2500)
         );
+    }
+
+    #[test]
+    fn env_cases_run() {
+        for case in crowdnav_cases() {
+            let mut env = crowdnav::Env::new(case.config(), 0).unwrap();
+            assert!(time_env_steps(&mut env, 150) > Duration::ZERO);
+        }
     }
 
     #[test]

@@ -13,7 +13,7 @@ use socialforce::scenarios::circle_crossing;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
-    /// Which suite: `socialforce`.
+    /// Which suite: `socialforce` or `crowdnav`.
     suite: String,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -51,11 +51,10 @@ struct Row {
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
-    if args.suite != "socialforce" {
-        bail!(
-            "unknown bench suite `{}` (available: socialforce)",
-            args.suite
-        );
+    match args.suite.as_str() {
+        "socialforce" => {}
+        "crowdnav" => return run_crowdnav(args),
+        other => bail!("unknown bench suite `{other}` (available: socialforce, crowdnav)"),
     }
     let cases: Vec<SocialForceCase> = socialforce_cases()
         .into_iter()
@@ -98,6 +97,79 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         if !args.json {
             print_row(rows.last().expect("just pushed"), rows.len() == 1);
         }
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&rows)?);
+    }
+    Ok(())
+}
+
+#[derive(Serialize)]
+struct EnvRow {
+    case: String,
+    n_humans: usize,
+    grouping: String,
+    n_envs: usize,
+    threads: usize,
+    median_step_us: f64,
+    env_steps_per_s: f64,
+}
+
+/// Environment steps per second: one `Env` (one thread), and a `VecEnv` of 16 on rayon's
+/// pool (`RAYON_NUM_THREADS`, both cores by default). Each sample runs 2000 steps, resets
+/// included; the median of the samples is reported.
+fn run_crowdnav(args: &Args) -> Result<()> {
+    use groupnav_benches::{crowdnav_cases, time_env_steps, time_vec_env_steps};
+    let mut rows = Vec::new();
+    for case in crowdnav_cases() {
+        if args
+            .filter
+            .as_ref()
+            .is_some_and(|f| !case.name().contains(f.as_str()))
+        {
+            continue;
+        }
+        let samples = ((args.budget / 0.01) as usize).clamp(5, 101);
+        let times: Vec<std::time::Duration> = if case.n_envs == 1 {
+            let mut env = crowdnav::Env::new(case.config(), 0)?;
+            time_env_steps(&mut env, 200);
+            (0..samples)
+                .map(|_| time_env_steps(&mut env, 2000))
+                .collect()
+        } else {
+            let mut venv = crowdnav::VecEnv::new(&case.config(), 0, case.n_envs)?;
+            time_vec_env_steps(&mut venv, 20);
+            (0..samples)
+                .map(|_| time_vec_env_steps(&mut venv, 2000 / case.n_envs))
+                .collect()
+        };
+        let step = median(&times).as_secs_f64();
+        let row = EnvRow {
+            case: case.name(),
+            n_humans: case.n_humans,
+            grouping: format!("{:?}", case.grouping).to_lowercase(),
+            n_envs: case.n_envs,
+            threads: if case.n_envs == 1 {
+                1
+            } else {
+                rayon::current_num_threads()
+            },
+            median_step_us: step * 1e6,
+            env_steps_per_s: 1.0 / step,
+        };
+        if !args.json {
+            if rows.is_empty() {
+                println!(
+                    "{:<24} {:>8} {:>14} {:>16}",
+                    "case", "threads", "step (µs)", "env steps/s"
+                );
+            }
+            println!(
+                "{:<24} {:>8} {:>14.3} {:>16.0}",
+                row.case, row.threads, row.median_step_us, row.env_steps_per_s
+            );
+        }
+        rows.push(row);
     }
     if args.json {
         println!("{}", serde_json::to_string_pretty(&rows)?);

@@ -2,7 +2,9 @@
 
 mod bench;
 mod layers;
+mod plot;
 mod replay;
+mod scenarios;
 mod tidy;
 
 use std::path::PathBuf;
@@ -26,6 +28,8 @@ enum Command {
     SfReplay(replay::Args),
     /// Run a benchmark suite and print a table (or JSON).
     Bench(bench::Args),
+    /// Sample scenes of a setting, print their group statistics, optionally draw one.
+    Scenarios(scenarios::Args),
     /// Check that every crate depends only on lower layers (docs/ARCHITECTURE.md).
     CheckLayers,
     /// Check the source conventions: `//!` headers, no bare f64 in sim crates.
@@ -37,6 +41,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::SfReplay(args) => replay::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Scenarios(args) => scenarios::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),
     };

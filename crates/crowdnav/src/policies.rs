@@ -1,5 +1,7 @@
-//! Non-learned robot policies that the evaluation reuses: straight to the goal, and the
-//! robot as one more social-force pedestrian.
+//! Non-learned robot policies that the evaluation reuses: straight to the goal, ORCA, and
+//! the robot as one more social-force pedestrian.
+
+use std::borrow::Cow;
 
 use crate::{Action, Env, Real, Vec2};
 
@@ -10,6 +12,72 @@ pub fn straight(env: &Env) -> Action {
     let dt = env.config().scene.time_step;
     let speed = robot.v_pref.min(to_goal.length() / dt);
     Action::Velocity(speed * to_goal.normalize_or_zero())
+}
+
+/// Parameters of the ORCA robot, CrowdNav's (`PyRVOSimulator(time_step, neighborDist=10,
+/// maxNeighbors=10, timeHorizon=5, ...)`, radius + 0.01 + safety space).
+const ORCA_TIME_HORIZON: f32 = 5.0;
+const ORCA_NEIGHBOUR_DIST: Real = 10.0;
+const ORCA_MAX_NEIGHBOURS: usize = 10;
+const ORCA_RADIUS_MARGIN: Real = 0.01;
+
+/// ORCA (van den Berg et al., RVO2) for the robot, through the `dodgy_2d` port of RVO2.
+///
+/// As in CrowdNav: the preferred velocity points at the goal, at the preferred speed or
+/// less inside the last metre; the robot sees the 10 nearest pedestrians within 10 m as
+/// reciprocal agents moving at their current velocity, with radii enlarged by 0.01 m; time
+/// horizon 5 s; speed capped at the preferred speed. `dodgy_2d` works in `f32`.
+pub fn orca(env: &Env) -> Action {
+    let robot = env.robot();
+    let to_goal = robot.goal - robot.position;
+    let dist = to_goal.length();
+    let preferred = if dist > 1.0 {
+        to_goal / dist * robot.v_pref
+    } else {
+        to_goal * robot.v_pref
+    };
+    let f = |v: Vec2| dodgy_2d::Vec2::new(v.x as f32, v.y as f32);
+    let me = dodgy_2d::Agent {
+        position: f(robot.position),
+        velocity: f(robot.velocity),
+        radius: (robot.radius + ORCA_RADIUS_MARGIN) as f32,
+        avoidance_responsibility: 1.0,
+    };
+    let radius = (env.config().humans.radius + ORCA_RADIUS_MARGIN) as f32;
+    let mut near: Vec<(Real, usize)> = env
+        .human_positions()
+        .iter()
+        .enumerate()
+        .map(|(i, p)| ((*p - robot.position).length(), i))
+        .filter(|(d, _)| *d <= ORCA_NEIGHBOUR_DIST)
+        .collect();
+    near.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    near.truncate(ORCA_MAX_NEIGHBOURS);
+    let neighbours: Vec<Cow<'_, dodgy_2d::Agent>> = near
+        .iter()
+        .map(|&(_, i)| {
+            Cow::Owned(dodgy_2d::Agent {
+                position: f(env.human_positions()[i]),
+                velocity: f(env.human_velocities()[i]),
+                radius,
+                avoidance_responsibility: 1.0,
+            })
+        })
+        .collect();
+    let options = dodgy_2d::AvoidanceOptions {
+        obstacle_margin: 0.0,
+        time_horizon: ORCA_TIME_HORIZON,
+        obstacle_time_horizon: ORCA_TIME_HORIZON,
+    };
+    let v = me.compute_avoiding_velocity(
+        &neighbours,
+        &[],
+        f(preferred),
+        robot.v_pref as f32,
+        env.config().scene.time_step as f32,
+        &options,
+    );
+    Action::Velocity(Vec2::new(v.x as Real, v.y as Real))
 }
 
 /// The robot walks like a social-force pedestrian: the desired force towards its goal at
@@ -66,7 +134,7 @@ mod tests {
     #[test]
     fn policies_finish_episodes_with_a_defined_outcome() {
         for episode in 0..10 {
-            for policy in [straight as fn(&Env) -> Action, social_force] {
+            for policy in [straight as fn(&Env) -> Action, orca, social_force] {
                 let o = run(policy, episode);
                 assert!(
                     matches!(o, Outcome::Success | Outcome::Collision | Outcome::Timeout),
@@ -74,6 +142,39 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn orca_avoids_a_pedestrian_standing_on_the_path() {
+        // A pedestrian frozen 2 m ahead, 5 cm off the straight line (an exactly symmetric
+        // head-on case is a known ORCA deadlock): ORCA steps around it.
+        let mut cfg = EnvConfig::default();
+        cfg.humans.n_humans = 1;
+        cfg.humans.v_pref = 0.0;
+        cfg.robot.visible = false;
+        let mut env = Env::new(cfg, 0).unwrap();
+        let scene = crate::Scene {
+            starts: vec![Vec2::new(0.05, -2.0)],
+            goals: vec![Vec2::new(0.05, -2.0)],
+            groups: vec![vec![0]],
+            robot_start: Vec2::new(0.0, -4.0),
+            robot_goal: Vec2::new(0.0, 4.0),
+        };
+        env.reset_to_scene(0, scene).unwrap();
+        let outcome = loop {
+            if let Some(o) = env.step(orca(&env)).unwrap().outcome {
+                break o;
+            }
+        };
+        assert_eq!(outcome, Outcome::Success);
+        // Straight into it collides.
+        env.reset_to_scene(0, env.scene().clone()).unwrap();
+        let outcome = loop {
+            if let Some(o) = env.step(straight(&env)).unwrap().outcome {
+                break o;
+            }
+        };
+        assert_eq!(outcome, Outcome::Collision);
     }
 
     #[test]
