@@ -1,8 +1,10 @@
 //! Convex hulls of point sets, point–polygon distance and containment.
 //!
-//! The hull of three or more non-collinear points comes from parry's quickhull; the
-//! degenerate cases that a pedestrian group produces (one member, two members, members in a
-//! line, members on the same spot) are decided here so that each has a defined answer.
+//! The hull is Andrew's monotone chain over a reused buffer, so that recomputing a group's
+//! hull every environment step allocates nothing (parry's quickhull, which the tests use as
+//! the reference, allocates several vectors per call). Every degenerate case a pedestrian
+//! group produces (one member, two members, members in a line, members on one spot) has a
+//! defined answer.
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +20,8 @@ use crate::{Real, Vec2, distance_point_segment};
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct ConvexHull {
     vertices: Vec<Vec2>,
+    #[serde(skip)]
+    scratch: Vec<Vec2>,
 }
 
 impl ConvexHull {
@@ -30,27 +34,35 @@ impl ConvexHull {
 
     /// Recomputes the hull in place, reusing this hull's storage.
     pub fn recompute(&mut self, points: &[Vec2]) {
-        self.vertices.clear();
-        self.vertices
-            .extend(points.iter().copied().filter(|p| p.is_finite()));
-        // Exact duplicates carry no information and confuse quickhull.
-        self.vertices
-            .sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-        self.vertices.dedup();
-        if self.vertices.len() <= 2 {
+        let pts = &mut self.scratch;
+        pts.clear();
+        pts.extend(points.iter().copied().filter(|p| p.is_finite()));
+        pts.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        pts.dedup();
+        let hull = &mut self.vertices;
+        hull.clear();
+        if pts.len() <= 2 {
+            hull.extend_from_slice(pts);
             return;
         }
-        if !is_collinear(&self.vertices) {
-            let hull = parry2d_f64::transformation::convex_hull(&self.vertices);
-            if hull.len() >= 3 {
-                self.vertices = hull;
-                return;
+        // Lower chain left to right, then upper chain right to left; a turn that is not
+        // strictly counter-clockwise is popped, so collinear points drop out.
+        let turn = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
+        for &p in pts.iter() {
+            while hull.len() >= 2 && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0 {
+                hull.pop();
             }
+            hull.push(p);
         }
-        // Collinear: the sorted order is along the line, so the extremes are first and last.
-        let (first, last) = (self.vertices[0], self.vertices[self.vertices.len() - 1]);
-        self.vertices.clear();
-        self.vertices.extend([first, last]);
+        let lower = hull.len() + 1;
+        for &p in pts.iter().rev().skip(1) {
+            while hull.len() >= lower && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        }
+        hull.pop(); // the first point, reached again
     }
 
     /// The vertices, counter-clockwise (a point or a segment for degenerate hulls).
@@ -103,23 +115,6 @@ pub fn distance_point_polygon(point: Vec2, vertices: &[Vec2]) -> Real {
 /// Whether `point` is inside the simple polygon `vertices` (any orientation, convex or not).
 pub fn point_in_polygon(point: Vec2, vertices: &[Vec2]) -> bool {
     parry2d_f64::utils::point_in_poly2d(point, vertices)
-}
-
-/// Whether all points lie on one line, up to round-off relative to the set's extent.
-fn is_collinear(points: &[Vec2]) -> bool {
-    let origin = points[0];
-    let Some(far) = points.iter().copied().max_by(|a, b| {
-        (*a - origin)
-            .length_squared()
-            .total_cmp(&(*b - origin).length_squared())
-    }) else {
-        return true;
-    };
-    let axis = far - origin;
-    let scale = axis.length_squared();
-    points
-        .iter()
-        .all(|p| axis.perp_dot(*p - origin).abs() <= 1e-12 * scale)
 }
 
 #[cfg(test)]

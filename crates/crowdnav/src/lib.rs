@@ -40,7 +40,8 @@ pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Outcome, Step};
 pub use error::{Error, Result};
 pub use obs::{
-    HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, SELF_STATE_LEN, rotate,
+    HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotFrame, RobotState, SELF_STATE_LEN,
+    rotate, rotate_in,
 };
 pub use record::StepRecord;
 pub use reward::RewardTerms;

@@ -49,6 +49,41 @@ impl RobotState {
     }
 }
 
+/// The robot-centric frame of one observation: x-axis from the robot towards its goal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotFrame {
+    cos: Real,
+    sin: Real,
+    goal_dist: Real,
+}
+
+impl RobotFrame {
+    /// The frame of `robot` (CrowdNav's `rot = atan2(gy − py, gx − px)`, taken as the unit
+    /// vector itself: no trigonometry; the identity frame when the robot is on its goal).
+    pub fn new(robot: &RobotState) -> Self {
+        let to_goal = robot.goal - robot.position;
+        let goal_dist = to_goal.length();
+        let (cos, sin) = if goal_dist > 0.0 {
+            (to_goal.x / goal_dist, to_goal.y / goal_dist)
+        } else {
+            (1.0, 0.0)
+        };
+        Self {
+            cos,
+            sin,
+            goal_dist,
+        }
+    }
+
+    #[inline]
+    fn turn(&self, v: Vec2) -> Vec2 {
+        Vec2::new(
+            v.x * self.cos + v.y * self.sin,
+            v.y * self.cos - v.x * self.sin,
+        )
+    }
+}
+
 /// CrowdNav's `rotate` for a holonomic robot: the 13 features of one (robot, pedestrian) row
 /// in the frame whose x-axis points from the robot to its goal.
 ///
@@ -61,15 +96,31 @@ pub fn rotate(
     human_radius: Real,
     out: &mut [f32],
 ) {
-    let to_goal = robot.goal - robot.position;
-    let rot = to_goal.y.atan2(to_goal.x);
-    let (sin, cos) = rot.sin_cos();
-    let turn = |v: Vec2| Vec2::new(v.x * cos + v.y * sin, v.y * cos - v.x * sin);
-    let v = turn(robot.velocity);
-    let p1 = turn(human_pos - robot.position);
-    let v1 = turn(human_vel);
+    rotate_in(
+        &RobotFrame::new(robot),
+        robot,
+        human_pos,
+        human_vel,
+        human_radius,
+        out,
+    );
+}
+
+/// [`rotate`] in a precomputed frame (one frame serves every row of an observation).
+pub fn rotate_in(
+    frame: &RobotFrame,
+    robot: &RobotState,
+    human_pos: Vec2,
+    human_vel: Vec2,
+    human_radius: Real,
+    out: &mut [f32],
+) {
+    let v = frame.turn(robot.velocity);
+    let rel = human_pos - robot.position;
+    let p1 = frame.turn(rel);
+    let v1 = frame.turn(human_vel);
     let row = [
-        to_goal.length(),
+        frame.goal_dist,
         robot.v_pref,
         0.0,
         robot.radius,
@@ -80,7 +131,7 @@ pub fn rotate(
         v1.x,
         v1.y,
         human_radius,
-        (robot.position - human_pos).length(),
+        rel.length(),
         robot.radius + human_radius,
     ];
     for (o, x) in out[..JOINT_STATE_LEN].iter_mut().zip(row) {

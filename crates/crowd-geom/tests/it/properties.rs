@@ -50,3 +50,21 @@ proptest! {
         prop_assert!(gap <= ((pb + vb * dt) - (pa + va * dt)).length() - 0.5 + 1e-9);
     }
 }
+
+proptest! {
+    #[test]
+    fn hull_has_the_vertices_parry_finds(pts in prop::collection::vec(point(), 3..12)) {
+        let ours = ConvexHull::from_points(&pts);
+        let theirs = parry2d_f64::transformation::convex_hull(&pts);
+        if theirs.len() >= 3 {
+            // Same polygon: every vertex of one is a vertex of the other, up to collinear
+            // points parry may keep.
+            for v in ours.vertices() {
+                prop_assert!(theirs.iter().any(|w| (*v - *w).length() < 1e-12), "{v:?} not in {theirs:?}");
+            }
+            for w in &theirs {
+                prop_assert!(ours.distance_to_point(*w) < 1e-9);
+            }
+        }
+    }
+}
