@@ -119,8 +119,8 @@ impl CorrectedSocial {
     /// The cheap half of [`CorrectedSocial::pair`]: geometry and the bound, no
     /// transcendental function.
     ///
-    /// The exponent is bounded below by `ℓ/B + (min(n, n′)·B·sin θ)²` (as |θ| ≥ |sin θ|);
-    /// a pair whose bound exceeds the limit is `None`.
+    /// The exponent is bounded below by `ℓ/B + (min(n, n′)·B·θ_min)²`, with `θ_min` a lower
+    /// bound of |θ| from its sine and cosine; a pair whose bound exceeds the limit is `None`.
     #[inline]
     fn prepare(&self, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Option<Prepared> {
         let d = pi - pj;
@@ -149,7 +149,15 @@ impl CorrectedSocial {
         let b = self.gamma * length;
         let radial = dist / b;
         let sin = e.perp_dot(t);
-        if radial + square(self.n_min * b * sin) > self.max_exponent {
+        let cos = e.dot(t);
+        // |θ| ≥ |sin θ|, and past a right angle |θ| = π − asin|sin θ| ≥ π − (π/2)|sin θ|:
+        // separating pairs (θ near π) are dropped here.
+        let theta_min = if cos < 0.0 {
+            std::f64::consts::PI - std::f64::consts::FRAC_PI_2 * sin.abs()
+        } else {
+            sin.abs()
+        };
+        if radial + square(self.n_min * b * theta_min) > self.max_exponent {
             return None;
         }
         Some(Prepared {
@@ -157,7 +165,7 @@ impl CorrectedSocial {
             b,
             radial,
             sin,
-            cos: e.dot(t),
+            cos,
         })
     }
 
