@@ -1,0 +1,31 @@
+//! `eval`: the evaluation harness of groupnav: runs policies on the same scenes, computes
+//! the paper's metrics per trial, t-tests them against a reference policy and writes Table I.
+//!
+//! Layer 3: it depends on `crowdnav` (and `crowd-geom`), and never on the trainers.
+//!
+//! ```
+//! use eval::{BuiltIn, Setting, SettingReport, markdown, run_setting};
+//!
+//! let cfg = crowdnav::EnvConfig::default();
+//! let setting = Setting::PAPER[0];
+//! let trials = run_setting(&cfg, setting, 0, 4, "straight", || BuiltIn::Straight, &|| {}).unwrap();
+//! let report = SettingReport::new(setting, &[("straight".into(), trials)], "straight");
+//! println!("{}", markdown(&[report]));
+//! ```
+#![warn(missing_docs)]
+
+mod error;
+pub mod metrics;
+mod report;
+mod runner;
+pub mod stats;
+mod trial;
+
+pub use error::{Error, Result};
+pub use metrics::{Metric, trial_metrics};
+pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
+pub use runner::{BuiltIn, Policy, Setting, run_setting, run_trial};
+pub use trial::Trial;
+
+/// The scalar type (`f64`, from `crowd-geom`).
+pub use crowd_geom::Real;

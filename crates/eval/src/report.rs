@@ -1,0 +1,269 @@
+//! Aggregation over trials, t-tests against a reference policy, and Table I in Markdown,
+//! LaTeX and CSV.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::Serialize;
+
+use crate::metrics::{Better, Metric, metric};
+use crate::stats::{mean, std_dev, welch_t_test};
+use crate::{Real, Setting, Trial};
+
+/// One metric of one policy in one setting.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MetricSummary {
+    /// Mean over the trials where it is defined (time to goal: successful trials only).
+    pub mean: Real,
+    /// Sample standard deviation over the same trials.
+    pub std: Real,
+    /// Sum over the trials (what Table I shows for counts).
+    pub total: Real,
+    /// Trials where it is defined.
+    pub n: usize,
+    /// Per-trial values, trial 0 first (NaN written as null where undefined).
+    pub values: Vec<Real>,
+    /// Two-tailed Welch p-value against the reference policy (`None` for the reference).
+    pub p_value: Option<Real>,
+}
+
+/// One policy in one setting.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PolicyReport {
+    /// Policy name.
+    pub policy: String,
+    /// Every metric by its key.
+    pub metrics: BTreeMap<&'static str, MetricSummary>,
+}
+
+/// One setting: every policy on the same trials.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SettingReport {
+    /// E.g. `single/5`.
+    pub setting: String,
+    /// The setting.
+    #[serde(skip)]
+    pub spec: Setting,
+    /// Trials per policy.
+    pub trials: usize,
+    /// Policy the t-tests compare against.
+    pub reference: String,
+    /// In the order given.
+    pub policies: Vec<PolicyReport>,
+}
+
+impl SettingReport {
+    /// Summarises each policy's trials; `reference` (or the first policy, if it is absent)
+    /// is the one every other policy is t-tested against.
+    pub fn new(spec: Setting, runs: &[(String, Vec<Trial>)], reference: &str) -> Self {
+        let reference = runs
+            .iter()
+            .find(|(name, _)| name == reference)
+            .or(runs.first())
+            .map_or(String::new(), |(name, _)| name.clone());
+        let values =
+            |trials: &[Trial], m: Metric| trials.iter().map(|t| metric(t, m)).collect::<Vec<_>>();
+        let ref_trials: &[Trial] = runs
+            .iter()
+            .find(|(n, _)| *n == reference)
+            .map_or(&[], |(_, t)| t);
+        let policies = runs
+            .iter()
+            .map(|(name, trials)| {
+                let metrics = Metric::ALL
+                    .iter()
+                    .map(|&m| {
+                        let v = values(trials, m);
+                        let p_value = (*name != reference)
+                            .then(|| welch_t_test(&v, &values(ref_trials, m)).ok().map(|t| t.p))
+                            .flatten();
+                        let n = v.iter().filter(|x| x.is_finite()).count();
+                        let total = v.iter().filter(|x| x.is_finite()).sum();
+                        (
+                            m.key(),
+                            MetricSummary {
+                                mean: mean(&v),
+                                std: std_dev(&v),
+                                total,
+                                n,
+                                values: v,
+                                p_value,
+                            },
+                        )
+                    })
+                    .collect();
+                PolicyReport {
+                    policy: name.clone(),
+                    metrics,
+                }
+            })
+            .collect();
+        Self {
+            setting: spec.name(),
+            spec,
+            trials: runs.first().map_or(0, |(_, t)| t.len()),
+            reference,
+            policies,
+        }
+    }
+}
+
+/// Table I's columns: header, metric, decimals.
+const COLUMNS: [(&str, Metric, usize); 11] = [
+    ("Successes", Metric::Success, 0),
+    ("Collisions", Metric::Collision, 0),
+    ("Timeouts", Metric::Timeout, 0),
+    ("Mean time (s)†", Metric::TimeToGoal, 2),
+    ("Mean robot vel. (m/s)", Metric::RobotVelocity, 3),
+    ("Mean ped. vel. (m/s)", Metric::PedestrianVelocity, 3),
+    ("Mean ped. angle (deg)", Metric::PedestrianAngle, 2),
+    ("Group intersections", Metric::GroupIntersections, 0),
+    ("Individual discomfort", Metric::IndividualDiscomfort, 2),
+    ("Ped. social force", Metric::PedestrianSocialForce, 3),
+    ("Robot social force", Metric::RobotSocialForce, 3),
+];
+
+/// What a cell shows: the total for counts, the mean otherwise.
+fn shown(s: &MetricSummary, m: Metric) -> Real {
+    if m.is_count() { s.total } else { s.mean }
+}
+
+/// Whether policy `k` has the best value of column `m` in this setting (ties all best).
+fn is_best(rep: &SettingReport, k: usize, m: Metric) -> bool {
+    let vals: Vec<Real> = rep
+        .policies
+        .iter()
+        .map(|p| shown(&p.metrics[m.key()], m))
+        .collect();
+    let v = vals[k];
+    if !v.is_finite() || rep.policies.len() < 2 {
+        return false;
+    }
+    match m.better() {
+        Better::Higher => vals.iter().all(|x| !x.is_finite() || *x <= v),
+        Better::Lower => vals.iter().all(|x| !x.is_finite() || *x >= v),
+        Better::Neither => false,
+    }
+}
+
+fn groups_cell(rep: &SettingReport, p: &PolicyReport) -> String {
+    match rep.spec.grouping {
+        crowdnav::Grouping::Single => "1".to_owned(),
+        _ => format!("{:.3}", p.metrics[Metric::Groups.key()].mean),
+    }
+}
+
+/// Table I in Markdown: best value of each column in bold, `*` where p < 0.05 against the
+/// reference policy.
+pub fn markdown(reports: &[SettingReport]) -> String {
+    let mut out = String::new();
+    let header: Vec<&str> = ["Method", "# Groups", "# Peds"]
+        .into_iter()
+        .chain(COLUMNS.iter().map(|c| c.0))
+        .collect();
+    let _ = writeln!(out, "| {} |", header.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(header.len()));
+    for rep in reports {
+        for (k, p) in rep.policies.iter().enumerate() {
+            let mut cells = vec![
+                p.policy.clone(),
+                groups_cell(rep, p),
+                rep.spec.n_humans.to_string(),
+            ];
+            for (_, m, decimals) in COLUMNS {
+                let s = &p.metrics[m.key()];
+                let mut cell = fmt_num(shown(s, m), decimals);
+                if s.p_value.is_some_and(|pv| pv < 0.05) {
+                    cell.push('*');
+                }
+                if is_best(rep, k, m) {
+                    cell = format!("**{cell}**");
+                }
+                cells.push(cell);
+            }
+            let _ = writeln!(out, "| {} |", cells.join(" | "));
+        }
+    }
+    let _ = writeln!(
+        out,
+        "\n{} trials per setting; counts are totals over the trials, other columns means per trial. † over successful trials only. * p < 0.05 (two-tailed Welch t-test against {}). Bold: best in the setting.",
+        reports.first().map_or(0, |r| r.trials),
+        reports.first().map_or("-", |r| r.reference.as_str())
+    );
+    out
+}
+
+/// Table I in LaTeX (a `tabular` to `\input`).
+pub fn latex(reports: &[SettingReport]) -> String {
+    let mut out = String::new();
+    let n_cols = 3 + COLUMNS.len();
+    let _ = writeln!(out, "\\begin{{tabular}}{{|{}}}", "l|".repeat(n_cols));
+    let _ = writeln!(out, "\\hline");
+    let header: Vec<String> = ["Method", "\\# Groups", "\\# Peds"]
+        .into_iter()
+        .map(str::to_owned)
+        .chain(COLUMNS.iter().map(|c| c.0.replace('†', "$^\\dagger$")))
+        .collect();
+    let _ = writeln!(out, "{} \\\\ \\hline", header.join(" & "));
+    for rep in reports {
+        for (k, p) in rep.policies.iter().enumerate() {
+            let mut cells = vec![
+                p.policy.replace('_', "\\_"),
+                groups_cell(rep, p),
+                rep.spec.n_humans.to_string(),
+            ];
+            for (_, m, decimals) in COLUMNS {
+                let s = &p.metrics[m.key()];
+                let mut cell = fmt_num(shown(s, m), decimals);
+                if is_best(rep, k, m) {
+                    cell = format!("\\textbf{{{cell}}}");
+                }
+                if s.p_value.is_some_and(|pv| pv < 0.05) {
+                    cell.push_str("$^*$");
+                }
+                cells.push(cell);
+            }
+            let _ = writeln!(out, "{} \\\\", cells.join(" & "));
+        }
+        let _ = writeln!(out, "\\hline");
+    }
+    let _ = writeln!(out, "\\end{{tabular}}");
+    out
+}
+
+/// Table I as CSV: one row per (setting, policy), each column's value and p-value.
+pub fn csv(reports: &[SettingReport]) -> String {
+    let mut out = String::from("method,setting,groups,pedestrians");
+    for (_, m, _) in COLUMNS {
+        let key = m.key().trim_start_matches("eval/");
+        let _ = write!(out, ",{key},{key}_p");
+    }
+    out.push('\n');
+    for rep in reports {
+        for p in &rep.policies {
+            let _ = write!(
+                out,
+                "{},{},{},{}",
+                p.policy,
+                rep.setting,
+                groups_cell(rep, p),
+                rep.spec.n_humans
+            );
+            for (_, m, _) in COLUMNS {
+                let s = &p.metrics[m.key()];
+                let pv = s.p_value.map_or(String::new(), |v| format!("{v:.6}"));
+                let _ = write!(out, ",{},{pv}", shown(s, m));
+            }
+            out.push('\n');
+        }
+    }
+    out
+}
+
+fn fmt_num(v: Real, decimals: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.decimals$}")
+    } else {
+        "–".to_owned()
+    }
+}

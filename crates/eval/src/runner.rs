@@ -1,0 +1,169 @@
+//! Running policies over the trials of a setting: every policy sees the same scenes (trial i
+//! is episode i of the setting's seed), trials run in parallel and come back in order.
+
+use crowdnav::{Action, Env, EnvConfig, Grouping};
+use rayon::prelude::*;
+
+use crate::{Error, Result, Trial};
+
+/// A robot controller.
+pub trait Policy: Send {
+    /// The action for the environment's current state.
+    fn act(&mut self, env: &Env) -> Action;
+}
+
+/// The non-learned policies of `crowdnav::policies`, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum BuiltIn {
+    /// Straight to the goal at the preferred speed.
+    Straight,
+    /// ORCA (RVO2).
+    Orca,
+    /// The robot walks like a social-force pedestrian.
+    SocialForce,
+}
+
+impl BuiltIn {
+    /// Parses `straight`, `orca` or `social-force`.
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "straight" => Ok(Self::Straight),
+            "orca" => Ok(Self::Orca),
+            "social-force" | "social_force" | "sf" => Ok(Self::SocialForce),
+            _ => Err(Error::UnknownPolicy {
+                name: name.to_owned(),
+            }),
+        }
+    }
+
+    /// The name used in tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Straight => "straight",
+            Self::Orca => "orca",
+            Self::SocialForce => "social-force",
+        }
+    }
+}
+
+impl Policy for BuiltIn {
+    fn act(&mut self, env: &Env) -> Action {
+        match self {
+            Self::Straight => crowdnav::policies::straight(env),
+            Self::Orca => crowdnav::policies::orca(env),
+            Self::SocialForce => crowdnav::policies::social_force(env),
+        }
+    }
+}
+
+/// One of the paper's four settings (or any other grouping and count).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Setting {
+    /// `single` or `stochastic`.
+    pub grouping: Grouping,
+    /// 5 or 10 pedestrians.
+    pub n_humans: usize,
+}
+
+impl Setting {
+    /// The paper's four settings, in Table I's order.
+    pub const PAPER: [Setting; 4] = [
+        Setting {
+            grouping: Grouping::Single,
+            n_humans: 5,
+        },
+        Setting {
+            grouping: Grouping::Single,
+            n_humans: 10,
+        },
+        Setting {
+            grouping: Grouping::Stochastic,
+            n_humans: 5,
+        },
+        Setting {
+            grouping: Grouping::Stochastic,
+            n_humans: 10,
+        },
+    ];
+
+    /// E.g. `single/5`.
+    pub fn name(&self) -> String {
+        let g = match self.grouping {
+            Grouping::Single => "single",
+            Grouping::Stochastic => "stochastic",
+            Grouping::None => "none",
+        };
+        format!("{g}/{}", self.n_humans)
+    }
+
+    /// `base` with this setting's grouping and pedestrian count.
+    pub fn config(&self, base: &EnvConfig) -> EnvConfig {
+        let mut cfg = base.clone();
+        cfg.humans.grouping = self.grouping;
+        cfg.humans.n_humans = self.n_humans;
+        cfg.humans.max_humans = cfg.humans.max_humans.max(self.n_humans);
+        cfg
+    }
+}
+
+/// Runs `trials` episodes of `setting` with a fresh policy from `make` per trial, in
+/// parallel; `progress` is called once per finished trial (from any thread).
+pub fn run_setting<P: Policy>(
+    base: &EnvConfig,
+    setting: Setting,
+    seed: u64,
+    trials: u64,
+    policy_name: &str,
+    make: impl Fn() -> P + Sync,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Trial>> {
+    let cfg = setting.config(base);
+    cfg.validate()?;
+    (0..trials)
+        .into_par_iter()
+        .map(|i| {
+            let trial = run_trial(&cfg, &setting.name(), seed, i, policy_name, &mut make())?;
+            progress();
+            Ok(trial)
+        })
+        .collect()
+}
+
+/// Runs episode `episode` of `cfg` with `policy`, recording every step.
+pub fn run_trial(
+    cfg: &EnvConfig,
+    setting: &str,
+    seed: u64,
+    episode: u64,
+    policy_name: &str,
+    policy: &mut impl Policy,
+) -> Result<Trial> {
+    let mut env = Env::new(cfg.clone(), seed)?;
+    env.reset(episode)?;
+    env.set_recording(true);
+    let scene = env.scene().clone();
+    let mut steps = Vec::with_capacity(100);
+    let outcome = loop {
+        let action = policy.act(&env);
+        let step = env.step(action)?;
+        steps.push(env.record().expect("recording is on").clone());
+        if let Some(outcome) = step.outcome {
+            break outcome;
+        }
+    };
+    Ok(Trial {
+        policy: policy_name.to_owned(),
+        setting: setting.to_owned(),
+        trial: episode,
+        groups: scene.groups,
+        human_goals: scene.goals,
+        robot_start: scene.robot_start,
+        robot_goal: scene.robot_goal,
+        time_step: cfg.scene.time_step,
+        robot_radius: cfg.robot.radius,
+        human_radius: cfg.humans.radius,
+        human_stop_distance: cfg.socialforce.scene.goal_stop_distance,
+        steps,
+        outcome,
+    })
+}

@@ -1,0 +1,44 @@
+//! One evaluated episode: its scene and the record of every step.
+
+use crowdnav::{Outcome, StepRecord, Vec2};
+use serde::Serialize;
+
+use crate::Real;
+
+/// The scene and per-step records of one trial, enough to recompute every metric.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Trial {
+    /// Policy name.
+    pub policy: String,
+    /// Setting name, e.g. `single/5`.
+    pub setting: String,
+    /// Trial index (the episode index of the scene).
+    pub trial: u64,
+    /// Every group (pedestrian indices), individuals included.
+    pub groups: Vec<Vec<usize>>,
+    /// Pedestrian goals (m).
+    pub human_goals: Vec<Vec2>,
+    /// Robot start and goal (m).
+    pub robot_start: Vec2,
+    /// Robot goal (m).
+    pub robot_goal: Vec2,
+    /// Environment time step (s).
+    pub time_step: Real,
+    /// Robot and pedestrian radii (m).
+    pub robot_radius: Real,
+    /// Pedestrian radius (m).
+    pub human_radius: Real,
+    /// Distance to the goal within which a pedestrian has arrived (m).
+    pub human_stop_distance: Real,
+    /// One record per step.
+    pub steps: Vec<StepRecord>,
+    /// How the episode ended.
+    pub outcome: Outcome,
+}
+
+impl Trial {
+    /// Episode duration (s).
+    pub fn duration(&self) -> Real {
+        self.steps.last().map_or(0.0, |s| s.time)
+    }
+}
