@@ -1,6 +1,7 @@
 //! `cargo xtask`: the user-facing commands of groupnav (thin glue over the library crates).
 
 mod bench;
+mod eval_cmd;
 mod layers;
 mod plot;
 mod replay;
@@ -28,6 +29,8 @@ enum Command {
     SfReplay(replay::Args),
     /// Run a benchmark suite and print a table (or JSON).
     Bench(bench::Args),
+    /// Evaluate policies on the paper's settings and write Table I.
+    Eval(eval_cmd::Args),
     /// Sample scenes of a setting, print their group statistics, optionally draw one.
     Scenarios(scenarios::Args),
     /// Check that every crate depends only on lower layers (docs/ARCHITECTURE.md).
@@ -42,6 +45,7 @@ fn main() -> ExitCode {
         Command::SfReplay(args) => replay::run(&args),
         Command::Bench(args) => bench::run(&args),
         Command::Scenarios(args) => scenarios::run(&args),
+        Command::Eval(args) => eval_cmd::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),
     };

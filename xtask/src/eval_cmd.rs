@@ -1,0 +1,198 @@
+//! `cargo xtask eval --policy NAME [--policy NAME ...] [--setting single|stochastic|all]
+//! [--humans 5|10|all] [--trials 250] [--seed 0] [--out DIR] [--trajectories]`: evaluates
+//! policies on the same scenes and writes Table I.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use crowdnav::{EnvConfig, Grouping};
+use eval::{BuiltIn, Setting, SettingReport, Trial, csv, latex, markdown, run_setting};
+use indicatif::{ProgressBar, ProgressStyle};
+
+#[derive(clap::Args)]
+pub(crate) struct Args {
+    /// A built-in policy (`straight`, `orca`, `social-force`) or `learned=PATH`; repeat to
+    /// compare several.
+    #[arg(long = "policy", required = true)]
+    policies: Vec<String>,
+    /// Which grouping.
+    #[arg(long, default_value = "all")]
+    setting: String,
+    /// How many pedestrians: 5, 10 or all.
+    #[arg(long, default_value = "all")]
+    humans: String,
+    /// Trials per setting and policy.
+    #[arg(long, default_value_t = 250)]
+    trials: u64,
+    /// Master seed: trial i is episode i of this seed, for every policy.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "out/eval")]
+    out: PathBuf,
+    /// Policy the t-tests compare against (default: the group-aware one, else the first).
+    #[arg(long, default_value = "group-aware")]
+    reference: String,
+    /// Environment config (default: the shipped `configs/crowdnav.toml` values).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Also write every step of every trial to `trajectories.jsonl`.
+    #[arg(long)]
+    trajectories: bool,
+}
+
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let start = Instant::now();
+    let cfg = match &args.config {
+        Some(path) => EnvConfig::from_toml_file(path)?,
+        None => EnvConfig::default(),
+    };
+    let policies = args
+        .policies
+        .iter()
+        .map(|name| {
+            if let Some(path) = name.strip_prefix("learned=") {
+                bail!("policy `{name}`: learned policies need the policy crate, which is not built yet (model {path} not read)");
+            }
+            Ok(BuiltIn::parse(name)?)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let settings = settings(&args.setting, &args.humans)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+    check_writable(&args.out)?;
+
+    let total = args.trials * (settings.len() * policies.len()) as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let mut reports = Vec::new();
+    let mut trajectories = String::new();
+    for setting in &settings {
+        let mut runs: Vec<(String, Vec<Trial>)> = Vec::new();
+        for &policy in &policies {
+            bar.set_message(format!("{} {}", setting.name(), policy.name()));
+            let trials = run_setting(
+                &cfg,
+                *setting,
+                args.seed,
+                args.trials,
+                policy.name(),
+                || policy,
+                &|| bar.inc(1),
+            )?;
+            if args.trajectories {
+                for t in &trials {
+                    trajectories.push_str(&serde_json::to_string(t)?);
+                    trajectories.push('\n');
+                }
+            }
+            runs.push((policy.name().to_owned(), trials));
+        }
+        reports.push(SettingReport::new(*setting, &runs, &args.reference));
+    }
+    bar.finish_and_clear();
+
+    let results = serde_json::json!({
+        "seed": args.seed,
+        "trials": args.trials,
+        "policies": args.policies,
+        "reference": reports.first().map(|r| r.reference.clone()),
+        "env_config": cfg,
+        "git_commit": git_commit(),
+        "settings": reports,
+    });
+    write_atomic(
+        &args.out.join("results.json"),
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
+    let md = markdown(&reports);
+    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
+    write_atomic(&args.out.join("table.tex"), latex(&reports).as_bytes())?;
+    write_atomic(&args.out.join("table.csv"), csv(&reports).as_bytes())?;
+    if args.trajectories {
+        write_atomic(
+            &args.out.join("trajectories.jsonl"),
+            trajectories.as_bytes(),
+        )?;
+    }
+    println!("{md}");
+    eprintln!(
+        "wrote {}/{{results.json, table.md, table.tex, table.csv{}}} in {:.1} s",
+        args.out.display(),
+        if args.trajectories {
+            ", trajectories.jsonl"
+        } else {
+            ""
+        },
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn settings(setting: &str, humans: &str) -> Result<Vec<Setting>> {
+    let groupings = match setting {
+        "single" => vec![Grouping::Single],
+        "stochastic" => vec![Grouping::Stochastic],
+        "all" => vec![Grouping::Single, Grouping::Stochastic],
+        other => bail!("--setting {other}: expected single, stochastic or all"),
+    };
+    let counts = match humans {
+        "all" => vec![5, 10],
+        n => vec![
+            n.parse::<usize>()
+                .ok()
+                .filter(|n| *n > 0)
+                .with_context(|| format!("--humans {n}: expected a positive number or all"))?,
+        ],
+    };
+    Ok(groupings
+        .iter()
+        .flat_map(|&g| {
+            counts.iter().map(move |&n| Setting {
+                grouping: g,
+                n_humans: n,
+            })
+        })
+        .collect())
+}
+
+fn check_writable(dir: &Path) -> Result<()> {
+    let probe = dir.join(".write-test");
+    std::fs::write(&probe, b"")
+        .with_context(|| format!("output folder {} is not writable", dir.display()))?;
+    std::fs::remove_file(&probe).ok();
+    Ok(())
+}
+
+/// Writes to a temporary sibling, then renames: a reader never sees half a file.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("output path has no file name")?;
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let mut f =
+        std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
+    f.write_all(bytes)
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
+    f.sync_all().ok();
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok(())
+}
+
+fn git_commit() -> Option<String> {
+    let out = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(crate::workspace_root())
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_owned())
+}
