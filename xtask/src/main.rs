@@ -4,6 +4,7 @@ mod bench;
 mod eval_cmd;
 mod layers;
 mod plot;
+mod render;
 mod replay;
 mod scenarios;
 mod tidy;
@@ -31,6 +32,8 @@ enum Command {
     Bench(bench::Args),
     /// Evaluate policies on the paper's settings and write Table I.
     Eval(eval_cmd::Args),
+    /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
+    Render(render::Args),
     /// Sample scenes of a setting, print their group statistics, optionally draw one.
     Scenarios(scenarios::Args),
     /// Check that every crate depends only on lower layers (docs/ARCHITECTURE.md).
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Scenarios(args) => scenarios::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),
     };
