@@ -20,6 +20,17 @@ pub(crate) fn register_font() {
     });
 }
 
+/// The closed outline of the convex hull of `points`, ready for a `LineSeries`.
+pub(crate) fn hull_ring(points: impl Iterator<Item = Vec2>) -> Vec<(f64, f64)> {
+    let pts: Vec<Vec2> = points.collect();
+    let hull = crowd_geom::ConvexHull::from_points(&pts);
+    let mut ring: Vec<(f64, f64)> = hull.vertices().iter().map(|p| (p.x, p.y)).collect();
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    ring
+}
+
 /// Distinct colours for groups (Tableau 10), cycled.
 pub(crate) fn group_colour(g: usize) -> RGBColor {
     const TAB10: [(u8, u8, u8); 10] = [
@@ -87,12 +98,7 @@ pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -
                 format!("group {g} ({})", members.len())
             };
             if members.len() >= 2 {
-                let pts: Vec<Vec2> = members.iter().map(|&m| scene.starts[m]).collect();
-                let hull = crowd_geom::ConvexHull::from_points(&pts)
-                    .vertices()
-                    .to_vec();
-                let mut ring: Vec<(f64, f64)> = hull.iter().map(|p| (p.x, p.y)).collect();
-                ring.push(ring[0]);
+                let ring = hull_ring(members.iter().map(|&m| scene.starts[m]));
                 chart
                     .draw_series(LineSeries::new(ring, colour.stroke_width(2)))
                     .map_err(|e| anyhow!("{e}"))?;

@@ -5,12 +5,12 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
-use crowdnav::{EnvConfig, Grouping, Vec2};
+use crowdnav::{EnvConfig, Grouping};
 use eval::{BuiltIn, Setting, Trial, run_trial};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::plot::{group_colour, register_font};
+use crate::plot::{group_colour, hull_ring, register_font};
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -199,11 +199,7 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
         }
         if members.len() >= 2 {
             for s in t.steps.iter().step_by(hull_every) {
-                let pts: Vec<Vec2> = members.iter().map(|&m| s.human_positions[m]).collect();
-                let hull = crowd_geom::ConvexHull::from_points(&pts);
-                let mut ring: Vec<(f64, f64)> =
-                    hull.vertices().iter().map(|p| (p.x, p.y)).collect();
-                ring.push(ring[0]);
+                let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
                 chart
                     .draw_series(LineSeries::new(ring, colour.mix(0.5).stroke_width(1)))
                     .map_err(e)?;
@@ -339,10 +335,7 @@ fn frame(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial, k: usize) -> D
     for (g, members) in t.groups.iter().enumerate() {
         let colour = group_colour(g);
         if members.len() >= 2 {
-            let pts: Vec<Vec2> = members.iter().map(|&m| s.human_positions[m]).collect();
-            let hull = crowd_geom::ConvexHull::from_points(&pts);
-            let mut ring: Vec<(f64, f64)> = hull.vertices().iter().map(|p| (p.x, p.y)).collect();
-            ring.push(ring[0]);
+            let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
             chart
                 .draw_series(LineSeries::new(ring, colour.stroke_width(2)))
                 .map_err(e)?;

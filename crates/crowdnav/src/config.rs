@@ -280,7 +280,7 @@ impl EnvConfig {
             }
         }
         positive("reward.d_coll", r.d_coll)?;
-        if !(r.d_disc >= r.d_coll) {
+        if r.d_disc.is_nan() || r.d_disc < r.d_coll {
             return Err(invalid(
                 "reward.d_disc",
                 r.d_disc,
