@@ -127,6 +127,8 @@ pub struct CrowdNavCase {
     pub grouping: crowdnav::Grouping,
     /// Environments stepped together (1: a plain `Env`).
     pub n_envs: usize,
+    /// With the per-step record on (as during evaluation).
+    pub record: bool,
 }
 
 impl CrowdNavCase {
@@ -137,7 +139,8 @@ impl CrowdNavCase {
             crowdnav::Grouping::Stochastic => "stochastic",
             crowdnav::Grouping::None => "none",
         };
-        format!("n{}/{grouping}/x{}", self.n_humans, self.n_envs)
+        let record = if self.record { "/record" } else { "" };
+        format!("n{}/{grouping}/x{}{record}", self.n_humans, self.n_envs)
     }
 
     /// The configuration of this case (the shipped defaults otherwise).
@@ -149,7 +152,8 @@ impl CrowdNavCase {
     }
 }
 
-/// The environment cases: 5 and 10 pedestrians, both groupings, alone and 16 at once.
+/// The environment cases: 5 and 10 pedestrians, both groupings, alone and 16 at once, and
+/// one environment with the per-step record on.
 pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
     let mut cases = Vec::new();
     for n_envs in [1, 16] {
@@ -159,30 +163,41 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
                     n_humans,
                     grouping,
                     n_envs,
+                    record: false,
                 });
             }
         }
     }
+    for n_humans in [5, 10] {
+        cases.push(CrowdNavCase {
+            n_humans,
+            grouping: crowdnav::Grouping::Stochastic,
+            n_envs: 1,
+            record: true,
+        });
+    }
     cases
 }
 
-/// The action the benchmark's robot takes: the discrete action nearest to "straight to the
-/// goal", so that episodes end by success, collision or timeout like real ones.
+/// The action the benchmark's robot takes: the discrete action of full speed towards the
+/// goal. The robot starts at (0, −4) with its goal at (0, 4), so that action never changes;
+/// it is looked up once, so that the benchmark times the environment, not a policy.
 pub fn bench_action(env: &crowdnav::Env) -> crowdnav::Action {
     let r = env.robot();
     let v = (r.goal - r.position).normalize_or_zero() * r.v_pref;
     crowdnav::Action::Discrete(env.action_space().nearest(v))
 }
 
-/// Times `steps` environment steps (action choice, step, observation; reset when an episode
-/// ends) and returns the time per step.
+/// Times `steps` environment steps (step and observation under [`bench_action`]; reset when
+/// an episode ends) and returns the time per step.
 pub fn time_env_steps(env: &mut crowdnav::Env, steps: usize) -> Duration {
     let mut obs = vec![0f32; env.joint_state_len()];
     let mut mask = vec![0f32; env.config().humans.max_humans];
     let mut episode = env.episode();
+    let action = bench_action(env);
     let start = Instant::now();
     for _ in 0..steps {
-        let step = env.step(bench_action(env)).expect("valid action");
+        let step = env.step(action).expect("valid action");
         if step.outcome.is_some() {
             episode += 1;
             env.reset(episode).expect("valid scenes");
@@ -202,11 +217,9 @@ pub fn time_vec_env_steps(venv: &mut crowdnav::VecEnv, rounds: usize) -> Duratio
         outcome: None,
     };
     let mut out = vec![blank; venv.len()];
-    let mut actions = Vec::with_capacity(venv.len());
+    let actions: Vec<crowdnav::Action> = venv.envs().iter().map(bench_action).collect();
     let start = Instant::now();
     for _ in 0..rounds {
-        actions.clear();
-        actions.extend(venv.envs().iter().map(bench_action));
         venv.step(&actions, &mut out).expect("valid actions");
     }
     start.elapsed() / (rounds * venv.len()) as u32

@@ -132,6 +132,7 @@ fn run_crowdnav(args: &Args) -> Result<()> {
         let samples = ((args.budget / 0.01) as usize).clamp(5, 101);
         let times: Vec<std::time::Duration> = if case.n_envs == 1 {
             let mut env = crowdnav::Env::new(case.config(), 0)?;
+            env.set_recording(case.record);
             time_env_steps(&mut env, 200);
             (0..samples)
                 .map(|_| time_env_steps(&mut env, 2000))
