@@ -1,5 +1,6 @@
 //! Source conventions that `cargo test` enforces: every `.rs` file opens with a `//!` doc,
-//! and the simulation crates spell their float type `Real`, never `f64`.
+//! the simulation crates spell their float type `Real`, never `f64`, and library code does
+//! not `unwrap()`.
 
 use std::path::{Path, PathBuf};
 
@@ -38,6 +39,15 @@ fn bare_f64(line: &str) -> bool {
     })
 }
 
+/// The lines before the first `#[cfg(test)]`, with comment lines left out, numbered from 1.
+fn code_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
+    text.lines()
+        .enumerate()
+        .take_while(|(_, l)| !l.starts_with("#[cfg(test)]"))
+        .filter(|(_, l)| !l.trim_start().starts_with("//"))
+        .map(|(n, l)| (n + 1, l))
+}
+
 /// Runs the checks; the error lists every offending file and line.
 pub(crate) fn check(root: &Path) -> Result<()> {
     let mut files = Vec::new();
@@ -55,6 +65,13 @@ pub(crate) fn check(root: &Path) -> Result<()> {
             ));
         }
         let rel_str = rel.to_string_lossy().replace('\\', "/");
+        if rel_str.starts_with("crates/") && rel_str.contains("/src/") {
+            for (n, line) in code_lines(&text) {
+                if line.contains(".unwrap()") {
+                    problems.push(format!("{}:{}: `unwrap()` in library code, use `expect(\"why\")` or `?`", rel.display(), n));
+                }
+            }
+        }
         if REAL_ONLY
             .iter()
             .any(|c| rel_str.starts_with(&format!("{c}/src/")))
