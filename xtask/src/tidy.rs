@@ -68,7 +68,11 @@ pub(crate) fn check(root: &Path) -> Result<()> {
         if rel_str.starts_with("crates/") && rel_str.contains("/src/") {
             for (n, line) in code_lines(&text) {
                 if line.contains(".unwrap()") {
-                    problems.push(format!("{}:{}: `unwrap()` in library code, use `expect(\"why\")` or `?`", rel.display(), n));
+                    problems.push(format!(
+                        "{}:{}: `unwrap()` in library code, use `expect(\"why\")` or `?`",
+                        rel.display(),
+                        n
+                    ));
                 }
             }
         }

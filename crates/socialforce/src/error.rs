@@ -47,6 +47,24 @@ pub enum Error {
         /// The repeated agent.
         agent: usize,
     },
+    /// An agent index that does not exist.
+    #[error("agent index {agent} is out of range (there are {n_agents} agents)")]
+    AgentOutOfRange {
+        /// The index given.
+        agent: usize,
+        /// Number of agents.
+        n_agents: usize,
+    },
+    /// State arrays of the wrong length.
+    #[error("{field}: {got} values for {n_agents} agents")]
+    WrongLength {
+        /// `positions` or `velocities`.
+        field: &'static str,
+        /// Values given.
+        got: usize,
+        /// Agents in the simulation.
+        n_agents: usize,
+    },
     /// A group has no member.
     #[error("group {group} is empty")]
     EmptyGroup {

@@ -413,10 +413,10 @@ impl Sim {
         let n = self.positions.len();
         for (field, xs) in [("position", positions), ("velocity", velocities)] {
             if xs.len() != n {
-                return Err(Error::InvalidConfig {
-                    field: "set_state",
-                    value: xs.len() as Real,
-                    expected: "one position and one velocity per agent",
+                return Err(Error::WrongLength {
+                    field,
+                    got: xs.len(),
+                    n_agents: n,
                 });
             }
             if let Some((agent, v)) = xs.iter().enumerate().find(|(_, v)| !v.is_finite()) {
@@ -436,8 +436,7 @@ impl Sim {
     /// before the next step. Non-finite values are ignored and reported as an error.
     pub fn set_agent(&mut self, agent: usize, position: Vec2, velocity: Vec2) -> Result<()> {
         if agent >= self.positions.len() {
-            return Err(Error::GroupIndexOutOfRange {
-                group: usize::MAX,
+            return Err(Error::AgentOutOfRange {
                 agent,
                 n_agents: self.positions.len(),
             });

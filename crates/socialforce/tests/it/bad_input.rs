@@ -168,3 +168,49 @@ fn malformed_toml_names_file_line_and_key() {
     assert!(err.contains("profile") || err.contains("python"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn bad_state_updates() {
+    let mut sim = build(&[agent(0.0), agent(1.0)], &[], &[]).unwrap();
+    let err = sim.set_agent(2, Vec2::ZERO, Vec2::ZERO).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::AgentOutOfRange {
+                agent: 2,
+                n_agents: 2
+            }
+        ),
+        "{err}"
+    );
+    let err = sim
+        .set_agent(0, Vec2::new(f64::NAN, 0.0), Vec2::ZERO)
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::NonFiniteAgent {
+                agent: 0,
+                field: "position",
+                ..
+            }
+        ),
+        "{err}"
+    );
+    let err = sim
+        .set_state(&[Vec2::ZERO], &[Vec2::ZERO, Vec2::ZERO])
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            Error::WrongLength {
+                field: "position",
+                got: 1,
+                n_agents: 2
+            }
+        ),
+        "{err}"
+    );
+    // Nothing changed after the rejected updates.
+    assert_eq!(sim.positions()[0], Vec2::new(0.0, 0.0));
+}
