@@ -5,8 +5,8 @@ use crowdnav::{Action, Env, EnvConfig, Grouping, ScenarioKind};
 use proptest::prelude::*;
 
 fn config() -> impl Strategy<Value = EnvConfig> {
-    (1usize..=10, 0usize..3, any::<bool>(), any::<bool>()).prop_map(
-        |(n, grouping, square, visible)| {
+    (1usize..=10, 0usize..3, any::<bool>(), any::<bool>(), any::<bool>()).prop_map(
+        |(n, grouping, square, visible, pysocialforce)| {
             let mut cfg = EnvConfig::default();
             cfg.humans.n_humans = n;
             cfg.humans.grouping =
@@ -17,6 +17,9 @@ fn config() -> impl Strategy<Value = EnvConfig> {
                 ScenarioKind::CircleCrossing
             };
             cfg.robot.visible = visible;
+            if pysocialforce {
+                cfg.socialforce.profile = socialforce::Profile::PySocialForce;
+            }
             cfg
         },
     )
