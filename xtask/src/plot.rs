@@ -118,7 +118,7 @@ pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -
                 }))
                 .map_err(|e| anyhow!("{e}"))?;
         }
-        let robot = RGBColor(230, 180, 0);
+        let robot = BLACK;
         let (s, g) = (scene.robot_start, scene.robot_goal);
         chart
             .draw_series([Circle::new((s.x, s.y), disc, robot.filled())])

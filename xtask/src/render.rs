@@ -206,7 +206,7 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
             }
         }
     }
-    let robot = RGBColor(230, 160, 0);
+    let robot = BLACK;
     let path: Vec<(f64, f64)> = std::iter::once(t.robot_start)
         .chain(t.steps.iter().map(|s| s.robot_position))
         .map(|p| (p.x, p.y))
@@ -316,16 +316,21 @@ fn frame(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial, k: usize) -> D
     let ext = extent(t);
     let mut chart = ChartBuilder::on(area)
         .caption(
-            format!("{} · t = {:.2} s", t.policy, s.time),
+            format!(
+                "{} · {} · trial {} · t = {:.2} s",
+                t.policy, t.setting, t.trial, s.time
+            ),
             ("sans-serif", 20),
         )
         .margin(10)
-        .x_label_area_size(30)
-        .y_label_area_size(40)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
         .build_cartesian_2d(-ext..ext, -ext..ext)
         .map_err(e)?;
     chart
         .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
         .light_line_style(WHITE)
         .label_style(("sans-serif", 12))
         .draw()
@@ -356,7 +361,7 @@ fn frame(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial, k: usize) -> D
     let r = s.robot_position;
     let robot_disc = (t.robot_radius * ppm).round().max(2.0) as i32;
     let hit = s.outcome == Some(crowdnav::Outcome::Collision);
-    let colour = if hit { RED } else { RGBColor(230, 160, 0) };
+    let colour = if hit { RED } else { BLACK };
     chart
         .draw_series([Circle::new((r.x, r.y), robot_disc, colour.filled())])
         .map_err(e)?;

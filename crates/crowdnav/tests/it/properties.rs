@@ -5,8 +5,14 @@ use crowdnav::{Action, Env, EnvConfig, Grouping, ScenarioKind};
 use proptest::prelude::*;
 
 fn config() -> impl Strategy<Value = EnvConfig> {
-    (1usize..=10, 0usize..3, any::<bool>(), any::<bool>(), any::<bool>()).prop_map(
-        |(n, grouping, square, visible, pysocialforce)| {
+    (
+        1usize..=10,
+        0usize..3,
+        any::<bool>(),
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(|(n, grouping, square, visible, pysocialforce)| {
             let mut cfg = EnvConfig::default();
             cfg.humans.n_humans = n;
             cfg.humans.grouping =
@@ -21,8 +27,7 @@ fn config() -> impl Strategy<Value = EnvConfig> {
                 cfg.socialforce.profile = socialforce::Profile::PySocialForce;
             }
             cfg
-        },
-    )
+        })
 }
 
 proptest! {
