@@ -335,6 +335,21 @@ pub(crate) fn social_corrected(
     } else {
         let max_speed = velocities.iter().map(|v| v.length()).fold(0.0, Real::max);
         let range = params.interaction_range(max_speed);
+        let (lo, hi) = positions
+            .iter()
+            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.x), hi.max(p.x))
+            });
+        if hi - lo <= range {
+            // Every pair is within range along x: the sweep would visit them all anyway.
+            for i in 0..positions.len() {
+                for j in i + 1..positions.len() {
+                    apply(i, j);
+                }
+            }
+            batch.flush(params, out);
+            return;
+        }
         let order = &mut search.order;
         order.clear();
         order.extend(0..positions.len());
