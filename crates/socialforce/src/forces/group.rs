@@ -137,8 +137,16 @@ pub(crate) fn gaze(
         if members.len() <= 1 {
             continue;
         }
+        // The corrected profile takes the others' centre as (sum − own)/(k − 1), O(k) per
+        // group; the package sums the others afresh for each member, O(k²).
+        let sum: Vec2 = members.iter().map(|&m| positions[m]).sum();
+        let others_count = (members.len() - 1) as Real;
         for (a, &i) in members.iter().enumerate() {
-            let others = centre(positions, members, Some(a));
+            let others = if corrected {
+                (sum - positions[i]) / others_count
+            } else {
+                centre(positions, members, Some(a))
+            };
             let (q, dist) = normalize_with(others - positions[i], norm);
             let (e, goal_dist) = goal_dir[i];
             if corrected && goal_dist == 0.0 {
