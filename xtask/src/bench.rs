@@ -28,7 +28,11 @@ pub(crate) struct Args {
     /// Only cases whose name contains this.
     #[arg(long)]
     filter: Option<String>,
-    /// Time budget per case in seconds (more samples, steadier medians).
+    /// Passes over all cases; each case reports the median of its per-pass medians, so that
+    /// a noisy moment of a shared machine spoils one pass, not the result.
+    #[arg(long, default_value_t = 3)]
+    passes: usize,
+    /// Time budget per case and pass in seconds (more samples, steadier medians).
     #[arg(long, default_value_t = 0.5)]
     budget: f64,
 }
@@ -71,12 +75,24 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         None
     };
     let mut rows = Vec::new();
-    for case in &cases {
-        let sim = case.build();
-        let probe = median(&time_steps(&sim, STEPS_PER_SAMPLE, 3));
-        let per_sample = probe.as_secs_f64() * STEPS_PER_SAMPLE as f64;
-        let samples = ((args.budget / per_sample.max(1e-9)) as usize).clamp(11, 2001);
-        let step = median(&time_steps(&sim, STEPS_PER_SAMPLE, samples));
+    let sims: Vec<_> = cases.iter().map(SocialForceCase::build).collect();
+    let samples: Vec<usize> = sims
+        .iter()
+        .map(|sim| {
+            let probe = median(&time_steps(sim, STEPS_PER_SAMPLE, 3));
+            let per_sample = probe.as_secs_f64() * STEPS_PER_SAMPLE as f64;
+            ((args.budget / per_sample.max(1e-9)) as usize).clamp(11, 2001)
+        })
+        .collect();
+    let mut per_pass: Vec<Vec<std::time::Duration>> = vec![Vec::new(); cases.len()];
+    for _ in 0..args.passes.max(1) {
+        for (k, sim) in sims.iter().enumerate() {
+            per_pass[k].push(median(&time_steps(sim, STEPS_PER_SAMPLE, samples[k])));
+        }
+    }
+    for (k, case) in cases.iter().enumerate() {
+        let samples = samples[k] * args.passes.max(1);
+        let step = median(&per_pass[k]);
         let step_s = step.as_secs_f64();
         let py = python.as_ref().and_then(|p| p.get(&py_key(case)).copied());
         rows.push(Row {
@@ -121,30 +137,30 @@ struct EnvRow {
 fn run_crowdnav(args: &Args) -> Result<()> {
     use groupnav_benches::{crowdnav_cases, time_env_steps, time_vec_env_steps};
     let mut rows = Vec::new();
-    for case in crowdnav_cases() {
-        if args
-            .filter
-            .as_ref()
-            .is_some_and(|f| !case.name().contains(f.as_str()))
-        {
-            continue;
+    let cases: Vec<_> = crowdnav_cases()
+        .into_iter()
+        .filter(|c| args.filter.as_ref().is_none_or(|f| c.name().contains(f.as_str())))
+        .collect();
+    let samples = ((args.budget / 0.01) as usize).clamp(5, 101);
+    let mut per_pass: Vec<Vec<std::time::Duration>> = vec![Vec::new(); cases.len()];
+    for _ in 0..args.passes.max(1) {
+        for (k, case) in cases.iter().enumerate() {
+            let times: Vec<std::time::Duration> = if case.n_envs == 1 {
+                let mut env = crowdnav::Env::new(case.config(), 0)?;
+                env.set_recording(case.record);
+                time_env_steps(&mut env, 200);
+                (0..samples).map(|_| time_env_steps(&mut env, 2000)).collect()
+            } else {
+                let mut venv = crowdnav::VecEnv::new(&case.config(), 0, case.n_envs)?;
+                time_vec_env_steps(&mut venv, 20);
+                (0..samples).map(|_| time_vec_env_steps(&mut venv, 2000 / case.n_envs)).collect()
+            };
+            per_pass[k].push(median(&times));
         }
-        let samples = ((args.budget / 0.01) as usize).clamp(5, 101);
-        let times: Vec<std::time::Duration> = if case.n_envs == 1 {
-            let mut env = crowdnav::Env::new(case.config(), 0)?;
-            env.set_recording(case.record);
-            time_env_steps(&mut env, 200);
-            (0..samples)
-                .map(|_| time_env_steps(&mut env, 2000))
-                .collect()
-        } else {
-            let mut venv = crowdnav::VecEnv::new(&case.config(), 0, case.n_envs)?;
-            time_vec_env_steps(&mut venv, 20);
-            (0..samples)
-                .map(|_| time_vec_env_steps(&mut venv, 2000 / case.n_envs))
-                .collect()
-        };
-        let step = median(&times).as_secs_f64();
+    }
+    for (k, case) in cases.into_iter().enumerate() {
+        let times = &per_pass[k];
+        let step = median(times).as_secs_f64();
         let row = EnvRow {
             case: case.name(),
             n_humans: case.n_humans,
