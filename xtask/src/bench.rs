@@ -139,7 +139,11 @@ fn run_crowdnav(args: &Args) -> Result<()> {
     let mut rows = Vec::new();
     let cases: Vec<_> = crowdnav_cases()
         .into_iter()
-        .filter(|c| args.filter.as_ref().is_none_or(|f| c.name().contains(f.as_str())))
+        .filter(|c| {
+            args.filter
+                .as_ref()
+                .is_none_or(|f| c.name().contains(f.as_str()))
+        })
         .collect();
     let samples = ((args.budget / 0.01) as usize).clamp(5, 101);
     let mut per_pass: Vec<Vec<std::time::Duration>> = vec![Vec::new(); cases.len()];
@@ -149,11 +153,15 @@ fn run_crowdnav(args: &Args) -> Result<()> {
                 let mut env = crowdnav::Env::new(case.config(), 0)?;
                 env.set_recording(case.record);
                 time_env_steps(&mut env, 200);
-                (0..samples).map(|_| time_env_steps(&mut env, 2000)).collect()
+                (0..samples)
+                    .map(|_| time_env_steps(&mut env, 2000))
+                    .collect()
             } else {
                 let mut venv = crowdnav::VecEnv::new(&case.config(), 0, case.n_envs)?;
                 time_vec_env_steps(&mut venv, 20);
-                (0..samples).map(|_| time_vec_env_steps(&mut venv, 2000 / case.n_envs)).collect()
+                (0..samples)
+                    .map(|_| time_vec_env_steps(&mut venv, 2000 / case.n_envs))
+                    .collect()
             };
             per_pass[k].push(median(&times));
         }

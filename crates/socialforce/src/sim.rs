@@ -367,12 +367,20 @@ impl Sim {
                     &mut f.group_coherence,
                 ),
             }
+            let threshold = cfg.group_repulsive_force.threshold;
+            let corrected = cfg.profile == Profile::Corrected;
             group::repulsive(
                 &self.positions,
                 &groups,
-                cfg.group_repulsive_force.threshold,
                 cfg.group_repulsive_force.factor,
-                norm,
+                // The corrected profile compares squares: no square root per pair.
+                |d| {
+                    if corrected {
+                        d.length_squared() <= threshold * threshold
+                    } else {
+                        norm(d) <= threshold
+                    }
+                },
                 &mut f.group_repulsive,
             );
             group::gaze(

@@ -86,14 +86,15 @@ fn coherence(
     scale(out, factor);
 }
 
-/// Repulsion between members closer than `threshold`: `Σ_{j≠i} (p_i − p_j)` over those
-/// pairs, unnormalised (a pair exactly at the threshold still counts). Same in both profiles.
+/// Repulsion between members closer than the threshold: `Σ_{j≠i} (p_i − p_j)` over the
+/// pairs for which `within(p_i − p_j)` holds (`‖p_i − p_j‖ ≤ threshold`: a pair exactly at
+/// the threshold still counts), unnormalised. Same in both profiles but for how the
+/// distance is compared.
 pub(crate) fn repulsive(
     positions: &[Vec2],
     groups: &Groups<'_>,
-    threshold: Real,
     factor: Real,
-    norm: impl Fn(Vec2) -> Real + Copy,
+    within: impl Fn(Vec2) -> bool,
     out: &mut [Vec2],
 ) {
     out.fill(Vec2::ZERO);
@@ -103,7 +104,7 @@ pub(crate) fn repulsive(
             for (b, &j) in members.iter().enumerate() {
                 if a != b {
                     let diff = positions[i] - positions[j];
-                    if norm(diff) <= threshold {
+                    if within(diff) {
                         acc.x += diff.x;
                         acc.y += diff.y;
                     }
@@ -147,17 +148,18 @@ pub(crate) fn gaze(
             } else {
                 centre(positions, members, Some(a))
             };
-            let (q, dist) = normalize_with(others - positions[i], norm);
             let (e, goal_dist) = goal_dir[i];
-            if corrected && goal_dist == 0.0 {
-                continue;
-            }
-            let alpha = if corrected {
-                e.dot(q)
+            let s = if corrected {
+                if goal_dist == 0.0 {
+                    continue;
+                }
+                // ℓ·(ê·q̂) = ê·(c − p): no square root or division needed.
+                e.dot(others - positions[i]) / goal_dist
             } else {
-                e.y.mul_add(q.y, e.x * q.x)
+                let (q, dist) = normalize_with(others - positions[i], norm);
+                let alpha = e.y.mul_add(q.y, e.x * q.x);
+                (dist * alpha) / goal_dist
             };
-            let s = (dist * alpha) / goal_dist;
             out[i].x += s * e.x;
             out[i].y += s * e.y;
         }

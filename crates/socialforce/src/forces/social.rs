@@ -333,7 +333,11 @@ pub(crate) fn social_corrected(
             }
         }
     } else {
-        let max_speed = velocities.iter().map(|v| v.length()).fold(0.0, Real::max);
+        let max_speed = velocities
+            .iter()
+            .map(|v| v.length_squared())
+            .fold(0.0, Real::max)
+            .sqrt();
         let range = params.interaction_range(max_speed);
         let (lo, hi) = positions
             .iter()
