@@ -1,5 +1,6 @@
 //! `socialforce`: a group social force pedestrian simulator, step for step equal to
-//! PySocialForce 1.1.2 and hundreds of times faster.
+//! PySocialForce 1.1.2 (its `pysocialforce` profile, 55–112× faster than the package for
+//! 5–10 agents), with a `corrected` profile about 200× faster.
 //!
 //! Layer 1 of groupnav: it depends only on `crowd-geom`, never on the environment, the
 //! networks, candle or the file system (except [`SocialForceConfig::from_toml_file`]).
