@@ -20,6 +20,37 @@ pub(crate) fn register_font() {
     });
 }
 
+/// A square chart of the world `[−extent, extent]²` in metres, titled, with labelled axes.
+pub(crate) fn world_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    extent: f64,
+    title_size: u32,
+) -> Result<
+    ChartContext<
+        'a,
+        BitMapBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", title_size))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-extent..extent, -extent..extent)
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 14))
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(chart)
+}
+
 /// The closed outline of the convex hull of `points`, ready for a `LineSeries`.
 pub(crate) fn hull_ring(points: impl Iterator<Item = Vec2>) -> Vec<(f64, f64)> {
     let pts: Vec<Vec2> = points.collect();
@@ -72,21 +103,7 @@ pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -
             .map(|p| p.x.abs().max(p.y.abs()))
             .fold(1.0, f64::max)
             + 1.0;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(title, ("sans-serif", 26))
-            .margin(20)
-            .x_label_area_size(50)
-            .y_label_area_size(60)
-            .build_cartesian_2d(-extent..extent, -extent..extent)
-            .map_err(|e| anyhow!("{e}"))?;
-        chart
-            .configure_mesh()
-            .x_desc("x (m)")
-            .y_desc("y (m)")
-            .label_style(("sans-serif", 16))
-            .light_line_style(WHITE)
-            .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+        let mut chart = world_chart(&root, title, extent, 26)?;
         // Pixels per metre, to draw discs at their true radius.
         let ppm = 820.0 / (2.0 * extent);
         let disc = (radius * ppm).round().max(2.0) as i32;

@@ -10,7 +10,7 @@ use eval::{BuiltIn, Setting, Trial, run_trial};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::plot::{group_colour, hull_ring, register_font};
+use crate::plot::{group_colour, hull_ring, register_font, world_chart};
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -155,21 +155,7 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
         t.outcome,
         t.duration()
     );
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(-ext..ext, -ext..ext)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .light_line_style(WHITE)
-        .label_style(("sans-serif", 14))
-        .draw()
-        .map_err(e)?;
+    let mut chart = world_chart(area, &title, ext, 22)?;
     let per_second = (1.0 / t.time_step).round() as usize;
     let hull_every = 2 * per_second;
     for (g, members) in t.groups.iter().enumerate() {
@@ -314,27 +300,11 @@ fn draw_gif(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
 fn frame(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial, k: usize) -> DrawResult<()> {
     let s = &t.steps[k];
     let ext = extent(t);
-    let mut chart = ChartBuilder::on(area)
-        .caption(
-            format!(
-                "{} · {} · trial {} · t = {:.2} s",
-                t.policy, t.setting, t.trial, s.time
-            ),
-            ("sans-serif", 20),
-        )
-        .margin(10)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(-ext..ext, -ext..ext)
-        .map_err(e)?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .light_line_style(WHITE)
-        .label_style(("sans-serif", 12))
-        .draw()
-        .map_err(e)?;
+    let title = format!(
+        "{} · {} · trial {} · t = {:.2} s",
+        t.policy, t.setting, t.trial, s.time
+    );
+    let mut chart = world_chart(area, &title, ext, 18)?;
     let ppm = 540.0 / (2.0 * ext);
     let disc = (t.human_radius * ppm).round().max(2.0) as i32;
     for (g, members) in t.groups.iter().enumerate() {
