@@ -66,7 +66,7 @@ impl VecEnv {
 mod tests {
     use super::*;
     use crate::policies::straight;
-    use crate::{RewardTerms, Vec2};
+    use crate::{Outcome, RewardTerms, Vec2};
 
     fn trace(threads: usize, n_envs: usize) -> Vec<(u64, Vec2)> {
         let pool = rayon::ThreadPoolBuilder::new()
@@ -98,6 +98,52 @@ mod tests {
     #[test]
     fn identical_for_any_thread_count() {
         assert_eq!(trace(1, 6), trace(4, 6));
+    }
+
+    /// Episode index → (outcome, steps, final robot position) of every episode finished in
+    /// `rounds` steps of a vector of `n_envs`.
+    fn finished(
+        n_envs: usize,
+        rounds: usize,
+    ) -> std::collections::BTreeMap<u64, (Outcome, u64, Vec2)> {
+        let mut venv = VecEnv::new(&EnvConfig::default(), 4, n_envs).unwrap();
+        let blank = Step {
+            reward: 0.0,
+            terms: RewardTerms::default(),
+            outcome: None,
+        };
+        let mut out = vec![blank; n_envs];
+        let mut done = std::collections::BTreeMap::new();
+        for _ in 0..rounds {
+            let before: Vec<(u64, u64, Vec2)> = venv
+                .envs()
+                .iter()
+                .map(|e| (e.episode(), e.steps(), e.robot().position))
+                .collect();
+            let actions: Vec<Action> = venv.envs().iter().map(straight).collect();
+            venv.step(&actions, &mut out).unwrap();
+            for (k, step) in out.iter().enumerate() {
+                if let Some(outcome) = step.outcome {
+                    let (episode, steps, _) = before[k];
+                    done.insert(episode, (outcome, steps + 1, before[k].2));
+                }
+            }
+        }
+        done
+    }
+
+    #[test]
+    fn each_episode_ends_the_same_for_any_number_of_envs() {
+        let (three, five) = (finished(3, 120), finished(5, 120));
+        let common: Vec<u64> = three
+            .keys()
+            .filter(|e| five.contains_key(e))
+            .copied()
+            .collect();
+        assert!(common.len() >= 3, "{common:?}");
+        for e in common {
+            assert_eq!(three[&e], five[&e], "episode {e}");
+        }
     }
 
     #[test]
