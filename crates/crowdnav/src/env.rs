@@ -70,7 +70,11 @@ impl Env {
         let scene = sample_scene(&cfg, seed, 0)?;
         let sim = build_sim(&cfg, &scene)?;
         let robot = initial_robot(&cfg, &scene);
-        let mut env = Self {
+        let hulls = scene
+            .multi_member_groups()
+            .map(|_| ConvexHull::default())
+            .collect();
+        Ok(Self {
             cfg,
             seed,
             actions,
@@ -81,13 +85,11 @@ impl Env {
             time: 0.0,
             steps: 0,
             outcome: None,
-            hulls: Vec::new(),
+            hulls,
             scratch: Vec::new(),
             recording: false,
             record: StepRecord::default(),
-        };
-        env.reset(0)?;
-        Ok(env)
+        })
     }
 
     /// Starts episode `episode`: the scene depends only on (seed, episode).

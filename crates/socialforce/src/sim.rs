@@ -476,16 +476,7 @@ impl Sim {
             self.positions[j],
             self.velocities[j],
         );
-        match self.cfg.profile {
-            Profile::PySocialForce => {
-                let f = social::pair_pysocialforce(pi, vi, pj, vj, &self.cfg.social_force);
-                Vec2::new(
-                    f.x * self.cfg.social_force.factor,
-                    f.y * self.cfg.social_force.factor,
-                )
-            }
-            Profile::Corrected => self.eff.social.pair(pi, vi, pj, vj).unwrap_or(Vec2::ZERO),
-        }
+        pair_force(&self.cfg, &self.eff.social, pi, vi, pj, vj)
     }
 
     /// The configuration the simulator runs with.
@@ -591,13 +582,31 @@ fn validate_agents(agents: &[Agent]) -> Result<()> {
 /// (factor applied), by the formula of `cfg.profile`, without building a simulator: e.g. for
 /// a robot controller that walks like a pedestrian.
 pub fn social_force_pair(cfg: &SocialForceConfig, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Vec2 {
+    pair_force(
+        cfg,
+        &CorrectedSocial::new(&cfg.social_force),
+        pi,
+        vi,
+        pj,
+        vj,
+    )
+}
+
+/// One pair's social force by the profile's formula (factor applied); `corrected` holds the
+/// corrected profile's constants for `cfg`.
+fn pair_force(
+    cfg: &SocialForceConfig,
+    corrected: &CorrectedSocial,
+    pi: Vec2,
+    vi: Vec2,
+    pj: Vec2,
+    vj: Vec2,
+) -> Vec2 {
     match cfg.profile {
         Profile::PySocialForce => {
             let f = social::pair_pysocialforce(pi, vi, pj, vj, &cfg.social_force);
             Vec2::new(f.x * cfg.social_force.factor, f.y * cfg.social_force.factor)
         }
-        Profile::Corrected => CorrectedSocial::new(&cfg.social_force)
-            .pair(pi, vi, pj, vj)
-            .unwrap_or(Vec2::ZERO),
+        Profile::Corrected => corrected.pair(pi, vi, pj, vj).unwrap_or(Vec2::ZERO),
     }
 }
