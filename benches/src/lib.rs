@@ -129,6 +129,8 @@ pub struct CrowdNavCase {
     pub n_envs: usize,
     /// With the per-step record on (as during evaluation).
     pub record: bool,
+    /// The paper's world (`EnvConfig::paper()`) instead of the default.
+    pub paper: bool,
 }
 
 impl CrowdNavCase {
@@ -140,12 +142,20 @@ impl CrowdNavCase {
             crowdnav::Grouping::None => "none",
         };
         let record = if self.record { "/record" } else { "" };
-        format!("n{}/{grouping}/x{}{record}", self.n_humans, self.n_envs)
+        let world = if self.paper { "paper/" } else { "" };
+        format!(
+            "{world}n{}/{grouping}/x{}{record}",
+            self.n_humans, self.n_envs
+        )
     }
 
     /// The configuration of this case (the shipped defaults otherwise).
     pub fn config(&self) -> crowdnav::EnvConfig {
-        let mut cfg = crowdnav::EnvConfig::default();
+        let mut cfg = if self.paper {
+            crowdnav::EnvConfig::paper()
+        } else {
+            crowdnav::EnvConfig::default()
+        };
         cfg.humans.n_humans = self.n_humans;
         cfg.humans.grouping = self.grouping;
         cfg
@@ -153,7 +163,8 @@ impl CrowdNavCase {
 }
 
 /// The environment cases: 5 and 10 pedestrians, both groupings, alone and 16 at once, and
-/// one environment with the per-step record on.
+/// one environment with the per-step record on; in the default world, and the single
+/// environments again in the paper's world.
 pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
     let mut cases = Vec::new();
     for n_envs in [1, 16] {
@@ -164,6 +175,7 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
                     grouping,
                     n_envs,
                     record: false,
+                    paper: false,
                 });
             }
         }
@@ -174,7 +186,19 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
             grouping: crowdnav::Grouping::Stochastic,
             n_envs: 1,
             record: true,
+            paper: false,
         });
+    }
+    for n_humans in [5, 10] {
+        for grouping in [crowdnav::Grouping::Single, crowdnav::Grouping::Stochastic] {
+            cases.push(CrowdNavCase {
+                n_humans,
+                grouping,
+                n_envs: 1,
+                record: false,
+                paper: true,
+            });
+        }
     }
     cases
 }

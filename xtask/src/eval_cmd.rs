@@ -45,6 +45,9 @@ pub(crate) struct Args {
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let start = Instant::now();
+    if args.trials == 0 {
+        bail!("--trials 0: need at least one trial per setting and policy");
+    }
     let cfg = match &args.config {
         Some(path) => EnvConfig::from_toml_file(path)?,
         None => EnvConfig::default(),
@@ -94,18 +97,24 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             }
             runs.push((policy.name().to_owned(), trials));
         }
-        reports.push(SettingReport::new(*setting, &runs, &args.reference));
+        let mut report =
+            serde_json::to_value(SettingReport::new(*setting, &runs, &args.reference))?;
+        report["env_config"] = serde_json::to_value(setting.config(&cfg))?;
+        reports.push((SettingReport::new(*setting, &runs, &args.reference), report));
     }
     bar.finish_and_clear();
 
+    let (reports, settings_json): (Vec<SettingReport>, Vec<serde_json::Value>) =
+        reports.into_iter().unzip();
     let results = serde_json::json!({
         "seed": args.seed,
         "trials": args.trials,
         "policies": args.policies,
         "reference": reports.first().map(|r| r.reference.clone()),
-        "env_config": cfg,
+        "config_file": args.config.as_ref().map(|p| p.display().to_string()),
         "git_commit": git_commit(),
-        "settings": reports,
+        // Each setting carries the configuration it ran (its grouping and pedestrian count).
+        "settings": settings_json,
     });
     write_atomic(
         &args.out.join("results.json"),

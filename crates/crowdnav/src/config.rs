@@ -31,6 +31,40 @@ pub enum Grouping {
     None,
 }
 
+/// How pedestrians move from one environment step to the next (see `docs/environment.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Dynamics {
+    /// One persistent social force simulation stepped by `scene.time_step`: pedestrians keep
+    /// their velocity from step to step and start at their preferred speed.
+    Persistent,
+    /// The authors' update (SocialGroupNav's `CentralizedSocialForce`): every step a fresh
+    /// simulation of one `socialforce.scene.step_width` step (PySocialForce's 0.4 s) starts
+    /// from each agent's preferred velocity (the vector to its goal, unit length beyond 1 m;
+    /// the visible robot last, likewise); each pedestrian's new velocity moves it by
+    /// `scene.time_step`. No velocity memory; pedestrians start at rest.
+    #[serde(rename = "socialgroupnav")]
+    SocialGroupNav,
+}
+
+/// Where group members start and go (see `docs/environment.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Layout {
+    /// A formation around each group's centre, at least `scene.min_separation` apart, kept
+    /// at the goal: every member has its own goal at the antipode (circle) or on the other
+    /// side (square).
+    Formation,
+    /// The authors' placement: members start one after another from the group's centre,
+    /// each nudged by random steps of one pedestrian radius until it is
+    /// `scene.min_separation` clear of the robot and of everyone placed (the nudged position
+    /// carries over to the next member); all members share one goal, `-scene.far_goal_scale
+    /// x centre` in circle crossing (far away, never reached), the drawn goal point in square
+    /// crossing.
+    #[serde(rename = "socialgroupnav")]
+    SocialGroupNav,
+}
+
 /// How the five speeds of the discrete action space are spaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -77,6 +111,11 @@ pub struct SceneConfig {
     /// goals, when a scene is sampled (default: 0.8 = two radii + 0.2 m discomfort, CrowdNav's
     /// bound).
     pub min_separation: Real,
+    /// Where group members start and go (default: `formation`).
+    pub layout: Layout,
+    /// Circle crossing with the `socialgroupnav` layout: a group's goal is this many times its
+    /// centre, through the origin (default: 100, the authors' value).
+    pub far_goal_scale: Real,
 }
 
 impl Default for SceneConfig {
@@ -88,6 +127,8 @@ impl Default for SceneConfig {
             time_step: 0.25,
             time_limit: 25.0,
             min_separation: 0.8,
+            layout: Layout::Formation,
+            far_goal_scale: 100.0,
         }
     }
 }
@@ -106,8 +147,11 @@ pub struct HumanConfig {
     pub poisson_lambda: Real,
     /// Radius in m (default: 0.3).
     pub radius: Real,
-    /// Preferred speed in m/s (default: 1.0).
+    /// Preferred speed in m/s (default: 1.0; the `socialgroupnav` dynamics always use the
+    /// authors' unit preferred velocity).
     pub v_pref: Real,
+    /// How pedestrians move (default: `persistent`).
+    pub dynamics: Dynamics,
 }
 
 impl Default for HumanConfig {
@@ -119,6 +163,7 @@ impl Default for HumanConfig {
             poisson_lambda: 1.2,
             radius: 0.3,
             v_pref: 1.0,
+            dynamics: Dynamics::Persistent,
         }
     }
 }
@@ -207,6 +252,18 @@ impl Default for RewardConfig {
 }
 
 impl EnvConfig {
+    /// The paper's world (`configs/paper.toml`): the authors' pedestrian update and
+    /// placement on PySocialForce 1.1.2's formulas (evaluated with vector math, which the
+    /// golden test bounds), everything else the default.
+    pub fn paper() -> Self {
+        let mut cfg = Self::default();
+        cfg.humans.dynamics = Dynamics::SocialGroupNav;
+        cfg.scene.layout = Layout::SocialGroupNav;
+        cfg.socialforce.profile = socialforce::Profile::PySocialForce;
+        cfg.socialforce.social_force.vector_math = true;
+        cfg
+    }
+
     /// Parses and validates a TOML document; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
         let cfg: Self = toml::from_str(text).map_err(|e| Error::ConfigParse {
@@ -227,10 +284,13 @@ impl EnvConfig {
     }
 
     /// The simulator configuration the environment runs: `socialforce` with its step set to
-    /// the environment's time step.
+    /// the environment's time step (`persistent` dynamics), or as given (`socialgroupnav`
+    /// dynamics, whose one-step simulations run PySocialForce's own step width).
     pub fn sim_config(&self) -> SocialForceConfig {
         let mut cfg = self.socialforce.clone();
-        cfg.scene.step_width = self.scene.time_step;
+        if self.humans.dynamics == Dynamics::Persistent {
+            cfg.scene.step_width = self.scene.time_step;
+        }
         cfg
     }
 
@@ -242,6 +302,7 @@ impl EnvConfig {
         positive("scene.time_step", s.time_step)?;
         positive("scene.time_limit", s.time_limit)?;
         non_negative("scene.min_separation", s.min_separation)?;
+        positive("scene.far_goal_scale", s.far_goal_scale)?;
         let h = &self.humans;
         if h.n_humans == 0 {
             return Err(invalid("humans.n_humans", 0.0, "must be at least 1"));
@@ -348,6 +409,24 @@ mod tests {
     }
 
     #[test]
+    fn paper_config_selects_the_authors_world() {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/paper.toml"
+        ));
+        let cfg = EnvConfig::from_toml_file(path).unwrap();
+        let mut want = EnvConfig::paper();
+        assert_eq!(cfg, want);
+        // Everything but the pedestrians' world is the default's.
+        want.humans.dynamics = Dynamics::Persistent;
+        want.scene.layout = Layout::Formation;
+        want.socialforce.profile = socialforce::Profile::Corrected;
+        want.socialforce.social_force.vector_math = false;
+        assert_eq!(want, EnvConfig::default());
+        assert_eq!(cfg.sim_config().scene.step_width, 0.4);
+    }
+
+    #[test]
     fn bad_values_name_their_field() {
         let check = |text: &str, field: &str| {
             let err = EnvConfig::from_toml_str(text, Path::new("env.toml"))
@@ -363,5 +442,7 @@ mod tests {
         );
         check("[reward]\nd_disc = 0.5\n", "reward.d_disc");
         check("[reward]\nprogres = 0.1\n", "progres");
+        check("[scene]\nfar_goal_scale = -1.0\n", "scene.far_goal_scale");
+        check("[humans]\ndynamics = \"fresh\"\n", "dynamics");
     }
 }

@@ -5,7 +5,8 @@ use crowd_geom::{ConvexHull, min_distance_moving_points};
 use socialforce::{Agent, Sim};
 
 use crate::action::{Action, ActionSpace, clip_velocity};
-use crate::config::EnvConfig;
+use crate::config::{Dynamics, EnvConfig};
+use crate::dynamics::preferred_velocity;
 use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, rotate};
 use crate::record::StepRecord;
 use crate::reward::RewardTerms;
@@ -58,6 +59,9 @@ pub struct Env {
     outcome: Option<Outcome>,
     hulls: Vec<ConvexHull>,
     scratch: Vec<Vec2>,
+    /// `socialgroupnav` dynamics: every agent's position and velocity (the robot last).
+    state_p: Vec<Vec2>,
+    state_v: Vec<Vec2>,
     recording: bool,
     record: StepRecord,
 }
@@ -87,6 +91,8 @@ impl Env {
             outcome: None,
             hulls,
             scratch: Vec::new(),
+            state_p: Vec::new(),
+            state_v: Vec::new(),
             recording: false,
             record: StepRecord::default(),
         })
@@ -156,7 +162,10 @@ impl Env {
         let n = self.cfg.humans.n_humans;
         let robot_before = self.robot.position;
         let robot_after = robot_before + velocity * dt;
-        if self.cfg.robot.visible {
+        let fresh = self.cfg.humans.dynamics == Dynamics::SocialGroupNav;
+        if fresh {
+            self.restart_from_preferred(robot_before)?;
+        } else if self.cfg.robot.visible {
             self.sim.set_agent(n, robot_before, self.robot.velocity)?;
         }
         if self.recording {
@@ -165,6 +174,9 @@ impl Env {
         self.scratch.clear();
         self.scratch.extend_from_slice(&self.sim.positions()[..n]);
         self.sim.step();
+        if fresh {
+            self.move_by_new_velocities(robot_after, velocity, dt)?;
+        }
         self.robot.position = robot_after;
         self.robot.velocity = velocity;
         self.time += dt;
@@ -219,6 +231,56 @@ impl Env {
             terms,
             outcome,
         })
+    }
+
+    /// `socialgroupnav` dynamics, before the simulator steps: every agent restarts at its
+    /// position with its preferred velocity (the robot, when visible, last, at `robot`).
+    fn restart_from_preferred(&mut self, robot: Vec2) -> Result<()> {
+        let n = self.cfg.humans.n_humans;
+        self.state_p.clear();
+        self.state_p.extend_from_slice(&self.sim.positions()[..n]);
+        if self.cfg.robot.visible {
+            self.state_p.push(robot);
+        }
+        let goals = self.sim.goals();
+        self.state_v.clear();
+        self.state_v.extend(
+            self.state_p
+                .iter()
+                .zip(goals)
+                .map(|(p, g)| preferred_velocity(*p, *g)),
+        );
+        self.sim.restart(&self.state_p, &self.state_v)?;
+        Ok(())
+    }
+
+    /// `socialgroupnav` dynamics, after the one-step simulation: each pedestrian moves from
+    /// where it was by its new velocity for `dt`; the simulator's own move is discarded.
+    /// A non-finite velocity is left in the simulator for the caller to see.
+    fn move_by_new_velocities(
+        &mut self,
+        robot: Vec2,
+        robot_velocity: Vec2,
+        dt: Real,
+    ) -> Result<()> {
+        let n = self.cfg.humans.n_humans;
+        let v = &self.sim.velocities()[..n];
+        if !v.iter().all(|v| v.is_finite()) {
+            return Ok(());
+        }
+        self.state_v.clear();
+        self.state_v.extend_from_slice(v);
+        for (p, v) in self.state_p[..n].iter_mut().zip(&self.state_v) {
+            *p = Vec2::new(p.x + v.x * dt, p.y + v.y * dt);
+        }
+        if self.cfg.robot.visible {
+            self.state_p[n] = robot;
+            self.state_v.push(robot_velocity);
+        }
+        if self.state_p.iter().all(|p| p.is_finite()) {
+            self.sim.set_state(&self.state_p, &self.state_v)?;
+        }
+        Ok(())
     }
 
     fn finish(&mut self, outcome: Outcome) -> Step {
@@ -365,17 +427,21 @@ fn initial_robot(cfg: &EnvConfig, scene: &Scene) -> RobotState {
     }
 }
 
-/// Pedestrians start walking at their preferred speed towards their goal; the robot, when
-/// visible, is the last agent, external.
+/// Pedestrians start walking at their preferred speed towards their goal (`persistent`
+/// dynamics) or at rest (`socialgroupnav`, as the authors' humans); the robot, when visible,
+/// is the last agent, external.
 fn build_sim(cfg: &EnvConfig, scene: &Scene) -> Result<Sim> {
     let v_pref = cfg.humans.v_pref;
     let mut agents: Vec<Agent> = scene
         .starts
         .iter()
         .zip(&scene.goals)
-        .map(|(s, g)| {
-            let dir = (*g - *s).normalize_or_zero();
-            Agent::new(*s, v_pref * dir, *g).with_preferred_speed(v_pref)
+        .map(|(s, g)| match cfg.humans.dynamics {
+            Dynamics::Persistent => {
+                let dir = (*g - *s).normalize_or_zero();
+                Agent::new(*s, v_pref * dir, *g).with_preferred_speed(v_pref)
+            }
+            Dynamics::SocialGroupNav => Agent::new(*s, Vec2::ZERO, *g),
         })
         .collect();
     if cfg.robot.visible {

@@ -21,6 +21,7 @@
 
 mod action;
 mod config;
+pub mod dynamics;
 mod env;
 mod error;
 mod obs;
@@ -33,8 +34,8 @@ mod vec_env;
 
 pub use action::{Action, ActionSpace, clip_velocity};
 pub use config::{
-    ActionConfig, EnvConfig, Grouping, HumanConfig, RewardConfig, RobotConfig, ScenarioKind,
-    SceneConfig, SpeedSpacing,
+    ActionConfig, Dynamics, EnvConfig, Grouping, HumanConfig, Layout, RewardConfig, RobotConfig,
+    ScenarioKind, SceneConfig, SpeedSpacing,
 };
 pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Outcome, Step};

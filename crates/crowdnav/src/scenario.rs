@@ -5,7 +5,7 @@ use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Poisson};
 
-use crate::config::{EnvConfig, Grouping, ScenarioKind};
+use crate::config::{EnvConfig, Grouping, Layout, ScenarioKind};
 use crate::seed::stream_rng;
 use crate::{Error, Real, Result, Vec2};
 
@@ -76,6 +76,9 @@ pub fn sample_scene(cfg: &EnvConfig, seed: u64, episode: u64) -> Result<Scene> {
     let robot_goal = Vec2::new(0.0, radius);
     let sep = cfg.scene.min_separation;
     let sizes = sample_group_sizes(h.n_humans, h.grouping, h.poisson_lambda, &mut rng);
+    if cfg.scene.layout == Layout::SocialGroupNav {
+        return nudged_scene(cfg, &sizes, robot_start, robot_goal, episode, &mut rng);
+    }
     'scene: for _ in 0..SCENE_ATTEMPTS {
         let mut starts: Vec<Vec2> = Vec::with_capacity(h.n_humans);
         let mut goals: Vec<Vec2> = Vec::with_capacity(h.n_humans);
@@ -121,6 +124,68 @@ pub fn sample_scene(cfg: &EnvConfig, seed: u64, episode: u64) -> Result<Scene> {
         n_humans: h.n_humans,
         attempts: SCENE_ATTEMPTS * GROUP_ATTEMPTS,
         episode,
+    })
+}
+
+/// Random nudges per pedestrian before a `socialgroupnav` scene gives up.
+const NUDGE_ATTEMPTS: usize = 10_000;
+
+/// The authors' placement (`Layout::SocialGroupNav`): per group one centre (and goal); the
+/// members start one after another from the centre, each nudged by random steps of one
+/// pedestrian radius (direction from two uniform draws in [-0.5, 0.5)) until it is
+/// `min_separation` clear of the robot's start and of every pedestrian placed; the next
+/// member starts where the last one stopped. All members share the goal.
+fn nudged_scene(
+    cfg: &EnvConfig,
+    sizes: &[usize],
+    robot_start: Vec2,
+    robot_goal: Vec2,
+    episode: u64,
+    rng: &mut ChaCha8Rng,
+) -> Result<Scene> {
+    let n = cfg.humans.n_humans;
+    let sep = cfg.scene.min_separation;
+    let step = cfg.humans.radius;
+    let mut starts: Vec<Vec2> = Vec::with_capacity(n);
+    let mut goals: Vec<Vec2> = Vec::with_capacity(n);
+    let mut groups = Vec::with_capacity(sizes.len());
+    for &size in sizes {
+        let (centre, goal_centre) = group_centres(cfg, rng);
+        let goal = match cfg.scene.kind {
+            ScenarioKind::CircleCrossing => -cfg.scene.far_goal_scale * centre,
+            ScenarioKind::SquareCrossing => goal_centre,
+        };
+        let first = starts.len();
+        let mut p = centre;
+        for _ in 0..size {
+            let mut nudges = 0;
+            while (p - robot_start).length() < sep || starts.iter().any(|q| (p - *q).length() < sep)
+            {
+                if nudges == NUDGE_ATTEMPTS {
+                    return Err(Error::SceneTooCrowded {
+                        n_humans: n,
+                        attempts: NUDGE_ATTEMPTS,
+                        episode,
+                    });
+                }
+                nudges += 1;
+                let d = Vec2::new(rng.random::<Real>() - 0.5, rng.random::<Real>() - 0.5);
+                let len = d.length();
+                if len > 0.0 {
+                    p += d / len * step;
+                }
+            }
+            starts.push(p);
+            goals.push(goal);
+        }
+        groups.push((first..first + size).collect());
+    }
+    Ok(Scene {
+        starts,
+        goals,
+        groups,
+        robot_start,
+        robot_goal,
     })
 }
 
@@ -182,6 +247,45 @@ mod tests {
                 let sizes = sample_group_sizes(n, grouping, 1.2, &mut rng);
                 assert_eq!(sizes.iter().sum::<usize>(), n);
                 assert!(sizes.iter().all(|&s| s >= 1));
+            }
+        }
+    }
+
+    #[test]
+    fn socialgroupnav_layout_follows_the_authors() {
+        let cfg = EnvConfig::paper();
+        for n in [5, 10] {
+            for grouping in [Grouping::Single, Grouping::Stochastic] {
+                let mut cfg = cfg.clone();
+                cfg.humans.n_humans = n;
+                cfg.humans.grouping = grouping;
+                for episode in 0..50 {
+                    let scene = sample_scene(&cfg, 7, episode).unwrap();
+                    assert_eq!(scene, sample_scene(&cfg, 7, episode).unwrap());
+                    assert_eq!(scene.starts.len(), n);
+                    // Everyone 0.8 m clear of the robot and of each other.
+                    for (i, p) in scene.starts.iter().enumerate() {
+                        assert!((*p - scene.robot_start).length() >= 0.8);
+                        for q in &scene.starts[..i] {
+                            assert!((*p - *q).length() >= 0.8 - 1e-12);
+                        }
+                    }
+                    for g in &scene.groups {
+                        // One shared goal, 100 x the group's 4 m centre through the origin;
+                        // the first member stands on the centre whenever it was clear.
+                        let goal = scene.goals[g[0]];
+                        assert!(g.iter().all(|&m| scene.goals[m] == goal));
+                        assert!((goal.length() - 400.0).abs() < 1e-9);
+                        let centre = -goal / 100.0;
+                        let clear = (centre - scene.robot_start).length() >= 0.8
+                            && scene.starts[..g[0]]
+                                .iter()
+                                .all(|q| (centre - *q).length() >= 0.8);
+                        if clear {
+                            assert!((scene.starts[g[0]] - centre).length() < 1e-12);
+                        }
+                    }
+                }
             }
         }
     }

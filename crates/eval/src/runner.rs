@@ -142,6 +142,8 @@ pub fn run_trial(
     env.reset(episode)?;
     env.set_recording(true);
     let scene = env.scene().clone();
+    let human_starts = env.human_positions().to_vec();
+    let human_start_velocities = env.human_velocities().to_vec();
     let mut steps = Vec::with_capacity(100);
     let outcome = loop {
         let action = policy.act(&env);
@@ -156,6 +158,8 @@ pub fn run_trial(
         setting: setting.to_owned(),
         trial: episode,
         groups: scene.groups,
+        human_starts,
+        human_start_velocities,
         human_goals: scene.goals,
         robot_start: scene.robot_start,
         robot_goal: scene.robot_goal,

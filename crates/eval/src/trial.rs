@@ -16,6 +16,10 @@ pub struct Trial {
     pub trial: u64,
     /// Every group (pedestrian indices), individuals included.
     pub groups: Vec<Vec<usize>>,
+    /// Pedestrian positions at time 0 (m), so that outside tools can replay the trial.
+    pub human_starts: Vec<Vec2>,
+    /// Pedestrian velocities at time 0 (m/s).
+    pub human_start_velocities: Vec<Vec2>,
     /// Pedestrian goals (m).
     pub human_goals: Vec<Vec2>,
     /// Robot start and goal (m).

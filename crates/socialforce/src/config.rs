@@ -135,6 +135,12 @@ pub struct SocialTermConfig {
     /// A finite value switches the pair search to a uniform grid of this cell size, for large
     /// crowds; it changes the model, because pairs approaching fast still interact at 10 m.
     pub cutoff_distance: Real,
+    /// `pysocialforce` profile: evaluate the package's formula four pairs at a time with
+    /// vector `atan2`, `exp` and square roots (within a few ulp of the C library), keeping
+    /// its operation and summation order (default: false, the scalar C library functions).
+    /// About 2.5× faster; the last bits differ, which matters only for two agents with
+    /// exactly equal velocities, where the sign of the sideways push hangs on one bit.
+    pub vector_math: bool,
 }
 
 impl Default for SocialTermConfig {
@@ -147,6 +153,7 @@ impl Default for SocialTermConfig {
             n_prime: 3.0,
             pair_force_epsilon: 1e-9,
             cutoff_distance: Real::INFINITY,
+            vector_math: false,
         }
     }
 }

@@ -131,6 +131,8 @@ pub struct Sim {
     forces: Forces,
     goal_dir: Vec<(Vec2, Real)>,
     search: social::PairSearch,
+    /// Pair forces of the vector-math `pysocialforce` social force (n × n, else empty).
+    pair_matrix: Vec<Vec2>,
     steps: u64,
 }
 
@@ -194,26 +196,9 @@ impl Sim {
             });
         }
 
-        let multiplier = cfg.scene.max_speed_multiplier;
         let (desired_speeds, max_speeds): (Vec<Real>, Vec<Real>) = agents
             .iter()
-            .map(|a| {
-                let initial = hypot(a.velocity);
-                match cfg.profile {
-                    Profile::PySocialForce => {
-                        let max = multiplier * a.preferred_speed.unwrap_or(initial);
-                        (max, max)
-                    }
-                    Profile::Corrected => {
-                        let pref = match a.preferred_speed {
-                            Some(s) => s,
-                            None if initial > 0.0 => initial,
-                            None => cfg.scene.default_preferred_speed,
-                        };
-                        (pref, multiplier * pref)
-                    }
-                }
-            })
+            .map(|a| speeds(&cfg, a.velocity, a.preferred_speed))
             .unzip();
         let eff = match cfg.profile {
             Profile::PySocialForce => Effective {
@@ -244,6 +229,11 @@ impl Sim {
             forces: Forces::zeros(n),
             goal_dir: vec![(Vec2::ZERO, 0.0); n],
             search: social::PairSearch::default(),
+            pair_matrix: if cfg.profile == Profile::PySocialForce && cfg.social_force.vector_math {
+                vec![Vec2::ZERO; n * n]
+            } else {
+                Vec::new()
+            },
             steps: 0,
             cfg,
         })
@@ -325,6 +315,15 @@ impl Sim {
             &mut f.desired,
         );
         match cfg.profile {
+            Profile::PySocialForce if cfg.social_force.vector_math => {
+                social::social_pysocialforce_x4(
+                    &self.positions,
+                    &self.velocities,
+                    &cfg.social_force,
+                    &mut self.pair_matrix,
+                    &mut f.social,
+                )
+            }
             Profile::PySocialForce => social::social_pysocialforce(
                 &self.positions,
                 &self.velocities,
@@ -440,6 +439,25 @@ impl Sim {
         Ok(())
     }
 
+    /// Starts every agent afresh from a new state, as [`Sim::new`] would build it from agents
+    /// with these positions and velocities and no preferred speed: the desired and maximum
+    /// speeds are derived again from the velocities (PySocialForce: max speed = multiplier ×
+    /// initial speed), the step count returns to 0; goals, groups and walls are kept.
+    ///
+    /// This is how the authors' environment drives PySocialForce (a fresh one-step simulator
+    /// per environment step), without allocating. Errors if a length differs or a value is
+    /// not finite, and then changes nothing.
+    pub fn restart(&mut self, positions: &[Vec2], velocities: &[Vec2]) -> Result<()> {
+        self.set_state(positions, velocities)?;
+        for (i, v) in velocities.iter().enumerate() {
+            let (desired, max) = speeds(&self.cfg, *v, None);
+            self.desired_speeds[i] = desired;
+            self.max_speeds[i] = max;
+        }
+        self.steps = 0;
+        Ok(())
+    }
+
     /// Sets one agent's position and velocity, typically an external agent's (a robot)
     /// before the next step. Non-finite values are ignored and reported as an error.
     pub fn set_agent(&mut self, agent: usize, position: Vec2, velocity: Vec2) -> Result<()> {
@@ -534,6 +552,30 @@ impl Sim {
     /// Members of group `g`, in the order given.
     pub fn group(&self, g: usize) -> &[usize] {
         &self.group_members[self.group_ranges[g].clone()]
+    }
+}
+
+/// The desired and maximum speed of an agent that starts with `velocity`, by the profile:
+/// PySocialForce accelerates to and caps at `multiplier × initial speed` (or × the preferred
+/// speed when one is given); the corrected profile accelerates to the preferred speed (the
+/// initial speed, or `scene.default_preferred_speed` for an agent at rest) and caps at
+/// `multiplier ×` that.
+fn speeds(cfg: &SocialForceConfig, velocity: Vec2, preferred: Option<Real>) -> (Real, Real) {
+    let multiplier = cfg.scene.max_speed_multiplier;
+    let initial = hypot(velocity);
+    match cfg.profile {
+        Profile::PySocialForce => {
+            let max = multiplier * preferred.unwrap_or(initial);
+            (max, max)
+        }
+        Profile::Corrected => {
+            let pref = match preferred {
+                Some(s) => s,
+                None if initial > 0.0 => initial,
+                None => cfg.scene.default_preferred_speed,
+            };
+            (pref, multiplier * pref)
+        }
     }
 }
 

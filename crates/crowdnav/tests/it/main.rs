@@ -1,5 +1,7 @@
 //! Integration tests of `crowdnav`: hand-built scenes for each reward term and collision
-//! along the step, the group sampler's statistics, and property tests.
+//! along the step, the group sampler's statistics, property tests, and the paper's world
+//! against PySocialForce recordings.
 
+mod golden;
 mod properties;
 mod scenes;

@@ -85,3 +85,37 @@ fn every_policy_sees_the_same_scenes_and_the_tables_have_every_row() {
             .all(|l| l.split(',').count() == table.lines().next().unwrap().split(',').count())
     );
 }
+
+#[test]
+fn trials_carry_their_initial_state_for_replay() {
+    for cfg in [EnvConfig::default(), EnvConfig::paper()] {
+        let setting = Setting::PAPER[3];
+        let trials = run_setting(
+            &cfg,
+            setting,
+            4,
+            3,
+            "straight",
+            || BuiltIn::Straight,
+            &|| {},
+        )
+        .unwrap();
+        for t in &trials {
+            let scene = crowdnav::sample_scene(&setting.config(&cfg), 4, t.trial).unwrap();
+            assert_eq!(t.human_starts, scene.starts);
+            assert_eq!(t.human_start_velocities.len(), scene.starts.len());
+            let json = serde_json::to_value(t).unwrap();
+            assert_eq!(json["human_starts"].as_array().unwrap().len(), 10);
+            assert!(json["human_start_velocities"].is_array());
+        }
+        // Persistent pedestrians start at their preferred speed, the authors' at rest.
+        let moving = trials[0]
+            .human_start_velocities
+            .iter()
+            .any(|v| v.length() > 0.5);
+        assert_eq!(
+            moving,
+            cfg.humans.dynamics == crowdnav::Dynamics::Persistent
+        );
+    }
+}

@@ -46,6 +46,8 @@ fn trial(outcome: Outcome) -> Trial {
         setting: "single/3".into(),
         trial: 0,
         groups: vec![vec![0, 1], vec![2]],
+        human_starts: vec![Vec2::ZERO; 3],
+        human_start_velocities: vec![Vec2::ZERO; 3],
         human_goals: vec![
             Vec2::new(3.0, 0.0),
             Vec2::new(3.0, 0.0),

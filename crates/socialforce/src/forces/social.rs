@@ -68,6 +68,164 @@ pub(crate) fn social_pysocialforce(
     }
 }
 
+/// [`social_pysocialforce`] with vector math: every unordered pair once, four at a time,
+/// with `wide`'s `atan2` and `exp` and plain square roots (a few ulp from the C library);
+/// the forces are then summed for each i over j ≠ i in increasing j, the package's order.
+///
+/// The package's pair (j, i) mirrors (i, j) exactly: ê, t̂ and the relative velocity change
+/// sign, so its angles are those of (i, j) turned by π (unwrapped θ may shift by 2π).
+/// A pair whose angle θ is within 1e-12 of zero is evaluated by the scalar code instead:
+/// there the sideways push switches sides on the sign of θ, i.e. on the last bit of
+/// `atan2` (pedestrians walking straight at each other, as everyone starting on the
+/// crossing circle does). `matrix` is scratch space, at least n² long.
+pub(crate) fn social_pysocialforce_x4(
+    positions: &[Vec2],
+    velocities: &[Vec2],
+    cfg: &SocialTermConfig,
+    matrix: &mut [Vec2],
+    out: &mut [Vec2],
+) {
+    let n = positions.len();
+    let mut lanes = [(0usize, 0usize); 4];
+    let mut filled = 0;
+    let run = |lanes: &[(usize, usize); 4], used: usize, matrix: &mut [Vec2]| {
+        let forces = pairs4_pysocialforce(positions, velocities, lanes, cfg);
+        for (&(i, j), (fij, fji)) in lanes[..used].iter().zip(forces) {
+            matrix[i * n + j] = fij;
+            matrix[j * n + i] = fji;
+        }
+    };
+    for i in 0..n {
+        for j in i + 1..n {
+            lanes[filled] = (i, j);
+            filled += 1;
+            if filled == 4 {
+                run(&lanes, 4, matrix);
+                filled = 0;
+            }
+        }
+    }
+    if filled > 0 {
+        let last = lanes[filled - 1];
+        lanes[filled..].fill(last);
+        run(&lanes, filled, matrix);
+    }
+    for (i, f) in out.iter_mut().enumerate() {
+        let mut acc = Vec2::ZERO;
+        for (j, pair) in matrix[i * n..(i + 1) * n].iter().enumerate() {
+            if j != i {
+                acc.x += pair.x;
+                acc.y += pair.y;
+            }
+        }
+        *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
+    }
+}
+
+/// Angles within this of zero are left to the scalar code (see [`social_pysocialforce_x4`]).
+const DEGENERATE_ANGLE: Real = 1e-12;
+
+/// The pair forces (on i from j, on j from i) of four unordered pairs, PySocialForce's
+/// formula lane by lane.
+#[inline]
+fn pairs4_pysocialforce(
+    positions: &[Vec2],
+    velocities: &[Vec2],
+    pairs: &[(usize, usize); 4],
+    cfg: &SocialTermConfig,
+) -> [(Vec2, Vec2); 4] {
+    let zero = f64x4::ZERO;
+    let pi_ = f64x4::splat(std::f64::consts::PI);
+    let (mut dx, mut dy, mut ux, mut uy) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+    for (l, &(i, j)) in pairs.iter().enumerate() {
+        dx[l] = positions[i].x - positions[j].x;
+        dy[l] = positions[i].y - positions[j].y;
+        ux[l] = -(velocities[i].x - velocities[j].x);
+        uy[l] = -(velocities[i].y - velocities[j].y);
+    }
+    let (dx, dy, ux, uy) = (
+        f64x4::from(dx),
+        f64x4::from(dy),
+        f64x4::from(ux),
+        f64x4::from(uy),
+    );
+    let dist = (dx * dx + dy * dy).sqrt();
+    let at_zero = dist.simd_eq(zero);
+    let ex = at_zero.select(zero, dx / dist);
+    let ey = at_zero.select(zero, dy / dist);
+    let lambda = f64x4::splat(cfg.lambda_importance);
+    let wx = lambda * ux + ex;
+    let wy = lambda * uy + ey;
+    let length = (wx * wx + wy * wy).sqrt();
+    let dead = length.simd_eq(zero);
+    let tx = dead.select(zero, wx / length);
+    let ty = dead.select(zero, wy / length);
+    // atan2 of the pair (i, j), and of the mirrored (j, i): turned by π towards the other
+    // half plane (by the sign bit of y, as atan2 of the negated vector); ê of a pair on one
+    // spot is (0, 0) both ways.
+    let alpha = ty.atan2(tx);
+    let beta = at_zero.select(zero, ey.atan2(ex));
+    let turn = |angle: f64x4, y: f64x4| y.is_sign_negative().select(angle + pi_, angle - pi_);
+    let alpha_m = turn(alpha, ty);
+    let beta_m = at_zero.select(zero, turn(beta, ey));
+    let theta = alpha - beta;
+    let theta_m = alpha_m - beta_m;
+    let b = f64x4::splat(cfg.gamma) * length;
+    let radial = (-dist) / b;
+    let (np, nn) = (f64x4::splat(cfg.n_prime), f64x4::splat(cfg.n));
+    let ks = |theta: f64x4| {
+        let x = np * b * theta;
+        let k_v = exp_or_zero(radial - x * x);
+        let x = nn * b * theta;
+        (k_v, exp_or_zero(radial - x * x))
+    };
+    let (k_v, k_a) = ks(theta);
+    let (k_vm, k_am) = if theta_m.simd_eq(theta).all() {
+        (k_v, k_a)
+    } else {
+        ks(theta_m)
+    };
+    let arr = |x: f64x4| x.to_array();
+    let (theta, theta_m, tx, ty) = (arr(theta), arr(theta_m), arr(tx), arr(ty));
+    let (k_v, k_a, k_vm, k_am) = (arr(k_v), arr(k_a), arr(k_vm), arr(k_am));
+    let dead = dead.to_bitmask();
+    let mut out = [(Vec2::ZERO, Vec2::ZERO); 4];
+    for (l, (o, &(i, j))) in out.iter_mut().zip(pairs).enumerate() {
+        if dead & (1 << l) != 0 {
+            continue;
+        }
+        if theta[l].abs() < DEGENERATE_ANGLE || theta_m[l].abs() < DEGENERATE_ANGLE {
+            let (pi, vi, pj, vj) = (positions[i], velocities[i], positions[j], velocities[j]);
+            *o = (
+                pair_pysocialforce(pi, vi, pj, vj, cfg),
+                pair_pysocialforce(pj, vj, pi, vi, cfg),
+            );
+            continue;
+        }
+        let t = Vec2::new(tx[l], ty[l]);
+        *o = (
+            side_pysocialforce(k_v[l], k_a[l], theta[l], t),
+            side_pysocialforce(k_vm[l], k_am[l], theta_m[l], -t),
+        );
+    }
+    out
+}
+
+/// `K_v·t̂ + K_a·left(t̂)` with the sideways sign of θ, the package's last line.
+#[inline]
+fn side_pysocialforce(k_v: Real, k_a: Real, theta: Real, t: Vec2) -> Vec2 {
+    let k_a = -np_sign(theta) * k_a;
+    Vec2::new(k_v * t.x + k_a * (-t.y), k_v * t.y + k_a * t.x)
+}
+
+/// `exp`, with arguments below −700 (results under 1e-304, where `wide`'s range reduction
+/// leaves the normal range) flushed to zero.
+#[inline]
+fn exp_or_zero(x: f64x4) -> f64x4 {
+    let tiny = x.simd_lt(f64x4::splat(-700.0));
+    tiny.select(f64x4::ZERO, x.max(f64x4::splat(-700.0)).exp())
+}
+
 /// Precomputed constants of the corrected social force.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CorrectedSocial {
@@ -443,6 +601,50 @@ mod tests {
             worst_exp <= 4.0 && worst_atan <= 4.0,
             "exp {worst_exp}, atan2 {worst_atan}"
         );
+    }
+
+    #[test]
+    fn vector_pysocialforce_equals_scalar_within_ulps() {
+        for (n, spread) in [
+            (1, 1.0),
+            (2, 0.05),
+            (3, 0.05),
+            (5, 0.05),
+            (11, 0.1),
+            (40, 1.0),
+        ] {
+            // Scenes within a few metres (spread × ±40 m), where every pair matters.
+            let (p, v) = scene(n);
+            let p: Vec<Vec2> = p.iter().map(|p| *p * spread).collect();
+            let cfg = SocialTermConfig::default();
+            let mut want = vec![Vec2::ZERO; n];
+            let mut got = vec![Vec2::ZERO; n];
+            social_pysocialforce(&p, &v, &cfg, &mut want);
+            social_pysocialforce_x4(&p, &v, &cfg, &mut vec![Vec2::ZERO; n * n], &mut got);
+            for (g, w) in got.iter().zip(&want) {
+                assert!(
+                    (*g - *w).length() <= 1e-13 * w.length().max(1e-3),
+                    "n {n}: {g:?} vs {w:?}"
+                );
+            }
+        }
+        // Two agents on one spot, with and without relative motion: no NaN, as the scalar.
+        let p = [Vec2::ZERO, Vec2::ZERO, Vec2::new(1.0, 0.0)];
+        let v = [
+            Vec2::new(1.0, 0.0),
+            Vec2::new(0.0, 1.0),
+            Vec2::new(1.0, 0.0),
+        ];
+        let cfg = SocialTermConfig::default();
+        let (mut want, mut got) = ([Vec2::ZERO; 3], [Vec2::ZERO; 3]);
+        social_pysocialforce(&p, &v, &cfg, &mut want);
+        social_pysocialforce_x4(&p, &v, &cfg, &mut [Vec2::ZERO; 9], &mut got);
+        for (g, w) in got.iter().zip(&want) {
+            assert!(
+                g.is_finite() && (*g - *w).length() <= 1e-12,
+                "{g:?} vs {w:?}"
+            );
+        }
     }
 
     #[test]
