@@ -1,0 +1,160 @@
+//! Model files: safetensors with every tensor under its layout name and, in the metadata,
+//! the network config, the model's name and whatever the trainer adds (written atomically).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use safetensors::tensor::{Dtype, TensorView};
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, NetConfig, Network, Result};
+
+/// The metadata key under which [`ModelInfo`] is stored as JSON.
+const KEY: &str = "groupnav";
+/// The format written in [`ModelInfo::format`].
+pub const FORMAT: &str = "groupnav-policy/1";
+
+/// What a model file says about itself.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelInfo {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// The model's name, e.g. `group-aware` (the row name in Table I).
+    pub name: String,
+    /// The network it holds.
+    pub net: NetConfig,
+    /// Anything else (the training config, seed, commit, iteration).
+    #[serde(default)]
+    pub extra: serde_json::Value,
+}
+
+fn file_error(path: &Path, why: impl Into<String>) -> Error {
+    Error::ModelFile {
+        path: path.to_path_buf(),
+        why: why.into(),
+    }
+}
+
+/// The file's bytes for `net` named `name`.
+pub fn to_bytes(net: &Network, name: &str, extra: serde_json::Value) -> Result<Vec<u8>> {
+    let info = ModelInfo {
+        format: FORMAT.to_owned(),
+        name: name.to_owned(),
+        net: net.config().clone(),
+        extra,
+    };
+    let flat = net.flat()?;
+    let bytes: Vec<u8> = flat.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let mut views = Vec::new();
+    for p in &net.layout().params {
+        let data = &bytes[p.offset * 4..(p.offset + p.len()) * 4];
+        let view =
+            TensorView::new(Dtype::F32, p.shape.clone(), data).map_err(|e| Error::ModelFile {
+                path: name.into(),
+                why: e.to_string(),
+            })?;
+        views.push((p.name.clone(), view));
+    }
+    let mut meta = HashMap::new();
+    meta.insert(
+        KEY.to_owned(),
+        serde_json::to_string(&info).expect("model info serialises"),
+    );
+    safetensors::serialize(views, Some(meta)).map_err(|e| Error::ModelFile {
+        path: name.into(),
+        why: e.to_string(),
+    })
+}
+
+/// Writes `net` to `path` atomically (a temporary sibling, then a rename).
+pub fn save(net: &Network, name: &str, extra: serde_json::Value, path: &Path) -> Result<()> {
+    let bytes = to_bytes(net, name, extra)?;
+    let file_name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| file_error(path, "has no file name"))?;
+    let tmp = path.with_file_name(format!(".{file_name}.tmp"));
+    std::fs::write(&tmp, &bytes).map_err(|e| file_error(&tmp, e.to_string()))?;
+    std::fs::rename(&tmp, path).map_err(|e| file_error(path, e.to_string()))?;
+    Ok(())
+}
+
+/// Reads a model from bytes; `path` names it in errors.
+pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(Network, ModelInfo)> {
+    let (_, meta) = safetensors::SafeTensors::read_metadata(bytes)
+        .map_err(|e| file_error(path, format!("not a safetensors file ({e})")))?;
+    let json = meta
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(KEY))
+        .ok_or_else(|| file_error(path, format!("no `{KEY}` metadata: not a groupnav model")))?;
+    let info: ModelInfo = serde_json::from_str(json)
+        .map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))?;
+    if info.format != FORMAT {
+        return Err(file_error(
+            path,
+            format!("format `{}`, this build reads `{FORMAT}`", info.format),
+        ));
+    }
+    info.net
+        .validate()
+        .map_err(|e| file_error(path, e.to_string()))?;
+    let tensors = safetensors::SafeTensors::deserialize(bytes)
+        .map_err(|e| file_error(path, format!("corrupt tensors ({e})")))?;
+    let layout = crate::Layout::new(&info.net);
+    let mut flat = vec![0f32; layout.size];
+    for p in &layout.params {
+        let t = tensors
+            .tensor(&p.name)
+            .map_err(|_| file_error(path, format!("tensor `{}` missing", p.name)))?;
+        if t.dtype() != Dtype::F32 || t.shape() != p.shape.as_slice() {
+            return Err(file_error(
+                path,
+                format!(
+                    "tensor `{}` is {:?} {:?}, expected F32 {:?}",
+                    p.name,
+                    t.dtype(),
+                    t.shape(),
+                    p.shape
+                ),
+            ));
+        }
+        for (o, c) in flat[p.offset..p.offset + p.len()]
+            .iter_mut()
+            .zip(t.data().chunks_exact(4))
+        {
+            *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
+        }
+    }
+    if let Some(bad) = flat.iter().position(|x| !x.is_finite()) {
+        return Err(file_error(path, format!("parameter {bad} is not finite")));
+    }
+    Ok((Network::from_flat(info.net.clone(), flat)?, info))
+}
+
+/// Reads a model file.
+pub fn load(path: &Path) -> Result<(Network, ModelInfo)> {
+    let bytes = std::fs::read(path).map_err(|e| file_error(path, e.to_string()))?;
+    from_bytes(&bytes, path)
+}
+
+/// Reads a model file whose network must be `expected` (e.g. the observation size of the
+/// environment it is to run in).
+pub fn load_expecting(path: &Path, expected: &NetConfig) -> Result<(Network, ModelInfo)> {
+    let (net, info) = load(path)?;
+    if &info.net != expected {
+        return Err(file_error(
+            path,
+            format!(
+                "holds a network for {} rows of {} features ({} actions), expected {} rows of {} ({} actions)",
+                info.net.max_humans,
+                info.net.row_features,
+                info.net.n_actions,
+                expected.max_humans,
+                expected.row_features,
+                expected.n_actions
+            ),
+        ));
+    }
+    Ok((net, info))
+}

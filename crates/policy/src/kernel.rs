@@ -1,0 +1,498 @@
+//! The fused forward and backward pass of the attention actor-critic on plain `f32` slices.
+//!
+//! Why a hand-written pass: candle's generic CPU path spends most of a PPO update in
+//! per-op allocation, gradient accumulation and reductions for this small network
+//! (measured in `docs/policy.md`). Here every layer is one `gemm` call
+//! with the bias and ReLU fused around it, only the real (unmasked) pedestrian rows are
+//! computed, and the mean embedding's share of the attention MLP's first layer is computed
+//! once per sample instead of once per row. `reference.rs` builds the same network from
+//! candle ops; the tests hold the two (values and gradients) together.
+//!
+//! Input: `b` samples of `n` rows of `f + 1` values (the `f` features, then the mask).
+//! Output: per sample `n_actions` logits, the value, then the attention weight of each of
+//! the `n` rows (0 for masked rows).
+
+use crate::NetConfig;
+use crate::layout::{Layout, Linear};
+use crate::matmul::{View, gemm};
+
+/// Everything the backward pass needs from the forward pass.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Forward {
+    b: usize,
+    n: usize,
+    /// Sample of each compacted real row.
+    row_sample: Vec<usize>,
+    /// Slot (row index within its sample) of each compacted row.
+    row_slot: Vec<usize>,
+    /// Per sample, its range of compacted rows.
+    seg: Vec<(usize, usize)>,
+    x: Vec<f32>,
+    selfs: Vec<f32>,
+    embedding: Vec<Vec<f32>>,
+    mean: Vec<f32>,
+    mean_proj: Vec<f32>,
+    attention: Vec<Vec<f32>>,
+    alpha: Vec<f32>,
+    interaction: Vec<Vec<f32>>,
+    joint_in: Vec<f32>,
+    joint: Vec<Vec<f32>>,
+    /// The output rows (logits, value, attention per slot).
+    pub(crate) out: Vec<f32>,
+}
+
+/// `y = x·Wᵀ + b` for `rows` rows, then ReLU if asked.
+fn dense(x: &[f32], rows: usize, l: Linear, params: &[f32], relu: bool, y: &mut Vec<f32>) {
+    y.clear();
+    let bias = &params[l.b..l.b + l.output];
+    for _ in 0..rows {
+        y.extend_from_slice(bias);
+    }
+    let w = View::rows(&params[l.w..l.w + l.output * l.input], l.output, l.input);
+    gemm(y, true, View::rows(x, rows, l.input), w.t());
+    if relu {
+        y.iter_mut().for_each(|v| *v = v.max(0.0));
+    }
+}
+
+/// Back through [`dense`]: turns `dy` into the pre-activation gradient, adds the weight and
+/// bias gradients into `grads`, and writes `dx = dy·W` when asked.
+#[allow(clippy::too_many_arguments)]
+fn dense_back(
+    x: &[f32],
+    y: &[f32],
+    rows: usize,
+    l: Linear,
+    params: &[f32],
+    relu: bool,
+    dy: &mut [f32],
+    grads: &mut [f32],
+    dx: Option<&mut Vec<f32>>,
+) {
+    if relu {
+        dy.iter_mut().zip(y).for_each(|(d, v)| {
+            if *v <= 0.0 {
+                *d = 0.0;
+            }
+        });
+    }
+    let dyv = View::rows(dy, rows, l.output);
+    gemm(
+        &mut grads[l.w..l.w + l.output * l.input],
+        true,
+        dyv.t(),
+        View::rows(x, rows, l.input),
+    );
+    let db = &mut grads[l.b..l.b + l.output];
+    for r in 0..rows {
+        for (g, d) in db.iter_mut().zip(&dy[r * l.output..(r + 1) * l.output]) {
+            *g += d;
+        }
+    }
+    if let Some(dx) = dx {
+        dx.clear();
+        dx.resize(rows * l.input, 0.0);
+        let w = View::rows(&params[l.w..l.w + l.output * l.input], l.output, l.input);
+        gemm(dx, false, dyv, w);
+    }
+}
+
+/// Runs a chain of layers (ReLU after each one but, when `last_linear`, the last),
+/// keeping every layer's output in `outs`.
+fn chain(
+    x: &[f32],
+    rows: usize,
+    layers: &[Linear],
+    params: &[f32],
+    last_linear: bool,
+    outs: &mut Vec<Vec<f32>>,
+) {
+    outs.resize_with(layers.len(), Vec::new);
+    for (k, l) in layers.iter().enumerate() {
+        let relu = !(last_linear && k + 1 == layers.len());
+        let (done, rest) = outs.split_at_mut(k);
+        let input: &[f32] = if k == 0 { x } else { &done[k - 1] };
+        dense(input, rows, *l, params, relu, &mut rest[0]);
+    }
+}
+
+/// Back through [`chain`] from the gradient of its output; returns the gradient of its
+/// input when `want_dx`.
+#[allow(clippy::too_many_arguments)]
+fn chain_back(
+    x: &[f32],
+    rows: usize,
+    layers: &[Linear],
+    params: &[f32],
+    last_linear: bool,
+    outs: &[Vec<f32>],
+    mut d: Vec<f32>,
+    grads: &mut [f32],
+    want_dx: bool,
+) -> Vec<f32> {
+    for k in (0..layers.len()).rev() {
+        let relu = !(last_linear && k + 1 == layers.len());
+        let input: &[f32] = if k == 0 { x } else { &outs[k - 1] };
+        let mut dx = Vec::new();
+        let need = k > 0 || want_dx;
+        dense_back(
+            input,
+            &outs[k],
+            rows,
+            layers[k],
+            params,
+            relu,
+            &mut d,
+            grads,
+            need.then_some(&mut dx),
+        );
+        d = dx;
+    }
+    d
+}
+
+/// The forward pass; `input` holds `b × n × (f + 1)` values.
+pub(crate) fn forward(
+    cfg: &NetConfig,
+    layout: &Layout,
+    params: &[f32],
+    input: &[f32],
+    b: usize,
+) -> Forward {
+    let (n, f, s) = (cfg.max_humans, cfg.row_features, cfg.self_features);
+    let width = f + 1;
+    assert_eq!(input.len(), b * n * width, "input length");
+    assert_eq!(params.len(), layout.size, "parameter count");
+    let mut fw = Forward {
+        b,
+        n,
+        ..Forward::default()
+    };
+    // Compact the real rows; the robot's own state comes from each sample's first row.
+    for sample in 0..b {
+        let start = fw.row_sample.len();
+        let base = sample * n * width;
+        fw.selfs.extend_from_slice(&input[base..base + s]);
+        for slot in 0..n {
+            let row = &input[base + slot * width..base + (slot + 1) * width];
+            if row[f] > 0.5 {
+                fw.row_sample.push(sample);
+                fw.row_slot.push(slot);
+                fw.x.extend_from_slice(&row[..f]);
+            }
+        }
+        fw.seg.push((start, fw.row_sample.len()));
+    }
+    let rows = fw.row_sample.len();
+    let d = cfg.embed();
+    chain(
+        &fw.x,
+        rows,
+        &layout.embedding,
+        params,
+        false,
+        &mut fw.embedding,
+    );
+    let e = fw.embedding.last().expect("mlp1 has a layer");
+    // Mean embedding per sample (zero for a sample without pedestrians).
+    fw.mean = vec![0.0; b * d];
+    for (sample, &(lo, hi)) in fw.seg.iter().enumerate() {
+        if hi > lo {
+            let m = &mut fw.mean[sample * d..(sample + 1) * d];
+            for r in lo..hi {
+                m.iter_mut()
+                    .zip(&e[r * d..(r + 1) * d])
+                    .for_each(|(a, x)| *a += x);
+            }
+            let k = 1.0 / (hi - lo) as f32;
+            m.iter_mut().for_each(|a| *a *= k);
+        }
+    }
+    // Attention MLP: the first layer on [e, mean] split into its two halves.
+    let a0 = layout.attention[0];
+    let h = a0.output;
+    let w0 = View::rows(&params[a0.w..a0.w + h * 2 * d], h, 2 * d);
+    fw.mean_proj = vec![0.0; b * h];
+    gemm(
+        &mut fw.mean_proj,
+        false,
+        View::rows(&fw.mean, b, d),
+        w0.cols(d, d).t(),
+    );
+    let mut first = Vec::with_capacity(rows * h);
+    let bias = &params[a0.b..a0.b + h];
+    for &sample in &fw.row_sample {
+        let mp = &fw.mean_proj[sample * h..(sample + 1) * h];
+        first.extend(bias.iter().zip(mp).map(|(x, y)| x + y));
+    }
+    gemm(&mut first, true, View::rows(e, rows, d), w0.cols(0, d).t());
+    let last_attention = layout.attention.len() - 1;
+    if last_attention > 0 {
+        first.iter_mut().for_each(|v| *v = v.max(0.0));
+    }
+    fw.attention = vec![first];
+    for k in 1..layout.attention.len() {
+        let mut out = Vec::new();
+        dense(
+            &fw.attention[k - 1],
+            rows,
+            layout.attention[k],
+            params,
+            k < last_attention,
+            &mut out,
+        );
+        fw.attention.push(out);
+    }
+    let scores = fw.attention.last().expect("attention has a layer");
+    // Softmax over each sample's real rows.
+    fw.alpha = vec![0.0; rows];
+    for &(lo, hi) in &fw.seg {
+        if hi > lo {
+            let max = scores[lo..hi]
+                .iter()
+                .copied()
+                .fold(f32::NEG_INFINITY, f32::max);
+            let mut sum = 0.0;
+            for (a, s) in fw.alpha[lo..hi].iter_mut().zip(&scores[lo..hi]) {
+                *a = (s - max).exp();
+                sum += *a;
+            }
+            fw.alpha[lo..hi].iter_mut().for_each(|a| *a /= sum);
+        }
+    }
+    // Interaction vectors and the crowd feature.
+    chain(
+        e,
+        rows,
+        &layout.interaction,
+        params,
+        true,
+        &mut fw.interaction,
+    );
+    let g = fw.interaction.last().expect("mlp2 has a layer");
+    let c = cfg.interaction();
+    let jw = s + c;
+    fw.joint_in = vec![0.0; b * jw];
+    for (sample, &(lo, hi)) in fw.seg.iter().enumerate() {
+        let row = &mut fw.joint_in[sample * jw..(sample + 1) * jw];
+        row[..s].copy_from_slice(&fw.selfs[sample * s..(sample + 1) * s]);
+        for r in lo..hi {
+            let a = fw.alpha[r];
+            row[s..]
+                .iter_mut()
+                .zip(&g[r * c..(r + 1) * c])
+                .for_each(|(o, x)| *o += a * x);
+        }
+    }
+    chain(&fw.joint_in, b, &layout.joint, params, false, &mut fw.joint);
+    let z = fw.joint.last().expect("mlp4 has a layer");
+    let (mut logits, mut value) = (Vec::new(), Vec::new());
+    dense(z, b, layout.policy, params, false, &mut logits);
+    dense(z, b, layout.value, params, false, &mut value);
+    let (a, ow) = (cfg.n_actions, cfg.output_width());
+    fw.out = vec![0.0; b * ow];
+    for sample in 0..b {
+        let o = &mut fw.out[sample * ow..(sample + 1) * ow];
+        o[..a].copy_from_slice(&logits[sample * a..(sample + 1) * a]);
+        o[a] = value[sample];
+    }
+    for r in 0..rows {
+        fw.out[fw.row_sample[r] * ow + a + 1 + fw.row_slot[r]] = fw.alpha[r];
+    }
+    fw
+}
+
+/// The gradient of a loss with respect to every parameter, given its gradient with respect
+/// to the output (the attention columns are not differentiated).
+pub(crate) fn backward(
+    cfg: &NetConfig,
+    layout: &Layout,
+    params: &[f32],
+    fw: &Forward,
+    grad_out: &[f32],
+) -> Vec<f32> {
+    let (b, a, ow) = (fw.b, cfg.n_actions, cfg.output_width());
+    assert_eq!(fw.n, cfg.max_humans);
+    assert_eq!(grad_out.len(), b * ow, "output gradient length");
+    let mut grads = vec![0f32; layout.size];
+    let z = fw.joint.last().expect("mlp4 has a layer");
+    let j = cfg.joint();
+    let mut dlogits = Vec::with_capacity(b * a);
+    let mut dvalue = Vec::with_capacity(b);
+    for sample in 0..b {
+        let g = &grad_out[sample * ow..(sample + 1) * ow];
+        dlogits.extend_from_slice(&g[..a]);
+        dvalue.push(g[a]);
+    }
+    let mut dz = Vec::new();
+    dense_back(
+        z,
+        &[],
+        b,
+        layout.policy,
+        params,
+        false,
+        &mut dlogits,
+        &mut grads,
+        Some(&mut dz),
+    );
+    let mut dz_value = Vec::new();
+    dense_back(
+        z,
+        &[],
+        b,
+        layout.value,
+        params,
+        false,
+        &mut dvalue,
+        &mut grads,
+        Some(&mut dz_value),
+    );
+    dz.iter_mut().zip(&dz_value).for_each(|(x, y)| *x += y);
+    debug_assert_eq!(dz.len(), b * j);
+    let djoint = chain_back(
+        &fw.joint_in,
+        b,
+        &layout.joint,
+        params,
+        false,
+        &fw.joint,
+        dz,
+        &mut grads,
+        true,
+    );
+    // Crowd feature → attention weights and interaction vectors.
+    let (s, c, d) = (cfg.self_features, cfg.interaction(), cfg.embed());
+    let jw = s + c;
+    let rows = fw.row_sample.len();
+    let g = fw.interaction.last().expect("mlp2 has a layer");
+    let mut dg = vec![0f32; rows * c];
+    let mut dscore = vec![0f32; rows];
+    for (sample, &(lo, hi)) in fw.seg.iter().enumerate() {
+        let dc = &djoint[sample * jw + s..(sample + 1) * jw];
+        let mut weighted = 0.0;
+        for r in lo..hi {
+            let gr = &g[r * c..(r + 1) * c];
+            let dalpha: f32 = gr.iter().zip(dc).map(|(x, y)| x * y).sum();
+            dscore[r] = dalpha;
+            weighted += fw.alpha[r] * dalpha;
+            dg[r * c..(r + 1) * c]
+                .iter_mut()
+                .zip(dc)
+                .for_each(|(o, y)| *o = fw.alpha[r] * y);
+        }
+        for (ds, a) in dscore[lo..hi].iter_mut().zip(&fw.alpha[lo..hi]) {
+            *ds = a * (*ds - weighted);
+        }
+    }
+    let e = fw.embedding.last().expect("mlp1 has a layer");
+    let mut de = chain_back(
+        e,
+        rows,
+        &layout.interaction,
+        params,
+        true,
+        &fw.interaction,
+        dg,
+        &mut grads,
+        true,
+    );
+    // Attention MLP, down to its split first layer.
+    let n_att = layout.attention.len();
+    let mut d_att = dscore;
+    for k in (1..n_att).rev() {
+        let mut dx = Vec::new();
+        dense_back(
+            &fw.attention[k - 1],
+            &fw.attention[k],
+            rows,
+            layout.attention[k],
+            params,
+            k + 1 < n_att,
+            &mut d_att,
+            &mut grads,
+            Some(&mut dx),
+        );
+        d_att = dx;
+    }
+    let a0 = layout.attention[0];
+    let h = a0.output;
+    if n_att > 1 {
+        d_att.iter_mut().zip(&fw.attention[0]).for_each(|(dd, v)| {
+            if *v <= 0.0 {
+                *dd = 0.0;
+            }
+        });
+    }
+    let mut dmean_proj = vec![0f32; b * h];
+    for (r, &sample) in fw.row_sample.iter().enumerate() {
+        dmean_proj[sample * h..(sample + 1) * h]
+            .iter_mut()
+            .zip(&d_att[r * h..(r + 1) * h])
+            .for_each(|(o, x)| *o += x);
+    }
+    let mut dw_e = vec![0f32; h * d];
+    gemm(
+        &mut dw_e,
+        false,
+        View::rows(&d_att, rows, h).t(),
+        View::rows(e, rows, d),
+    );
+    let mut dw_m = vec![0f32; h * d];
+    gemm(
+        &mut dw_m,
+        false,
+        View::rows(&dmean_proj, b, h).t(),
+        View::rows(&fw.mean, b, d),
+    );
+    for o in 0..h {
+        let row = &mut grads[a0.w + o * 2 * d..a0.w + (o + 1) * 2 * d];
+        row[..d]
+            .iter_mut()
+            .zip(&dw_e[o * d..(o + 1) * d])
+            .for_each(|(g, x)| *g += x);
+        row[d..]
+            .iter_mut()
+            .zip(&dw_m[o * d..(o + 1) * d])
+            .for_each(|(g, x)| *g += x);
+    }
+    let db0 = &mut grads[a0.b..a0.b + h];
+    for r in 0..rows {
+        db0.iter_mut()
+            .zip(&d_att[r * h..(r + 1) * h])
+            .for_each(|(g, x)| *g += x);
+    }
+    let w0 = View::rows(&params[a0.w..a0.w + h * 2 * d], h, 2 * d);
+    gemm(&mut de, true, View::rows(&d_att, rows, h), w0.cols(0, d));
+    let mut dmean = vec![0f32; b * d];
+    gemm(
+        &mut dmean,
+        false,
+        View::rows(&dmean_proj, b, h),
+        w0.cols(d, d),
+    );
+    for (sample, &(lo, hi)) in fw.seg.iter().enumerate() {
+        if hi > lo {
+            let k = 1.0 / (hi - lo) as f32;
+            let dm = &dmean[sample * d..(sample + 1) * d];
+            for r in lo..hi {
+                de[r * d..(r + 1) * d]
+                    .iter_mut()
+                    .zip(dm)
+                    .for_each(|(o, x)| *o += k * x);
+            }
+        }
+    }
+    chain_back(
+        &fw.x,
+        rows,
+        &layout.embedding,
+        params,
+        false,
+        &fw.embedding,
+        de,
+        &mut grads,
+        false,
+    );
+    grads
+}

@@ -1,0 +1,31 @@
+//! `policy`: the paper's attention actor-critic (Section IV.B, Table II, Fig. 3) on candle.
+//!
+//! Layer 2 of groupnav: it depends on no simulation crate; observations come in as `f32`
+//! rows (SARL's 13 robot-centric features per pedestrian, then a mask value).
+//!
+//! - [`Network`]: the flat parameter `Var`, a candle forward pass whose backward pass is
+//!   hand-written (`kernel.rs`, checked against the same network built from candle ops,
+//!   [`reference_forward`]), and a graph-free forward for acting.
+//! - [`act`]: argmax and seeded sampling.
+//! - [`file`]: safetensors model files with the config and name in their metadata.
+//!
+//! Weights are initialised from our own seeded RNG; parameters live in one vector in name
+//! order; results do not depend on the thread count (tested).
+#![warn(missing_docs)]
+
+pub mod act;
+mod config;
+mod error;
+pub mod file;
+mod kernel;
+mod layout;
+mod matmul;
+mod network;
+mod op;
+mod reference;
+
+pub use config::NetConfig;
+pub use error::{Error, Result};
+pub use layout::{Layout, ParamSpec};
+pub use network::{Network, Output};
+pub use reference::reference_forward;

@@ -1,0 +1,102 @@
+//! The fused network as a candle op: `input.apply_op2(params, NetworkOp)` gives the output
+//! rows with a backward pass into the flat parameter vector, so a loss built from candle ops
+//! on the logits and values trains the network through candle's autograd.
+
+use std::sync::{Arc, Mutex};
+
+use candle_core::{CpuStorage, CustomOp2, Layout as TensorLayout, Shape, Tensor};
+
+use crate::NetConfig;
+use crate::kernel::{self, Forward};
+use crate::layout::Layout;
+
+/// The op; it keeps its forward pass's activations for its backward pass.
+pub(crate) struct NetworkOp {
+    pub(crate) cfg: Arc<NetConfig>,
+    pub(crate) layout: Arc<Layout>,
+    cache: Mutex<Option<Forward>>,
+}
+
+impl NetworkOp {
+    pub(crate) fn new(cfg: Arc<NetConfig>, layout: Arc<Layout>) -> Self {
+        Self {
+            cfg,
+            layout,
+            cache: Mutex::new(None),
+        }
+    }
+}
+
+fn contiguous<'a>(
+    s: &'a CpuStorage,
+    l: &TensorLayout,
+    what: &str,
+) -> candle_core::Result<&'a [f32]> {
+    let data = s.as_slice::<f32>()?;
+    match l.contiguous_offsets() {
+        Some((from, to)) => Ok(&data[from..to]),
+        None => Err(candle_core::Error::Msg(format!(
+            "groupnav network: {what} must be contiguous"
+        ))),
+    }
+}
+
+impl CustomOp2 for NetworkOp {
+    fn name(&self) -> &'static str {
+        "groupnav-attention-actor-critic"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &TensorLayout,
+        s2: &CpuStorage,
+        l2: &TensorLayout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let input = contiguous(s1, l1, "input")?;
+        let params = contiguous(s2, l2, "parameters")?;
+        let dims = l1.dims();
+        let (n, w) = (self.cfg.max_humans, self.cfg.input_width());
+        if dims.len() != 3 || dims[1] != n || dims[2] != w {
+            return Err(candle_core::Error::Msg(format!(
+                "groupnav network: input shape {dims:?}, expected (batch, {n}, {w})"
+            )));
+        }
+        if params.len() != self.layout.size {
+            return Err(candle_core::Error::Msg(format!(
+                "groupnav network: {} parameters, expected {}",
+                params.len(),
+                self.layout.size
+            )));
+        }
+        let b = dims[0];
+        let fw = kernel::forward(&self.cfg, &self.layout, params, input, b);
+        let out = fw.out.clone();
+        *self.cache.lock().expect("cache lock") = Some(fw);
+        Ok((
+            CpuStorage::F32(out),
+            Shape::from((b, self.cfg.output_width())),
+        ))
+    }
+
+    fn bwd(
+        &self,
+        input: &Tensor,
+        params: &Tensor,
+        _res: &Tensor,
+        grad_res: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>)> {
+        let p: Vec<f32> = params.to_vec1()?;
+        let grad: Vec<f32> = grad_res.flatten_all()?.to_vec1()?;
+        let cached = self.cache.lock().expect("cache lock").take();
+        let fw = match cached {
+            Some(fw) => fw,
+            None => {
+                let x: Vec<f32> = input.flatten_all()?.to_vec1()?;
+                kernel::forward(&self.cfg, &self.layout, &p, &x, input.dims()[0])
+            }
+        };
+        let g = kernel::backward(&self.cfg, &self.layout, &p, &fw, &grad);
+        Ok((None, Some(Tensor::from_vec(g, p.len(), params.device())?)))
+    }
+}

@@ -1,0 +1,62 @@
+//! Model files: round trip, metadata, and clear errors for files that do not fit.
+
+use std::path::Path;
+
+use policy::{NetConfig, Network, file};
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("groupnav-policy-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn round_trip_keeps_weights_name_and_config() {
+    let net = Network::new(NetConfig::default(), 4).unwrap();
+    let path = tmp("a.safetensors");
+    file::save(&net, "group-aware", serde_json::json!({"seed": 4}), &path).unwrap();
+    let (back, info) = file::load(&path).unwrap();
+    assert_eq!(info.name, "group-aware");
+    assert_eq!(info.extra["seed"], 4);
+    assert_eq!(&info.net, net.config());
+    assert_eq!(back.flat().unwrap(), net.flat().unwrap());
+    // The same model writes the same bytes.
+    let a = file::to_bytes(&net, "x", serde_json::Value::Null).unwrap();
+    let b = file::to_bytes(&back, "x", serde_json::Value::Null).unwrap();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn bad_files_are_errors_that_name_the_file() {
+    let net = Network::new(NetConfig::default(), 4).unwrap();
+    let bytes = file::to_bytes(&net, "m", serde_json::Value::Null).unwrap();
+    let path = Path::new("models/broken.safetensors");
+    // Truncated.
+    let err = file::from_bytes(&bytes[..bytes.len() / 2], path)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("models/broken.safetensors"), "{err}");
+    // Not a model at all.
+    let err = file::from_bytes(b"hello", path).unwrap_err().to_string();
+    assert!(
+        err.contains("broken.safetensors") && err.contains("safetensors"),
+        "{err}"
+    );
+    // A model of another observation size.
+    let other = NetConfig {
+        max_humans: 5,
+        ..NetConfig::default()
+    };
+    let p = tmp("b.safetensors");
+    file::save(&net, "m", serde_json::Value::Null, &p).unwrap();
+    let err = file::load_expecting(&p, &other).unwrap_err().to_string();
+    assert!(
+        err.contains("b.safetensors") && err.contains("10 rows") && err.contains("expected 5 rows"),
+        "{err}"
+    );
+    // Missing file.
+    let err = file::load(Path::new("nope/none.safetensors"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("nope/none.safetensors"), "{err}");
+}

@@ -1,0 +1,1 @@
+//! `ppo`: the PPO trainer (placeholder while the crate is written).
