@@ -1,7 +1,8 @@
 //! `eval`: the evaluation harness of groupnav: runs policies on the same scenes, computes
 //! the paper's metrics per trial, t-tests them against a reference policy and writes Table I.
 //!
-//! Layer 3: it depends on `crowdnav` (and `crowd-geom`), and never on the trainers.
+//! Layer 3: it depends on `crowdnav`, `policy` (learned policies act through
+//! [`Learned`]) and `crowd-geom`, and never on the trainers.
 //!
 //! ```
 //! use eval::{BuiltIn, Setting, SettingReport, markdown, run_setting};
@@ -15,6 +16,7 @@
 #![warn(missing_docs)]
 
 mod error;
+pub mod learned;
 pub mod metrics;
 mod report;
 mod runner;
@@ -22,6 +24,7 @@ pub mod stats;
 mod trial;
 
 pub use error::{Error, Result};
+pub use learned::Learned;
 pub use metrics::{Metric, trial_metrics};
 pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
 pub use runner::{BuiltIn, Policy, Setting, run_setting, run_trial};

@@ -1,1 +1,22 @@
-//! `ppo`: the PPO trainer (placeholder while the crate is written).
+//! `ppo`: the paper's trainer, proximal policy optimisation (Schulman et al. 2017) with the
+//! Atari hyperparameters except windows of 16 steps and 64 windows per batch, on the
+//! crowdnav environments and the `policy` network.
+//!
+//! Layer 4: it depends on `crowdnav`, `policy` and `eval` (periodic evaluations and the
+//! observation layout). File output beyond checkpoints and models is the caller's.
+//!
+//! - [`TrainConfig`]: every hyperparameter, `configs/train/*.toml`.
+//! - [`Trainer`]: rollouts, GAE ([`gae::gae`]), the clipped update with Adam
+//!   ([`adam::Adam`]), evaluations, checkpoints that resume bit-identically.
+#![warn(missing_docs)]
+
+pub mod adam;
+mod checkpoint;
+mod config;
+mod error;
+pub mod gae;
+mod trainer;
+
+pub use config::{LogConfig, PpoConfig, TrainConfig, WorldConfig, parse_setting};
+pub use error::{Error, Result};
+pub use trainer::{IterationLog, Trainer, setting_configs};

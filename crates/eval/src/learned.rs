@@ -1,0 +1,86 @@
+//! Learned policies in the evaluation: a [`policy::Network`] acting by the argmax of its
+//! logits (the paper's choice), fed the environment's rotated joint state with its mask.
+
+use std::sync::Arc;
+
+use crowdnav::{Action, Env, JOINT_STATE_LEN};
+use policy::{NetConfig, Network};
+
+use crate::Policy;
+
+/// Writes the network input of one environment: `max_humans` rows of the 13 rotated
+/// features followed by the mask value. `out` holds `max_humans × 14` values; `scratch`
+/// is reused between calls.
+pub fn write_input(env: &Env, cfg: &NetConfig, scratch: &mut Vec<f32>, out: &mut [f32]) {
+    let n = cfg.max_humans;
+    scratch.resize(n * JOINT_STATE_LEN + n, 0.0);
+    let (rows, mask) = scratch.split_at_mut(n * JOINT_STATE_LEN);
+    env.write_joint_state(rows, mask);
+    let w = cfg.input_width();
+    for (slot, o) in out.chunks_exact_mut(w).enumerate() {
+        o[..JOINT_STATE_LEN]
+            .copy_from_slice(&rows[slot * JOINT_STATE_LEN..(slot + 1) * JOINT_STATE_LEN]);
+        o[JOINT_STATE_LEN] = mask[slot];
+    }
+}
+
+/// Whether a network fits an environment configuration: 13 features per row, as many
+/// rows as the environment writes, as many actions as it has.
+pub fn check_fits(cfg: &NetConfig, env: &crowdnav::EnvConfig) -> std::result::Result<(), String> {
+    let actions = 1 + env.actions.speed_samples * env.actions.rotation_samples;
+    if cfg.row_features != JOINT_STATE_LEN
+        || cfg.max_humans != env.humans.max_humans
+        || cfg.n_actions != actions
+    {
+        return Err(format!(
+            "the network reads {} rows of {} features and has {} actions; the environment writes {} rows of {} and has {} actions",
+            cfg.max_humans,
+            cfg.row_features,
+            cfg.n_actions,
+            env.humans.max_humans,
+            JOINT_STATE_LEN,
+            actions
+        ));
+    }
+    Ok(())
+}
+
+/// A network acting greedily, one environment at a time.
+#[derive(Debug, Clone)]
+pub struct Learned {
+    net: Arc<Network>,
+    flat: Arc<Vec<f32>>,
+    input: Vec<f32>,
+    scratch: Vec<f32>,
+    /// The attention weights of the last action (one per pedestrian slot).
+    pub attention: Vec<f32>,
+}
+
+impl Learned {
+    /// A policy from a network (its parameters are read once).
+    pub fn new(net: Arc<Network>) -> policy::Result<Self> {
+        let flat = Arc::new(net.flat()?);
+        Ok(Self::with_flat(net, flat))
+    }
+
+    /// A policy sharing already-read parameters (cheap to clone per trial).
+    pub fn with_flat(net: Arc<Network>, flat: Arc<Vec<f32>>) -> Self {
+        let n = net.config().max_humans * net.config().input_width();
+        Self {
+            net,
+            flat,
+            input: vec![0.0; n],
+            scratch: Vec::new(),
+            attention: Vec::new(),
+        }
+    }
+}
+
+impl Policy for Learned {
+    fn act(&mut self, env: &Env) -> Action {
+        write_input(env, self.net.config(), &mut self.scratch, &mut self.input);
+        let out = self.net.forward_with(&self.flat, &self.input, 1);
+        self.attention.clone_from(&out.attention);
+        Action::Discrete(policy::act::argmax(&out.logits))
+    }
+}

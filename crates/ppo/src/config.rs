@@ -1,0 +1,282 @@
+//! The training configuration (`configs/train/*.toml`): the world, the settings, the PPO
+//! hyperparameters of the paper, the network, and logging; every field named, with serde
+//! defaults equal to `configs/train/group_aware.toml`.
+
+use std::path::{Path, PathBuf};
+
+use policy::NetConfig;
+use serde::{Deserialize, Serialize};
+
+use crate::{Error, Result};
+
+/// PPO hyperparameters (default: the paper's, i.e. Schulman et al.'s Atari values with
+/// windows of 16 steps and 64 windows per batch).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoConfig {
+    /// Environments, i.e. windows per batch (default: 64).
+    pub n_envs: usize,
+    /// Steps per window (default: 16).
+    pub n_steps: usize,
+    /// Passes over each batch (default: 3).
+    pub epochs: usize,
+    /// Samples per minibatch (default: 256).
+    pub minibatch_size: usize,
+    /// Clipping ε of the surrogate (default: 0.1).
+    pub clip: f64,
+    /// Anneal ε linearly to 0 with the learning rate (default: true, as Schulman et al.).
+    pub anneal_clip: bool,
+    /// Value loss coefficient c₁ (default: 1.0).
+    pub vf_coef: f64,
+    /// Entropy coefficient c₂ (default: 0.01).
+    pub ent_coef: f64,
+    /// Adam learning rate (default: 2.5e-4).
+    pub learning_rate: f64,
+    /// Anneal the learning rate linearly to 0 (default: true).
+    pub anneal_lr: bool,
+    /// Adam ε (default: 1e-5).
+    pub adam_eps: f64,
+    /// Adam β₁ (default: 0.9).
+    pub adam_beta1: f64,
+    /// Adam β₂ (default: 0.999).
+    pub adam_beta2: f64,
+    /// Discount γ per step (default: 0.99).
+    pub gamma: f64,
+    /// GAE λ (default: 0.95).
+    pub gae_lambda: f64,
+    /// Normalise advantages per minibatch (default: true).
+    pub norm_adv: bool,
+    /// Clip the value loss like the surrogate (default: false, the paper does not say so).
+    pub clip_value_loss: bool,
+    /// Largest global gradient norm (default: 0.5).
+    pub max_grad_norm: f64,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            n_envs: 64,
+            n_steps: 16,
+            epochs: 3,
+            minibatch_size: 256,
+            clip: 0.1,
+            anneal_clip: true,
+            vf_coef: 1.0,
+            ent_coef: 0.01,
+            learning_rate: 2.5e-4,
+            anneal_lr: true,
+            adam_eps: 1e-5,
+            adam_beta1: 0.9,
+            adam_beta2: 0.999,
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            norm_adv: true,
+            clip_value_loss: false,
+            max_grad_norm: 0.5,
+        }
+    }
+}
+
+/// Where training runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldConfig {
+    /// Environment config file, relative to the workspace root (default:
+    /// `configs/paper.toml`, the paper's world).
+    pub env_config: PathBuf,
+    /// C_group of the reward, replacing the env config's `reward.group` (default: 0.25;
+    /// 0 trains the group-unaware control).
+    pub group_reward: f64,
+    /// Settings the environments cycle through, e.g. `stochastic/10` (default: the paper's
+    /// four; environment k runs setting k mod 4).
+    pub settings: Vec<String>,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        Self {
+            env_config: PathBuf::from("configs/paper.toml"),
+            group_reward: 0.25,
+            settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
+                .map(String::from)
+                .to_vec(),
+        }
+    }
+}
+
+/// Checkpoints, evaluations and logs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LogConfig {
+    /// Iterations between checkpoints (default: 100).
+    pub checkpoint_every: u64,
+    /// Iterations between evaluations (default: 250; 0: never).
+    pub eval_every: u64,
+    /// Trials per setting of each evaluation (default: 50).
+    pub eval_trials: u64,
+    /// Scene seed of the evaluations during training; Table I uses seed 0, so this must
+    /// differ (default: 1000).
+    pub eval_seed: u64,
+}
+
+impl Default for LogConfig {
+    fn default() -> Self {
+        Self {
+            checkpoint_every: 100,
+            eval_every: 250,
+            eval_trials: 50,
+            eval_seed: 1000,
+        }
+    }
+}
+
+/// A whole training run (default: `configs/train/group_aware.toml`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TrainConfig {
+    /// The model's name in its file and in Table I (default: `group-aware`).
+    pub name: String,
+    /// Master seed: weights, training scenes, action draws, minibatches (default: 1).
+    pub seed: u64,
+    /// PPO iterations (default: 7000).
+    pub iterations: u64,
+    /// The world and settings.
+    pub world: WorldConfig,
+    /// PPO.
+    pub ppo: PpoConfig,
+    /// The network.
+    pub net: NetConfig,
+    /// Logging.
+    pub log: LogConfig,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            name: "group-aware".to_owned(),
+            seed: 1,
+            iterations: 7000,
+            world: WorldConfig::default(),
+            ppo: PpoConfig::default(),
+            net: NetConfig::default(),
+            log: LogConfig::default(),
+        }
+    }
+}
+
+fn invalid(path: &Path, field: &str, why: String) -> Error {
+    Error::Config {
+        path: path.to_path_buf(),
+        message: format!("`{field}` {why}"),
+    }
+}
+
+impl TrainConfig {
+    /// Parses and validates a TOML document; `origin` names it in errors.
+    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
+        let cfg: Self = toml::from_str(text).map_err(|e| Error::Config {
+            path: origin.to_path_buf(),
+            message: e.to_string().trim_end().to_owned(),
+        })?;
+        cfg.validate(origin)?;
+        Ok(cfg)
+    }
+
+    /// Reads and validates a TOML file.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Config {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Checks every value; `origin` names the config in errors.
+    pub fn validate(&self, origin: &Path) -> Result<()> {
+        let p = &self.ppo;
+        let bad = |field: &str, why: String| Err(invalid(origin, field, why));
+        if self.iterations == 0 {
+            return bad("iterations", "must be at least 1".into());
+        }
+        if p.n_envs == 0 || p.n_steps == 0 || p.epochs == 0 {
+            return bad(
+                "ppo.n_envs",
+                "n_envs, n_steps and epochs must be at least 1".into(),
+            );
+        }
+        let batch = p.n_envs * p.n_steps;
+        if p.minibatch_size == 0 || p.minibatch_size > batch {
+            return bad(
+                "ppo.minibatch_size",
+                format!(
+                    "= {} must be between 1 and the batch n_envs × n_steps = {batch}",
+                    p.minibatch_size
+                ),
+            );
+        }
+        for (field, v, lo, hi) in [
+            ("ppo.clip", p.clip, 0.0, 1.0),
+            ("ppo.gamma", p.gamma, 0.0, 1.0),
+            ("ppo.gae_lambda", p.gae_lambda, 0.0, 1.0),
+            ("ppo.adam_beta1", p.adam_beta1, 0.0, 1.0),
+            ("ppo.adam_beta2", p.adam_beta2, 0.0, 1.0),
+        ] {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return bad(field, format!("= {v} must be in [{lo}, {hi}]"));
+            }
+        }
+        for (field, v) in [
+            ("ppo.learning_rate", p.learning_rate),
+            ("ppo.adam_eps", p.adam_eps),
+            ("ppo.max_grad_norm", p.max_grad_norm),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return bad(field, format!("= {v} must be finite and > 0"));
+            }
+        }
+        for (field, v) in [("ppo.vf_coef", p.vf_coef), ("ppo.ent_coef", p.ent_coef)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(field, format!("= {v} must be finite and >= 0"));
+            }
+        }
+        if !self.world.group_reward.is_finite() {
+            return bad("world.group_reward", "must be finite".into());
+        }
+        if self.world.settings.is_empty() {
+            return bad("world.settings", "needs at least one setting".into());
+        }
+        for s in &self.world.settings {
+            parse_setting(s).map_err(|why| invalid(origin, "world.settings", why))?;
+        }
+        if self.log.checkpoint_every == 0 {
+            return bad("log.checkpoint_every", "must be at least 1".into());
+        }
+        self.net
+            .validate()
+            .map_err(|e| invalid(origin, "net", e.to_string()))?;
+        Ok(())
+    }
+}
+
+/// `single/5` → (grouping, pedestrians).
+pub fn parse_setting(s: &str) -> std::result::Result<eval::Setting, String> {
+    let (g, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("`{s}`: expected GROUPING/N, e.g. stochastic/10"))?;
+    let grouping = match g {
+        "single" => crowdnav::Grouping::Single,
+        "stochastic" => crowdnav::Grouping::Stochastic,
+        "none" => crowdnav::Grouping::None,
+        _ => {
+            return Err(format!(
+                "`{s}`: grouping must be single, stochastic or none"
+            ));
+        }
+    };
+    let n_humans = n
+        .parse::<usize>()
+        .ok()
+        .filter(|n| *n > 0)
+        .ok_or_else(|| format!("`{s}`: pedestrian count must be a positive number"))?;
+    Ok(eval::Setting { grouping, n_humans })
+}

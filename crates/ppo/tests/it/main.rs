@@ -1,0 +1,153 @@
+//! Integration tests of `ppo`: the shipped configs, bad configs, a short training run,
+//! bit-identical resume, bad checkpoints.
+
+use std::path::Path;
+
+use crowdnav::EnvConfig;
+use ppo::{TrainConfig, Trainer};
+
+fn root() -> &'static Path {
+    Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+}
+
+/// A small run: 4 environments (one per setting), windows of 8, minibatches of 16.
+fn small(iterations: u64) -> TrainConfig {
+    let mut cfg = TrainConfig {
+        iterations,
+        ..TrainConfig::default()
+    };
+    cfg.ppo.n_envs = 4;
+    cfg.ppo.n_steps = 8;
+    cfg.ppo.minibatch_size = 16;
+    cfg.ppo.epochs = 2;
+    cfg.log.eval_trials = 2;
+    cfg
+}
+
+#[test]
+fn shipped_configs_parse_and_the_default_is_group_aware() {
+    let aware =
+        TrainConfig::from_toml_file(&root().join("configs/train/group_aware.toml")).unwrap();
+    assert_eq!(aware, TrainConfig::default());
+    let unaware =
+        TrainConfig::from_toml_file(&root().join("configs/train/group_unaware.toml")).unwrap();
+    assert_eq!(unaware.world.group_reward, 0.0);
+    assert_eq!(unaware.name, "group-unaware");
+    let mut same = unaware.clone();
+    same.world.group_reward = 0.25;
+    same.name = "group-aware".into();
+    assert_eq!(
+        same, aware,
+        "the control differs only in C_group and its name"
+    );
+}
+
+#[test]
+fn bad_configs_name_the_file_and_field() {
+    let check = |text: &str, want: &str| {
+        let err = TrainConfig::from_toml_str(text, Path::new("configs/train/x.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("configs/train/x.toml") && err.contains(want),
+            "{err}"
+        );
+    };
+    check("[ppo]\nminibatch_size = 2048\n", "ppo.minibatch_size");
+    check("[ppo]\nlearning_rate = -1e-4\n", "ppo.learning_rate");
+    check("[ppo]\nlerning_rate = 1e-4\n", "lerning_rate");
+    check("[world]\nsettings = [\"crowded/5\"]\n", "world.settings");
+    check("iterations = 0\n", "iterations");
+    check("[net]\nmlp1 = []\n", "mlp1");
+}
+
+#[test]
+fn two_iterations_train_and_evaluate() {
+    let base = EnvConfig::paper();
+    let mut t = Trainer::new(small(2), &base).unwrap();
+    let before = t.flat().to_vec();
+    let a = t.iterate().unwrap();
+    let b = t.iterate().unwrap();
+    assert!(t.finished());
+    assert_eq!((a.iteration, b.iteration, b.env_steps), (1, 2, 64));
+    assert_ne!(t.flat(), &before[..], "the update changed the weights");
+    for log in [&a, &b] {
+        assert!(log.policy_loss.is_finite() && log.value_loss.is_finite() && log.grad_norm > 0.0);
+        // 81 actions, nearly uniform at the start: entropy close to ln 81.
+        assert!(
+            log.entropy > 4.0 && log.entropy <= 81f64.ln() + 1e-4,
+            "{}",
+            log.entropy
+        );
+    }
+    assert!(b.learning_rate < a.learning_rate, "annealed");
+    let rows = t.evaluate().unwrap();
+    assert_eq!(rows.len(), 4);
+    for (_, success, collision, _) in &rows {
+        assert!(success + collision <= 2.0);
+    }
+}
+
+#[test]
+fn resume_continues_bit_identically() {
+    let base = EnvConfig::paper();
+    let cfg = small(4);
+    let mut straight = Trainer::new(cfg.clone(), &base).unwrap();
+    for _ in 0..4 {
+        straight.iterate().unwrap();
+    }
+    let mut first = Trainer::new(cfg.clone(), &base).unwrap();
+    first.iterate().unwrap();
+    first.iterate().unwrap();
+    let bytes = first.checkpoint_bytes().unwrap();
+    drop(first);
+    let mut resumed =
+        Trainer::resume_from_bytes(cfg.clone(), &base, &bytes, Path::new("ckpt")).unwrap();
+    assert_eq!(resumed.iteration(), 2);
+    let mut logs = Vec::new();
+    for _ in 0..2 {
+        logs.push(resumed.iterate().unwrap());
+    }
+    assert!(
+        resumed.flat() == straight.flat(),
+        "resumed weights differ from an uninterrupted run"
+    );
+    assert_eq!(
+        resumed.checkpoint_bytes().unwrap(),
+        straight.checkpoint_bytes().unwrap()
+    );
+    // A different config is refused, naming the field.
+    let mut other = cfg.clone();
+    other.ppo.ent_coef = 0.02;
+    let err = Trainer::resume_from_bytes(
+        other,
+        &base,
+        &bytes,
+        Path::new("runs/x/checkpoint.safetensors"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("runs/x/checkpoint.safetensors") && err.contains("ppo.ent_coef"),
+        "{err}"
+    );
+}
+
+#[test]
+fn corrupt_checkpoints_are_clear_errors() {
+    let base = EnvConfig::paper();
+    let cfg = small(1);
+    let t = Trainer::new(cfg.clone(), &base).unwrap();
+    let bytes = t.checkpoint_bytes().unwrap();
+    for (cut, what) in [(bytes.len() / 2, "truncated"), (3, "tiny")] {
+        let err = Trainer::resume_from_bytes(
+            cfg.clone(),
+            &base,
+            &bytes[..cut],
+            Path::new("ck.safetensors"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("ck.safetensors"), "{what}: {err}");
+    }
+}
