@@ -58,7 +58,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     match args.suite.as_str() {
         "socialforce" => {}
         "crowdnav" => return run_crowdnav(args),
-        other => bail!("unknown bench suite `{other}` (available: socialforce, crowdnav)"),
+        "train" => return run_train(args),
+        other => bail!("unknown bench suite `{other}` (available: socialforce, crowdnav, train)"),
     }
     let cases: Vec<SocialForceCase> = socialforce_cases()
         .into_iter()
@@ -321,6 +322,66 @@ fn run_checked(cmd: &mut Command, what: &str) -> Result<()> {
     let status = cmd.status().with_context(|| format!("cannot run {what}"))?;
     if !status.success() {
         bail!("{what} failed");
+    }
+    Ok(())
+}
+
+/// `cargo xtask bench train [--json]`: 20 PPO iterations of the shipped config (paper's
+/// world, 64 × 16 steps, 3 epochs of 4 minibatches) after 2 warm-up iterations; prints env
+/// steps per second end to end and the split between simulation, rollout and update.
+fn run_train(args: &Args) -> Result<()> {
+    let (mut cfg, env) = crate::train::resolve(
+        std::path::Path::new("configs/train/group_aware.toml"),
+        None,
+        None,
+    )?;
+    let timed = 20;
+    cfg.iterations = 7000;
+    let mut trainer = ppo::Trainer::new(cfg.clone(), &env)?;
+    for _ in 0..2 {
+        trainer.iterate()?;
+    }
+    let (mut sim, mut rollout, mut update) = (0.0, 0.0, 0.0);
+    let mut per_iter = Vec::with_capacity(timed);
+    let start = std::time::Instant::now();
+    for _ in 0..timed {
+        let t = std::time::Instant::now();
+        let it = trainer.iterate()?;
+        per_iter.push(t.elapsed().as_secs_f64());
+        sim += it.sim_s;
+        rollout += it.rollout_s;
+        update += it.update_s;
+    }
+    let wall = start.elapsed().as_secs_f64();
+    per_iter.sort_by(f64::total_cmp);
+    let median = per_iter[timed / 2];
+    let steps = (cfg.ppo.n_envs * cfg.ppo.n_steps) as f64;
+    let report = serde_json::json!({
+        "iterations": timed,
+        "env_steps_per_iteration": steps,
+        "threads": rayon::current_num_threads(),
+        "median_iteration_s": median,
+        "env_steps_per_s": steps / median,
+        "mean_env_steps_per_s": steps * timed as f64 / wall,
+        "split_s_per_iteration": {
+            "simulation": sim / timed as f64,
+            "rollout_network": rollout / timed as f64,
+            "update": update / timed as f64,
+        },
+        "minutes_for_7000_iterations": 7000.0 * median / 60.0,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s; 7000 iterations ≈ {:.1} min",
+            median,
+            steps / median,
+            sim / timed as f64,
+            rollout / timed as f64,
+            update / timed as f64,
+            7000.0 * median / 60.0
+        );
     }
     Ok(())
 }

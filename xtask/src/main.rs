@@ -1,6 +1,7 @@
 //! `cargo xtask`: the user-facing commands of groupnav (thin glue over the library crates).
 
 mod bench;
+mod curve;
 mod eval_cmd;
 mod layers;
 mod plot;
@@ -8,11 +9,17 @@ mod render;
 mod replay;
 mod scenarios;
 mod tidy;
+mod train;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+
+// Training allocates and frees large tensor buffers; glibc's malloc returns them to the
+// system each time (docs/perf.md).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 #[derive(Parser)]
 #[command(
@@ -30,6 +37,8 @@ enum Command {
     SfReplay(replay::Args),
     /// Run a benchmark suite and print a table (or JSON).
     Bench(bench::Args),
+    /// Train a policy with PPO (no arguments: the shipped group-aware policy).
+    Train(train::Args),
     /// Evaluate policies on the paper's settings and write Table I.
     Eval(eval_cmd::Args),
     /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
@@ -49,6 +58,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => bench::run(&args),
         Command::Scenarios(args) => scenarios::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
+        Command::Train(args) => train::run(&args),
         Command::Render(args) => render::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),

@@ -496,3 +496,59 @@ pub(crate) fn backward(
     );
     grads
 }
+
+/// Batches at least this large are split in two halves computed on two threads.
+const SPLIT_BATCH: usize = 32;
+
+/// The forward pass of a batch as fixed parts: two halves from [`SPLIT_BATCH`] samples on
+/// (run in parallel when rayon has a second thread), else one. The split depends only on
+/// the batch size, so results are the same on any number of threads.
+pub(crate) fn forward_split(
+    cfg: &NetConfig,
+    layout: &Layout,
+    params: &[f32],
+    input: &[f32],
+    b: usize,
+) -> Vec<Forward> {
+    if b < SPLIT_BATCH {
+        return vec![forward(cfg, layout, params, input, b)];
+    }
+    let half = b / 2;
+    let at = half * cfg.max_humans * cfg.input_width();
+    let (lo, hi) = input.split_at(at);
+    let (a, c) = rayon::join(
+        || forward(cfg, layout, params, lo, half),
+        || forward(cfg, layout, params, hi, b - half),
+    );
+    vec![a, c]
+}
+
+/// The output rows of [`forward_split`]'s parts, in order.
+pub(crate) fn joined_output(parts: &[Forward]) -> Vec<f32> {
+    parts.iter().flat_map(|p| p.out.iter().copied()).collect()
+}
+
+/// The backward pass of [`forward_split`]'s parts: each part's gradient (in parallel), then
+/// their sum in part order.
+pub(crate) fn backward_split(
+    cfg: &NetConfig,
+    layout: &Layout,
+    params: &[f32],
+    parts: &[Forward],
+    grad_out: &[f32],
+) -> Vec<f32> {
+    let ow = cfg.output_width();
+    match parts {
+        [one] => backward(cfg, layout, params, one, grad_out),
+        [a, c] => {
+            let (ga, gc) = grad_out.split_at(a.b * ow);
+            let (mut x, y) = rayon::join(
+                || backward(cfg, layout, params, a, ga),
+                || backward(cfg, layout, params, c, gc),
+            );
+            x.iter_mut().zip(&y).for_each(|(p, q)| *p += q);
+            x
+        }
+        _ => unreachable!("forward_split makes one or two parts"),
+    }
+}

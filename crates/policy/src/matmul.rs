@@ -53,13 +53,12 @@ impl<'a> View<'a> {
     }
 }
 
-/// Products at least this large (m·n·k) use both threads of rayon's pool.
-const PARALLEL_WORK: usize = 1 << 20;
-
-/// `dst (m × n, row-major) = [dst +] lhs · rhs`.
+/// `dst (m × n, row-major) = [dst +] lhs · rhs`, on the calling thread.
 ///
-/// The sum over k runs in the same blocks whatever the thread count (threads split the
-/// output, not k), so results do not depend on it (tested in `kernel`).
+/// Why one thread: this network's products are small (a few hundred rows), and splitting
+/// each one over threads cost more than it gained (a PPO iteration took 0.27 s with
+/// `gemm`'s two-thread split and 0.19 s without, `cargo xtask bench train`); the kernel
+/// splits whole batches over threads instead (`kernel::forward_split`).
 pub(crate) fn gemm(dst: &mut [f32], accumulate: bool, lhs: View<'_>, rhs: View<'_>) {
     let (m, k, n) = (lhs.rows, lhs.cols, rhs.cols);
     assert_eq!(rhs.rows, k, "inner dimensions differ");
@@ -74,12 +73,7 @@ pub(crate) fn gemm(dst: &mut [f32], accumulate: bool, lhs: View<'_>, rhs: View<'
         }
         return;
     }
-    let threads = rayon::current_num_threads();
-    let parallelism = if threads > 1 && m * n * k >= PARALLEL_WORK {
-        gemm::Parallelism::Rayon(threads)
-    } else {
-        gemm::Parallelism::None
-    };
+    let parallelism = gemm::Parallelism::None;
     // SAFETY: every view was checked to lie inside its slice (`fits`), `dst` holds m × n
     // row-major values, and the borrows keep all three alive and `dst` exclusive for the call.
     unsafe {

@@ -117,7 +117,8 @@ impl Network {
 
     /// [`Network::forward_values`] with the parameters already read out.
     pub fn forward_with(&self, flat: &[f32], input: &[f32], b: usize) -> Output {
-        let fw = kernel::forward(&self.cfg, &self.layout, flat, input, b);
+        let parts = kernel::forward_split(&self.cfg, &self.layout, flat, input, b);
+        let rows = kernel::joined_output(&parts);
         let (a, ow, n) = (
             self.cfg.n_actions,
             self.cfg.output_width(),
@@ -128,7 +129,7 @@ impl Network {
             values: Vec::with_capacity(b),
             attention: Vec::with_capacity(b * n),
         };
-        for row in fw.out.chunks_exact(ow) {
+        for row in rows.chunks_exact(ow) {
             out.logits.extend_from_slice(&row[..a]);
             out.values.push(row[a]);
             out.attention.extend_from_slice(&row[a + 1..]);

@@ -14,7 +14,7 @@ use crate::layout::Layout;
 pub(crate) struct NetworkOp {
     pub(crate) cfg: Arc<NetConfig>,
     pub(crate) layout: Arc<Layout>,
-    cache: Mutex<Option<Forward>>,
+    cache: Mutex<Option<Vec<Forward>>>,
 }
 
 impl NetworkOp {
@@ -70,9 +70,9 @@ impl CustomOp2 for NetworkOp {
             )));
         }
         let b = dims[0];
-        let fw = kernel::forward(&self.cfg, &self.layout, params, input, b);
-        let out = fw.out.clone();
-        *self.cache.lock().expect("cache lock") = Some(fw);
+        let parts = kernel::forward_split(&self.cfg, &self.layout, params, input, b);
+        let out = kernel::joined_output(&parts);
+        *self.cache.lock().expect("cache lock") = Some(parts);
         Ok((
             CpuStorage::F32(out),
             Shape::from((b, self.cfg.output_width())),
@@ -93,10 +93,10 @@ impl CustomOp2 for NetworkOp {
             Some(fw) => fw,
             None => {
                 let x: Vec<f32> = input.flatten_all()?.to_vec1()?;
-                kernel::forward(&self.cfg, &self.layout, &p, &x, input.dims()[0])
+                kernel::forward_split(&self.cfg, &self.layout, &p, &x, input.dims()[0])
             }
         };
-        let g = kernel::backward(&self.cfg, &self.layout, &p, &fw, &grad);
+        let g = kernel::backward_split(&self.cfg, &self.layout, &p, &fw, &grad);
         Ok((None, Some(Tensor::from_vec(g, p.len(), params.device())?)))
     }
 }

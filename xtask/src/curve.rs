@@ -1,0 +1,151 @@
+//! The training-curve figure from a run's `log.csv`: mean return, success rate and group
+//! intersections per trial over environment steps (training episodes as a running mean,
+//! periodic greedy evaluations as points).
+
+use std::path::Path;
+
+use anyhow::{Context, Result, anyhow};
+use plotters::prelude::*;
+
+use crate::plot::register_font;
+
+/// One log row's values by column name.
+fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .context("empty log")?
+        .split(',')
+        .map(str::to_owned)
+        .collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    Ok((header, rows))
+}
+
+/// Running mean over the last `window` finite values.
+fn smooth(xs: &[f64], window: usize) -> Vec<f64> {
+    (0..xs.len())
+        .map(|i| {
+            let lo = i.saturating_sub(window - 1);
+            let v: Vec<f64> = xs[lo..=i]
+                .iter()
+                .copied()
+                .filter(|x| x.is_finite())
+                .collect();
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v.iter().sum::<f64>() / v.len() as f64
+            }
+        })
+        .collect()
+}
+
+/// Draws `log` into `png`.
+pub(crate) fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
+    register_font();
+    let (header, rows) = read(log)?;
+    if rows.is_empty() {
+        return Ok(());
+    }
+    let col = |name: &str| -> Result<Vec<f64>> {
+        let k = header
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("{}: no column {name}", log.display()))?;
+        Ok(rows
+            .iter()
+            .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
+            .collect())
+    };
+    let steps: Vec<f64> = col("env_steps")?.iter().map(|s| s / 1e6).collect();
+    let window = (rows.len() / 50).clamp(1, 100);
+    let panels: [(&str, Vec<f64>, Vec<f64>); 3] = [
+        (
+            "mean return (training episodes)",
+            smooth(&col("mean_return")?, window),
+            vec![],
+        ),
+        (
+            "success rate",
+            smooth(&col("success_rate")?, window),
+            col("eval_success_rate")?,
+        ),
+        (
+            "group intersections per trial (greedy evaluation)",
+            vec![],
+            col("eval_group_intersections_per_trial")?,
+        ),
+    ];
+    let root = BitMapBackend::new(png, (1500, 450)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let areas = root.split_evenly((1, 3));
+    let x_max = steps.last().copied().unwrap_or(1.0).max(1e-3);
+    for (area, (title, line, points)) in areas.iter().zip(panels) {
+        let finite = line
+            .iter()
+            .chain(&points)
+            .copied()
+            .filter(|v| v.is_finite());
+        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v), b.max(v))
+        });
+        let (lo, hi) = if lo.is_finite() {
+            (lo.min(0.0), hi.max(lo + 1e-3) * 1.05)
+        } else {
+            (0.0, 1.0)
+        };
+        let mut chart = ChartBuilder::on(area)
+            .caption(format!("{name}: {title}"), ("sans-serif", 16))
+            .margin(10)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0.0..x_max, lo..hi)
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .configure_mesh()
+            .x_desc("environment steps (millions)")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+        let pts = |ys: &[f64]| -> Vec<(f64, f64)> {
+            steps
+                .iter()
+                .copied()
+                .zip(ys.iter().copied())
+                .filter(|(_, y)| y.is_finite())
+                .collect()
+        };
+        if !line.is_empty() {
+            chart
+                .draw_series(LineSeries::new(pts(&line), BLUE.stroke_width(2)))
+                .map_err(|e| anyhow!("{e}"))?
+                .label("training")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+        }
+        if !points.is_empty() {
+            chart
+                .draw_series(LineSeries::new(pts(&points), RED.stroke_width(1)).point_size(3))
+                .map_err(|e| anyhow!("{e}"))?
+                .label("evaluation")
+                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
+        }
+        chart
+            .configure_series_labels()
+            .label_font(("sans-serif", 13))
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    root.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
