@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use crowdnav::{EnvConfig, Grouping};
-use eval::{BuiltIn, Setting, SettingReport, Trial, csv, latex, markdown, run_setting};
+use eval::{Setting, SettingReport, Trial, csv, latex, markdown, run_setting};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(clap::Args)]
@@ -55,13 +55,16 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let policies = args
         .policies
         .iter()
-        .map(|name| {
-            if let Some(path) = name.strip_prefix("learned=") {
-                bail!("policy `{name}`: learned policies need the policy crate, which is not built yet (model {path} not read)");
-            }
-            Ok(BuiltIn::parse(name)?)
-        })
+        .map(|name| crate::agents::Choice::parse(name, &cfg))
         .collect::<Result<Vec<_>>>()?;
+    let mut names: Vec<&str> = policies.iter().map(|p| p.name()).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        bail!(
+            "two policies are named `{}`: every row needs its own name",
+            w[0]
+        );
+    }
     let settings = settings(&args.setting, &args.humans)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
@@ -78,7 +81,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let mut trajectories = String::new();
     for setting in &settings {
         let mut runs: Vec<(String, Vec<Trial>)> = Vec::new();
-        for &policy in &policies {
+        for policy in &policies {
             bar.set_message(format!("{} {}", setting.name(), policy.name()));
             let trials = run_setting(
                 &cfg,
@@ -86,7 +89,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 args.seed,
                 args.trials,
                 policy.name(),
-                || policy,
+                || policy.make(),
                 &|| bar.inc(1),
             )?;
             if args.trajectories {

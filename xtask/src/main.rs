@@ -1,5 +1,6 @@
 //! `cargo xtask`: the user-facing commands of groupnav (thin glue over the library crates).
 
+mod agents;
 mod bench;
 mod curve;
 mod eval_cmd;

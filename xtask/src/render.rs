@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
 use crowdnav::{EnvConfig, Grouping};
-use eval::{BuiltIn, Setting, Trial, run_trial};
+use eval::{Setting, Trial, run_trial};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -35,6 +35,10 @@ pub(crate) struct Args {
     /// Output: `.png` (trajectories) or `.gif` (animation).
     #[arg(long)]
     out: PathBuf,
+    /// Environment config (default: the shipped `configs/crowdnav.toml` values;
+    /// `configs/paper.toml` for the paper's world).
+    #[arg(long)]
+    config: Option<PathBuf>,
 }
 
 type DrawResult<T> = Result<T, anyhow::Error>;
@@ -54,18 +58,23 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         grouping,
         n_humans: args.humans,
     };
-    let cfg = setting.config(&EnvConfig::default());
+    let base = match &args.config {
+        Some(path) => EnvConfig::from_toml_file(path)?,
+        None => EnvConfig::default(),
+    };
+    let cfg = setting.config(&base);
     cfg.validate().context("invalid setting")?;
     let mut trials = Vec::new();
     for name in std::iter::once(&args.policy).chain(args.compare.as_ref()) {
-        let mut policy = BuiltIn::parse(name)?;
+        let choice = crate::agents::Choice::parse(name, &cfg)?;
+        let mut agent = choice.make();
         trials.push(run_trial(
             &cfg,
             &setting.name(),
             args.seed,
             args.trial,
-            policy.name(),
-            &mut policy,
+            choice.name(),
+            &mut agent,
         )?);
     }
     let ext = args.out.extension().and_then(|x| x.to_str()).unwrap_or("");
@@ -92,16 +101,34 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// Farthest point drawn (m): the paper's world puts goals 400 m away and pedestrians walk
+/// on past the crossing; the figure shows the crossing.
+const MAX_EXTENT: f64 = 9.0;
+
 /// Half-width of the square drawn around the origin (m).
 fn extent(trial: &Trial) -> f64 {
-    trial
+    (trial
         .steps
         .iter()
         .flat_map(|s| s.human_positions.iter().chain([&s.robot_position]))
         .chain(&trial.human_goals)
         .map(|p| p.x.abs().max(p.y.abs()))
+        .filter(|d| *d <= MAX_EXTENT)
         .fold(4.5, f64::max)
-        + 0.8
+        + 0.8)
+        .min(MAX_EXTENT + 0.8)
+}
+
+/// A pedestrian's attention weight at step k relative to the largest at that step (1 for
+/// policies without attention).
+fn attention_share(t: &Trial, k: usize, m: usize) -> f64 {
+    match t.attention.get(k) {
+        Some(w) if !w.is_empty() => {
+            let max = w.iter().copied().fold(0f32, f32::max).max(1e-6);
+            (w.get(m).copied().unwrap_or(0.0) / max) as f64
+        }
+        _ => 1.0,
+    }
 }
 
 fn draw_png(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
@@ -148,12 +175,17 @@ fn draw_png(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
 fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> DrawResult<()> {
     let ext = extent(t);
     let title = format!(
-        "{} · {} · trial {} · {:?} at {:.1} s",
+        "{} · {} · trial {} · {:?} at {:.1} s{}",
         t.policy,
         t.setting,
         t.trial,
         t.outcome,
-        t.duration()
+        t.duration(),
+        if t.attention.is_empty() {
+            ""
+        } else {
+            " · dot size: attention"
+        }
     );
     let mut chart = world_chart(area, &title, ext, 22)?;
     let per_second = (1.0 / t.time_step).round() as usize;
@@ -161,30 +193,59 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
     for (g, members) in t.groups.iter().enumerate() {
         let colour = group_colour(g);
         for &m in members {
+            // Pedestrians of the paper's world walk on out of the crossing: draw each path
+            // while it is inside the chart.
+            let inside = |s: &&crowdnav::StepRecord| {
+                let p = s.human_positions[m];
+                p.x.abs().max(p.y.abs()) <= ext
+            };
             let path: Vec<(f64, f64)> = t
                 .steps
                 .iter()
+                .take_while(inside)
                 .map(|s| (s.human_positions[m].x, s.human_positions[m].y))
                 .collect();
             chart
                 .draw_series(LineSeries::new(path, colour.stroke_width(2)))
                 .map_err(e)?;
+            // Dots every second; with attention, their size is the pedestrian's weight.
+            let sized = !t.attention.is_empty();
             chart
-                .draw_series(t.steps.iter().step_by(per_second).map(|s| {
-                    Circle::new(
-                        (s.human_positions[m].x, s.human_positions[m].y),
-                        3,
-                        colour.filled(),
-                    )
-                }))
+                .draw_series(
+                    t.steps
+                        .iter()
+                        .take_while(inside)
+                        .enumerate()
+                        .step_by(per_second)
+                        .map(|(k, s)| {
+                            let r = if sized {
+                                2 + (7.0 * attention_share(t, k, m)).round() as i32
+                            } else {
+                                3
+                            };
+                            Circle::new(
+                                (s.human_positions[m].x, s.human_positions[m].y),
+                                r,
+                                colour.filled(),
+                            )
+                        }),
+                )
                 .map_err(e)?;
             let goal = t.human_goals[m];
-            chart
-                .draw_series([Cross::new((goal.x, goal.y), 6, colour.stroke_width(2))])
-                .map_err(e)?;
+            if goal.x.abs().max(goal.y.abs()) <= ext {
+                chart
+                    .draw_series([Cross::new((goal.x, goal.y), 6, colour.stroke_width(2))])
+                    .map_err(e)?;
+            }
         }
         if members.len() >= 2 {
-            for s in t.steps.iter().step_by(hull_every) {
+            let all_inside = |s: &&crowdnav::StepRecord| {
+                members.iter().all(|&m| {
+                    let p = s.human_positions[m];
+                    p.x.abs().max(p.y.abs()) <= ext
+                })
+            };
+            for s in t.steps.iter().step_by(hull_every).filter(all_inside) {
                 let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
                 chart
                     .draw_series(LineSeries::new(ring, colour.mix(0.5).stroke_width(1)))
@@ -307,25 +368,48 @@ fn frame(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial, k: usize) -> D
     let mut chart = world_chart(area, &title, ext, 18)?;
     let ppm = 540.0 / (2.0 * ext);
     let disc = (t.human_radius * ppm).round().max(2.0) as i32;
-    for (g, members) in t.groups.iter().enumerate() {
+    let inside = |m: &usize| {
+        let p = s.human_positions[*m];
+        p.x.abs().max(p.y.abs()) <= ext
+    };
+    for (g, all) in t.groups.iter().enumerate() {
         let colour = group_colour(g);
-        if members.len() >= 2 {
+        // Pedestrians that walked out of the chart are not drawn.
+        let members: Vec<usize> = all.iter().copied().filter(inside).collect();
+        if members.len() >= 2 && members.len() == all.len() {
             let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
             chart
                 .draw_series(LineSeries::new(ring, colour.stroke_width(2)))
                 .map_err(e)?;
         }
+        // With attention, a pedestrian's shade is its weight (darkest: the largest).
         chart
             .draw_series(members.iter().map(|&m| {
                 let p = s.human_positions[m];
-                Circle::new((p.x, p.y), disc, colour.mix(0.75).filled())
+                let shade = 0.15 + 0.85 * attention_share(t, k, m);
+                Circle::new((p.x, p.y), disc, colour.mix(shade).filled())
             }))
             .map_err(e)?;
+        if let Some(w) = t.attention.get(k) {
+            chart
+                .draw_series(members.iter().map(|&m| {
+                    let p = s.human_positions[m];
+                    Text::new(
+                        format!("{:.2}", w.get(m).copied().unwrap_or(0.0)),
+                        (p.x + 0.35, p.y + 0.35),
+                        ("sans-serif", 12),
+                    )
+                }))
+                .map_err(e)?;
+        }
         chart
-            .draw_series(members.iter().map(|&m| {
-                let g = t.human_goals[m];
-                Cross::new((g.x, g.y), 5, colour.stroke_width(2))
-            }))
+            .draw_series(
+                members
+                    .iter()
+                    .map(|&m| t.human_goals[m])
+                    .filter(|g| g.x.abs().max(g.y.abs()) <= ext)
+                    .map(|g| Cross::new((g.x, g.y), 5, colour.stroke_width(2))),
+            )
             .map_err(e)?;
     }
     let r = s.robot_position;

@@ -83,4 +83,8 @@ impl Policy for Learned {
         self.attention.clone_from(&out.attention);
         Action::Discrete(policy::act::argmax(&out.logits))
     }
+
+    fn attention(&self) -> Option<&[f32]> {
+        Some(&self.attention)
+    }
 }

@@ -10,6 +10,12 @@ use crate::{Error, Result, Trial};
 pub trait Policy: Send {
     /// The action for the environment's current state.
     fn act(&mut self, env: &Env) -> Action;
+
+    /// The attention weight of each pedestrian slot behind the last action, for policies
+    /// that have one (recorded in [`Trial::attention`]).
+    fn attention(&self) -> Option<&[f32]> {
+        None
+    }
 }
 
 /// The non-learned policies of `crowdnav::policies`, by name.
@@ -145,8 +151,12 @@ pub fn run_trial(
     let human_starts = env.human_positions().to_vec();
     let human_start_velocities = env.human_velocities().to_vec();
     let mut steps = Vec::with_capacity(100);
+    let mut attention = Vec::new();
     let outcome = loop {
         let action = policy.act(&env);
+        if let Some(w) = policy.attention() {
+            attention.push(w[..cfg.humans.n_humans.min(w.len())].to_vec());
+        }
         let step = env.step(action)?;
         steps.push(env.record().expect("recording is on").clone());
         if let Some(outcome) = step.outcome {
@@ -168,6 +178,7 @@ pub fn run_trial(
         human_radius: cfg.humans.radius,
         human_stop_distance: cfg.socialforce.scene.goal_stop_distance,
         steps,
+        attention,
         outcome,
     })
 }

@@ -36,6 +36,10 @@ pub struct Trial {
     pub human_stop_distance: Real,
     /// One record per step.
     pub steps: Vec<StepRecord>,
+    /// For policies with attention: per step, the weight of each pedestrian behind the
+    /// action taken at the start of that step (empty otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub attention: Vec<Vec<f32>>,
     /// How the episode ended.
     pub outcome: Outcome,
 }

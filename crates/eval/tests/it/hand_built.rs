@@ -60,6 +60,7 @@ fn trial(outcome: Outcome) -> Trial {
         human_radius: 0.3,
         human_stop_distance: 0.5,
         steps,
+        attention: Vec::new(),
         outcome,
     }
 }
