@@ -355,6 +355,27 @@ fn run_train(args: &Args) -> Result<()> {
     let wall = start.elapsed().as_secs_f64();
     per_iter.sort_by(f64::total_cmp);
     let median = per_iter[timed / 2];
+    // Acting latency: one robot, 10 pedestrians, observation written and the argmax taken,
+    // on the calling thread.
+    let act_us = {
+        use eval::Policy;
+        let mut env_cfg = eval::Setting::PAPER[1].config(&env);
+        env_cfg.reward.group = cfg.world.group_reward;
+        let mut e = crowdnav::Env::new(env_cfg, 0)?;
+        e.reset(0)?;
+        let net = std::sync::Arc::new(trainer.network().clone());
+        let mut learned = eval::Learned::new(net)?;
+        let mut samples = Vec::new();
+        for _ in 0..50 {
+            let t = std::time::Instant::now();
+            for _ in 0..100 {
+                std::hint::black_box(learned.act(&e));
+            }
+            samples.push(t.elapsed().as_secs_f64() / 100.0 * 1e6);
+        }
+        samples.sort_by(f64::total_cmp);
+        samples[samples.len() / 2]
+    };
     let steps = (cfg.ppo.n_envs * cfg.ppo.n_steps) as f64;
     let report = serde_json::json!({
         "iterations": timed,
@@ -369,18 +390,20 @@ fn run_train(args: &Args) -> Result<()> {
             "update": update / timed as f64,
         },
         "minutes_for_7000_iterations": 7000.0 * median / 60.0,
+        "act_latency_batch1_10_pedestrians_us": act_us,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s; 7000 iterations ≈ {:.1} min",
+            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s; 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs",
             median,
             steps / median,
             sim / timed as f64,
             rollout / timed as f64,
             update / timed as f64,
-            7000.0 * median / 60.0
+            7000.0 * median / 60.0,
+            act_us
         );
     }
     Ok(())
