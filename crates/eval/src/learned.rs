@@ -88,3 +88,41 @@ impl Policy for Learned {
         Some(&self.attention)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_network_must_fit_the_environment() {
+        let env = crowdnav::EnvConfig::paper();
+        assert!(check_fits(&NetConfig::default(), &env).is_ok());
+        let small = NetConfig {
+            max_humans: 5,
+            ..NetConfig::default()
+        };
+        let err = check_fits(&small, &env).unwrap_err();
+        assert!(
+            err.contains("5 rows") && err.contains("writes 10 rows"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn input_rows_are_the_rotated_state_then_the_mask() {
+        let mut cfg = crowdnav::EnvConfig::paper();
+        cfg.humans.n_humans = 3;
+        let env = Env::new(cfg, 0).unwrap();
+        let net = NetConfig::default();
+        let mut out = vec![0f32; net.max_humans * net.input_width()];
+        write_input(&env, &net, &mut Vec::new(), &mut out);
+        let masks: Vec<f32> = out.chunks_exact(14).map(|r| r[13]).collect();
+        assert_eq!(masks, [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        // Feature 0 is the robot's distance to its goal (8 m at the start), in every real row.
+        assert!(
+            out.chunks_exact(14)
+                .take(3)
+                .all(|r| (r[0] - 8.0).abs() < 1e-5)
+        );
+    }
+}

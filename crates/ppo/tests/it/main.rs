@@ -151,3 +151,21 @@ fn corrupt_checkpoints_are_clear_errors() {
         assert!(err.contains("ck.safetensors"), "{what}: {err}");
     }
 }
+
+#[test]
+fn a_diverging_run_stops_with_a_clear_error() {
+    // An absurd learning rate blows the weights up; the trainer must stop, not go on with NaN.
+    let base = EnvConfig::paper();
+    let mut cfg = small(5);
+    cfg.ppo.learning_rate = 1e30;
+    cfg.ppo.anneal_lr = false;
+    let mut t = Trainer::new(cfg, &base).unwrap();
+    let err = (0..5)
+        .find_map(|_| t.iterate().err())
+        .expect("the run diverges within 5 iterations")
+        .to_string();
+    assert!(
+        err.contains("not finite") && err.contains("iteration"),
+        "{err}"
+    );
+}
