@@ -65,6 +65,19 @@ pub enum Layout {
     SocialGroupNav,
 }
 
+/// When the robot and a pedestrian collide during a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CollisionTest {
+    /// Their discs overlap at some instant of the step, both moving as they really do
+    /// (the default: the pedestrian's motion is its new velocity).
+    Swept,
+    /// CrowdNav's and SocialGroupNav's test: the same swept test, but with the pedestrian
+    /// moving at its velocity from the start of the step (zero on the first step of the
+    /// authors' world, where pedestrians start at rest), not the one it really moves with.
+    StartVelocity,
+}
+
 /// How the five speeds of the discrete action space are spaced.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -235,6 +248,9 @@ pub struct RewardConfig {
     pub d_coll: Real,
     /// d_disc: centre distance in m below which a pedestrian is uncomfortable (default: 0.8).
     pub d_disc: Real,
+    /// The collision test (default: `swept`; `start_velocity` is the authors', see
+    /// `docs/environment.md`).
+    pub collision_test: CollisionTest,
 }
 
 impl Default for RewardConfig {
@@ -247,6 +263,7 @@ impl Default for RewardConfig {
             group: 0.25,
             d_coll: 0.6,
             d_disc: 0.8,
+            collision_test: CollisionTest::Swept,
         }
     }
 }

@@ -5,7 +5,7 @@ use crowd_geom::{ConvexHull, min_distance_moving_points};
 use socialforce::{Agent, Sim};
 
 use crate::action::{Action, ActionSpace, clip_velocity};
-use crate::config::{Dynamics, EnvConfig};
+use crate::config::{CollisionTest, Dynamics, EnvConfig};
 use crate::dynamics::preferred_velocity;
 use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, rotate};
 use crate::record::StepRecord;
@@ -62,6 +62,8 @@ pub struct Env {
     /// `socialgroupnav` dynamics: every agent's position and velocity (the robot last).
     state_p: Vec<Vec2>,
     state_v: Vec<Vec2>,
+    /// `start_velocity` collision test: pedestrian velocities at the start of the step.
+    start_v: Vec<Vec2>,
     recording: bool,
     record: StepRecord,
 }
@@ -93,6 +95,7 @@ impl Env {
             scratch: Vec::new(),
             state_p: Vec::new(),
             state_v: Vec::new(),
+            start_v: Vec::new(),
             recording: false,
             record: StepRecord::default(),
         })
@@ -163,6 +166,12 @@ impl Env {
         let robot_before = self.robot.position;
         let robot_after = robot_before + velocity * dt;
         let fresh = self.cfg.humans.dynamics == Dynamics::SocialGroupNav;
+        if self.cfg.reward.collision_test == CollisionTest::StartVelocity {
+            // The pedestrians' velocities at the start of the step, as observed (before the
+            // socialgroupnav restart replaces them by the preferred ones).
+            self.start_v.clear();
+            self.start_v.extend_from_slice(&self.sim.velocities()[..n]);
+        }
         if fresh {
             self.restart_from_preferred(robot_before)?;
         } else if self.cfg.robot.visible {
@@ -185,9 +194,19 @@ impl Env {
         let finite = robot_after.is_finite() && humans.iter().all(|p| p.is_finite());
         let (r_robot, r_human) = (self.cfg.robot.radius, self.cfg.humans.radius);
         let collided = finite
-            && self.scratch.iter().zip(humans).any(|(h0, h1)| {
-                min_distance_moving_points(robot_before, robot_after, *h0, *h1) < r_robot + r_human
-            });
+            && match self.cfg.reward.collision_test {
+                CollisionTest::Swept => self.scratch.iter().zip(humans).any(|(h0, h1)| {
+                    min_distance_moving_points(robot_before, robot_after, *h0, *h1)
+                        < r_robot + r_human
+                }),
+                CollisionTest::StartVelocity => {
+                    self.scratch.iter().zip(&self.start_v).any(|(h0, v0)| {
+                        let h1 = *h0 + *v0 * dt;
+                        min_distance_moving_points(robot_before, robot_after, *h0, h1)
+                            < r_robot + r_human
+                    })
+                }
+            };
         let goal = self.robot.goal;
         for (hull, members) in self
             .hulls

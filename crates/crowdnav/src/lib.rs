@@ -34,8 +34,8 @@ mod vec_env;
 
 pub use action::{Action, ActionSpace, clip_velocity};
 pub use config::{
-    ActionConfig, Dynamics, EnvConfig, Grouping, HumanConfig, Layout, RewardConfig, RobotConfig,
-    ScenarioKind, SceneConfig, SpeedSpacing,
+    ActionConfig, CollisionTest, Dynamics, EnvConfig, Grouping, HumanConfig, Layout, RewardConfig,
+    RobotConfig, ScenarioKind, SceneConfig, SpeedSpacing,
 };
 pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Outcome, Step};

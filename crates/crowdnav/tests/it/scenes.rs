@@ -193,3 +193,31 @@ fn progress_and_goal_terms_on_an_empty_path() {
     assert_eq!(steps, 30);
     assert!((total_progress - 0.75).abs() < 1e-9, "{total_progress}");
 }
+
+#[test]
+fn start_velocity_test_ignores_what_a_pedestrian_does_during_the_step() {
+    // A pedestrian at rest 0.65 m ahead of the robot walks into it during the first step of
+    // the paper's world: the swept test sees the collision, the authors' test (velocity at
+    // the start of the step: zero) does not.
+    use crowdnav::{CollisionTest, Scene, Vec2};
+    let mut outcomes = Vec::new();
+    for test in [CollisionTest::Swept, CollisionTest::StartVelocity] {
+        let mut cfg = EnvConfig::paper();
+        cfg.humans.n_humans = 1;
+        cfg.reward.collision_test = test;
+        let mut env = Env::new(cfg, 0).unwrap();
+        env.reset_to_scene(
+            0,
+            Scene {
+                starts: vec![Vec2::new(0.65, -4.0)],
+                goals: vec![Vec2::new(-400.0, -4.0)],
+                groups: vec![vec![0]],
+                robot_start: Vec2::new(0.0, -4.0),
+                robot_goal: Vec2::new(0.0, 4.0),
+            },
+        )
+        .unwrap();
+        outcomes.push(env.step(Action::Discrete(0)).unwrap().outcome);
+    }
+    assert_eq!(outcomes, [Some(Outcome::Collision), None]);
+}
