@@ -43,6 +43,20 @@ fn shipped_configs_parse_and_the_default_is_group_aware() {
 }
 
 #[test]
+fn every_shipped_training_config_parses() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(root().join("configs/train")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            let cfg = TrainConfig::from_toml_file(&path).unwrap();
+            ppo::setting_configs(&cfg, &EnvConfig::paper()).unwrap();
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "{n}");
+}
+
+#[test]
 fn bad_configs_name_the_file_and_field() {
     let check = |text: &str, want: &str| {
         let err = TrainConfig::from_toml_str(text, Path::new("configs/train/x.toml"))
