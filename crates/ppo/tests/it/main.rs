@@ -183,3 +183,30 @@ fn a_diverging_run_stops_with_a_clear_error() {
         "{err}"
     );
 }
+
+#[test]
+fn shipped_models_are_what_their_configs_train() {
+    // Each file in models/ names its model, fits the paper's world, and records the very
+    // training config that `cargo xtask train --config ...` runs (so it can be retrained).
+    let cases = [
+        ("group_aware", "group_aware", 1, "group-aware"),
+        ("group_unaware", "group_unaware", 1, "group-unaware"),
+        ("group_aware_seed2", "group_aware", 2, "group-aware"),
+        ("group_aware_seed3", "group_aware", 3, "group-aware"),
+        ("group_aware_10", "group_aware_10", 1, "group-aware"),
+    ];
+    for (file, config, seed, name) in cases {
+        let path = root().join(format!("models/{file}.safetensors"));
+        let (net, info) = policy::file::load(&path).unwrap();
+        assert_eq!(info.name, name, "{file}");
+        let mut want =
+            TrainConfig::from_toml_file(&root().join(format!("configs/train/{config}.toml")))
+                .unwrap();
+        want.seed = seed;
+        let got: TrainConfig = serde_json::from_value(info.extra["train_config"].clone()).unwrap();
+        assert_eq!(got, want, "{file}");
+        assert_eq!(info.extra["iteration"], 7000, "{file}");
+        assert!(ppo::setting_configs(&got, &EnvConfig::paper()).is_ok());
+        assert_eq!(net.config(), &want.net);
+    }
+}
