@@ -194,7 +194,12 @@ fn shipped_models_are_what_their_configs_train() {
         ("group_aware_seed2", "group_aware", 2, "group-aware"),
         ("group_aware_seed3", "group_aware", 3, "group-aware"),
         ("group_aware_10", "group_aware_10", 1, "group-aware"),
-        ("group_aware_single10", "group_aware_single10", 1, "group-aware"),
+        (
+            "group_aware_single10",
+            "group_aware_single10",
+            1,
+            "group-aware",
+        ),
     ];
     for (file, config, seed, name) in cases {
         let path = root().join(format!("models/{file}.safetensors"));
