@@ -2,7 +2,6 @@
 //! [--humans 5|10|all] [--trials 250] [--seed 0] [--out DIR] [--trajectories]`: evaluates
 //! policies on the same scenes and writes Table I.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -184,18 +183,8 @@ fn check_writable(dir: &Path) -> Result<()> {
 
 /// Writes to a temporary sibling, then renames: a reader never sees half a file.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .context("output path has no file name")?;
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let mut f =
-        std::fs::File::create(&tmp).with_context(|| format!("cannot write {}", tmp.display()))?;
-    f.write_all(bytes)
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    f.sync_all().ok();
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    policy::file::write_atomic(path, bytes)
+        .with_context(|| format!("cannot write {}", path.display()))
 }
 
 pub(crate) fn git_commit() -> Option<String> {

@@ -28,6 +28,32 @@ pub struct ModelInfo {
     pub extra: serde_json::Value,
 }
 
+/// `values` as little-endian bytes (safetensors' F32 layout).
+pub fn f32_to_le_bytes(values: &[f32]) -> Vec<u8> {
+    values.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Little-endian F32 bytes back to values (a trailing partial value is ignored).
+pub fn f32_from_le_bytes(data: &[u8]) -> Vec<f32> {
+    data.chunks_exact(4)
+        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+/// Writes `bytes` to `path` atomically: a synced temporary sibling `.NAME.tmp`, then a
+/// rename, so a reader never sees half a file and an interrupted write loses nothing.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let name = path.file_name().and_then(|n| n.to_str()).ok_or_else(|| {
+        std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
+    })?;
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let mut f = std::fs::File::create(&tmp)?;
+    f.write_all(bytes)?;
+    f.sync_all()?;
+    std::fs::rename(&tmp, path)
+}
+
 fn file_error(path: &Path, why: impl Into<String>) -> Error {
     Error::ModelFile {
         path: path.to_path_buf(),
@@ -44,7 +70,7 @@ pub fn to_bytes(net: &Network, name: &str, extra: serde_json::Value) -> Result<V
         extra,
     };
     let flat = net.flat()?;
-    let bytes: Vec<u8> = flat.iter().flat_map(|x| x.to_le_bytes()).collect();
+    let bytes = f32_to_le_bytes(&flat);
     let mut views = Vec::new();
     for p in &net.layout().params {
         let data = &bytes[p.offset * 4..(p.offset + p.len()) * 4];
@@ -69,14 +95,7 @@ pub fn to_bytes(net: &Network, name: &str, extra: serde_json::Value) -> Result<V
 /// Writes `net` to `path` atomically (a temporary sibling, then a rename).
 pub fn save(net: &Network, name: &str, extra: serde_json::Value, path: &Path) -> Result<()> {
     let bytes = to_bytes(net, name, extra)?;
-    let file_name = path
-        .file_name()
-        .and_then(|n| n.to_str())
-        .ok_or_else(|| file_error(path, "has no file name"))?;
-    let tmp = path.with_file_name(format!(".{file_name}.tmp"));
-    std::fs::write(&tmp, &bytes).map_err(|e| file_error(&tmp, e.to_string()))?;
-    std::fs::rename(&tmp, path).map_err(|e| file_error(path, e.to_string()))?;
-    Ok(())
+    write_atomic(path, &bytes).map_err(|e| file_error(path, e.to_string()))
 }
 
 /// Reads a model from bytes; `path` names it in errors.
@@ -119,12 +138,7 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(Network, ModelInfo)> {
                 ),
             ));
         }
-        for (o, c) in flat[p.offset..p.offset + p.len()]
-            .iter_mut()
-            .zip(t.data().chunks_exact(4))
-        {
-            *o = f32::from_le_bytes([c[0], c[1], c[2], c[3]]);
-        }
+        flat[p.offset..p.offset + p.len()].copy_from_slice(&f32_from_le_bytes(t.data()));
     }
     if let Some(bad) = flat.iter().position(|x| !x.is_finite()) {
         return Err(file_error(path, format!("parameter {bad} is not finite")));

@@ -7,6 +7,7 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use crowdnav::{Action, Env};
+use policy::file::{f32_from_le_bytes, f32_to_le_bytes, write_atomic};
 use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 
@@ -40,10 +41,6 @@ fn bad(path: &Path, why: impl Into<String>) -> Error {
     }
 }
 
-fn bytes_of(x: &[f32]) -> Vec<u8> {
-    x.iter().flat_map(|v| v.to_le_bytes()).collect()
-}
-
 impl Trainer {
     /// The checkpoint's bytes.
     pub fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
@@ -63,9 +60,9 @@ impl Trainer {
                 .collect(),
         };
         let (p, m, v) = (
-            bytes_of(&self.flat),
-            bytes_of(&self.adam.m),
-            bytes_of(&self.adam.v),
+            f32_to_le_bytes(&self.flat),
+            f32_to_le_bytes(&self.adam.m),
+            f32_to_le_bytes(&self.adam.v),
         );
         let n = self.flat.len();
         fn view(data: &[u8], n: usize) -> TensorView<'_> {
@@ -88,12 +85,7 @@ impl Trainer {
     /// Writes a checkpoint atomically (a temporary sibling, then a rename).
     pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
         let bytes = self.checkpoint_bytes()?;
-        let tmp = path.with_extension("tmp");
-        std::fs::write(&tmp, &bytes).map_err(|source| Error::Io {
-            path: tmp.clone(),
-            source,
-        })?;
-        std::fs::rename(&tmp, path).map_err(|source| Error::Io {
+        write_atomic(path, &bytes).map_err(|source| Error::Io {
             path: path.to_path_buf(),
             source,
         })
@@ -147,10 +139,7 @@ impl Trainer {
             if t.dtype() != Dtype::F32 {
                 return Err(bad(path, format!("tensor `{name}` is not F32")));
             }
-            Ok(t.data()
-                .chunks_exact(4)
-                .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                .collect())
+            Ok(f32_from_le_bytes(t.data()))
         };
         let mut trainer = Trainer::new(cfg, base)?;
         let (params, m, v) = (read("params")?, read("adam.m")?, read("adam.v")?);
