@@ -59,6 +59,7 @@ pub struct Env {
     outcome: Option<Outcome>,
     hulls: Vec<ConvexHull>,
     scratch: Vec<Vec2>,
+    scratch2: Vec<Vec2>,
     /// `socialgroupnav` dynamics: every agent's position and velocity (the robot last).
     state_p: Vec<Vec2>,
     state_v: Vec<Vec2>,
@@ -93,6 +94,7 @@ impl Env {
             outcome: None,
             hulls,
             scratch: Vec::new(),
+            scratch2: Vec::new(),
             state_p: Vec::new(),
             state_v: Vec::new(),
             start_v: Vec::new(),
@@ -191,52 +193,26 @@ impl Env {
         self.time += dt;
         self.steps += 1;
         let humans = &self.sim.positions()[..n];
-        let finite = robot_after.is_finite() && humans.iter().all(|p| p.is_finite());
-        let (r_robot, r_human) = (self.cfg.robot.radius, self.cfg.humans.radius);
-        let collided = finite
-            && match self.cfg.reward.collision_test {
-                CollisionTest::Swept => self.scratch.iter().zip(humans).any(|(h0, h1)| {
-                    min_distance_moving_points(robot_before, robot_after, *h0, *h1)
-                        < r_robot + r_human
-                }),
-                CollisionTest::StartVelocity => {
-                    self.scratch.iter().zip(&self.start_v).any(|(h0, v0)| {
-                        let h1 = *h0 + *v0 * dt;
-                        min_distance_moving_points(robot_before, robot_after, *h0, h1)
-                            < r_robot + r_human
-                    })
-                }
-            };
-        let goal = self.robot.goal;
         for (hull, members) in self
             .hulls
             .iter_mut()
             .zip(self.scene.groups.iter().filter(|g| g.len() >= 2))
         {
-            self.scratch.clear();
-            self.scratch.extend(members.iter().map(|&m| humans[m]));
-            hull.recompute(&self.scratch);
+            self.scratch2.clear();
+            self.scratch2.extend(members.iter().map(|&m| humans[m]));
+            hull.recompute(&self.scratch2);
         }
-        let terms = RewardTerms::compute(
-            &self.cfg.reward,
-            (goal - robot_before).length(),
-            (goal - robot_after).length(),
-            humans.iter().map(|h| (*h - robot_after).length()),
-            self.hulls
-                .iter()
-                .map(|hull| hull.distance_to_point(robot_after)),
+        let (terms, outcome) = judge(
+            &self.cfg,
+            self.robot.goal,
+            (robot_before, robot_after),
+            &self.scratch,
+            humans,
+            &self.start_v,
+            &self.hulls,
+            self.time,
         );
-        let outcome = if !finite {
-            Some(Outcome::NonFinite)
-        } else if collided {
-            Some(Outcome::Collision)
-        } else if (goal - robot_after).length() < self.cfg.reward.d_coll {
-            Some(Outcome::Success)
-        } else if self.time >= self.cfg.scene.time_limit - 1e-9 {
-            Some(Outcome::Timeout)
-        } else {
-            None
-        };
+        let finite = outcome != Some(Outcome::NonFinite);
         self.outcome = outcome;
         if self.recording {
             // Moving the record out keeps its buffers and frees `self` for reading.
@@ -433,6 +409,55 @@ impl Env {
     pub fn outcome(&self) -> Option<Outcome> {
         self.outcome
     }
+}
+
+/// The end of a step, shared by [`Env::step`] and the lookahead: whether the robot's disc
+/// met a pedestrian's during the step (`cfg.reward.collision_test`), the reward terms at
+/// the end of it and the outcome. `time` is the episode time after the step.
+/// Outcome priority: non-finite state, collision, success, timeout.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn judge(
+    cfg: &EnvConfig,
+    goal: Vec2,
+    (robot_before, robot_after): (Vec2, Vec2),
+    humans_before: &[Vec2],
+    humans_after: &[Vec2],
+    start_v: &[Vec2],
+    hulls: &[ConvexHull],
+    time: Real,
+) -> (RewardTerms, Option<Outcome>) {
+    let finite = robot_after.is_finite() && humans_after.iter().all(|p| p.is_finite());
+    let reach = cfg.robot.radius + cfg.humans.radius;
+    let dt = cfg.scene.time_step;
+    let collided = finite
+        && match cfg.reward.collision_test {
+            CollisionTest::Swept => humans_before.iter().zip(humans_after).any(|(h0, h1)| {
+                min_distance_moving_points(robot_before, robot_after, *h0, *h1) < reach
+            }),
+            CollisionTest::StartVelocity => humans_before.iter().zip(start_v).any(|(h0, v0)| {
+                let h1 = *h0 + *v0 * dt;
+                min_distance_moving_points(robot_before, robot_after, *h0, h1) < reach
+            }),
+        };
+    let terms = RewardTerms::compute(
+        &cfg.reward,
+        (goal - robot_before).length(),
+        (goal - robot_after).length(),
+        humans_after.iter().map(|h| (*h - robot_after).length()),
+        hulls.iter().map(|hull| hull.distance_to_point(robot_after)),
+    );
+    let outcome = if !finite {
+        Some(Outcome::NonFinite)
+    } else if collided {
+        Some(Outcome::Collision)
+    } else if (goal - robot_after).length() < cfg.reward.d_coll {
+        Some(Outcome::Success)
+    } else if time >= cfg.scene.time_limit - 1e-9 {
+        Some(Outcome::Timeout)
+    } else {
+        None
+    };
+    (terms, outcome)
 }
 
 fn initial_robot(cfg: &EnvConfig, scene: &Scene) -> RobotState {

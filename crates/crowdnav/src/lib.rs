@@ -24,6 +24,7 @@ mod config;
 pub mod dynamics;
 mod env;
 mod error;
+mod lookahead;
 mod obs;
 pub mod policies;
 mod record;
@@ -40,6 +41,7 @@ pub use config::{
 pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Outcome, Step};
 pub use error::{Error, Result};
+pub use lookahead::Lookahead;
 pub use obs::{
     HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotFrame, RobotState, SELF_STATE_LEN,
     rotate, rotate_in,

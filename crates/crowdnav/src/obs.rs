@@ -13,7 +13,7 @@ pub const JOINT_STATE_LEN: usize = 13;
 pub const SELF_STATE_LEN: usize = 6;
 
 /// The robot's full state.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RobotState {
     /// Position (m).
     pub position: Vec2,

@@ -3,5 +3,6 @@
 //! against PySocialForce recordings.
 
 mod golden;
+mod lookahead;
 mod properties;
 mod scenes;
