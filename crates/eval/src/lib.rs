@@ -17,6 +17,7 @@
 
 mod error;
 pub mod learned;
+pub mod lookahead;
 pub mod metrics;
 mod report;
 mod runner;
@@ -25,6 +26,7 @@ mod trial;
 
 pub use error::{Error, Result};
 pub use learned::Learned;
+pub use lookahead::ValueLookahead;
 pub use metrics::{Metric, trial_metrics};
 pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
 pub use runner::{BuiltIn, Policy, Setting, run_setting, run_trial};
