@@ -49,42 +49,93 @@ fn smooth(xs: &[f64], window: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Draws `log` into `png`.
+/// Draws a PPO run's `log` into `png`.
 pub(crate) fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
+    draw_with(
+        log,
+        png,
+        name,
+        ("env_steps", 1e-6, "environment steps (millions)"),
+        None,
+        [
+            ("mean return (training episodes)", Some("mean_return"), None),
+            ("success rate", Some("success_rate"), Some("eval_success_rate")),
+            (
+                "group intersections per trial (greedy evaluation)",
+                None,
+                Some("eval_group_intersections_per_trial"),
+            ),
+        ],
+    )
+}
+
+/// Draws a SARL run's `log` (its reinforcement episodes) into `png`.
+pub(crate) fn draw_sarl(log: &Path, png: &Path, name: &str) -> Result<()> {
+    draw_with(
+        log,
+        png,
+        name,
+        ("counter", 1.0, "reinforcement episodes"),
+        Some("epsilon"),
+        [
+            ("return (training episodes)", Some("return"), None),
+            ("success rate", Some("success"), Some("eval_success_rate")),
+            (
+                "group intersections per trial (greedy evaluation)",
+                None,
+                Some("eval_group_intersections_per_trial"),
+            ),
+        ],
+    )
+}
+
+/// Three panels over column `x` (scaled), each a running mean of a column and/or points of
+/// another; only rows where `only` (if given) is a number.
+type Panel<'a> = (&'a str, Option<&'a str>, Option<&'a str>);
+fn draw_with(
+    log: &Path,
+    png: &Path,
+    name: &str,
+    (x_col, x_scale, x_desc): (&str, f64, &str),
+    only: Option<&str>,
+    spec: [Panel<'_>; 3],
+) -> Result<()> {
     register_font();
-    let (header, rows) = read(log)?;
+    let (header, mut rows) = read(log)?;
+    let index = |name: &str| -> Result<usize> {
+        header
+            .iter()
+            .position(|h| h == name)
+            .with_context(|| format!("{}: no column {name}", log.display()))
+    };
+    if let Some(only) = only {
+        let k = index(only)?;
+        rows.retain(|r| r.get(k).is_some_and(|v| v.is_finite()));
+    }
     if rows.is_empty() {
         return Ok(());
     }
     let col = |name: &str| -> Result<Vec<f64>> {
-        let k = header
-            .iter()
-            .position(|h| h == name)
-            .with_context(|| format!("{}: no column {name}", log.display()))?;
+        let k = index(name)?;
         Ok(rows
             .iter()
             .map(|r| r.get(k).copied().unwrap_or(f64::NAN))
             .collect())
     };
-    let steps: Vec<f64> = col("env_steps")?.iter().map(|s| s / 1e6).collect();
+    let steps: Vec<f64> = col(x_col)?.iter().map(|s| s * x_scale).collect();
     let window = (rows.len() / 50).clamp(1, 100);
-    let panels: [(&str, Vec<f64>, Vec<f64>); 3] = [
-        (
-            "mean return (training episodes)",
-            smooth(&col("mean_return")?, window),
-            vec![],
-        ),
-        (
-            "success rate",
-            smooth(&col("success_rate")?, window),
-            col("eval_success_rate")?,
-        ),
-        (
-            "group intersections per trial (greedy evaluation)",
-            vec![],
-            col("eval_group_intersections_per_trial")?,
-        ),
-    ];
+    let mut panels = Vec::new();
+    for (title, line, points) in spec {
+        let line = match line {
+            Some(c) => smooth(&col(c)?, window),
+            None => vec![],
+        };
+        let points = match points {
+            Some(c) => col(c)?,
+            None => vec![],
+        };
+        panels.push((title, line, points));
+    }
     let root = BitMapBackend::new(png, (1500, 450)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
     let areas = root.split_evenly((1, 3));
@@ -112,7 +163,7 @@ pub(crate) fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
             .map_err(|e| anyhow!("{e}"))?;
         chart
             .configure_mesh()
-            .x_desc("environment steps (millions)")
+            .x_desc(x_desc)
             .label_style(("sans-serif", 13))
             .draw()
             .map_err(|e| anyhow!("{e}"))?;

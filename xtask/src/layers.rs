@@ -20,6 +20,7 @@ pub(crate) const LAYERS: &[(&str, u32)] = &[
     ("policy", 2),
     ("eval", 3),
     ("ppo", 4),
+    ("baselines", 4),
     ("groupnav-benches", 5),
     ("xtask", 6),
 ];

@@ -11,6 +11,7 @@ mod replay;
 mod scenarios;
 mod tidy;
 mod train;
+mod train_sarl;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -17,22 +17,22 @@ use crate::eval_cmd::write_atomic;
 pub(crate) struct Args {
     /// Training config.
     #[arg(long, default_value = "configs/train/group_aware.toml")]
-    config: PathBuf,
+    pub(crate) config: PathBuf,
     /// Iterations (replaces the config's; the learning-rate schedule follows it).
     #[arg(long)]
-    iterations: Option<u64>,
+    pub(crate) iterations: Option<u64>,
     /// Master seed (replaces the config's).
     #[arg(long)]
-    seed: Option<u64>,
+    pub(crate) seed: Option<u64>,
     /// Output folder (default: runs/<config file name>).
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Continue the run in --out from its checkpoint.
     #[arg(long)]
-    resume: bool,
+    pub(crate) resume: bool,
     /// Stop after this many iterations of this invocation (the run stays resumable).
     #[arg(long)]
-    stop_after: Option<u64>,
+    pub(crate) stop_after: Option<u64>,
 }
 
 /// The columns of `log.csv`.
@@ -64,7 +64,37 @@ pub(crate) fn resolve(
     Ok((cfg, env))
 }
 
+/// The `algorithm` a training config names (`ppo` when it names none).
+pub(crate) fn algorithm(path: &Path) -> Result<String> {
+    let root = crate::workspace_root();
+    let path = if path.is_absolute() {
+        path.to_path_buf()
+    } else {
+        root.join(path)
+    };
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read training config {}", path.display()))?;
+    let value: toml::Table =
+        toml::from_str(&text).with_context(|| format!("training config {}", path.display()))?;
+    Ok(match value.get("algorithm") {
+        None => "ppo".into(),
+        Some(toml::Value::String(s)) => s.clone(),
+        Some(other) => bail!(
+            "training config {}: `algorithm` = {other} must be a string (ppo, sarl, socialnce)",
+            path.display()
+        ),
+    })
+}
+
 pub(crate) fn run(args: &Args) -> Result<()> {
+    match algorithm(&args.config)?.as_str() {
+        "ppo" => {}
+        "sarl" => return crate::train_sarl::run(args),
+        other => bail!(
+            "training config {}: unknown algorithm {other:?} (ppo, sarl)",
+            args.config.display()
+        ),
+    }
     let (cfg, env) = resolve(&args.config, args.iterations, args.seed)?;
     let stem = args
         .config
@@ -84,7 +114,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             bail!("--resume: {} has no checkpoint.safetensors", out.display());
         }
         let t = Trainer::resume(cfg.clone(), &env, &ckpt)?;
-        truncate_log(&log_path, t.iteration())?;
+        truncate_log_to(&log_path, t.iteration(), HEADER)?;
         eprintln!("resuming {} at iteration {}", out.display(), t.iteration());
         t
     } else {
@@ -244,8 +274,8 @@ fn row(it: &IterationLog, wall: f64, rate: f64, eval: Option<(f64, f64, f64)>) -
 }
 
 /// Drops the rows after `iteration` (written after the checkpoint a run resumes from).
-fn truncate_log(path: &Path, iteration: u64) -> Result<()> {
-    let text = std::fs::read_to_string(path).unwrap_or_else(|_| format!("{HEADER}\n"));
+pub(crate) fn truncate_log_to(path: &Path, iteration: u64, header: &str) -> Result<()> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|_| format!("{header}\n"));
     let mut kept = String::new();
     for (k, line) in text.lines().enumerate() {
         let keep = k == 0

@@ -102,6 +102,29 @@ impl Setting {
         format!("{g}/{}", self.n_humans)
     }
 
+    /// Parses `GROUPING/N`, e.g. `stochastic/10` (the inverse of [`Setting::name`]).
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        let (g, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("`{s}`: expected GROUPING/N, e.g. stochastic/10"))?;
+        let grouping = match g {
+            "single" => Grouping::Single,
+            "stochastic" => Grouping::Stochastic,
+            "none" => Grouping::None,
+            _ => {
+                return Err(format!(
+                    "`{s}`: grouping must be single, stochastic or none"
+                ));
+            }
+        };
+        let n_humans = n
+            .parse::<usize>()
+            .ok()
+            .filter(|n| *n > 0)
+            .ok_or_else(|| format!("`{s}`: pedestrian count must be a positive number"))?;
+        Ok(Setting { grouping, n_humans })
+    }
+
     /// `base` with this setting's grouping and pedestrian count.
     pub fn config(&self, base: &EnvConfig) -> EnvConfig {
         let mut cfg = base.clone();

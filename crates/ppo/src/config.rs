@@ -258,25 +258,7 @@ impl TrainConfig {
     }
 }
 
-/// `single/5` → (grouping, pedestrians).
+/// `single/5` → (grouping, pedestrians): [`eval::Setting::parse`].
 pub fn parse_setting(s: &str) -> std::result::Result<eval::Setting, String> {
-    let (g, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("`{s}`: expected GROUPING/N, e.g. stochastic/10"))?;
-    let grouping = match g {
-        "single" => crowdnav::Grouping::Single,
-        "stochastic" => crowdnav::Grouping::Stochastic,
-        "none" => crowdnav::Grouping::None,
-        _ => {
-            return Err(format!(
-                "`{s}`: grouping must be single, stochastic or none"
-            ));
-        }
-    };
-    let n_humans = n
-        .parse::<usize>()
-        .ok()
-        .filter(|n| *n > 0)
-        .ok_or_else(|| format!("`{s}`: pedestrian count must be a positive number"))?;
-    Ok(eval::Setting { grouping, n_humans })
+    eval::Setting::parse(s)
 }

@@ -1,0 +1,3 @@
+//! Integration tests of the baseline trainers.
+
+mod sarl;

@@ -1,0 +1,91 @@
+//! SARL's trainer on a tiny budget: every phase runs, resuming is exact, bad configs and
+//! checkpoints are refused with the field or file named.
+
+use std::path::Path;
+
+use baselines::{Progress, SarlConfig, SarlTrainer};
+use crowdnav::EnvConfig;
+
+fn tiny() -> SarlConfig {
+    let mut cfg = SarlConfig::default();
+    cfg.il.episodes = 8;
+    cfg.il.epochs = 2;
+    cfg.rl.episodes = 4;
+    cfg.rl.train_batches = 3;
+    cfg.rl.batch_size = 16;
+    cfg.rl.target_update = 2;
+    cfg.log.eval_trials = 2;
+    cfg
+}
+
+#[test]
+fn every_phase_runs_and_resume_is_exact() {
+    let base = EnvConfig::paper();
+    let mut a = SarlTrainer::new(tiny(), &base).unwrap();
+    let first = a.advance().unwrap();
+    let Progress::Demonstrations { episodes, successes, collisions, timeouts, samples } = first else {
+        panic!("{first:?}")
+    };
+    assert_eq!(episodes, 8);
+    assert_eq!(successes + collisions + timeouts, 8);
+    assert!(samples > 0);
+    assert!(matches!(a.advance().unwrap(), Progress::Epoch { epoch: 1, .. }));
+    let ckpt = a.checkpoint_bytes().unwrap();
+    let mut b = SarlTrainer::resume_from_bytes(tiny(), &base, &ckpt, Path::new("mem")).unwrap();
+    while !a.finished() {
+        let (pa, pb) = (a.advance().unwrap(), b.advance().unwrap());
+        // Same episode outcomes and losses (timings aside).
+        match (pa, pb) {
+            (Progress::Episode(x), Progress::Episode(y)) => {
+                assert_eq!((x.episode, x.outcome, x.steps, x.loss), (y.episode, y.outcome, y.steps, y.loss));
+            }
+            (x, y) => assert_eq!(x, y),
+        }
+    }
+    assert!(b.finished());
+    assert_eq!(a.checkpoint_bytes().unwrap(), b.checkpoint_bytes().unwrap());
+    assert_eq!(a.episodes(), 4);
+    let rows = a.evaluate().unwrap();
+    assert_eq!(rows.len(), 4);
+}
+
+#[test]
+fn bad_configs_name_the_field() {
+    let text = "algorithm = \"sarl\"\n[rl]\nbatch_size = 200000\n";
+    let err = SarlConfig::from_toml_str(text, Path::new("x.toml")).unwrap_err().to_string();
+    assert!(err.contains("x.toml") && err.contains("rl.batch_size"), "{err}");
+    let err = SarlConfig::from_toml_str("[il]\nlearning_rate = -1.0\n", Path::new("y.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("il.learning_rate"), "{err}");
+    let err = SarlConfig::from_toml_str("[rl]\nepsilon = 0.3\n", Path::new("z.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("z.toml") && err.contains("epsilon"), "{err}");
+}
+
+#[test]
+fn the_shipped_config_is_the_default() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let cfg = SarlConfig::from_toml_file(&root.join("configs/train/sarl.toml")).unwrap();
+    assert_eq!(cfg, SarlConfig::default());
+}
+
+#[test]
+fn bad_checkpoints_are_refused() {
+    let base = EnvConfig::paper();
+    let a = SarlTrainer::new(tiny(), &base).unwrap();
+    let bytes = a.checkpoint_bytes().unwrap();
+    let err = SarlTrainer::resume_from_bytes(tiny(), &base, &bytes[..bytes.len() / 2], Path::new("c.st"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("c.st"), "{err}");
+    let mut other = tiny();
+    other.rl.gamma = 0.8;
+    let err = SarlTrainer::resume_from_bytes(other, &base, &bytes, Path::new("c.st"))
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("another config"), "{err}");
+}
