@@ -59,7 +59,11 @@ pub(crate) fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
         None,
         [
             ("mean return (training episodes)", Some("mean_return"), None),
-            ("success rate", Some("success_rate"), Some("eval_success_rate")),
+            (
+                "success rate",
+                Some("success_rate"),
+                Some("eval_success_rate"),
+            ),
             (
                 "group intersections per trial (greedy evaluation)",
                 None,

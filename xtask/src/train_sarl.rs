@@ -112,7 +112,13 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         let unit = trainer.units().0;
         let wall = start.elapsed().as_secs_f64();
         let mut checkpoint = trainer.finished();
-        let f = |x: f64| if x.is_finite() { format!("{x}") } else { String::new() };
+        let f = |x: f64| {
+            if x.is_finite() {
+                format!("{x}")
+            } else {
+                String::new()
+            }
+        };
         let line = match &progress {
             Progress::Demonstrations {
                 episodes,
@@ -130,7 +136,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             Progress::Epoch { epoch, loss } => {
                 checkpoint |= trainer.imitation_done();
                 bar.set_message(format!("imitation epoch {epoch}: loss {loss:.5}"));
-                format!("{unit},imitation,{epoch},{wall:.3},,,,,,,{},,,,,,", f(*loss))
+                format!(
+                    "{unit},imitation,{epoch},{wall:.3},,,,,,,{},,,,,,",
+                    f(*loss)
+                )
             }
             Progress::Episode(ep) => {
                 checkpoint |= ep.episode % cfg.log.checkpoint_every == 0;
@@ -143,9 +152,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 } else {
                     None
                 };
-                let (es, ec, eg) = eval.map_or((String::new(), String::new(), String::new()), |(a, b, c)| {
-                    (f(a), f(b), f(c))
-                });
+                let (es, ec, eg) = eval.map_or(
+                    (String::new(), String::new(), String::new()),
+                    |(a, b, c)| (f(a), f(b), f(c)),
+                );
                 bar.set_message(format!(
                     "episode {} ε {:.2} | success {:.2} (last {recent_n}) | loss {:.5}{}",
                     ep.episode,
@@ -191,7 +201,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     crate::curve::draw_sarl(&log_path, &out.join("curve.png"), &cfg.name)?;
     eprintln!(
         "{} at unit {}: {}/model.safetensors, log.csv, curve.png ({:.0} s here)",
-        if trainer.finished() { "done" } else { "stopped" },
+        if trainer.finished() {
+            "done"
+        } else {
+            "stopped"
+        },
         trainer.units().0,
         out.display(),
         start.elapsed().as_secs_f64()

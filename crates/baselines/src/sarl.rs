@@ -115,7 +115,10 @@ impl SarlTrainer {
                 .collect::<crowdnav::Result<Vec<_>>>()
         };
         let (il_envs, rl_envs) = (envs(il_seed)?, envs(rl_seed)?);
-        let net = Network::new(cfg.net.clone(), crowdnav::seed::sub_seed(cfg.seed, "sarl-init", 0))?;
+        let net = Network::new(
+            cfg.net.clone(),
+            crowdnav::seed::sub_seed(cfg.seed, "sarl-init", 0),
+        )?;
         let flat = net.flat()?;
         let width = cfg.net.max_humans * cfg.net.input_width();
         Ok(Self {
@@ -185,7 +188,8 @@ impl SarlTrainer {
     pub fn epsilon(&self, e: u64) -> f64 {
         let rl = &self.cfg.rl;
         if e < rl.epsilon_decay {
-            rl.epsilon_start + (rl.epsilon_end - rl.epsilon_start) * e as f64 / rl.epsilon_decay as f64
+            rl.epsilon_start
+                + (rl.epsilon_end - rl.epsilon_start) * e as f64 / rl.epsilon_decay as f64
         } else {
             rl.epsilon_end
         }
@@ -262,7 +266,8 @@ impl SarlTrainer {
         rand::seq::SliceRandom::shuffle(order.as_mut_slice(), &mut rng);
         let (mut sum, mut k) = (0.0, 0);
         for batch in order.chunks(self.cfg.il.batch_size) {
-            self.memory.gather(batch, &mut self.inputs, &mut self.targets);
+            self.memory
+                .gather(batch, &mut self.inputs, &mut self.targets);
             sum += value_step(
                 &self.net,
                 &mut self.flat,
@@ -319,7 +324,8 @@ impl SarlTrainer {
         if self.memory.len() >= batch {
             for _ in 0..self.cfg.rl.train_batches {
                 let idx = rand::seq::index::sample(&mut rng, self.memory.len(), batch).into_vec();
-                self.memory.gather(&idx, &mut self.inputs, &mut self.targets);
+                self.memory
+                    .gather(&idx, &mut self.inputs, &mut self.targets);
                 sum += value_step(
                     &self.net,
                     &mut self.flat,

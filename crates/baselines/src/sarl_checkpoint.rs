@@ -53,8 +53,8 @@ impl SarlTrainer {
         let tensors: Vec<(String, TensorView<'_>)> = parts
             .iter()
             .map(|(name, data)| {
-                let view = TensorView::new(Dtype::F32, vec![data.len() / 4], data)
-                    .expect("sizes match");
+                let view =
+                    TensorView::new(Dtype::F32, vec![data.len() / 4], data).expect("sizes match");
                 (name.to_string(), view)
             })
             .collect();

@@ -217,15 +217,24 @@ impl SarlConfig {
     pub fn validate(&self, origin: &Path) -> Result<()> {
         let bad = |field: &str, why: String| Err(invalid(origin, field, why));
         if self.algorithm != "sarl" {
-            return bad("algorithm", format!("= {:?}, expected \"sarl\"", self.algorithm));
+            return bad(
+                "algorithm",
+                format!("= {:?}, expected \"sarl\"", self.algorithm),
+            );
         }
         if self.il.batch_size == 0 || self.rl.batch_size == 0 {
-            return bad("il.batch_size", "and rl.batch_size must be at least 1".into());
+            return bad(
+                "il.batch_size",
+                "and rl.batch_size must be at least 1".into(),
+            );
         }
         if self.rl.batch_size > self.rl.capacity {
             return bad(
                 "rl.batch_size",
-                format!("= {} is more than rl.capacity = {}", self.rl.batch_size, self.rl.capacity),
+                format!(
+                    "= {} is more than rl.capacity = {}",
+                    self.rl.batch_size, self.rl.capacity
+                ),
             );
         }
         if self.rl.target_update == 0 {
@@ -259,9 +268,7 @@ impl SarlConfig {
         if self.log.checkpoint_every == 0 {
             return bad("log.checkpoint_every", "must be at least 1".into());
         }
-        self.net
-            .validate()
-            .map_err(|e| invalid(origin, "net", e))?;
+        self.net.validate().map_err(|e| invalid(origin, "net", e))?;
         Ok(())
     }
 

@@ -28,7 +28,10 @@ pub(crate) fn value_step(
     let loss = (&value - &y)?.sqr()?.mean_all()?;
     let loss_value = loss.to_scalar::<f32>()? as f64;
     if !loss_value.is_finite() {
-        return Err(Error::NonFinite { at: at(), what: "loss" });
+        return Err(Error::NonFinite {
+            at: at(),
+            what: "loss",
+        });
     }
     let grads = loss.backward()?;
     let g: Vec<f32> = grads
@@ -39,7 +42,10 @@ pub(crate) fn value_step(
         })?
         .to_vec1()?;
     if g.iter().any(|x| !x.is_finite()) {
-        return Err(Error::NonFinite { at: at(), what: "gradient" });
+        return Err(Error::NonFinite {
+            at: at(),
+            what: "gradient",
+        });
     }
     sgd.step(flat, &g, lr);
     if flat.iter().any(|x| !x.is_finite()) {

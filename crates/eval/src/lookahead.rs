@@ -163,8 +163,17 @@ mod tests {
         for k in 0..env.action_space().len() {
             let mut copy = env.clone();
             let step = copy.step(Action::Discrete(k)).unwrap();
-            let want = step.reward + if step.outcome.is_some() { 0.0 } else { gamma_bar * 0.5 };
-            assert!((policy.values[k] - want).abs() < 1e-6, "action {k}: {} vs {want}", policy.values[k]);
+            let want = step.reward
+                + if step.outcome.is_some() {
+                    0.0
+                } else {
+                    gamma_bar * 0.5
+                };
+            assert!(
+                (policy.values[k] - want).abs() < 1e-6,
+                "action {k}: {} vs {want}",
+                policy.values[k]
+            );
             if want > top.0 + 1e-12 {
                 top = (want, k);
             }

@@ -7,6 +7,8 @@
 //!   hand-written (`kernel.rs`, checked against the same network built from candle ops,
 //!   [`reference_forward`]), and a graph-free forward for acting.
 //! - [`act`]: argmax and seeded sampling.
+//! - [`sail`]: Social-NCE's student network (continuous velocities) and its contrastive
+//!   heads and loss, on candle ops.
 //! - [`file`]: safetensors model files with the config and name in their metadata.
 //!
 //! Weights are initialised from our own seeded RNG; parameters live in one vector in name
@@ -23,6 +25,7 @@ mod matmul;
 mod network;
 mod op;
 mod reference;
+pub mod sail;
 
 pub use config::NetConfig;
 pub use error::{Error, Result};

@@ -23,13 +23,23 @@ fn every_phase_runs_and_resume_is_exact() {
     let base = EnvConfig::paper();
     let mut a = SarlTrainer::new(tiny(), &base).unwrap();
     let first = a.advance().unwrap();
-    let Progress::Demonstrations { episodes, successes, collisions, timeouts, samples } = first else {
+    let Progress::Demonstrations {
+        episodes,
+        successes,
+        collisions,
+        timeouts,
+        samples,
+    } = first
+    else {
         panic!("{first:?}")
     };
     assert_eq!(episodes, 8);
     assert_eq!(successes + collisions + timeouts, 8);
     assert!(samples > 0);
-    assert!(matches!(a.advance().unwrap(), Progress::Epoch { epoch: 1, .. }));
+    assert!(matches!(
+        a.advance().unwrap(),
+        Progress::Epoch { epoch: 1, .. }
+    ));
     let ckpt = a.checkpoint_bytes().unwrap();
     let mut b = SarlTrainer::resume_from_bytes(tiny(), &base, &ckpt, Path::new("mem")).unwrap();
     while !a.finished() {
@@ -37,7 +47,10 @@ fn every_phase_runs_and_resume_is_exact() {
         // Same episode outcomes and losses (timings aside).
         match (pa, pb) {
             (Progress::Episode(x), Progress::Episode(y)) => {
-                assert_eq!((x.episode, x.outcome, x.steps, x.loss), (y.episode, y.outcome, y.steps, y.loss));
+                assert_eq!(
+                    (x.episode, x.outcome, x.steps, x.loss),
+                    (y.episode, y.outcome, y.steps, y.loss)
+                );
             }
             (x, y) => assert_eq!(x, y),
         }
@@ -52,8 +65,13 @@ fn every_phase_runs_and_resume_is_exact() {
 #[test]
 fn bad_configs_name_the_field() {
     let text = "algorithm = \"sarl\"\n[rl]\nbatch_size = 200000\n";
-    let err = SarlConfig::from_toml_str(text, Path::new("x.toml")).unwrap_err().to_string();
-    assert!(err.contains("x.toml") && err.contains("rl.batch_size"), "{err}");
+    let err = SarlConfig::from_toml_str(text, Path::new("x.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("x.toml") && err.contains("rl.batch_size"),
+        "{err}"
+    );
     let err = SarlConfig::from_toml_str("[il]\nlearning_rate = -1.0\n", Path::new("y.toml"))
         .unwrap_err()
         .to_string();
@@ -76,10 +94,11 @@ fn bad_checkpoints_are_refused() {
     let base = EnvConfig::paper();
     let a = SarlTrainer::new(tiny(), &base).unwrap();
     let bytes = a.checkpoint_bytes().unwrap();
-    let err = SarlTrainer::resume_from_bytes(tiny(), &base, &bytes[..bytes.len() / 2], Path::new("c.st"))
-        .err()
-        .unwrap()
-        .to_string();
+    let err =
+        SarlTrainer::resume_from_bytes(tiny(), &base, &bytes[..bytes.len() / 2], Path::new("c.st"))
+            .err()
+            .unwrap()
+            .to_string();
     assert!(err.contains("c.st"), "{err}");
     let mut other = tiny();
     other.rl.gamma = 0.8;
