@@ -1,13 +1,16 @@
 //! The policies a command line can name: a built-in robot (`straight`, `orca`,
-//! `social-force`) or `learned=PATH`, a model file whose metadata names its row.
+//! `social-force`) or `learned=PATH`, a model file whose metadata names its row and says how
+//! it acts: by its logits (PPO), by value lookahead (SARL) or by its velocity output
+//! (SocialNCE's student).
 
 use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context, Result, bail};
 use crowdnav::{Action, Env, EnvConfig};
-use eval::{BuiltIn, Learned, Policy};
+use eval::{BuiltIn, Learned, Policy, SailPolicy, ValueLookahead};
 use policy::Network;
+use policy::sail::SailNet;
 
 /// A parsed `--policy` value.
 #[derive(Clone)]
@@ -18,12 +21,24 @@ pub(crate) enum Choice {
         net: Arc<Network>,
         flat: Arc<Vec<f32>>,
     },
+    Lookahead {
+        name: String,
+        net: Arc<Network>,
+        flat: Arc<Vec<f32>>,
+        gamma: f64,
+    },
+    Sail {
+        name: String,
+        net: Arc<SailNet>,
+    },
 }
 
 /// One acting policy made from a [`Choice`].
 pub(crate) enum Agent {
     BuiltIn(BuiltIn),
     Learned(Box<Learned>),
+    Lookahead(Box<ValueLookahead>),
+    Sail(Box<SailPolicy>),
 }
 
 impl Policy for Agent {
@@ -31,13 +46,16 @@ impl Policy for Agent {
         match self {
             Agent::BuiltIn(b) => b.act(env),
             Agent::Learned(l) => l.act(env),
+            Agent::Lookahead(l) => l.act(env),
+            Agent::Sail(l) => l.act(env),
         }
     }
 
     fn attention(&self) -> Option<&[f32]> {
         match self {
-            Agent::BuiltIn(_) => None,
+            Agent::BuiltIn(_) | Agent::Sail(_) => None,
             Agent::Learned(l) => l.attention(),
+            Agent::Lookahead(l) => l.attention(),
         }
     }
 }
@@ -47,11 +65,41 @@ impl Choice {
     pub(crate) fn parse(name: &str, env: &EnvConfig) -> Result<Self> {
         if let Some(path) = name.strip_prefix("learned=") {
             let path = Path::new(path);
+            if policy::sail_file::format_of(path)? == policy::sail_file::FORMAT {
+                let (net, info) = policy::sail_file::load(path)?;
+                if net.config().max_humans < env.humans.n_humans {
+                    bail!(
+                        "model file {}: the student reads {} pedestrians, the environment has {}",
+                        path.display(),
+                        net.config().max_humans,
+                        env.humans.n_humans
+                    );
+                }
+                return Ok(Choice::Sail {
+                    name: info.name,
+                    net: Arc::new(net),
+                });
+            }
             let (net, info) = policy::file::load(path)?;
             if let Err(why) = eval::learned::check_fits(net.config(), env) {
                 bail!("model file {}: {why}", path.display());
             }
             let flat = Arc::new(net.flat()?);
+            let acting = &info.extra["acting"];
+            if acting["kind"].as_str() == Some("value-lookahead") {
+                let gamma = acting["gamma"].as_f64().with_context(|| {
+                    format!(
+                        "model file {}: value-lookahead without gamma",
+                        path.display()
+                    )
+                })?;
+                return Ok(Choice::Lookahead {
+                    name: info.name,
+                    net: Arc::new(net),
+                    flat,
+                    gamma,
+                });
+            }
             return Ok(Choice::Learned {
                 name: info.name,
                 net: Arc::new(net),
@@ -67,7 +115,9 @@ impl Choice {
     pub(crate) fn name(&self) -> &str {
         match self {
             Choice::BuiltIn(b) => b.name(),
-            Choice::Learned { name, .. } => name,
+            Choice::Learned { name, .. }
+            | Choice::Lookahead { name, .. }
+            | Choice::Sail { name, .. } => name,
         }
     }
 
@@ -78,6 +128,14 @@ impl Choice {
             Choice::Learned { net, flat, .. } => {
                 Agent::Learned(Box::new(Learned::with_flat(net.clone(), flat.clone())))
             }
+            Choice::Lookahead {
+                net, flat, gamma, ..
+            } => Agent::Lookahead(Box::new(ValueLookahead::new(
+                net.clone(),
+                flat.clone(),
+                *gamma,
+            ))),
+            Choice::Sail { net, .. } => Agent::Sail(Box::new(SailPolicy::new(net.clone()))),
         }
     }
 }

@@ -12,6 +12,7 @@ mod scenarios;
 mod tidy;
 mod train;
 mod train_sarl;
+mod train_snce;
 
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -90,8 +90,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     match algorithm(&args.config)?.as_str() {
         "ppo" => {}
         "sarl" => return crate::train_sarl::run(args),
+        "socialnce" => return crate::train_snce::run(args),
         other => bail!(
-            "training config {}: unknown algorithm {other:?} (ppo, sarl)",
+            "training config {}: unknown algorithm {other:?} (ppo, sarl, socialnce)",
             args.config.display()
         ),
     }

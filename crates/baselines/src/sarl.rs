@@ -222,7 +222,7 @@ impl SarlTrainer {
             .map(|e| {
                 let mut env = envs[e as usize % envs.len()].clone();
                 env.reset(e)?;
-                run_episode(&mut env, net, |env| crowdnav::policies::orca(env))
+                run_episode(&mut env, net, crowdnav::policies::orca)
             })
             .collect::<Result<_>>()?;
         let gamma_bar = self.gamma_bar();
@@ -339,7 +339,7 @@ impl SarlTrainer {
             }
         }
         self.rl_episodes += 1;
-        if self.rl_episodes % self.cfg.rl.target_update == 0 {
+        if self.rl_episodes.is_multiple_of(self.cfg.rl.target_update) {
             self.target.clone_from(&self.flat);
         }
         Ok(EpisodeLog {
@@ -369,10 +369,10 @@ impl SarlTrainer {
         } else {
             Vec::new()
         };
-        for i in 0..t {
-            let mut y = trace.rewards[i];
-            if i + 1 < t {
-                y += gamma_bar * next[i] as f64;
+        for (i, r) in trace.rewards.iter().enumerate() {
+            let mut y = *r;
+            if let Some(v) = next.get(i) {
+                y += gamma_bar * *v as f64;
             }
             self.memory
                 .push(&trace.inputs[i * width..(i + 1) * width], y as f32);

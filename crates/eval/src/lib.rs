@@ -21,6 +21,7 @@ pub mod lookahead;
 pub mod metrics;
 mod report;
 mod runner;
+pub mod sail;
 pub mod stats;
 mod trial;
 
@@ -30,6 +31,7 @@ pub use lookahead::ValueLookahead;
 pub use metrics::{Metric, trial_metrics};
 pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
 pub use runner::{BuiltIn, Policy, Setting, run_setting, run_trial};
+pub use sail::SailPolicy;
 pub use trial::Trial;
 
 /// The scalar type (`f64`, from `crowd-geom`).

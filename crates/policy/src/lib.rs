@@ -16,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod act;
+pub mod adam;
 mod config;
 mod error;
 pub mod file;
@@ -26,6 +27,7 @@ mod network;
 mod op;
 mod reference;
 pub mod sail;
+pub mod sail_file;
 
 pub use config::NetConfig;
 pub use error::{Error, Result};

@@ -10,7 +10,7 @@
 //!   ([`adam::Adam`]), evaluations, checkpoints that resume bit-identically.
 #![warn(missing_docs)]
 
-pub mod adam;
+pub use policy::adam;
 mod checkpoint;
 mod config;
 mod error;

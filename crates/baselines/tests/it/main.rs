@@ -1,3 +1,4 @@
 //! Integration tests of the baseline trainers.
 
 mod sarl;
+mod snce;

@@ -108,3 +108,33 @@ fn padding_does_not_change_the_action_and_gradients_reach_every_layer() {
         }
     }
 }
+
+#[test]
+fn model_files_round_trip_and_say_their_format() {
+    let dir = std::env::temp_dir().join(format!("groupnav-sail-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("s.safetensors");
+    let net = SailNet::new(SailConfig::default(), 3).unwrap();
+    policy::sail_file::save(&net, "socialnce", serde_json::json!({"epoch": 2}), &path).unwrap();
+    assert_eq!(
+        policy::sail_file::format_of(&path).unwrap(),
+        policy::sail_file::FORMAT
+    );
+    let (back, info) = policy::sail_file::load(&path).unwrap();
+    assert_eq!(back.flat().unwrap(), net.flat().unwrap());
+    assert_eq!(
+        (info.name.as_str(), info.extra["epoch"].as_u64()),
+        ("socialnce", Some(2))
+    );
+    // A policy-network file is not a SAIL file, and says so naming the file.
+    let err = policy::file::load(&path).err().unwrap().to_string();
+    assert!(
+        err.contains("s.safetensors") && err.contains("groupnav-sail/1"),
+        "{err}"
+    );
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let err = policy::sail_file::load(&path).err().unwrap().to_string();
+    assert!(err.contains("s.safetensors"), "{err}");
+    std::fs::remove_dir_all(&dir).ok();
+}

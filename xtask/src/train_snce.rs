@@ -1,0 +1,235 @@
+//! `cargo xtask train --config configs/train/socialnce[_nocl].toml`: collects demonstrations
+//! from the trained SARL expert, then trains the SAIL student epoch by epoch (behaviour
+//! cloning, plus the Social-NCE loss when its weight is not 0), logging every unit to
+//! `log.csv`, checkpointing atomically after each, evaluating periodically.
+//! `--iterations` replaces the epoch count.
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use baselines::{SnceConfig, SnceProgress, SnceTrainer};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::eval_cmd::write_atomic;
+use crate::train::{Args, truncate_log_to};
+
+/// The columns of `log.csv`.
+pub(crate) const HEADER: &str = "unit,phase,counter,wall_s,learning_rate,loss,bc_loss,nce_loss,validation_loss,frames,eval_success_rate,eval_collision_rate,eval_group_intersections_per_trial";
+
+fn resolve(args: &Args) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
+    let root = crate::workspace_root();
+    let path = if args.config.is_absolute() {
+        args.config.clone()
+    } else {
+        root.join(&args.config)
+    };
+    let mut cfg = SnceConfig::from_toml_file(&path)?;
+    if let Some(n) = args.iterations {
+        cfg.bc.epochs = n;
+    }
+    if let Some(s) = args.seed {
+        cfg.seed = s;
+    }
+    cfg.validate(&path)?;
+    let env = crowdnav::EnvConfig::from_toml_file(&root.join(&cfg.world.env_config))
+        .with_context(|| format!("environment config of {}", path.display()))?;
+    Ok((cfg, env))
+}
+
+/// The SARL expert the config names, with its discount.
+fn expert(cfg: &SnceConfig) -> Result<(policy::Network, f64)> {
+    let path = crate::workspace_root().join(&cfg.data.expert);
+    let (net, info) = policy::file::load(&path).context(
+        "data.expert (train SARL first: cargo xtask train --config configs/train/sarl.toml)",
+    )?;
+    let acting = &info.extra["acting"];
+    if acting["kind"].as_str() != Some("value-lookahead") {
+        bail!(
+            "data.expert {}: model `{}` does not act by value lookahead (not a SARL model)",
+            path.display(),
+            info.name
+        );
+    }
+    let gamma = acting["gamma"]
+        .as_f64()
+        .with_context(|| format!("data.expert {}: no gamma in its metadata", path.display()))?;
+    Ok((net, gamma))
+}
+
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let (cfg, env) = resolve(args)?;
+    let stem = args
+        .config
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or("run")
+        .to_owned();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| crate::workspace_root().join("runs").join(&stem));
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let ckpt = out.join("checkpoint.safetensors");
+    let log_path = out.join("log.csv");
+    let mut trainer = if args.resume {
+        if !ckpt.exists() {
+            bail!("--resume: {} has no checkpoint.safetensors", out.display());
+        }
+        let t = SnceTrainer::resume(cfg.clone(), &env, Some(expert(&cfg)?), &ckpt)?;
+        truncate_log_to(&log_path, t.units().0, HEADER)?;
+        eprintln!("resuming {} at unit {}", out.display(), t.units().0);
+        t
+    } else {
+        if ckpt.exists() {
+            bail!(
+                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or --out for a new one",
+                out.display()
+            );
+        }
+        let expert = expert(&cfg)?;
+        write_atomic(&out.join("config.toml"), toml::to_string(&cfg)?.as_bytes())?;
+        let run = serde_json::json!({
+            "config_file": args.config.display().to_string(),
+            "seed": cfg.seed,
+            "algorithm": "socialnce",
+            "expert": cfg.data.expert.display().to_string(),
+            "git_commit": crate::eval_cmd::git_commit(),
+            "env_config": env,
+        });
+        write_atomic(
+            &out.join("run.json"),
+            serde_json::to_string_pretty(&run)?.as_bytes(),
+        )?;
+        write_atomic(&log_path, format!("{HEADER}\n").as_bytes())?;
+        SnceTrainer::new(cfg.clone(), &env, Some(expert))?
+    };
+    let mut log = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&log_path)
+        .with_context(|| format!("cannot append to {}", log_path.display()))?;
+    let (done, total) = trainer.units();
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar.set_position(done);
+    if done == 0 {
+        bar.set_message(format!(
+            "collecting {} demonstration episodes from the expert",
+            cfg.data.episodes
+        ));
+    }
+    let start = Instant::now();
+    let mut done_here = 0;
+    while !trainer.finished() {
+        if args.stop_after.is_some_and(|n| done_here >= n) {
+            break;
+        }
+        let progress = trainer.advance().map_err(|e| {
+            bar.abandon();
+            anyhow::Error::from(e).context(format!(
+                "training stopped; the last checkpoint in {} is kept (resume with --resume)",
+                out.display()
+            ))
+        })?;
+        done_here += 1;
+        let unit = trainer.units().0;
+        let wall = start.elapsed().as_secs_f64();
+        let f = |x: f64| {
+            if x.is_finite() {
+                format!("{x}")
+            } else {
+                String::new()
+            }
+        };
+        let line = match &progress {
+            SnceProgress::Demonstrations {
+                frames,
+                train,
+                validation,
+                contrastive,
+            } => {
+                bar.set_message(format!(
+                    "{frames} frames: {train} for training ({contrastive} with a full horizon), {validation} for validation"
+                ));
+                format!(
+                    "{unit},demonstrations,{},{wall:.3},,,,,,{frames},,,",
+                    cfg.data.episodes
+                )
+            }
+            SnceProgress::Epoch(ep) => {
+                let eval = if cfg.log.eval_every > 0 && ep.epoch % cfg.log.eval_every == 0
+                    || trainer.finished()
+                {
+                    Some(summarise(&trainer.evaluate()?, cfg.log.eval_trials))
+                } else {
+                    None
+                };
+                let (es, ec, eg) = eval.map_or(
+                    (String::new(), String::new(), String::new()),
+                    |(a, b, c)| (f(a), f(b), f(c)),
+                );
+                bar.set_message(format!(
+                    "epoch {} lr {:.1e} | loss {:.5} (bc {:.5}, nce {:.4}){}",
+                    ep.epoch,
+                    ep.learning_rate,
+                    ep.loss,
+                    ep.bc_loss,
+                    ep.nce_loss,
+                    eval.map_or(String::new(), |(s, c, g)| format!(
+                        " | eval success {s:.2} collision {c:.2} groups {g:.2}"
+                    ))
+                ));
+                format!(
+                    "{unit},bc,{},{wall:.3},{},{},{},{},{},,{es},{ec},{eg}",
+                    ep.epoch,
+                    ep.learning_rate,
+                    f(ep.loss),
+                    f(ep.bc_loss),
+                    f(ep.nce_loss),
+                    f(ep.validation_loss)
+                )
+            }
+        };
+        writeln!(log, "{line}").context("cannot write log.csv")?;
+        bar.set_position(unit);
+        log.flush().ok();
+        trainer.save_checkpoint(&ckpt)?;
+        save_model(&trainer, &out, &args.config)?;
+    }
+    bar.finish();
+    log.flush().ok();
+    trainer.save_checkpoint(&ckpt)?;
+    save_model(&trainer, &out, &args.config)?;
+    eprintln!(
+        "{} at unit {}: {}/model.safetensors, log.csv ({:.0} s here)",
+        if trainer.finished() {
+            "done"
+        } else {
+            "stopped"
+        },
+        trainer.units().0,
+        out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn save_model(trainer: &SnceTrainer, out: &Path, config: &Path) -> Result<()> {
+    let extra = serde_json::json!({
+        "config_file": config.display().to_string(),
+        "git_commit": crate::eval_cmd::git_commit(),
+    });
+    trainer.save_model(&out.join("model.safetensors"), extra)?;
+    Ok(())
+}
+
+fn summarise(rows: &[(String, f64, f64, f64)], trials: u64) -> (f64, f64, f64) {
+    let n = (rows.len() as u64 * trials).max(1) as f64;
+    let sum = |f: fn(&(String, f64, f64, f64)) -> f64| rows.iter().map(f).sum::<f64>() / n;
+    (sum(|r| r.1), sum(|r| r.2), sum(|r| r.3))
+}
