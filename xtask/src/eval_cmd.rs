@@ -56,58 +56,22 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         .iter()
         .map(|name| crate::agents::Choice::parse(name, &cfg))
         .collect::<Result<Vec<_>>>()?;
-    let mut names: Vec<&str> = policies.iter().map(|p| p.name()).collect();
-    names.sort_unstable();
-    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
-        bail!(
-            "two policies are named `{}`: every row needs its own name",
-            w[0]
-        );
-    }
+    unique_names(&policies)?;
     let settings = settings(&args.setting, &args.humans)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
     check_writable(&args.out)?;
 
-    let total = args.trials * (settings.len() * policies.len()) as u64;
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    let mut reports = Vec::new();
+    let (reports, settings_json, all_trials) =
+        evaluate(&cfg, &policies, &settings, args.trials, args.seed, &args.reference)?;
     let mut trajectories = String::new();
-    for setting in &settings {
-        let mut runs: Vec<(String, Vec<Trial>)> = Vec::new();
-        for policy in &policies {
-            bar.set_message(format!("{} {}", setting.name(), policy.name()));
-            let trials = run_setting(
-                &cfg,
-                *setting,
-                args.seed,
-                args.trials,
-                policy.name(),
-                || policy.make(),
-                &|| bar.inc(1),
-            )?;
-            if args.trajectories {
-                for t in &trials {
-                    trajectories.push_str(&serde_json::to_string(t)?);
-                    trajectories.push('\n');
-                }
-            }
-            runs.push((policy.name().to_owned(), trials));
+    if args.trajectories {
+        for t in all_trials.iter().flatten() {
+            trajectories.push_str(&serde_json::to_string(t)?);
+            trajectories.push('\n');
         }
-        let mut report =
-            serde_json::to_value(SettingReport::new(*setting, &runs, &args.reference))?;
-        report["env_config"] = serde_json::to_value(setting.config(&cfg))?;
-        reports.push((SettingReport::new(*setting, &runs, &args.reference), report));
     }
-    bar.finish_and_clear();
 
-    let (reports, settings_json): (Vec<SettingReport>, Vec<serde_json::Value>) =
-        reports.into_iter().unzip();
     let results = serde_json::json!({
         "seed": args.seed,
         "trials": args.trials,
@@ -146,6 +110,51 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// Per-setting reports (and their JSON with the setting's env config) and every policy's
+/// trials (setting-major: `trials[s · policies + p]`), with a progress bar.
+pub(crate) type Evaluated = (Vec<SettingReport>, Vec<serde_json::Value>, Vec<Vec<Trial>>);
+pub(crate) fn evaluate(
+    cfg: &EnvConfig,
+    policies: &[crate::agents::Choice],
+    settings: &[Setting],
+    trials: u64,
+    seed: u64,
+    reference: &str,
+) -> Result<Evaluated> {
+    let total = trials * (settings.len() * policies.len()) as u64;
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    let (mut reports, mut json, mut all) = (Vec::new(), Vec::new(), Vec::new());
+    for setting in settings {
+        let mut runs: Vec<(String, Vec<Trial>)> = Vec::new();
+        for policy in policies {
+            bar.set_message(format!("{} {}", setting.name(), policy.name()));
+            let t = run_setting(
+                cfg,
+                *setting,
+                seed,
+                trials,
+                policy.name(),
+                || policy.make(),
+                &|| bar.inc(1),
+            )?;
+            runs.push((policy.name().to_owned(), t));
+        }
+        let report = SettingReport::new(*setting, &runs, reference);
+        let mut value = serde_json::to_value(&report)?;
+        value["env_config"] = serde_json::to_value(setting.config(cfg))?;
+        reports.push(report);
+        json.push(value);
+        all.extend(runs.into_iter().map(|(_, t)| t));
+    }
+    bar.finish_and_clear();
+    Ok((reports, json, all))
+}
+
 fn settings(setting: &str, humans: &str) -> Result<Vec<Setting>> {
     let groupings = match setting {
         "single" => vec![Grouping::Single],
@@ -173,7 +182,20 @@ fn settings(setting: &str, humans: &str) -> Result<Vec<Setting>> {
         .collect())
 }
 
-fn check_writable(dir: &Path) -> Result<()> {
+/// Every row needs its own name.
+pub(crate) fn unique_names(policies: &[crate::agents::Choice]) -> Result<()> {
+    let mut names: Vec<&str> = policies.iter().map(|p| p.name()).collect();
+    names.sort_unstable();
+    if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+        bail!(
+            "two policies are named `{}`: every row needs its own name",
+            w[0]
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn check_writable(dir: &Path) -> Result<()> {
     let probe = dir.join(".write-test");
     std::fs::write(&probe, b"")
         .with_context(|| format!("output folder {} is not writable", dir.display()))?;

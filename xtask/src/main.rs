@@ -9,6 +9,7 @@ mod plot;
 mod render;
 mod replay;
 mod scenarios;
+mod table1;
 mod tidy;
 mod train;
 mod train_sarl;
@@ -44,6 +45,8 @@ enum Command {
     Train(train::Args),
     /// Evaluate policies on the paper's settings and write Table I.
     Eval(eval_cmd::Args),
+    /// Table I: the five shipped models in the four settings of the paper's world, beside the paper's numbers.
+    Table1(table1::Args),
     /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
     Render(render::Args),
     /// Sample scenes of a setting, print their group statistics, optionally draw one.
@@ -63,6 +66,7 @@ fn main() -> ExitCode {
         Command::Eval(args) => eval_cmd::run(&args),
         Command::Train(args) => train::run(&args),
         Command::Render(args) => render::run(&args),
+        Command::Table1(args) => table1::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),
     };

@@ -77,27 +77,29 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             &mut agent,
         )?);
     }
-    let ext = args.out.extension().and_then(|x| x.to_str()).unwrap_or("");
-    let name = args
-        .out
-        .file_name()
-        .and_then(|n| n.to_str())
-        .context("--out has no file name")?;
-    let tmp = args.out.with_file_name(format!(".{name}.tmp.{ext}"));
-    match ext {
-        "png" => draw_png(&trials, &tmp)?,
-        "gif" => draw_gif(&trials, &tmp)?,
-        _ => bail!(
-            "--out {}: the file must end in .png or .gif",
-            args.out.display()
-        ),
-    }
-    std::fs::rename(&tmp, &args.out)
-        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    draw_trials(&trials, &args.out)?;
     for t in &trials {
         eprintln!("{}: {:?} after {:.2} s", t.policy, t.outcome, t.duration());
     }
     eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// Draws trials (one, or two side by side with the time series) into `out`: `.png`
+/// (trajectories) or `.gif` (animation), written atomically.
+pub(crate) fn draw_trials(trials: &[Trial], out: &std::path::Path) -> Result<()> {
+    let ext = out.extension().and_then(|x| x.to_str()).unwrap_or("");
+    let name = out
+        .file_name()
+        .and_then(|n| n.to_str())
+        .context("--out has no file name")?;
+    let tmp = out.with_file_name(format!(".{name}.tmp.{ext}"));
+    match ext {
+        "png" => draw_png(trials, &tmp)?,
+        "gif" => draw_gif(trials, &tmp)?,
+        _ => bail!("--out {}: the file must end in .png or .gif", out.display()),
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))?;
     Ok(())
 }
 

@@ -19,6 +19,7 @@ mod error;
 pub mod learned;
 pub mod lookahead;
 pub mod metrics;
+pub mod paper;
 mod report;
 mod runner;
 pub mod sail;

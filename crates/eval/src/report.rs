@@ -109,7 +109,7 @@ impl SettingReport {
 }
 
 /// Table I's columns: header, metric, decimals.
-const COLUMNS: [(&str, Metric, usize); 11] = [
+pub(crate) const COLUMNS: [(&str, Metric, usize); 11] = [
     ("Successes", Metric::Success, 0),
     ("Collisions", Metric::Collision, 0),
     ("Timeouts", Metric::Timeout, 0),
@@ -124,7 +124,7 @@ const COLUMNS: [(&str, Metric, usize); 11] = [
 ];
 
 /// What a cell shows: the total for counts, the mean otherwise.
-fn shown(s: &MetricSummary, m: Metric) -> Real {
+pub(crate) fn shown(s: &MetricSummary, m: Metric) -> Real {
     if m.is_count() { s.total } else { s.mean }
 }
 
@@ -260,7 +260,7 @@ pub fn csv(reports: &[SettingReport]) -> String {
     out
 }
 
-fn fmt_num(v: Real, decimals: usize) -> String {
+pub(crate) fn fmt_num(v: Real, decimals: usize) -> String {
     if v.is_finite() {
         format!("{v:.decimals$}")
     } else {

@@ -1,0 +1,156 @@
+//! `cargo xtask table1 [--trials 250] [--seed 0] [--out DIR]`: the paper's comparison in one
+//! command. Evaluates the shipped group-aware policy, SARL, SocialNCE without and with the
+//! contrastive loss and the group-unaware control on the same scenes of the four settings
+//! in the paper's world, and writes Table I (Markdown, LaTeX, CSV, JSON) with two-tailed
+//! Welch t-tests against the group-aware policy, the paper's numbers beside ours, and the
+//! Fig. 4 pair (SARL and group-aware on one scene, with the distance and speed series).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use crowdnav::EnvConfig;
+use eval::metrics::{Metric, metric};
+use eval::{Setting, Trial, latex, markdown, run_trial};
+
+use crate::eval_cmd::{check_writable, evaluate, git_commit, unique_names, write_atomic};
+
+/// The five rows, in the paper's order (its four, then the control it lacks).
+const MODELS: [&str; 5] = [
+    "models/group_aware.safetensors",
+    "models/sarl.safetensors",
+    "models/socialnce_nocl.safetensors",
+    "models/socialnce.safetensors",
+    "models/group_unaware.safetensors",
+];
+
+#[derive(clap::Args)]
+pub(crate) struct Args {
+    /// Trials per setting and policy.
+    #[arg(long, default_value_t = 250)]
+    trials: u64,
+    /// Master seed: trial i is episode i of this seed, for every policy.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long, default_value = "out/table1")]
+    out: PathBuf,
+    /// Environment config (default: the paper's world).
+    #[arg(long, default_value = "configs/paper.toml")]
+    config: PathBuf,
+    /// Model files, one row each (default: the five shipped models).
+    #[arg(long = "model")]
+    models: Vec<PathBuf>,
+    /// Setting of the Fig. 4 pair.
+    #[arg(long, default_value = "single/5")]
+    figure_setting: String,
+}
+
+pub(crate) fn run(args: &Args) -> Result<()> {
+    let start = Instant::now();
+    if args.trials == 0 {
+        bail!("--trials 0: need at least one trial per setting and policy");
+    }
+    let root = crate::workspace_root();
+    let config = if args.config.is_absolute() {
+        args.config.clone()
+    } else {
+        root.join(&args.config)
+    };
+    let cfg = EnvConfig::from_toml_file(&config)?;
+    let models: Vec<PathBuf> = if args.models.is_empty() {
+        MODELS.iter().map(|m| root.join(m)).collect()
+    } else {
+        args.models.clone()
+    };
+    let policies = models
+        .iter()
+        .map(|m| {
+            if !m.exists() {
+                bail!(
+                    "model file {} is missing (train it: see docs/training.md and docs/baselines.md)",
+                    m.display()
+                );
+            }
+            crate::agents::Choice::parse(&format!("learned={}", m.display()), &cfg)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    unique_names(&policies)?;
+    let figure = Setting::parse(&args.figure_setting)
+        .map_err(|why| anyhow::anyhow!("--figure-setting {why}"))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+    check_writable(&args.out)?;
+
+    let settings = Setting::PAPER;
+    let (reports, settings_json, trials) =
+        evaluate(&cfg, &policies, &settings, args.trials, args.seed, "group-aware")?;
+    let eval_s = start.elapsed().as_secs_f64();
+    let results = serde_json::json!({
+        "seed": args.seed,
+        "trials": args.trials,
+        "models": models.iter().map(|m| m.display().to_string()).collect::<Vec<_>>(),
+        "reference": "group-aware",
+        "config_file": args.config.display().to_string(),
+        "git_commit": git_commit(),
+        "evaluation_s": eval_s,
+        "settings": settings_json,
+    });
+    write_atomic(
+        &args.out.join("results.json"),
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
+    let md = markdown(&reports);
+    let beside = eval::paper::markdown_beside_paper(&reports);
+    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
+    write_atomic(&args.out.join("table.tex"), latex(&reports).as_bytes())?;
+    write_atomic(&args.out.join("table.csv"), eval::csv(&reports).as_bytes())?;
+    write_atomic(&args.out.join("table_vs_paper.md"), beside.as_bytes())?;
+    write_atomic(
+        &args.out.join("table_vs_paper.csv"),
+        eval::paper::csv_beside_paper(&reports).as_bytes(),
+    )?;
+
+    // Fig. 4: the first trial of the figure's setting where SARL succeeds through a group
+    // and the group-aware policy succeeds around every group (else the first both succeed).
+    let name = |k: usize| policies[k].name();
+    let ga = (0..policies.len()).find(|k| name(*k) == "group-aware");
+    let sarl = (0..policies.len()).find(|k| name(*k) == "sarl");
+    let s = settings.iter().position(|x| *x == figure);
+    let mut figure_note = String::from("no Fig. 4 pair (it needs group-aware and sarl rows)");
+    if let (Some(ga), Some(sarl), Some(s)) = (ga, sarl, s) {
+        let n = policies.len();
+        let (tg, ts) = (&trials[s * n + ga], &trials[s * n + sarl]);
+        let ok = |t: &Trial| t.outcome == crowdnav::Outcome::Success;
+        let groups = |t: &Trial| metric(t, Metric::GroupIntersections);
+        let pick = (0..tg.len())
+            .find(|&i| ok(&tg[i]) && ok(&ts[i]) && groups(&tg[i]) == 0.0 && groups(&ts[i]) > 0.0)
+            .or_else(|| (0..tg.len()).find(|&i| ok(&tg[i]) && ok(&ts[i])));
+        if let Some(i) = pick {
+            let c = figure.config(&cfg);
+            let mut pair = Vec::new();
+            for k in [sarl, ga] {
+                let mut agent = policies[k].make();
+                pair.push(run_trial(&c, &figure.name(), args.seed, i as u64, name(k), &mut agent)?);
+            }
+            let path = args.out.join("fig4.png");
+            crate::plot::register_font();
+            crate::render::draw_trials(&pair, &path)?;
+            figure_note = format!(
+                "fig4.png: {} trial {i} (seed {}), SARL {} group intersection(s), group-aware {}",
+                figure.name(),
+                args.seed,
+                groups(&ts[i]),
+                groups(&tg[i])
+            );
+        }
+    }
+    println!("{beside}");
+    eprintln!("{figure_note}");
+    eprintln!(
+        "wrote {}/{{results.json, table.md, table.tex, table.csv, table_vs_paper.md, table_vs_paper.csv, fig4.png}}: evaluation {eval_s:.1} s, total {:.1} s",
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
