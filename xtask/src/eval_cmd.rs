@@ -62,8 +62,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
     check_writable(&args.out)?;
 
-    let (reports, settings_json, all_trials) =
-        evaluate(&cfg, &policies, &settings, args.trials, args.seed, &args.reference)?;
+    let (reports, settings_json, all_trials) = evaluate(
+        &cfg,
+        &policies,
+        &settings,
+        args.trials,
+        args.seed,
+        &args.reference,
+    )?;
     let mut trajectories = String::new();
     if args.trajectories {
         for t in all_trials.iter().flatten() {

@@ -83,8 +83,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     check_writable(&args.out)?;
 
     let settings = Setting::PAPER;
-    let (reports, settings_json, trials) =
-        evaluate(&cfg, &policies, &settings, args.trials, args.seed, "group-aware")?;
+    let (reports, settings_json, trials) = evaluate(
+        &cfg,
+        &policies,
+        &settings,
+        args.trials,
+        args.seed,
+        "group-aware",
+    )?;
     let eval_s = start.elapsed().as_secs_f64();
     let results = serde_json::json!({
         "seed": args.seed,
@@ -131,7 +137,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             let mut pair = Vec::new();
             for k in [sarl, ga] {
                 let mut agent = policies[k].make();
-                pair.push(run_trial(&c, &figure.name(), args.seed, i as u64, name(k), &mut agent)?);
+                pair.push(run_trial(
+                    &c,
+                    &figure.name(),
+                    args.seed,
+                    i as u64,
+                    name(k),
+                    &mut agent,
+                )?);
             }
             let path = args.out.join("fig4.png");
             crate::plot::register_font();

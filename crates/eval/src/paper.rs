@@ -28,7 +28,11 @@ pub fn paper_rows() -> Vec<PaperRow> {
         .filter(|l| !l.trim().is_empty())
         .map(|line| {
             let cells: Vec<&str> = line.split(',').collect();
-            let num = |k: usize| cells[k].parse::<Real>().expect("the shipped CSV is numeric");
+            let num = |k: usize| {
+                cells[k]
+                    .parse::<Real>()
+                    .expect("the shipped CSV is numeric")
+            };
             let groups = num(1);
             let setting = Setting {
                 grouping: if groups == 1.0 {
@@ -114,7 +118,8 @@ pub fn csv_beside_paper(reports: &[SettingReport]) -> String {
         for p in &rep.policies {
             for (k, (_, m, _)) in COLUMNS.iter().enumerate() {
                 let s = &p.metrics[m.key()];
-                let paper = paper_value(&rows, &p.policy, rep.spec, k).map_or(String::new(), |v| v.to_string());
+                let paper = paper_value(&rows, &p.policy, rep.spec, k)
+                    .map_or(String::new(), |v| v.to_string());
                 let pv = s.p_value.map_or(String::new(), |v| format!("{v:.6}"));
                 let _ = writeln!(
                     out,
@@ -143,12 +148,20 @@ mod tests {
                 let v = paper_value(&rows, policy, s, 0).unwrap();
                 assert!(v > 100.0 && v <= 250.0, "{policy} {s:?}: {v}");
                 // Successes + collisions + timeouts = 250 trials.
-                let total: Real = (0..3).map(|k| paper_value(&rows, policy, s, k).unwrap()).sum();
+                let total: Real = (0..3)
+                    .map(|k| paper_value(&rows, policy, s, k).unwrap())
+                    .sum();
                 assert_eq!(total, 250.0, "{policy} {}", s.name());
             }
         }
-        assert_eq!(paper_value(&rows, "group-unaware", Setting::PAPER[0], 0), None);
+        assert_eq!(
+            paper_value(&rows, "group-unaware", Setting::PAPER[0], 0),
+            None
+        );
         // Spot check: the paper's group-aware policy in single/10 succeeds 232 times.
-        assert_eq!(paper_value(&rows, "group-aware", Setting::PAPER[1], 0), Some(232.0));
+        assert_eq!(
+            paper_value(&rows, "group-aware", Setting::PAPER[1], 0),
+            Some(232.0)
+        );
     }
 }

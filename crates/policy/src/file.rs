@@ -107,14 +107,18 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(Network, ModelInfo)> {
         .as_ref()
         .and_then(|m| m.get(KEY))
         .ok_or_else(|| file_error(path, format!("no `{KEY}` metadata: not a groupnav model")))?;
-    let info: ModelInfo = serde_json::from_str(json)
+    let value: serde_json::Value = serde_json::from_str(json)
         .map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))?;
-    if info.format != FORMAT {
+    // The format first: another kind of groupnav model (e.g. a SAIL student) says so.
+    let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
+    if format != FORMAT {
         return Err(file_error(
             path,
-            format!("format `{}`, this build reads `{FORMAT}`", info.format),
+            format!("format `{format}`, this reader takes `{FORMAT}`"),
         ));
     }
+    let info: ModelInfo = serde_json::from_value(value)
+        .map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))?;
     info.net
         .validate()
         .map_err(|e| file_error(path, e.to_string()))?;

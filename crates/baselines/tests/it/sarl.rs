@@ -14,13 +14,20 @@ fn tiny() -> SarlConfig {
     cfg.rl.train_batches = 3;
     cfg.rl.batch_size = 16;
     cfg.rl.target_update = 2;
-    cfg.log.eval_trials = 2;
+    cfg.log.eval_trials = 1;
     cfg
+}
+
+/// The paper's world with short episodes (6 s), so that debug builds test quickly.
+fn short_world() -> EnvConfig {
+    let mut base = EnvConfig::paper();
+    base.scene.time_limit = 6.0;
+    base
 }
 
 #[test]
 fn every_phase_runs_and_resume_is_exact() {
-    let base = EnvConfig::paper();
+    let base = short_world();
     let mut a = SarlTrainer::new(tiny(), &base).unwrap();
     let first = a.advance().unwrap();
     let Progress::Demonstrations {
@@ -91,7 +98,7 @@ fn the_shipped_config_is_the_default() {
 
 #[test]
 fn bad_checkpoints_are_refused() {
-    let base = EnvConfig::paper();
+    let base = short_world();
     let a = SarlTrainer::new(tiny(), &base).unwrap();
     let bytes = a.checkpoint_bytes().unwrap();
     let err =

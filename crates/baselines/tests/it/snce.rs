@@ -8,12 +8,21 @@ use crowdnav::EnvConfig;
 
 fn tiny(weight: f64) -> SnceConfig {
     let mut cfg = SnceConfig::default();
-    cfg.data.episodes = 6;
+    cfg.data.episodes = 8;
+    // Short episodes rarely reach the goal: a progress term gives their frames positive values.
+    cfg.world.reward.progress = 0.1;
     cfg.bc.epochs = 3;
     cfg.bc.batch_size = 32;
     cfg.contrast.weight = weight;
-    cfg.log.eval_trials = 2;
+    cfg.log.eval_trials = 1;
     cfg
+}
+
+/// The paper's world with short episodes (6 s), so that debug builds test quickly.
+fn short_world() -> EnvConfig {
+    let mut base = EnvConfig::paper();
+    base.scene.time_limit = 6.0;
+    base
 }
 
 fn expert() -> Option<(policy::Network, f64)> {
@@ -25,7 +34,7 @@ fn expert() -> Option<(policy::Network, f64)> {
 
 #[test]
 fn behaviour_cloning_runs_with_and_without_the_contrastive_loss_and_resumes_exactly() {
-    let base = EnvConfig::paper();
+    let base = short_world();
     for weight in [2.0, 0.0] {
         let mut a = SnceTrainer::new(tiny(weight), &base, expert()).unwrap();
         let SnceProgress::Demonstrations {
@@ -109,7 +118,7 @@ fn bad_configs_name_the_field_and_demonstrations_need_an_expert() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("algorithm"), "{err}");
-    let mut t = SnceTrainer::new(tiny(2.0), &EnvConfig::paper(), None).unwrap();
+    let mut t = SnceTrainer::new(tiny(2.0), &short_world(), None).unwrap();
     let err = t.advance().err().unwrap().to_string();
     assert!(err.contains("expert"), "{err}");
 }
