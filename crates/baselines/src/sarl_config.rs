@@ -20,13 +20,14 @@ pub struct SarlWorld {
     /// Settings episodes cycle through (episode e runs setting e mod len; default: the
     /// paper's four).
     pub settings: Vec<String>,
-    /// The reward, replacing the env config's (default: CrowdNav's: success 1, collision
-    /// 0.25, discomfort 0.5·Δt = 0.125 per metre inside 0.2 m of a pedestrian's surface, no
-    /// progress and no group term).
+    /// The reward, replacing the env config's (default: [`authors_reward`], the authors'
+    /// CrowdNav fork's circle-crossing reward without its group term).
     pub reward: RewardConfig,
 }
 
-/// CrowdNav's reward in the terms of the paper's Eq. (1) (see `docs/baselines.md`).
+/// CrowdNav's reward in the terms of the paper's Eq. (1): success 1, collision 0.25,
+/// discomfort 0.5·Δt = 0.125 per metre inside 0.2 m of a pedestrian's surface, no progress
+/// and no group term (see `docs/baselines.md`).
 pub fn crowdnav_reward() -> RewardConfig {
     RewardConfig {
         progress: 0.0,
@@ -38,6 +39,16 @@ pub fn crowdnav_reward() -> RewardConfig {
     }
 }
 
+/// The reward of the authors' CrowdNav fork (SocialGroupNav, `env_0.config`, circle
+/// crossing): CrowdNav's plus `progress_reward = 0.1` per metre towards the goal, and its
+/// `group_discomfort_penalty = 0` (see `docs/baselines.md`).
+pub fn authors_reward() -> RewardConfig {
+    RewardConfig {
+        progress: 0.1,
+        ..crowdnav_reward()
+    }
+}
+
 impl Default for SarlWorld {
     fn default() -> Self {
         Self {
@@ -45,7 +56,7 @@ impl Default for SarlWorld {
             settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
                 .map(String::from)
                 .to_vec(),
-            reward: crowdnav_reward(),
+            reward: authors_reward(),
         }
     }
 }
