@@ -57,7 +57,27 @@ enum Command {
     Tidy,
 }
 
+/// candle's CPU backend splits element-wise ops over a spinning thread pool and, for every
+/// matrix product, reads the CPU list from /proc unless `RAYON_NUM_THREADS` is set. On the
+/// small tensors of the SocialNCE student that made an epoch 4× slower than one thread
+/// (docs/perf.md); our own parallelism (rayon, over environments and batch halves) is
+/// unaffected, and results are the same either way (tested bit for bit).
+fn set_thread_defaults() {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for (key, value) in [("CANDLE_NUM_THREADS", 1), ("RAYON_NUM_THREADS", cores)] {
+        if std::env::var_os(key).is_none() {
+            // SAFETY: called first thing in `main`, before any other thread exists, so no
+            // thread can read the environment concurrently.
+            #[allow(unsafe_code)]
+            unsafe {
+                std::env::set_var(key, value.to_string());
+            }
+        }
+    }
+}
+
 fn main() -> ExitCode {
+    set_thread_defaults();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::SfReplay(args) => replay::run(&args),

@@ -36,7 +36,8 @@ impl Plateau {
     pub fn new(lr: f64) -> Self {
         Self {
             lr,
-            best: f64::INFINITY,
+            // Finite, so that it survives JSON (checkpoints): nothing is worse.
+            best: f64::MAX,
             bad_epochs: 0,
             cooldown_left: 0,
         }
