@@ -59,7 +59,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         "socialforce" => {}
         "crowdnav" => return run_crowdnav(args),
         "train" => return run_train(args),
-        other => bail!("unknown bench suite `{other}` (available: socialforce, crowdnav, train)"),
+        "sarl" => return run_sarl(args),
+        other => bail!(
+            "unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl)"
+        ),
     }
     let cases: Vec<SocialForceCase> = socialforce_cases()
         .into_iter()
@@ -404,6 +407,134 @@ fn run_train(args: &Args) -> Result<()> {
             update / timed as f64,
             7000.0 * median / 60.0,
             act_us
+        );
+    }
+    Ok(())
+}
+
+/// Forward FLOPs of the attention network for one sample with `rows` real pedestrians, as
+/// the fused kernel computes it (the mean embedding's share of the attention layer once per
+/// sample).
+fn forward_flops(net: &policy::NetConfig, rows: f64) -> f64 {
+    let chain = |input: usize, widths: &[usize]| -> f64 {
+        let mut i = input;
+        let mut f = 0.0;
+        for &o in widths {
+            f += 2.0 * (i * o) as f64;
+            i = o;
+        }
+        f
+    };
+    let e = net.embed();
+    let per_row = chain(net.row_features, &net.mlp1)
+        + chain(e, &net.mlp2)
+        + 2.0 * (e * net.mlp3[0]) as f64
+        + chain(net.mlp3[0], &net.mlp3[1..])
+        + 2.0 * *net.mlp3.last().expect("validated") as f64;
+    let per_sample = 2.0 * (e * net.mlp3[0]) as f64
+        + chain(net.self_features + net.interaction(), &net.mlp4)
+        + 2.0 * (net.joint() * (net.n_actions + 1)) as f64;
+    per_row * rows + per_sample
+}
+
+/// The machine's matrix speed: a 512³ f32 product through candle, median of 20 (FLOP/s).
+fn matrix_flops_per_s() -> Result<f64> {
+    use candle_core::{Device, Tensor};
+    let n = 512;
+    let a = Tensor::ones((n, n), candle_core::DType::F32, &Device::Cpu)?;
+    let mut times = Vec::new();
+    for _ in 0..22 {
+        let t = std::time::Instant::now();
+        std::hint::black_box(a.matmul(&a)?);
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    Ok(2.0 * (n * n * n) as f64 / times[times.len() / 2])
+}
+
+/// `cargo xtask bench sarl [--json]`: SARL's training cost on the shipped config. Times the
+/// ORCA demonstrations (300 episodes), imitation minibatches, reinforcement episodes
+/// (lookahead acting and the 100 updates after each) on a network after one imitation
+/// epoch; projects the full run and compares it with its arithmetic floor (FLOPs of every
+/// forward and backward pass over the machine's matrix speed).
+fn run_sarl(args: &Args) -> Result<()> {
+    let root = crate::workspace_root();
+    let path = root.join("configs/train/sarl.toml");
+    let full = baselines::SarlConfig::from_toml_file(&path)?;
+    let env = crowdnav::EnvConfig::from_toml_file(&root.join(&full.world.env_config))?;
+    let mut cfg = full.clone();
+    cfg.il.episodes = 300;
+    cfg.il.epochs = 1;
+    cfg.rl.episodes = 24;
+    cfg.log.eval_every = 0;
+    let mut trainer = baselines::SarlTrainer::new(cfg.clone(), &env)?;
+    let t = std::time::Instant::now();
+    let baselines::Progress::Demonstrations { samples, .. } = trainer.advance()? else {
+        bail!("the first unit is the demonstrations")
+    };
+    let demo_s = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    trainer.advance()?;
+    let epoch_s = t.elapsed().as_secs_f64();
+    let il_batch_s = epoch_s / samples.div_ceil(cfg.il.batch_size) as f64;
+    let (mut act_per_step, mut update_per_batch, mut steps) = (Vec::new(), Vec::new(), 0u64);
+    for k in 0..cfg.rl.episodes {
+        let baselines::Progress::Episode(ep) = trainer.advance()? else {
+            bail!("reinforcement episodes follow the imitation epoch")
+        };
+        if k >= 4 {
+            act_per_step.push(ep.act_s / ep.steps as f64);
+            update_per_batch.push(ep.update_s / cfg.rl.train_batches as f64);
+            steps += ep.steps;
+        }
+    }
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (act_step, rl_batch) = (med(&mut act_per_step), med(&mut update_per_batch));
+    // The full run: 3000 demonstration episodes, 50 epochs over the memory the shipped run
+    // fills (82,685 samples with seed 1), 10000 episodes of ~40 steps, 100 updates each.
+    let il_samples = 82_685.0_f64.min(full.rl.capacity as f64);
+    let steps_per_episode = 40.0;
+    let projected = demo_s * full.il.episodes as f64 / cfg.il.episodes as f64
+        + full.il.epochs as f64 * (il_samples / full.il.batch_size as f64).ceil() * il_batch_s
+        + full.rl.episodes as f64
+            * (steps_per_episode * act_step + full.rl.train_batches as f64 * rl_batch);
+    // Floor: 7.5 pedestrians on average (5 and 10 alternate); backward = 2 × forward.
+    let f = forward_flops(&full.net, 7.5);
+    let flops = 3.0 * f * full.il.epochs as f64 * il_samples
+        + 3.0 * f * (full.rl.episodes * full.rl.train_batches) as f64 * full.rl.batch_size as f64
+        + f * full.rl.episodes as f64 * steps_per_episode * full.net.n_actions as f64;
+    let speed = matrix_flops_per_s()?;
+    let floor = flops / speed;
+    let report = serde_json::json!({
+        "threads": rayon::current_num_threads(),
+        "demonstrations_s_per_episode": demo_s / cfg.il.episodes as f64,
+        "imitation_batch_s": il_batch_s,
+        "rl_update_batch_s": rl_batch,
+        "rl_act_s_per_step": act_step,
+        "rl_steps_timed": steps,
+        "projected_full_run_h": projected / 3600.0,
+        "flop_full_run": flops,
+        "matrix_flop_per_s": speed,
+        "floor_h": floor / 3600.0,
+        "ratio_to_floor": projected / floor,
+    });
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!(
+            "SARL: demonstrations {:.1} ms/episode, imitation batch {:.2} ms, RL update batch {:.2} ms, lookahead act {:.2} ms/step; full run ≈ {:.2} h; floor {:.2e} FLOP at {:.0} GFLOP/s = {:.2} h; ratio {:.2}",
+            1e3 * demo_s / cfg.il.episodes as f64,
+            1e3 * il_batch_s,
+            1e3 * rl_batch,
+            1e3 * act_step,
+            projected / 3600.0,
+            flops,
+            speed / 1e9,
+            floor / 3600.0,
+            projected / floor
         );
     }
     Ok(())
