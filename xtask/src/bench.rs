@@ -60,9 +60,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         "crowdnav" => return run_crowdnav(args),
         "train" => return run_train(args),
         "sarl" => return run_sarl(args),
-        other => bail!(
-            "unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl)"
-        ),
+        other => {
+            bail!("unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl)")
+        }
     }
     let cases: Vec<SocialForceCase> = socialforce_cases()
         .into_iter()

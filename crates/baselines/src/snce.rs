@@ -10,7 +10,7 @@ use candle_core::{Device, Tensor};
 use crowdnav::EnvConfig;
 use policy::Network;
 use policy::adam::Adam;
-use policy::sail::{SailNet, info_nce, sail_input};
+use policy::sail::{EventSamples, SailNet, event_nce, sail_input};
 use rand::RngExt;
 
 use crate::demos::{Demos, collect};
@@ -89,7 +89,7 @@ struct Batch {
     mask: Tensor,
     target: Tensor,
     /// Rows (of the batch) whose horizon stays in their episode, and their samples.
-    contrast: Option<(Tensor, Tensor, Tensor, Tensor, Tensor, Tensor)>,
+    contrast: Option<(Tensor, EventSamples)>,
 }
 
 impl SnceTrainer {
@@ -294,21 +294,22 @@ impl SnceTrainer {
             }
         }
         let half = (h as f32 - 1.0) / 2.0;
-        let time_pos: Vec<f32> = (0..nv)
-            .flat_map(|_| (0..h).map(|s| s as f32 - half))
-            .collect();
-        let time_neg: Vec<f32> = (0..nv)
-            .flat_map(|_| {
-                (0..h).flat_map(move |s| std::iter::repeat_n(s as f32 - half, n * ZONE.len()))
-            })
+        let pos_time: Vec<f32> = (0..h).map(|s| s as f32 - half).collect();
+        let neg_time: Vec<f32> = (0..h)
+            .flat_map(|s| std::iter::repeat_n(s as f32 - half, n * ZONE.len()))
             .collect();
         out.contrast = Some((
             Tensor::from_vec(rows, nv, &dev)?,
-            Tensor::from_vec(pos, (nv, h, 2), &dev)?,
-            Tensor::from_vec(time_pos, (nv, h, 1), &dev)?,
-            Tensor::from_vec(neg, (nv, m, 2), &dev)?,
-            Tensor::from_vec(time_neg, (nv, m, 1), &dev)?,
-            Tensor::from_vec(neg_mask, (nv, m), &dev)?,
+            EventSamples {
+                frames: nv,
+                horizon: h,
+                negatives: m,
+                pos,
+                pos_time,
+                neg,
+                neg_time,
+                neg_mask,
+            },
         ));
         Ok(out)
     }
@@ -328,11 +329,15 @@ impl SnceTrainer {
             let out = self.net.forward(&batch.robot, &batch.humans, &batch.mask)?;
             let bc = (&out.action - &batch.target)?.sqr()?.mean_all()?;
             let mut loss = bc.clone();
-            if let Some((rows, pos, tpos, neg, tneg, nmask)) = &batch.contrast {
-                let q = self.net.query(&out.feat_joint.index_select(rows, 0)?)?;
-                let kp = self.net.key(pos, tpos)?;
-                let kn = self.net.key(neg, tneg)?;
-                let nce = info_nce(&q, &kp, &kn, nmask, self.cfg.contrast.temperature)?;
+            if let Some((rows, samples)) = batch.contrast {
+                let q = self.net.query(&out.feat_joint.index_select(&rows, 0)?)?;
+                let nce = event_nce(
+                    &self.cfg.net,
+                    &q,
+                    self.net.params().as_tensor(),
+                    samples,
+                    self.cfg.contrast.temperature,
+                )?;
                 sum_nce += nce.to_scalar::<f32>()? as f64;
                 k_nce += 1;
                 loss = (loss + (nce * weight)?)?;

@@ -23,6 +23,7 @@ pub mod file;
 mod kernel;
 mod layout;
 mod matmul;
+mod nce_op;
 mod network;
 mod op;
 mod reference;

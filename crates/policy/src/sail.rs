@@ -12,6 +12,7 @@ use rand::RngExt;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
+pub use crate::nce_op::{EventSamples, event_nce};
 use crate::{Error, Result};
 
 /// Sizes of the student and its contrastive heads (default: the authors').

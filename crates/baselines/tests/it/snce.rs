@@ -53,7 +53,10 @@ fn behaviour_cloning_runs_with_and_without_the_contrastive_loss_and_resumes_exac
         assert!(contrastive <= train);
         // A checkpoint right after the demonstrations (no epoch yet) resumes too.
         let early = a.checkpoint_bytes().unwrap();
-        assert!(SnceTrainer::resume_from_bytes(tiny(weight), &base, None, &early, Path::new("mem")).is_ok());
+        assert!(
+            SnceTrainer::resume_from_bytes(tiny(weight), &base, None, &early, Path::new("mem"))
+                .is_ok()
+        );
         let SnceProgress::Epoch(first) = a.advance().unwrap() else {
             panic!()
         };

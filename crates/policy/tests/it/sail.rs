@@ -138,3 +138,96 @@ fn model_files_round_trip_and_say_their_format() {
     assert!(err.contains("s.safetensors"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn fused_event_loss_equals_the_candle_ops_version_with_its_gradients() {
+    use policy::sail::{EventSamples, event_nce, l2_normalise};
+    use rand::{RngExt, SeedableRng};
+    let cfg = SailConfig::default();
+    let net = SailNet::new(cfg.clone(), 11).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let (frames, h, m) = (37, 3, 12);
+    let mut u = |n: usize, a: f32| {
+        (0..n)
+            .map(|_| rng.random_range(-a..a))
+            .collect::<Vec<f32>>()
+    };
+    let q0 = u(frames * cfg.head_dim, 1.0);
+    let pos = u(frames * h * 2, 2.0);
+    let neg = u(frames * m * 2, 3.0);
+    let pos_time: Vec<f32> = (0..h).map(|k| k as f32 - 1.0).collect();
+    let neg_time: Vec<f32> = (0..m).map(|j| (j / 4) as f32 - 1.0).collect();
+    let neg_mask: Vec<f32> = (0..frames * m)
+        .map(|i| ((i * 7) % 5 != 0) as u8 as f32)
+        .collect();
+    let dev = Device::Cpu;
+    let q_var = candle_core::Var::from_tensor(&t(&q0, &[frames, cfg.head_dim])).unwrap();
+    let q = l2_normalise(q_var.as_tensor()).unwrap();
+    // Reference: candle ops.
+    let rep =
+        |v: &[f32], n: usize| -> Vec<f32> { (0..n).flat_map(|_| v.iter().copied()).collect() };
+    let kp = net
+        .key(
+            &t(&pos, &[frames, h, 2]),
+            &Tensor::from_vec(rep(&pos_time, frames), (frames, h, 1), &dev).unwrap(),
+        )
+        .unwrap();
+    let kn = net
+        .key(
+            &t(&neg, &[frames, m, 2]),
+            &Tensor::from_vec(rep(&neg_time, frames), (frames, m, 1), &dev).unwrap(),
+        )
+        .unwrap();
+    let want = info_nce(&q, &kp, &kn, &t(&neg_mask, &[frames, m]), 0.2).unwrap();
+    let gw = want.backward().unwrap();
+    // Fused.
+    let samples = EventSamples {
+        frames,
+        horizon: h,
+        negatives: m,
+        pos,
+        pos_time,
+        neg,
+        neg_time,
+        neg_mask,
+    };
+    let got = event_nce(&cfg, &q, net.params().as_tensor(), samples, 0.2).unwrap();
+    let gg = got.backward().unwrap();
+    let (w, g) = (
+        want.to_scalar::<f32>().unwrap(),
+        got.to_scalar::<f32>().unwrap(),
+    );
+    assert!((w - g).abs() < 1e-5 * w.abs().max(1.0), "loss {g} vs {w}");
+    let close = |a: Vec<f32>, b: Vec<f32>, what: &str| {
+        let scale = a.iter().map(|x| x.abs()).fold(0f32, f32::max).max(1e-6);
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0f32, f32::max);
+        assert!(
+            worst <= 1e-4 * scale,
+            "{what}: worst difference {worst} (scale {scale})"
+        );
+    };
+    close(
+        gw.get(&q_var)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap(),
+        gg.get(&q_var)
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap(),
+        "query gradient",
+    );
+    close(
+        gw.get(net.params()).unwrap().to_vec1().unwrap(),
+        gg.get(net.params()).unwrap().to_vec1().unwrap(),
+        "parameter gradient",
+    );
+}
