@@ -135,9 +135,19 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             }
             Progress::Epoch { epoch, loss } => {
                 checkpoint |= trainer.imitation_done();
+                // CrowdNav validates the imitation model before the first episode too.
+                let eval = if trainer.imitation_done() && cfg.log.eval_every > 0 {
+                    Some(summarise(&trainer.evaluate()?, cfg.log.eval_trials))
+                } else {
+                    None
+                };
+                let (es, ec, eg) = eval.map_or(
+                    (String::new(), String::new(), String::new()),
+                    |(a, b, c)| (f(a), f(b), f(c)),
+                );
                 bar.set_message(format!("imitation epoch {epoch}: loss {loss:.5}"));
                 format!(
-                    "{unit},imitation,{epoch},{wall:.3},,,,,,,{},,,,,,",
+                    "{unit},imitation,{epoch},{wall:.3},,,,,,,{},,,,{es},{ec},{eg}",
                     f(*loss)
                 )
             }
