@@ -115,3 +115,21 @@ fn bad_checkpoints_are_refused() {
         .to_string();
     assert!(err.contains("another config"), "{err}");
 }
+
+#[test]
+fn the_shipped_sarl_model_is_what_its_config_trains() {
+    // models/sarl.safetensors acts by lookahead, fits the paper's world, and records the
+    // very config `cargo xtask train --config configs/train/sarl.toml` runs, fully trained.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let (net, info) = policy::file::load(&root.join("models/sarl.safetensors")).unwrap();
+    assert_eq!(info.name, "sarl");
+    assert_eq!(info.extra["acting"]["kind"], "value-lookahead");
+    assert_eq!(info.extra["acting"]["gamma"], 0.9);
+    let want = SarlConfig::from_toml_file(&root.join("configs/train/sarl.toml")).unwrap();
+    let got: SarlConfig = serde_json::from_value(info.extra["train_config"].clone()).unwrap();
+    assert_eq!(got, want);
+    assert_eq!(info.extra["episode"], 10000);
+    assert_eq!(info.extra["imitation_epochs"], 50);
+    assert_eq!(net.config(), &want.net);
+    assert!(want.setting_configs(&EnvConfig::paper()).is_ok());
+}
