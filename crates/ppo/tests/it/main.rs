@@ -51,7 +51,10 @@ fn every_shipped_training_config_parses() {
             // The baselines' configs name their algorithm; PPO's do not.
             let text = std::fs::read_to_string(&path).unwrap();
             let table: toml::Table = toml::from_str(&text).unwrap();
-            if table.get("algorithm").is_some_and(|a| a.as_str() != Some("ppo")) {
+            if table
+                .get("algorithm")
+                .is_some_and(|a| a.as_str() != Some("ppo"))
+            {
                 continue;
             }
             let cfg = TrainConfig::from_toml_file(&path).unwrap();
