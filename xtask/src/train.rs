@@ -228,7 +228,7 @@ fn save_model(trainer: &Trainer, out: &Path, config: &Path) -> Result<()> {
 }
 
 /// Success rate, collision rate and group intersections per trial over the settings.
-fn summarise(rows: &[(String, f64, f64, f64)], trials: u64) -> (f64, f64, f64) {
+pub(crate) fn summarise(rows: &[(String, f64, f64, f64)], trials: u64) -> (f64, f64, f64) {
     let n = (rows.len() as u64 * trials).max(1) as f64;
     let sum = |f: fn(&(String, f64, f64, f64)) -> f64| rows.iter().map(f).sum::<f64>() / n;
     (sum(|r| r.1), sum(|r| r.2), sum(|r| r.3))

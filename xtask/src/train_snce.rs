@@ -13,7 +13,7 @@ use baselines::{SnceConfig, SnceProgress, SnceTrainer};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::eval_cmd::write_atomic;
-use crate::train::{Args, truncate_log_to};
+use crate::train::{Args, summarise, truncate_log_to};
 
 /// The columns of `log.csv`.
 pub(crate) const HEADER: &str = "unit,phase,counter,wall_s,learning_rate,loss,bc_loss,nce_loss,validation_loss,frames,eval_success_rate,eval_collision_rate,eval_group_intersections_per_trial";
@@ -226,10 +226,4 @@ fn save_model(trainer: &SnceTrainer, out: &Path, config: &Path) -> Result<()> {
     });
     trainer.save_model(&out.join("model.safetensors"), extra)?;
     Ok(())
-}
-
-fn summarise(rows: &[(String, f64, f64, f64)], trials: u64) -> (f64, f64, f64) {
-    let n = (rows.len() as u64 * trials).max(1) as f64;
-    let sum = |f: fn(&(String, f64, f64, f64)) -> f64| rows.iter().map(f).sum::<f64>() / n;
-    (sum(|r| r.1), sum(|r| r.2), sum(|r| r.3))
 }
