@@ -13,7 +13,7 @@ use socialforce::scenarios::circle_crossing;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
-    /// Which suite: `socialforce` or `crowdnav`.
+    /// Which suite: `socialforce`, `crowdnav`, `train`, `sarl` or `snce`.
     suite: String,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -60,8 +60,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         "crowdnav" => return run_crowdnav(args),
         "train" => return run_train(args),
         "sarl" => return run_sarl(args),
+        "snce" => return crate::bench_snce::run(args.json),
         other => {
-            bail!("unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl)")
+            bail!(
+                "unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl, snce)"
+            )
         }
     }
     let cases: Vec<SocialForceCase> = socialforce_cases()

@@ -2,6 +2,7 @@
 
 mod agents;
 mod bench;
+mod bench_snce;
 mod curve;
 mod eval_cmd;
 mod layers;

@@ -6,11 +6,11 @@
 
 use std::sync::Arc;
 
-use candle_core::{Device, Tensor};
 use crowdnav::EnvConfig;
 use policy::Network;
 use policy::adam::Adam;
-use policy::sail::{EventSamples, SailNet, event_nce, sail_input};
+use policy::sail::{EventSamples, SailNet, sail_input};
+use policy::sail_kernel::{Events, Frames, actions, train_step};
 use rand::RngExt;
 
 use crate::demos::{Demos, collect};
@@ -82,14 +82,25 @@ pub struct SnceTrainer {
     pub(crate) epoch: u64,
 }
 
-/// One minibatch's tensors.
+/// One minibatch as plain rows.
 struct Batch {
-    robot: Tensor,
-    humans: Tensor,
-    mask: Tensor,
-    target: Tensor,
+    robot: Vec<f32>,
+    humans: Vec<f32>,
+    mask: Vec<f32>,
+    target: Vec<f32>,
     /// Rows (of the batch) whose horizon stays in their episode, and their samples.
-    contrast: Option<(Tensor, EventSamples)>,
+    contrast: Option<(Vec<u32>, EventSamples)>,
+}
+
+impl Batch {
+    fn frames(&self) -> Frames<'_> {
+        Frames {
+            frames: self.target.len() / 2,
+            robot: &self.robot,
+            humans: &self.humans,
+            mask: &self.mask,
+        }
+    }
 }
 
 impl SnceTrainer {
@@ -243,12 +254,11 @@ impl SnceTrainer {
             );
             target.extend_from_slice(&d.action[2 * t..2 * t + 2]);
         }
-        let dev = Device::Cpu;
         let mut out = Batch {
-            robot: Tensor::from_vec(robot, (b, 6), &dev)?,
-            humans: Tensor::from_vec(humans, (b, n, w), &dev)?,
-            mask: Tensor::from_vec(mask, (b, n), &dev)?,
-            target: Tensor::from_vec(target, (b, 2), &dev)?,
+            robot,
+            humans,
+            mask,
+            target,
             contrast: None,
         };
         if !contrast {
@@ -299,7 +309,7 @@ impl SnceTrainer {
             .flat_map(|s| std::iter::repeat_n(s as f32 - half, n * ZONE.len()))
             .collect();
         out.contrast = Some((
-            Tensor::from_vec(rows, nv, &dev)?,
+            rows,
             EventSamples {
                 frames: nv,
                 horizon: h,
@@ -324,39 +334,35 @@ impl SnceTrainer {
         let lr = self.plateau.lr;
         let (mut sum, mut sum_bc, mut sum_nce, mut k, mut k_nce) = (0.0, 0.0, 0.0, 0usize, 0usize);
         let at = || format!("epoch {}", epoch + 1);
+        let mut g = vec![0f32; self.flat.len()];
         for idx in order.chunks(self.cfg.bc.batch_size) {
             let batch = self.batch(idx, &mut noise, weight > 0.0)?;
-            let out = self.net.forward(&batch.robot, &batch.humans, &batch.mask)?;
-            let bc = (&out.action - &batch.target)?.sqr()?.mean_all()?;
-            let mut loss = bc.clone();
-            if let Some((rows, samples)) = batch.contrast {
-                let q = self.net.query(&out.feat_joint.index_select(&rows, 0)?)?;
-                let nce = event_nce(
-                    &self.cfg.net,
-                    &q,
-                    self.net.params().as_tensor(),
-                    samples,
-                    self.cfg.contrast.temperature,
-                )?;
-                sum_nce += nce.to_scalar::<f32>()? as f64;
+            let events = batch.contrast.as_ref().map(|(rows, samples)| Events {
+                rows,
+                samples,
+                tau: self.cfg.contrast.temperature as f32,
+                weight: weight as f32,
+            });
+            let step = train_step(
+                &self.cfg.net,
+                &self.flat,
+                batch.frames(),
+                &batch.target,
+                events,
+                &mut g,
+            );
+            let mut value = step.bc;
+            if batch.contrast.is_some() {
+                sum_nce += step.nce;
                 k_nce += 1;
-                loss = (loss + (nce * weight)?)?;
+                value += weight * step.nce;
             }
-            let value = loss.to_scalar::<f32>()? as f64;
             if !value.is_finite() {
                 return Err(Error::NonFinite {
                     at: at(),
                     what: "loss",
                 });
             }
-            let grads = loss.backward()?;
-            let g: Vec<f32> = grads
-                .get(self.net.params())
-                .ok_or(Error::NonFinite {
-                    at: at(),
-                    what: "gradient (none reached the parameters)",
-                })?
-                .to_vec1()?;
             if g.iter().any(|x| !x.is_finite()) {
                 return Err(Error::NonFinite {
                     at: at(),
@@ -370,11 +376,11 @@ impl SnceTrainer {
                     what: "parameter vector",
                 });
             }
-            self.net.set_flat(&self.flat)?;
             sum += value;
-            sum_bc += bc.to_scalar::<f32>()? as f64;
+            sum_bc += step.bc;
             k += 1;
         }
+        self.net.set_flat(&self.flat)?;
         let mean = |s: f64, n: usize| if n > 0 { s / n as f64 } else { f64::NAN };
         let loss = mean(sum, k);
         let b = &self.cfg.bc;
@@ -410,12 +416,12 @@ impl SnceTrainer {
         let (mut sum, mut n) = (0.0, 0usize);
         for idx in self.validation.chunks(1024) {
             let batch = self.batch(idx, &mut rng, false)?;
-            let out = self.net.forward(&batch.robot, &batch.humans, &batch.mask)?;
-            let se = (&out.action - &batch.target)?
-                .sqr()?
-                .sum_all()?
-                .to_scalar::<f32>()? as f64;
-            sum += se;
+            let action = actions(&self.cfg.net, &self.flat, batch.frames());
+            sum += action
+                .iter()
+                .zip(&batch.target)
+                .map(|(a, t)| ((a - t) * (a - t)) as f64)
+                .sum::<f64>();
             n += 2 * idx.len();
         }
         Ok(if n > 0 { sum / n as f64 } else { f64::NAN })

@@ -42,7 +42,14 @@ pub(crate) struct Forward {
 }
 
 /// `y = x·Wᵀ + b` for `rows` rows, then ReLU if asked.
-fn dense(x: &[f32], rows: usize, l: Linear, params: &[f32], relu: bool, y: &mut Vec<f32>) {
+pub(crate) fn dense(
+    x: &[f32],
+    rows: usize,
+    l: Linear,
+    params: &[f32],
+    relu: bool,
+    y: &mut Vec<f32>,
+) {
     y.clear();
     let bias = &params[l.b..l.b + l.output];
     for _ in 0..rows {
@@ -58,7 +65,7 @@ fn dense(x: &[f32], rows: usize, l: Linear, params: &[f32], relu: bool, y: &mut 
 /// Back through [`dense`]: turns `dy` into the pre-activation gradient, adds the weight and
 /// bias gradients into `grads`, and writes `dx = dy·W` when asked.
 #[allow(clippy::too_many_arguments)]
-fn dense_back(
+pub(crate) fn dense_back(
     x: &[f32],
     y: &[f32],
     rows: usize,
@@ -99,7 +106,7 @@ fn dense_back(
 
 /// Runs a chain of layers (ReLU after each one but, when `last_linear`, the last),
 /// keeping every layer's output in `outs`.
-fn chain(
+pub(crate) fn chain(
     x: &[f32],
     rows: usize,
     layers: &[Linear],
@@ -119,7 +126,7 @@ fn chain(
 /// Back through [`chain`] from the gradient of its output; returns the gradient of its
 /// input when `want_dx`.
 #[allow(clippy::too_many_arguments)]
-fn chain_back(
+pub(crate) fn chain_back(
     x: &[f32],
     rows: usize,
     layers: &[Linear],

@@ -29,6 +29,7 @@ mod op;
 mod reference;
 pub mod sail;
 pub mod sail_file;
+pub mod sail_kernel;
 
 pub use config::NetConfig;
 pub use error::{Error, Result};

@@ -170,6 +170,8 @@ pub struct SailNet {
     tensors: Vec<(String, Vec<usize>, usize)>,
     size: usize,
     params: Var,
+    /// The same parameters as plain values, for the hand-written forward pass.
+    values: Vec<f32>,
 }
 
 /// What a forward pass gives.
@@ -217,12 +219,13 @@ impl SailNet {
                 got: flat.len().to_string(),
             });
         }
-        let params = Var::from_tensor(&Tensor::from_vec(flat, size, &Device::Cpu)?)?;
+        let params = Var::from_tensor(&Tensor::from_slice(&flat, size, &Device::Cpu)?)?;
         Ok(Self {
             cfg,
             tensors,
             size,
             params,
+            values: flat,
         })
     }
 
@@ -248,11 +251,11 @@ impl SailNet {
 
     /// The parameters as values.
     pub fn flat(&self) -> Result<Vec<f32>> {
-        Ok(self.params.as_tensor().to_vec1()?)
+        Ok(self.values.clone())
     }
 
     /// Replaces the parameters.
-    pub fn set_flat(&self, flat: &[f32]) -> Result<()> {
+    pub fn set_flat(&mut self, flat: &[f32]) -> Result<()> {
         if flat.len() != self.size {
             return Err(Error::Shape {
                 what: "SAIL parameters",
@@ -262,6 +265,7 @@ impl SailNet {
         }
         self.params
             .set(&Tensor::from_slice(flat, flat.len(), &Device::Cpu)?)?;
+        self.values.copy_from_slice(flat);
         Ok(())
     }
 
@@ -364,17 +368,28 @@ impl SailNet {
         )?)
     }
 
-    /// Velocities for a batch of plain inputs (acting).
+    /// Velocities for a batch of plain inputs (acting), by the hand-written forward pass
+    /// ([`crate::sail_kernel::actions`], equal to [`Self::forward`]; tested).
     pub fn act(&self, robot: &[f32], humans: &[f32], mask: &[f32]) -> Result<Vec<f32>> {
         let (n, w) = (self.cfg.max_humans, self.cfg.human_features());
         let b = robot.len() / 6;
-        let dev = Device::Cpu;
-        let out = self.forward(
-            &Tensor::from_slice(robot, (b, 6), &dev)?,
-            &Tensor::from_slice(humans, (b, n, w), &dev)?,
-            &Tensor::from_slice(mask, (b, n), &dev)?,
-        )?;
-        Ok(out.action.flatten_all()?.to_vec1()?)
+        if robot.len() != 6 * b || humans.len() != b * n * w || mask.len() != b * n {
+            return Err(Error::Shape {
+                what: "SAIL inputs",
+                expected: format!("{b} frames of 6, {n}×{w} and {n} values"),
+                got: format!("{}, {} and {}", robot.len(), humans.len(), mask.len()),
+            });
+        }
+        Ok(crate::sail_kernel::actions(
+            &self.cfg,
+            &self.values,
+            crate::sail_kernel::Frames {
+                frames: b,
+                robot,
+                humans,
+                mask,
+            },
+        ))
     }
 }
 
