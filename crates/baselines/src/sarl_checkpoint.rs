@@ -2,17 +2,15 @@
 //! safetensors; the config and the counters in the metadata. Written only between units
 //! of work, whose random draws depend on their counters alone, so resuming is exact.
 
-use std::collections::HashMap;
 use std::path::Path;
 
-use policy::file::{f32_from_le_bytes, f32_to_le_bytes, write_atomic};
-use safetensors::tensor::{Dtype, TensorView};
+use policy::checkpoint;
+use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
 use crate::sarl::SarlTrainer;
 use crate::{Error, Result, SarlConfig};
 
-const KEY: &str = "groupnav-checkpoint";
 const FORMAT: &str = "groupnav-sarl-checkpoint/1";
 
 #[derive(Serialize, Deserialize)]
@@ -43,28 +41,17 @@ impl SarlTrainer {
             rl_episodes: self.rl_episodes,
             memory_position: self.memory.position,
         };
-        let parts = [
-            ("memory.inputs", f32_to_le_bytes(&self.memory.inputs)),
-            ("memory.targets", f32_to_le_bytes(&self.memory.targets)),
-            ("params", f32_to_le_bytes(&self.flat)),
-            ("sgd.buf", f32_to_le_bytes(&self.sgd.buf)),
-            ("target", f32_to_le_bytes(&self.target)),
-        ];
-        let tensors: Vec<(String, TensorView<'_>)> = parts
-            .iter()
-            .map(|(name, data)| {
-                let view =
-                    TensorView::new(Dtype::F32, vec![data.len() / 4], data).expect("sizes match");
-                (name.to_string(), view)
-            })
-            .collect();
-        let mut info = HashMap::new();
-        info.insert(
-            KEY.to_owned(),
-            serde_json::to_string(&meta).expect("checkpoint metadata serialises"),
-        );
-        safetensors::serialize(tensors, Some(info))
-            .map_err(|e| bad(Path::new("(memory)"), e.to_string()))
+        checkpoint::to_bytes(
+            &meta,
+            &[
+                ("memory.inputs", &self.memory.inputs),
+                ("memory.targets", &self.memory.targets),
+                ("params", &self.flat),
+                ("sgd.buf", &self.sgd.buf),
+                ("target", &self.target),
+            ],
+        )
+        .map_err(|why| bad(Path::new("(memory)"), why))
     }
 
     /// Writes a checkpoint atomically.
@@ -89,38 +76,9 @@ impl SarlTrainer {
         bytes: &[u8],
         path: &Path,
     ) -> Result<Self> {
-        let (_, header) = safetensors::SafeTensors::read_metadata(bytes)
-            .map_err(|e| bad(path, format!("not a checkpoint ({e})")))?;
-        let json = header
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get(KEY))
-            .ok_or_else(|| bad(path, "no groupnav checkpoint metadata"))?;
-        let meta: Meta =
-            serde_json::from_str(json).map_err(|e| bad(path, format!("bad metadata: {e}")))?;
-        if meta.format != FORMAT {
-            return Err(bad(
-                path,
-                format!("format `{}`, this build reads `{FORMAT}`", meta.format),
-            ));
-        }
-        if meta.config != cfg {
-            return Err(bad(
-                path,
-                "was written by a run with another config; resume with the run's own config (runs/NAME/config.toml)",
-            ));
-        }
-        let tensors = safetensors::SafeTensors::deserialize(bytes)
-            .map_err(|e| bad(path, format!("corrupt ({e})")))?;
-        let read = |name: &str| -> Result<Vec<f32>> {
-            let t = tensors
-                .tensor(name)
-                .map_err(|_| bad(path, format!("tensor `{name}` missing")))?;
-            if t.dtype() != Dtype::F32 {
-                return Err(bad(path, format!("tensor `{name}` is not F32")));
-            }
-            Ok(f32_from_le_bytes(t.data()))
-        };
+        let (meta, tensors) = checkpoint::read(bytes, FORMAT, |m: &Meta| &m.config, &cfg)
+            .map_err(|w| bad(path, w))?;
+        let read = |name: &str| tensors.f32(name).map_err(|w| bad(path, w));
         let mut t = Self::new(cfg, base)?;
         let n = t.flat.len();
         let (params, target, buf) = (read("params")?, read("target")?, read("sgd.buf")?);

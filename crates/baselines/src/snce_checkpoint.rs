@@ -2,11 +2,10 @@
 //! as safetensors; config, counters and the scheduler in the metadata. Each epoch's random
 //! draws depend on its number alone, so resuming is exact.
 
-use std::collections::HashMap;
 use std::path::Path;
 
-use policy::file::{f32_from_le_bytes, f32_to_le_bytes, write_atomic};
-use safetensors::tensor::{Dtype, TensorView};
+use policy::checkpoint;
+use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
 use crate::demos::Demos;
@@ -14,7 +13,6 @@ use crate::plateau::Plateau;
 use crate::snce::SnceTrainer;
 use crate::{Error, Result, SnceConfig};
 
-const KEY: &str = "groupnav-checkpoint";
 const FORMAT: &str = "groupnav-socialnce-checkpoint/1";
 
 #[derive(Serialize, Deserialize)]
@@ -49,36 +47,23 @@ impl SnceTrainer {
             plateau: self.plateau.clone(),
             demos: self.demos.is_some(),
         };
-        let mut parts = vec![
-            ("adam.m", f32_to_le_bytes(&self.adam.m)),
-            ("adam.v", f32_to_le_bytes(&self.adam.v)),
-            ("params", f32_to_le_bytes(&self.flat)),
+        let mut parts: Vec<(&str, Vec<f32>)> = vec![
+            ("adam.m", self.adam.m.clone()),
+            ("adam.v", self.adam.v.clone()),
+            ("params", self.flat.clone()),
         ];
         if let Some(d) = &self.demos {
             parts.extend([
-                ("demos.action", f32_to_le_bytes(&d.action)),
-                ("demos.episode", f32_to_le_bytes(&as_f32(&d.episode))),
-                ("demos.humans", f32_to_le_bytes(&d.humans)),
-                ("demos.n_real", f32_to_le_bytes(&as_f32(&d.n_real))),
-                ("demos.robot", f32_to_le_bytes(&d.robot)),
-                ("demos.value", f32_to_le_bytes(&d.value)),
+                ("demos.action", d.action.clone()),
+                ("demos.episode", as_f32(&d.episode)),
+                ("demos.humans", d.humans.clone()),
+                ("demos.n_real", as_f32(&d.n_real)),
+                ("demos.robot", d.robot.clone()),
+                ("demos.value", d.value.clone()),
             ]);
         }
-        let tensors: Vec<(String, TensorView<'_>)> = parts
-            .iter()
-            .map(|(name, data)| {
-                let view =
-                    TensorView::new(Dtype::F32, vec![data.len() / 4], data).expect("sizes match");
-                (name.to_string(), view)
-            })
-            .collect();
-        let mut info = HashMap::new();
-        info.insert(
-            KEY.to_owned(),
-            serde_json::to_string(&meta).expect("checkpoint metadata serialises"),
-        );
-        safetensors::serialize(tensors, Some(info))
-            .map_err(|e| bad(Path::new("(memory)"), e.to_string()))
+        let views: Vec<(&str, &[f32])> = parts.iter().map(|(n, v)| (*n, v.as_slice())).collect();
+        checkpoint::to_bytes(&meta, &views).map_err(|why| bad(Path::new("(memory)"), why))
     }
 
     /// Writes a checkpoint atomically.
@@ -110,38 +95,9 @@ impl SnceTrainer {
         bytes: &[u8],
         path: &Path,
     ) -> Result<Self> {
-        let (_, header) = safetensors::SafeTensors::read_metadata(bytes)
-            .map_err(|e| bad(path, format!("not a checkpoint ({e})")))?;
-        let json = header
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get(KEY))
-            .ok_or_else(|| bad(path, "no groupnav checkpoint metadata"))?;
-        let meta: Meta =
-            serde_json::from_str(json).map_err(|e| bad(path, format!("bad metadata: {e}")))?;
-        if meta.format != FORMAT {
-            return Err(bad(
-                path,
-                format!("format `{}`, this build reads `{FORMAT}`", meta.format),
-            ));
-        }
-        if meta.config != cfg {
-            return Err(bad(
-                path,
-                "was written by a run with another config; resume with the run's own config (runs/NAME/config.toml)",
-            ));
-        }
-        let tensors = safetensors::SafeTensors::deserialize(bytes)
-            .map_err(|e| bad(path, format!("corrupt ({e})")))?;
-        let read = |name: &str| -> Result<Vec<f32>> {
-            let t = tensors
-                .tensor(name)
-                .map_err(|_| bad(path, format!("tensor `{name}` missing")))?;
-            if t.dtype() != Dtype::F32 {
-                return Err(bad(path, format!("tensor `{name}` is not F32")));
-            }
-            Ok(f32_from_le_bytes(t.data()))
-        };
+        let (meta, tensors) = checkpoint::read(bytes, FORMAT, |m: &Meta| &m.config, &cfg)
+            .map_err(|w| bad(path, w))?;
+        let read = |name: &str| tensors.f32(name).map_err(|w| bad(path, w));
         let mut t = Self::new(cfg, base, expert)?;
         let n = t.flat.len();
         let (params, m, v) = (read("params")?, read("adam.m")?, read("adam.v")?);

@@ -8,7 +8,8 @@
 //!   [`reference_forward`]), and a graph-free forward for acting.
 //! - [`act`]: argmax and seeded sampling.
 //! - [`sail`]: Social-NCE's student network (continuous velocities) and its contrastive
-//!   heads and loss, on candle ops.
+//!   heads and loss, on candle ops; [`sail_kernel`]: its training step (behaviour cloning
+//!   plus the event loss) and forward pass hand-written on `gemm`, checked against them.
 //! - [`file`]: safetensors model files with the config and name in their metadata.
 //!
 //! Weights are initialised from our own seeded RNG; parameters live in one vector in name
@@ -17,6 +18,7 @@
 
 pub mod act;
 pub mod adam;
+pub mod checkpoint;
 mod config;
 mod error;
 pub mod file;

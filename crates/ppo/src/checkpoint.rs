@@ -3,19 +3,17 @@
 //! far, from which the environment is rebuilt exactly on resume (the simulation is
 //! deterministic, so replaying the actions restores its state to the last bit).
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use crowdnav::{Action, Env};
-use policy::file::{f32_from_le_bytes, f32_to_le_bytes, write_atomic};
-use safetensors::tensor::{Dtype, TensorView};
+use policy::checkpoint;
+use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
 use crate::adam::Adam;
 use crate::trainer::{Slot, Trainer};
 use crate::{Error, Result, TrainConfig};
 
-const KEY: &str = "groupnav-checkpoint";
 const FORMAT: &str = "groupnav-checkpoint/1";
 
 #[derive(Serialize, Deserialize)]
@@ -59,27 +57,15 @@ impl Trainer {
                 })
                 .collect(),
         };
-        let (p, m, v) = (
-            f32_to_le_bytes(&self.flat),
-            f32_to_le_bytes(&self.adam.m),
-            f32_to_le_bytes(&self.adam.v),
-        );
-        let n = self.flat.len();
-        fn view(data: &[u8], n: usize) -> TensorView<'_> {
-            TensorView::new(Dtype::F32, vec![n], data).expect("sizes match")
-        }
-        let tensors = vec![
-            ("adam.m".to_owned(), view(&m, n)),
-            ("adam.v".to_owned(), view(&v, n)),
-            ("params".to_owned(), view(&p, n)),
-        ];
-        let mut info = HashMap::new();
-        info.insert(
-            KEY.to_owned(),
-            serde_json::to_string(&meta).expect("checkpoint metadata serialises"),
-        );
-        safetensors::serialize(tensors, Some(info))
-            .map_err(|e| bad(Path::new("(memory)"), e.to_string()))
+        checkpoint::to_bytes(
+            &meta,
+            &[
+                ("adam.m", &self.adam.m),
+                ("adam.v", &self.adam.v),
+                ("params", &self.flat),
+            ],
+        )
+        .map_err(|why| bad(Path::new("(memory)"), why))
     }
 
     /// Writes a checkpoint atomically (a temporary sibling, then a rename).
@@ -104,43 +90,9 @@ impl Trainer {
         bytes: &[u8],
         path: &Path,
     ) -> Result<Self> {
-        let (_, header) = safetensors::SafeTensors::read_metadata(bytes)
-            .map_err(|e| bad(path, format!("not a checkpoint ({e})")))?;
-        let json = header
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get(KEY))
-            .ok_or_else(|| bad(path, "no groupnav checkpoint metadata"))?;
-        let meta: Meta =
-            serde_json::from_str(json).map_err(|e| bad(path, format!("bad metadata: {e}")))?;
-        if meta.format != FORMAT {
-            return Err(bad(
-                path,
-                format!("format `{}`, this build reads `{FORMAT}`", meta.format),
-            ));
-        }
-        if meta.config != cfg {
-            let ours = serde_json::to_value(&cfg).expect("config serialises");
-            let theirs = serde_json::to_value(&meta.config).expect("config serialises");
-            let diff = first_difference(&ours, &theirs, String::new()).unwrap_or_default();
-            return Err(bad(
-                path,
-                format!(
-                    "was written by a run with another config (first difference: {diff}); resume with the run's own config"
-                ),
-            ));
-        }
-        let tensors = safetensors::SafeTensors::deserialize(bytes)
-            .map_err(|e| bad(path, format!("corrupt ({e})")))?;
-        let read = |name: &str| -> Result<Vec<f32>> {
-            let t = tensors
-                .tensor(name)
-                .map_err(|_| bad(path, format!("tensor `{name}` missing")))?;
-            if t.dtype() != Dtype::F32 {
-                return Err(bad(path, format!("tensor `{name}` is not F32")));
-            }
-            Ok(f32_from_le_bytes(t.data()))
-        };
+        let (meta, tensors) = checkpoint::read(bytes, FORMAT, |m: &Meta| &m.config, &cfg)
+            .map_err(|w| bad(path, w))?;
+        let read = |name: &str| tensors.f32(name).map_err(|w| bad(path, w));
         let mut trainer = Trainer::new(cfg, base)?;
         let (params, m, v) = (read("params")?, read("adam.m")?, read("adam.v")?);
         let n = trainer.flat.len();
@@ -190,31 +142,5 @@ impl Trainer {
             *slot = Slot::rebuilt(env, state.actions.clone(), ret);
         }
         Ok(trainer)
-    }
-}
-
-/// The path of the first field where two JSON values differ, with both values.
-fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: String) -> Option<String> {
-    use serde_json::Value;
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
-            keys.sort();
-            keys.dedup();
-            keys.into_iter().find_map(|k| {
-                let (va, vb) = (
-                    x.get(k).unwrap_or(&Value::Null),
-                    y.get(k).unwrap_or(&Value::Null),
-                );
-                let path = if at.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{at}.{k}")
-                };
-                first_difference(va, vb, path)
-            })
-        }
-        _ if a == b => None,
-        _ => Some(format!("`{at}` is {a} here, {b} in the checkpoint")),
     }
 }
