@@ -1,6 +1,7 @@
-//! The training-curve figure from a run's `log.csv`: mean return, success rate and group
-//! intersections per trial over environment steps (training episodes as a running mean,
-//! periodic greedy evaluations as points).
+//! The training-curve figure from a run's `log.csv`: for PPO and SARL mean return, success
+//! rate and group intersections per trial over environment steps or episodes (training
+//! episodes as a running mean, periodic greedy evaluations as points); for SocialNCE the
+//! loss, success and collision rates over epochs.
 
 use std::path::Path;
 
@@ -88,6 +89,34 @@ pub(crate) fn draw_sarl(log: &Path, png: &Path, name: &str) -> Result<()> {
                 "group intersections per trial (greedy evaluation)",
                 None,
                 Some("eval_group_intersections_per_trial"),
+            ),
+        ],
+    )
+}
+
+/// Draws a SocialNCE run's `log` (its epochs) into `png`.
+pub(crate) fn draw_snce(log: &Path, png: &Path, name: &str) -> Result<()> {
+    draw_with(
+        log,
+        png,
+        name,
+        ("counter", 1.0, "behaviour-cloning epochs"),
+        Some("learning_rate"),
+        [
+            (
+                "loss (training; validation MSE as points)",
+                Some("loss"),
+                Some("validation_loss"),
+            ),
+            (
+                "success rate (greedy evaluation)",
+                None,
+                Some("eval_success_rate"),
+            ),
+            (
+                "collision rate (greedy evaluation)",
+                None,
+                Some("eval_collision_rate"),
             ),
         ],
     )

@@ -9,6 +9,7 @@ mod layers;
 mod plot;
 mod render;
 mod replay;
+mod run_dir;
 mod scenarios;
 mod table1;
 mod tidy;

@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ppo::{IterationLog, TrainConfig, Trainer};
 
 use crate::eval_cmd::write_atomic;
+use crate::run_dir::RunDir;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -97,37 +98,14 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         ),
     }
     let (cfg, env) = resolve(&args.config, args.iterations, args.seed)?;
-    let stem = args
-        .config
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("run")
-        .to_owned();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::workspace_root().join("runs").join(&stem));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let ckpt = out.join("checkpoint.safetensors");
-    let log_path = out.join("log.csv");
+    let dir = RunDir::open(args)?;
+    let out = dir.out.clone();
+    let ckpt = dir.ckpt.clone();
     let mut trainer = if args.resume {
-        if !ckpt.exists() {
-            bail!("--resume: {} has no checkpoint.safetensors", out.display());
-        }
         let t = Trainer::resume(cfg.clone(), &env, &ckpt)?;
-        truncate_log_to(&log_path, t.iteration(), HEADER)?;
-        eprintln!("resuming {} at iteration {}", out.display(), t.iteration());
+        dir.resumed(t.iteration(), HEADER)?;
         t
     } else {
-        if ckpt.exists() {
-            bail!(
-                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or --out for a new one",
-                out.display()
-            );
-        }
-        // The resolved config, seed and commit first, so that a run is described even if it
-        // is interrupted at once.
-        write_atomic(&out.join("config.toml"), toml::to_string(&cfg)?.as_bytes())?;
         let run = serde_json::json!({
             "config_file": args.config.display().to_string(),
             "seed": cfg.seed,
@@ -135,17 +113,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "git_commit": crate::eval_cmd::git_commit(),
             "env_config": env,
         });
-        write_atomic(
-            &out.join("run.json"),
-            serde_json::to_string_pretty(&run)?.as_bytes(),
-        )?;
-        write_atomic(&log_path, format!("{HEADER}\n").as_bytes())?;
+        dir.start(&cfg, run, HEADER)?;
         Trainer::new(cfg.clone(), &env)?
     };
-    let mut log = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&log_path)
-        .with_context(|| format!("cannot append to {}", log_path.display()))?;
+    let mut log = dir.append_log()?;
     let bar = ProgressBar::new(cfg.iterations);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} it {msg}")
@@ -201,7 +172,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     log.flush().ok();
     trainer.save_checkpoint(&ckpt)?;
     save_model(&trainer, &out, &args.config)?;
-    crate::curve::draw(&log_path, &out.join("curve.png"), &cfg.name)?;
+    crate::curve::draw(&dir.log, &out.join("curve.png"), &cfg.name)?;
     eprintln!(
         "{} after {} iterations: {}/model.safetensors, log.csv, curve.png ({:.0} s here)",
         if trainer.finished() {

@@ -7,12 +7,12 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use baselines::{Progress, SarlConfig, SarlTrainer};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::eval_cmd::write_atomic;
-use crate::train::{Args, summarise, truncate_log_to};
+use crate::run_dir::RunDir;
+use crate::train::{Args, summarise};
 
 /// The columns of `log.csv`.
 pub(crate) const HEADER: &str = "unit,phase,counter,wall_s,epsilon,outcome,success,steps,return,stored,loss,memory,act_s,update_s,eval_success_rate,eval_collision_rate,eval_group_intersections_per_trial";
@@ -39,35 +39,14 @@ fn resolve(args: &Args) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let (cfg, env) = resolve(args)?;
-    let stem = args
-        .config
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("run")
-        .to_owned();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::workspace_root().join("runs").join(&stem));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let ckpt = out.join("checkpoint.safetensors");
-    let log_path = out.join("log.csv");
+    let dir = RunDir::open(args)?;
+    let out = dir.out.clone();
+    let ckpt = dir.ckpt.clone();
     let mut trainer = if args.resume {
-        if !ckpt.exists() {
-            bail!("--resume: {} has no checkpoint.safetensors", out.display());
-        }
         let t = SarlTrainer::resume(cfg.clone(), &env, &ckpt)?;
-        truncate_log_to(&log_path, t.units().0, HEADER)?;
-        eprintln!("resuming {} at unit {}", out.display(), t.units().0);
+        dir.resumed(t.units().0, HEADER)?;
         t
     } else {
-        if ckpt.exists() {
-            bail!(
-                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or --out for a new one",
-                out.display()
-            );
-        }
-        write_atomic(&out.join("config.toml"), toml::to_string(&cfg)?.as_bytes())?;
         let run = serde_json::json!({
             "config_file": args.config.display().to_string(),
             "seed": cfg.seed,
@@ -75,17 +54,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "git_commit": crate::eval_cmd::git_commit(),
             "env_config": env,
         });
-        write_atomic(
-            &out.join("run.json"),
-            serde_json::to_string_pretty(&run)?.as_bytes(),
-        )?;
-        write_atomic(&log_path, format!("{HEADER}\n").as_bytes())?;
+        dir.start(&cfg, run, HEADER)?;
         SarlTrainer::new(cfg.clone(), &env)?
     };
-    let mut log = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&log_path)
-        .with_context(|| format!("cannot append to {}", log_path.display()))?;
+    let mut log = dir.append_log()?;
     let (done, total) = trainer.units();
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -208,7 +180,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     log.flush().ok();
     trainer.save_checkpoint(&ckpt)?;
     save_model(&trainer, &out, &args.config)?;
-    crate::curve::draw_sarl(&log_path, &out.join("curve.png"), &cfg.name)?;
+    crate::curve::draw_sarl(&dir.log, &out.join("curve.png"), &cfg.name)?;
     eprintln!(
         "{} at unit {}: {}/model.safetensors, log.csv, curve.png ({:.0} s here)",
         if trainer.finished() {

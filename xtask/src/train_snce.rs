@@ -1,7 +1,8 @@
 //! `cargo xtask train --config configs/train/socialnce[_nocl].toml`: collects demonstrations
 //! from the trained SARL expert, then trains the SAIL student epoch by epoch (behaviour
 //! cloning, plus the Social-NCE loss when its weight is not 0), logging every unit to
-//! `log.csv`, checkpointing atomically after each, evaluating periodically.
+//! `log.csv`, checkpointing atomically after each, evaluating periodically, and drawing the
+//! curves.
 //! `--iterations` replaces the epoch count.
 
 use std::io::Write;
@@ -12,8 +13,8 @@ use anyhow::{Context, Result, bail};
 use baselines::{SnceConfig, SnceProgress, SnceTrainer};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::eval_cmd::write_atomic;
-use crate::train::{Args, summarise, truncate_log_to};
+use crate::run_dir::RunDir;
+use crate::train::{Args, summarise};
 
 /// The columns of `log.csv`.
 pub(crate) const HEADER: &str = "unit,phase,counter,wall_s,learning_rate,loss,bc_loss,nce_loss,validation_loss,frames,eval_success_rate,eval_collision_rate,eval_group_intersections_per_trial";
@@ -60,36 +61,15 @@ fn expert(cfg: &SnceConfig) -> Result<(policy::Network, f64)> {
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let (cfg, env) = resolve(args)?;
-    let stem = args
-        .config
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or("run")
-        .to_owned();
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::workspace_root().join("runs").join(&stem));
-    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let ckpt = out.join("checkpoint.safetensors");
-    let log_path = out.join("log.csv");
+    let dir = RunDir::open(args)?;
+    let out = dir.out.clone();
+    let ckpt = dir.ckpt.clone();
     let mut trainer = if args.resume {
-        if !ckpt.exists() {
-            bail!("--resume: {} has no checkpoint.safetensors", out.display());
-        }
         let t = SnceTrainer::resume(cfg.clone(), &env, Some(expert(&cfg)?), &ckpt)?;
-        truncate_log_to(&log_path, t.units().0, HEADER)?;
-        eprintln!("resuming {} at unit {}", out.display(), t.units().0);
+        dir.resumed(t.units().0, HEADER)?;
         t
     } else {
-        if ckpt.exists() {
-            bail!(
-                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or --out for a new one",
-                out.display()
-            );
-        }
         let expert = expert(&cfg)?;
-        write_atomic(&out.join("config.toml"), toml::to_string(&cfg)?.as_bytes())?;
         let run = serde_json::json!({
             "config_file": args.config.display().to_string(),
             "seed": cfg.seed,
@@ -98,17 +78,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "git_commit": crate::eval_cmd::git_commit(),
             "env_config": env,
         });
-        write_atomic(
-            &out.join("run.json"),
-            serde_json::to_string_pretty(&run)?.as_bytes(),
-        )?;
-        write_atomic(&log_path, format!("{HEADER}\n").as_bytes())?;
+        dir.start(&cfg, run, HEADER)?;
         SnceTrainer::new(cfg.clone(), &env, Some(expert))?
     };
-    let mut log = std::fs::OpenOptions::new()
-        .append(true)
-        .open(&log_path)
-        .with_context(|| format!("cannot append to {}", log_path.display()))?;
+    let mut log = dir.append_log()?;
     let (done, total) = trainer.units();
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -205,8 +178,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     log.flush().ok();
     trainer.save_checkpoint(&ckpt)?;
     save_model(&trainer, &out, &args.config)?;
+    crate::curve::draw_snce(&dir.log, &out.join("curve.png"), &cfg.name)?;
     eprintln!(
-        "{} at unit {}: {}/model.safetensors, log.csv ({:.0} s here)",
+        "{} at unit {}: {}/model.safetensors, log.csv, curve.png ({:.0} s here)",
         if trainer.finished() {
             "done"
         } else {

@@ -21,6 +21,7 @@ pub mod sgd;
 mod snce;
 mod snce_checkpoint;
 mod snce_config;
+mod toml_file;
 mod value_fit;
 
 pub use error::{Error, Result};

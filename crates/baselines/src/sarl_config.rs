@@ -207,21 +207,14 @@ pub(crate) fn invalid(origin: &Path, field: &str, why: impl std::fmt::Display) -
 impl SarlConfig {
     /// Parses and validates TOML; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| Error::Config {
-            path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_owned(),
-        })?;
+        let cfg: Self = crate::toml_file::parse(text, origin)?;
         cfg.validate(origin)?;
         Ok(cfg)
     }
 
     /// Reads and validates a file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&crate::toml_file::read(path)?, path)
     }
 
     /// Checks every value, naming the first wrong field.
