@@ -128,3 +128,28 @@ fn bad_configs_name_the_field_and_demonstrations_need_an_expert() {
     let err = t.advance().err().unwrap().to_string();
     assert!(err.contains("expert"), "{err}");
 }
+
+#[test]
+fn the_shipped_socialnce_models_are_what_their_configs_train() {
+    // models/socialnce.safetensors and models/socialnce_nocl.safetensors: SAIL students
+    // named as the issue asks, recording the very configs `cargo xtask train` runs, fully
+    // trained, with pedestrian rows for the paper's world.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for (file, config, name) in [
+        ("socialnce", "socialnce", "socialnce"),
+        ("socialnce_nocl", "socialnce_nocl", "socialnce-nocl"),
+    ] {
+        let (net, info) =
+            policy::sail_file::load(&root.join(format!("models/{file}.safetensors"))).unwrap();
+        assert_eq!(info.name, name);
+        let want =
+            SnceConfig::from_toml_file(&root.join(format!("configs/train/{config}.toml"))).unwrap();
+        let got: SnceConfig = serde_json::from_value(info.extra["train_config"].clone()).unwrap();
+        assert_eq!(got, want, "{file}");
+        assert_eq!(info.extra["epoch"], want.bc.epochs, "{file}");
+        assert_eq!(net.config(), &want.net);
+        for s in &want.world.settings {
+            assert!(eval::Setting::parse(s).unwrap().n_humans <= want.net.max_humans);
+        }
+    }
+}
