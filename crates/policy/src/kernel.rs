@@ -78,9 +78,8 @@ pub(crate) fn dense_back(
 ) {
     if relu {
         dy.iter_mut().zip(y).for_each(|(d, v)| {
-            if *v <= 0.0 {
-                *d = 0.0;
-            }
+            // A select, not a conditional store, so that the loop vectorises.
+            *d = if *v <= 0.0 { 0.0 } else { *d };
         });
     }
     let dyv = View::rows(dy, rows, l.output);
@@ -426,9 +425,8 @@ pub(crate) fn backward(
     let h = a0.output;
     if n_att > 1 {
         d_att.iter_mut().zip(&fw.attention[0]).for_each(|(dd, v)| {
-            if *v <= 0.0 {
-                *dd = 0.0;
-            }
+            // A select, not a conditional store, so that the loop vectorises.
+            *dd = if *v <= 0.0 { 0.0 } else { *dd };
         });
     }
     let mut dmean_proj = vec![0f32; b * h];

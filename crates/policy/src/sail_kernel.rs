@@ -300,9 +300,8 @@ fn backward_pass(
     );
     d_emb.iter_mut().zip(&d_att).for_each(|(a, c)| *a += c);
     d_emb.iter_mut().zip(&s.emb_pw).for_each(|(d, v)| {
-        if *v <= 0.0 {
-            *d = 0.0;
-        }
+        // A select, not a conditional store, so that the loop vectorises.
+        *d = if *v <= 0.0 { 0.0 } else { *d };
     });
     // joint_embedding: the human half per row, the robot half on the per-frame sums.
     let je = ly.joint_embedding;
