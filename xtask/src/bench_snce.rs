@@ -1,89 +1,20 @@
 //! `cargo xtask bench snce [--json]`: one SocialNCE minibatch (128 frames, half with 5 and
 //! half with 10 pedestrians, the shipped config's horizon and negatives) through the
-//! hand-written training step (`policy::sail_kernel::train_step`) and through the same
+//! hand-written training step (`policy::sail_kernel::SailKernel::train_step`) and through the same
 //! network and loss on candle's autograd (`SailNet::forward`, `query`, `event_nce`,
 //! `backward`), with and without the contrastive loss, timed side by side in one run.
 
 use anyhow::Result;
 use candle_core::{Device, Tensor};
-use policy::sail::{EventSamples, SailNet, event_nce, sail_input};
-use policy::sail_kernel::{Events, Frames, train_step};
-use rand::{RngExt, SeedableRng};
-
-/// One synthetic minibatch.
-struct Batch {
-    robot: Vec<f32>,
-    humans: Vec<f32>,
-    mask: Vec<f32>,
-    target: Vec<f32>,
-    rows: Vec<u32>,
-    samples: EventSamples,
-}
-
-fn batch(cfg: &policy::sail::SailConfig, b: usize, horizon: usize) -> Batch {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-    let (n, w) = (cfg.max_humans, cfg.human_features());
-    let mut u = |s: f32| (rng.random::<f32>() - 0.5) * 2.0 * s;
-    let (mut robot, mut humans, mut mask) =
-        (vec![0f32; b * 6], vec![0f32; b * n * w], vec![0f32; b * n]);
-    let (mut target, mut reals) = (Vec::new(), Vec::new());
-    for k in 0..b {
-        let real = if k % 2 == 0 { n / 2 } else { n };
-        reals.push(real);
-        let hs: Vec<[f32; 4]> = (0..real)
-            .map(|_| [u(4.0), u(4.0), u(1.0), u(1.0)])
-            .collect();
-        sail_input(
-            cfg,
-            [u(4.0), u(4.0), u(1.0), u(1.0), u(4.0), u(4.0)],
-            &hs,
-            &mut robot[6 * k..6 * k + 6],
-            &mut humans[k * n * w..(k + 1) * n * w],
-            &mut mask[k * n..(k + 1) * n],
-        );
-        target.extend_from_slice(&[u(1.0), u(1.0)]);
-    }
-    let zone = 8;
-    let m = horizon * n * zone;
-    let rows: Vec<u32> = (0..b as u32).collect();
-    let half = (horizon as f32 - 1.0) / 2.0;
-    let mut s = EventSamples {
-        frames: b,
-        horizon,
-        negatives: m,
-        pos: Vec::new(),
-        pos_time: (0..horizon).map(|t| t as f32 - half).collect(),
-        neg: Vec::new(),
-        neg_time: (0..horizon)
-            .flat_map(|t| std::iter::repeat_n(t as f32 - half, n * zone))
-            .collect(),
-        neg_mask: Vec::new(),
-    };
-    for &real in &reals {
-        for _ in 0..horizon {
-            s.pos.extend_from_slice(&[u(2.0), u(2.0)]);
-        }
-        for _ in 0..horizon {
-            for j in 0..n {
-                for _ in 0..zone {
-                    s.neg.extend_from_slice(&[u(3.0), u(3.0)]);
-                    s.neg_mask.push((j < real) as u8 as f32);
-                }
-            }
-        }
-    }
-    Batch {
-        robot,
-        humans,
-        mask,
-        target,
-        rows,
-        samples: s,
-    }
-}
+use policy::sail::{SailNet, event_nce};
+use policy::sail_synthetic::SyntheticBatch;
 
 /// The candle-autograd step: loss and the gradient as values.
-fn candle_step(net: &SailNet, bt: &Batch, contrast: Option<(f64, f64)>) -> Result<(f32, Vec<f32>)> {
+fn candle_step(
+    net: &SailNet,
+    bt: &SyntheticBatch,
+    contrast: Option<(f64, f64)>,
+) -> Result<(f32, Vec<f32>)> {
     let cfg = net.config();
     let (n, w) = (cfg.max_humans, cfg.human_features());
     let b = bt.target.len() / 2;
@@ -128,28 +59,21 @@ pub(crate) fn run(json: bool) -> Result<()> {
     let net = SailNet::new(cfg.net.clone(), 1)?;
     let params = net.flat()?;
     let b = cfg.bc.batch_size;
-    let bt = batch(&cfg.net, b, cfg.contrast.horizon);
+    let bt = SyntheticBatch::new(&cfg.net, b, cfg.contrast.horizon, |_| true, 1);
     let (tau, weight) = (cfg.contrast.temperature, cfg.contrast.weight);
     let mut g = vec![0f32; params.len()];
     let mut rows = Vec::new();
     for contrast in [false, true] {
-        let events = contrast.then_some(Events {
-            rows: &bt.rows,
-            samples: &bt.samples,
-            tau: tau as f32,
-            weight: weight as f32,
-        });
-        let frames = Frames {
-            frames: b,
-            robot: &bt.robot,
-            humans: &bt.humans,
-            mask: &bt.mask,
-        };
+        let events = contrast.then(|| bt.events(tau as f32, weight as f32));
         let reps = 30;
         let kernel = median_ms(
             || {
-                std::hint::black_box(train_step(
-                    &cfg.net, &params, frames, &bt.target, events, &mut g,
+                std::hint::black_box(net.kernel().train_step(
+                    &params,
+                    bt.frames(),
+                    &bt.target,
+                    events,
+                    &mut g,
                 ));
                 Ok(())
             },

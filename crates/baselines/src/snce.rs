@@ -10,7 +10,7 @@ use crowdnav::EnvConfig;
 use policy::Network;
 use policy::adam::Adam;
 use policy::sail::{EventSamples, SailNet, sail_input};
-use policy::sail_kernel::{Events, Frames, actions, train_step};
+use policy::sail_kernel::{Events, Frames};
 use rand::RngExt;
 
 use crate::demos::{Demos, collect};
@@ -343,8 +343,7 @@ impl SnceTrainer {
                 tau: self.cfg.contrast.temperature as f32,
                 weight: weight as f32,
             });
-            let step = train_step(
-                &self.cfg.net,
+            let step = self.net.kernel().train_step(
                 &self.flat,
                 batch.frames(),
                 &batch.target,
@@ -416,7 +415,7 @@ impl SnceTrainer {
         let (mut sum, mut n) = (0.0, 0usize);
         for idx in self.validation.chunks(1024) {
             let batch = self.batch(idx, &mut rng, false)?;
-            let action = actions(&self.cfg.net, &self.flat, batch.frames());
+            let action = self.net.kernel().actions(&self.flat, batch.frames());
             sum += action
                 .iter()
                 .zip(&batch.target)

@@ -9,7 +9,8 @@
 //! - [`act`]: argmax and seeded sampling.
 //! - [`sail`]: Social-NCE's student network (continuous velocities) and its contrastive
 //!   heads and loss, on candle ops; [`sail_kernel`]: its training step (behaviour cloning
-//!   plus the event loss) and forward pass hand-written on `gemm`, checked against them.
+//!   plus the event loss) and forward pass hand-written on `gemm`, checked against them;
+//!   [`sail_synthetic`]: a random minibatch for its tests and benchmark.
 //! - [`file`]: safetensors model files with the config and name in their metadata.
 //!
 //! Weights are initialised from our own seeded RNG; parameters live in one vector in name
@@ -32,6 +33,7 @@ mod reference;
 pub mod sail;
 pub mod sail_file;
 pub mod sail_kernel;
+pub mod sail_synthetic;
 
 pub use config::NetConfig;
 pub use error::{Error, Result};

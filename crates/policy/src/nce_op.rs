@@ -14,6 +14,7 @@ use candle_core::{CpuStorage, CustomOp2, Layout as TensorLayout, Shape, Tensor};
 use rayon::prelude::*;
 
 use crate::sail::SailConfig;
+use crate::sail_kernel::SailLayers;
 use crate::{Error, Result};
 
 /// Frames per chunk of parallel work.
@@ -57,23 +58,16 @@ struct Offsets {
 
 impl Offsets {
     fn new(cfg: &SailConfig) -> Self {
-        let (tensors, _) = cfg.tensors();
-        let at = |n: &str| {
-            tensors
-                .iter()
-                .find(|t| t.0 == n)
-                .map(|t| t.2)
-                .expect("every event tensor is in the layout")
-        };
+        let ly = SailLayers::new(cfg);
         Self {
-            tw: at("event.temporal.weight"),
-            tb: at("event.temporal.bias"),
-            sw: at("event.spatial.weight"),
-            sb: at("event.spatial.bias"),
-            w1: at("event.encoder.0.weight"),
-            b1: at("event.encoder.0.bias"),
-            w2: at("event.encoder.1.weight"),
-            b2: at("event.encoder.1.bias"),
+            tw: ly.temporal.w,
+            tb: ly.temporal.b,
+            sw: ly.spatial.w,
+            sb: ly.spatial.b,
+            w1: ly.event[0].w,
+            b1: ly.event[0].b,
+            w2: ly.event[1].w,
+            b2: ly.event[1].b,
             e: cfg.event_hidden,
             d: cfg.head_dim,
         }

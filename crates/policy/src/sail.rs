@@ -13,6 +13,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 pub use crate::nce_op::{EventSamples, event_nce};
+use crate::sail_kernel::SailKernel;
 use crate::{Error, Result};
 
 /// Sizes of the student and its contrastive heads (default: the authors').
@@ -127,6 +128,20 @@ impl SailConfig {
     }
 }
 
+/// The entry named `name` of a [`SailConfig::tensors`] list.
+///
+/// # Panics
+/// If there is none: every name asked for is one of the layout's own.
+pub(crate) fn tensor<'a>(
+    tensors: &'a [(String, Vec<usize>, usize)],
+    name: &str,
+) -> &'a (String, Vec<usize>, usize) {
+    tensors
+        .iter()
+        .find(|t| t.0 == name)
+        .unwrap_or_else(|| panic!("{name} is not in the SAIL layout"))
+}
+
 /// Writes one observation's network input: the robot's `[px, py, vx, vy, gx, gy]` (world
 /// frame), each pedestrian row (its `[px, py, vx, vy]`, then every other slot's state minus
 /// its own, zeros for padded slots) and the mask. `humans` holds the real pedestrians.
@@ -172,6 +187,7 @@ pub struct SailNet {
     params: Var,
     /// The same parameters as plain values, for the hand-written forward pass.
     values: Vec<f32>,
+    kernel: SailKernel,
 }
 
 /// What a forward pass gives.
@@ -197,7 +213,7 @@ impl SailNet {
             } else {
                 // A bias's fan-in is its layer's input width.
                 let w = name.trim_end_matches(".bias").to_owned() + ".weight";
-                tensors.iter().find(|t| t.0 == w).map_or(1, |t| t.1[1])
+                tensor(&tensors, &w).1[1]
             };
             let bound = 1.0 / (fan_in as f32).sqrt();
             let len: usize = shape.iter().product();
@@ -221,6 +237,7 @@ impl SailNet {
         }
         let params = Var::from_tensor(&Tensor::from_slice(&flat, size, &Device::Cpu)?)?;
         Ok(Self {
+            kernel: SailKernel::new(&cfg),
             cfg,
             tensors,
             size,
@@ -232,6 +249,11 @@ impl SailNet {
     /// The configuration.
     pub fn config(&self) -> &SailConfig {
         &self.cfg
+    }
+
+    /// The hand-written step and forward pass for this configuration.
+    pub fn kernel(&self) -> &SailKernel {
+        &self.kernel
     }
 
     /// Tensor names, shapes and offsets in name order.
@@ -270,11 +292,7 @@ impl SailNet {
     }
 
     fn slice(&self, name: &str) -> Result<Tensor> {
-        let (_, shape, at) = self
-            .tensors
-            .iter()
-            .find(|t| t.0 == name)
-            .expect("every tensor is in the layout");
+        let (_, shape, at) = tensor(&self.tensors, name);
         let len: usize = shape.iter().product();
         Ok(self
             .params
@@ -369,7 +387,7 @@ impl SailNet {
     }
 
     /// Velocities for a batch of plain inputs (acting), by the hand-written forward pass
-    /// ([`crate::sail_kernel::actions`], equal to [`Self::forward`]; tested).
+    /// ([`SailKernel::actions`], equal to [`Self::forward`]; tested).
     pub fn act(&self, robot: &[f32], humans: &[f32], mask: &[f32]) -> Result<Vec<f32>> {
         let (n, w) = (self.cfg.max_humans, self.cfg.human_features());
         let b = robot.len() / 6;
@@ -380,8 +398,7 @@ impl SailNet {
                 got: format!("{}, {} and {}", robot.len(), humans.len(), mask.len()),
             });
         }
-        Ok(crate::sail_kernel::actions(
-            &self.cfg,
+        Ok(self.kernel.actions(
             &self.values,
             crate::sail_kernel::Frames {
                 frames: b,

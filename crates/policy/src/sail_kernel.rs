@@ -34,20 +34,15 @@ pub(crate) struct SailLayers {
     joint: Linear,
     planner: Linear,
     head: [Linear; 2],
-    temporal: Linear,
-    spatial: Linear,
-    event: [Linear; 2],
+    pub(crate) temporal: Linear,
+    pub(crate) spatial: Linear,
+    pub(crate) event: [Linear; 2],
 }
 
 impl SailLayers {
     pub(crate) fn new(cfg: &SailConfig) -> Self {
         let (tensors, _) = cfg.tensors();
-        let at = |n: &str| {
-            tensors
-                .iter()
-                .find(|t| t.0 == n)
-                .expect("every SAIL tensor is in the layout")
-        };
+        let at = |n: &str| crate::sail::tensor(&tensors, n);
         let l = |name: &str| {
             let w = at(&format!("{name}.weight"));
             Linear {
@@ -557,167 +552,127 @@ fn part(
     (sq, nce, g)
 }
 
-/// One training step: the losses, and the gradient of `bc + weight × nce` written into
-/// `grads` (the flat parameter vector's length). `target` holds `frames × 2` velocities.
-pub fn train_step(
-    cfg: &SailConfig,
-    params: &[f32],
-    f: Frames<'_>,
-    target: &[f32],
-    ev: Option<Events<'_>>,
-    grads: &mut [f32],
-) -> StepLoss {
-    let ly = SailLayers::new(cfg);
-    let b = f.frames;
-    let nr = ev.map_or(0, |e| e.rows.len());
-    let hz = ev.map_or(0, |e| e.samples.horizon);
-    let sc = Scales {
-        bc: 1.0 / b.max(1) as f32,
-        nce: ev.map_or(0.0, |e| e.weight) / (nr * hz).max(1) as f32,
-    };
-    let ev = ev.filter(|_| nr > 0);
-    let (n, w) = (cfg.max_humans, cfg.human_features());
-    let sub = |lo: usize, hi: usize| Frames {
-        frames: hi - lo,
-        robot: &f.robot[6 * lo..6 * hi],
-        humans: &f.humans[lo * n * w..hi * n * w],
-        mask: &f.mask[lo * n..hi * n],
-    };
-    let ev_in = |lo: usize, hi: usize| {
-        ev.map(|e| {
-            let a = e.rows.partition_point(|r| (*r as usize) < lo);
-            let z = e.rows.partition_point(|r| (*r as usize) < hi);
-            (e, (a, z))
-        })
-    };
-    let parts = if b >= SPLIT {
-        let half = b / 2;
-        let (x, y) = rayon::join(
-            || {
-                part(
-                    cfg,
-                    &ly,
-                    params,
-                    sub(0, half),
-                    &target[..2 * half],
-                    ev_in(0, half),
-                    0,
-                    sc,
-                )
-            },
-            || {
-                part(
-                    cfg,
-                    &ly,
-                    params,
-                    sub(half, b),
-                    &target[2 * half..],
-                    ev_in(half, b),
-                    half,
-                    sc,
-                )
-            },
-        );
-        vec![x, y]
-    } else {
-        vec![part(cfg, &ly, params, f, target, ev_in(0, b), 0, sc)]
-    };
-    grads.fill(0.0);
-    let (mut sq, mut nce) = (0.0, 0.0);
-    for (s, c, g) in parts {
-        sq += s;
-        nce += c;
-        grads.iter_mut().zip(&g).for_each(|(a, v)| *a += v);
-    }
-    StepLoss {
-        bc: sq / (2 * b).max(1) as f64,
-        nce: if nr > 0 {
-            nce / (nr * hz) as f64
-        } else {
-            f64::NAN
-        },
-    }
+/// The hand-written step and forward pass for one configuration, with the layers' places
+/// in the flat parameter vector looked up once.
+#[derive(Debug, Clone)]
+pub struct SailKernel {
+    cfg: SailConfig,
+    ly: SailLayers,
 }
 
-/// The student's velocities for a batch of frames (`frames × 2`).
-pub fn actions(cfg: &SailConfig, params: &[f32], f: Frames<'_>) -> Vec<f32> {
-    forward_pass(cfg, &SailLayers::new(cfg), params, f).action
+impl SailKernel {
+    /// The kernel of the student described by `cfg`.
+    pub fn new(cfg: &SailConfig) -> Self {
+        Self {
+            cfg: cfg.clone(),
+            ly: SailLayers::new(cfg),
+        }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SailConfig {
+        &self.cfg
+    }
+
+    /// One training step: the losses, and the gradient of `bc + weight × nce` written into
+    /// `grads` (the flat parameter vector's length). `target` holds `frames × 2` velocities.
+    pub fn train_step(
+        &self,
+        params: &[f32],
+        f: Frames<'_>,
+        target: &[f32],
+        ev: Option<Events<'_>>,
+        grads: &mut [f32],
+    ) -> StepLoss {
+        let (cfg, ly) = (&self.cfg, &self.ly);
+        let b = f.frames;
+        let nr = ev.map_or(0, |e| e.rows.len());
+        let hz = ev.map_or(0, |e| e.samples.horizon);
+        let sc = Scales {
+            bc: 1.0 / b.max(1) as f32,
+            nce: ev.map_or(0.0, |e| e.weight) / (nr * hz).max(1) as f32,
+        };
+        let ev = ev.filter(|_| nr > 0);
+        let (n, w) = (cfg.max_humans, cfg.human_features());
+        let sub = |lo: usize, hi: usize| Frames {
+            frames: hi - lo,
+            robot: &f.robot[6 * lo..6 * hi],
+            humans: &f.humans[lo * n * w..hi * n * w],
+            mask: &f.mask[lo * n..hi * n],
+        };
+        let ev_in = |lo: usize, hi: usize| {
+            ev.map(|e| {
+                let a = e.rows.partition_point(|r| (*r as usize) < lo);
+                let z = e.rows.partition_point(|r| (*r as usize) < hi);
+                (e, (a, z))
+            })
+        };
+        let parts = if b >= SPLIT {
+            let half = b / 2;
+            let (x, y) = rayon::join(
+                || {
+                    part(
+                        cfg,
+                        ly,
+                        params,
+                        sub(0, half),
+                        &target[..2 * half],
+                        ev_in(0, half),
+                        0,
+                        sc,
+                    )
+                },
+                || {
+                    part(
+                        cfg,
+                        ly,
+                        params,
+                        sub(half, b),
+                        &target[2 * half..],
+                        ev_in(half, b),
+                        half,
+                        sc,
+                    )
+                },
+            );
+            vec![x, y]
+        } else {
+            vec![part(cfg, ly, params, f, target, ev_in(0, b), 0, sc)]
+        };
+        grads.fill(0.0);
+        let (mut sq, mut nce) = (0.0, 0.0);
+        for (s, c, g) in parts {
+            sq += s;
+            nce += c;
+            grads.iter_mut().zip(&g).for_each(|(a, v)| *a += v);
+        }
+        StepLoss {
+            bc: sq / (2 * b).max(1) as f64,
+            nce: if nr > 0 {
+                nce / (nr * hz) as f64
+            } else {
+                f64::NAN
+            },
+        }
+    }
+
+    /// The student's velocities for a batch of frames (`frames × 2`).
+    pub fn actions(&self, params: &[f32], f: Frames<'_>) -> Vec<f32> {
+        forward_pass(&self.cfg, &self.ly, params, f).action
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sail::{EventSamples, SailNet, event_nce, sail_input};
+    use crate::sail::{SailNet, event_nce};
+    use crate::sail_synthetic::SyntheticBatch;
     use candle_core::{Device, Tensor};
-    use rand::{RngExt, SeedableRng};
 
     /// A batch of `b` frames, frame k with 10 pedestrians when k is odd, 5 otherwise, the
-    /// even frames and frame 5 contrastive.
-    #[allow(clippy::type_complexity)]
-    fn batch(
-        cfg: &SailConfig,
-        b: usize,
-    ) -> (
-        Vec<f32>,
-        Vec<f32>,
-        Vec<f32>,
-        Vec<f32>,
-        Vec<u32>,
-        EventSamples,
-    ) {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-        let (n, w) = (cfg.max_humans, cfg.human_features());
-        let (mut robot, mut humans, mut mask) =
-            (vec![0f32; b * 6], vec![0f32; b * n * w], vec![0f32; b * n]);
-        let mut u = |s: f32| (rng.random::<f32>() - 0.5) * 2.0 * s;
-        let mut target = Vec::new();
-        let mut reals = Vec::new();
-        for k in 0..b {
-            let real = if k % 2 == 1 { n } else { n / 2 };
-            reals.push(real);
-            let r = [u(4.0), u(4.0), u(1.0), u(1.0), u(4.0), u(4.0)];
-            let hs: Vec<[f32; 4]> = (0..real)
-                .map(|_| [u(4.0), u(4.0), u(1.0), u(1.0)])
-                .collect();
-            sail_input(
-                cfg,
-                r,
-                &hs,
-                &mut robot[6 * k..6 * k + 6],
-                &mut humans[k * n * w..(k + 1) * n * w],
-                &mut mask[k * n..(k + 1) * n],
-            );
-            target.extend_from_slice(&[u(1.0), u(1.0)]);
-        }
-        let rows: Vec<u32> = (0..b as u32).filter(|k| k % 2 == 0 || *k == 5).collect();
-        let (hz, per) = (3, 8);
-        let m = hz * n * per;
-        let mut s = EventSamples {
-            frames: rows.len(),
-            horizon: hz,
-            negatives: m,
-            pos: Vec::new(),
-            pos_time: (0..hz).map(|t| t as f32 - 1.0).collect(),
-            neg: Vec::new(),
-            neg_time: (0..hz)
-                .flat_map(|t| std::iter::repeat_n(t as f32 - 1.0, n * per))
-                .collect(),
-            neg_mask: Vec::new(),
-        };
-        for &r in &rows {
-            for _ in 0..hz {
-                s.pos.extend_from_slice(&[u(2.0), u(2.0)]);
-            }
-            for _ in 0..hz {
-                for j in 0..n {
-                    for _ in 0..per {
-                        s.neg.extend_from_slice(&[u(3.0), u(3.0)]);
-                        s.neg_mask.push((j < reals[r as usize]) as u8 as f32);
-                    }
-                }
-            }
-        }
-        (robot, humans, mask, target, rows, s)
+    /// even frames and frame 5 contrastive, over 3 steps.
+    fn batch(cfg: &SailConfig, b: usize) -> SyntheticBatch {
+        SyntheticBatch::new(cfg, b, 3, |k| k % 2 == 0 || k == 5, 7)
     }
 
     fn close(a: &[f32], b: &[f32], tol: f32) {
@@ -737,28 +692,30 @@ mod tests {
         for b in [6, 40] {
             let net = SailNet::new(cfg.clone(), 3).unwrap();
             let params = net.flat().unwrap();
-            let (robot, humans, mask, target, rows, samples) = batch(&cfg, b);
+            let bt = batch(&cfg, b);
+            let kernel = SailKernel::new(&cfg);
             let (n, w) = (cfg.max_humans, cfg.human_features());
             let dev = Device::Cpu;
             let out = net
                 .forward(
-                    &Tensor::from_slice(&robot, (b, 6), &dev).unwrap(),
-                    &Tensor::from_slice(&humans, (b, n, w), &dev).unwrap(),
-                    &Tensor::from_slice(&mask, (b, n), &dev).unwrap(),
+                    &Tensor::from_slice(&bt.robot, (b, 6), &dev).unwrap(),
+                    &Tensor::from_slice(&bt.humans, (b, n, w), &dev).unwrap(),
+                    &Tensor::from_slice(&bt.mask, (b, n), &dev).unwrap(),
                 )
                 .unwrap();
-            let tgt = Tensor::from_slice(&target, (b, 2), &dev).unwrap();
+            let tgt = Tensor::from_slice(&bt.target, (b, 2), &dev).unwrap();
             let bc = (&out.action - &tgt)
                 .unwrap()
                 .sqr()
                 .unwrap()
                 .mean_all()
                 .unwrap();
-            let idx = Tensor::from_slice(&rows, rows.len(), &dev).unwrap();
+            let idx = Tensor::from_slice(&bt.rows, bt.rows.len(), &dev).unwrap();
             let q = net
                 .query(&out.feat_joint.index_select(&idx, 0).unwrap())
                 .unwrap();
-            let nce = event_nce(&cfg, &q, net.params().as_tensor(), samples.clone(), 0.2).unwrap();
+            let nce =
+                event_nce(&cfg, &q, net.params().as_tensor(), bt.samples.clone(), 0.2).unwrap();
             let loss = (&bc + (&nce * 2.0).unwrap()).unwrap();
             let want_g: Vec<f32> = loss
                 .backward()
@@ -767,26 +724,9 @@ mod tests {
                 .unwrap()
                 .to_vec1()
                 .unwrap();
-            let f = Frames {
-                frames: b,
-                robot: &robot,
-                humans: &humans,
-                mask: &mask,
-            };
+            let f = bt.frames();
             let mut g = vec![0f32; params.len()];
-            let got = train_step(
-                &cfg,
-                &params,
-                f,
-                &target,
-                Some(Events {
-                    rows: &rows,
-                    samples: &samples,
-                    tau: 0.2,
-                    weight: 2.0,
-                }),
-                &mut g,
-            );
+            let got = kernel.train_step(&params, f, &bt.target, Some(bt.events(0.2, 2.0)), &mut g);
             let want_bc = bc.to_scalar::<f32>().unwrap() as f64;
             let want_nce = nce.to_scalar::<f32>().unwrap() as f64;
             assert!(
@@ -798,7 +738,7 @@ mod tests {
                 "{got:?} vs {want_nce}"
             );
             close(&g, &want_g, 1e-4);
-            let acts = actions(&cfg, &params, f);
+            let acts = kernel.actions(&params, f);
             close(
                 &acts,
                 &out.action.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
@@ -812,7 +752,7 @@ mod tests {
                 .unwrap()
                 .to_vec1()
                 .unwrap();
-            let plain = train_step(&cfg, &params, f, &target, None, &mut g);
+            let plain = kernel.train_step(&params, f, &bt.target, None, &mut g);
             assert!(plain.nce.is_nan());
             close(&g, &want_bc_g, 1e-4);
         }
@@ -822,13 +762,8 @@ mod tests {
     fn the_step_does_not_depend_on_the_thread_count() {
         let cfg = SailConfig::default();
         let params = SailNet::new(cfg.clone(), 4).unwrap().flat().unwrap();
-        let (robot, humans, mask, target, rows, samples) = batch(&cfg, 64);
-        let f = Frames {
-            frames: 64,
-            robot: &robot,
-            humans: &humans,
-            mask: &mask,
-        };
+        let bt = batch(&cfg, 64);
+        let kernel = SailKernel::new(&cfg);
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
@@ -836,17 +771,11 @@ mod tests {
                 .unwrap();
             pool.install(|| {
                 let mut g = vec![0f32; params.len()];
-                let l = train_step(
-                    &cfg,
+                let l = kernel.train_step(
                     &params,
-                    f,
-                    &target,
-                    Some(Events {
-                        rows: &rows,
-                        samples: &samples,
-                        tau: 0.2,
-                        weight: 2.0,
-                    }),
+                    bt.frames(),
+                    &bt.target,
+                    Some(bt.events(0.2, 2.0)),
                     &mut g,
                 );
                 (l.bc.to_bits(), l.nce.to_bits(), g)
