@@ -241,13 +241,17 @@ pub struct RewardConfig {
     pub discomfort: Real,
     /// C_coll: per pedestrian closer than d_coll (default: 0.25).
     pub collision: Real,
-    /// C_group: per group whose convex hull is closer than d_coll (default: 0.25; 0 gives
+    /// C_group: per group whose convex hull is closer than d_group (default: 0.25; 0 gives
     /// the group-unaware control).
     pub group: Real,
     /// d_coll: centre distance in m of a collision, and of reaching the goal (default: 0.6).
     pub d_coll: Real,
     /// d_disc: centre distance in m below which a pedestrian is uncomfortable (default: 0.8).
     pub d_disc: Real,
+    /// d_group: distance in m from a group's convex hull (of its members' centres) below
+    /// which C_group applies (default: 0.6, Eq. (1)'s d_coll; the authors' code penalises
+    /// the hull of the members' discs, about 0.3, `docs/environment.md`).
+    pub d_group: Real,
     /// The collision test (default: `swept`; `start_velocity` is the authors', see
     /// `docs/environment.md`).
     pub collision_test: CollisionTest,
@@ -263,6 +267,7 @@ impl Default for RewardConfig {
             group: 0.25,
             d_coll: 0.6,
             d_disc: 0.8,
+            d_group: 0.6,
             collision_test: CollisionTest::Swept,
         }
     }
@@ -358,6 +363,7 @@ impl EnvConfig {
             }
         }
         positive("reward.d_coll", r.d_coll)?;
+        positive("reward.d_group", r.d_group)?;
         if r.d_disc.is_nan() || r.d_disc < r.d_coll {
             return Err(invalid(
                 "reward.d_disc",
@@ -458,6 +464,7 @@ mod tests {
             "more pedestrians than fit",
         );
         check("[reward]\nd_disc = 0.5\n", "reward.d_disc");
+        check("[reward]\nd_group = 0.0\n", "reward.d_group");
         check("[reward]\nprogres = 0.1\n", "progres");
         check("[scene]\nfar_goal_scale = -1.0\n", "scene.far_goal_scale");
         check("[humans]\ndynamics = \"fresh\"\n", "dynamics");

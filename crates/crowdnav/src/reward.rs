@@ -16,7 +16,7 @@ pub struct RewardTerms {
     pub discomfort: Real,
     /// `−C_coll · Σ_i 1(d_i < d_coll)`.
     pub collision: Real,
-    /// `−C_group · Σ_j 1(d^g_j < d_coll)`.
+    /// `−C_group · Σ_j 1(d^g_j < d_group)` (d_group = d_coll = 0.6 in Eq. (1)).
     pub group: Real,
 }
 
@@ -44,7 +44,7 @@ impl RewardTerms {
                 discomfort += cfg.d_disc - d;
             }
         }
-        let intrusions = group_dists.filter(|d| *d < cfg.d_coll).count();
+        let intrusions = group_dists.filter(|d| *d < cfg.d_group).count();
         Self {
             progress: cfg.progress * (goal_dist_before - goal_dist_after),
             goal: if goal_dist_after < cfg.d_coll {
@@ -102,5 +102,15 @@ mod tests {
         };
         let t = RewardTerms::compute(&cfg, 1.0, 1.0, std::iter::empty(), [0.0].into_iter());
         assert_eq!(t.group, 0.0);
+    }
+
+    #[test]
+    fn the_group_space_is_d_group_wide() {
+        let cfg = RewardConfig {
+            d_group: 0.3,
+            ..RewardConfig::default()
+        };
+        let t = RewardTerms::compute(&cfg, 1.0, 1.0, std::iter::empty(), [0.29, 0.31].into_iter());
+        assert_eq!(t.group, -0.25);
     }
 }

@@ -87,6 +87,10 @@ pub struct WorldConfig {
     /// C_group of the reward, replacing the env config's `reward.group` (default: 0.25;
     /// 0 trains the group-unaware control).
     pub group_reward: f64,
+    /// d_group of the reward, replacing the env config's `reward.d_group` when given
+    /// (default: none, the env config's; `docs/results.md` trains with the authors' 0.3).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub group_distance: Option<f64>,
     /// Settings the environments cycle through, e.g. `stochastic/10` (default: the paper's
     /// four; environment k runs setting k mod 4).
     pub settings: Vec<String>,
@@ -97,6 +101,7 @@ impl Default for WorldConfig {
         Self {
             env_config: PathBuf::from("configs/paper.toml"),
             group_reward: 0.25,
+            group_distance: None,
             settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
                 .map(String::from)
                 .to_vec(),
@@ -241,6 +246,11 @@ impl TrainConfig {
         }
         if !self.world.group_reward.is_finite() {
             return bad("world.group_reward", "must be finite".into());
+        }
+        if let Some(d) = self.world.group_distance
+            && !(d.is_finite() && d > 0.0)
+        {
+            return bad("world.group_distance", "must be finite and > 0".into());
         }
         if self.world.settings.is_empty() {
             return bad("world.settings", "needs at least one setting".into());

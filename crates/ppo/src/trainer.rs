@@ -102,6 +102,9 @@ impl Slot {
 pub fn setting_configs(cfg: &TrainConfig, base: &EnvConfig) -> Result<Vec<EnvConfig>> {
     let mut base = base.clone();
     base.reward.group = cfg.world.group_reward;
+    if let Some(d) = cfg.world.group_distance {
+        base.reward.d_group = d;
+    }
     base.humans.max_humans = cfg.net.max_humans;
     cfg.world
         .settings

@@ -80,6 +80,7 @@ fn bad_configs_name_the_file_and_field() {
     check("[ppo]\nlearning_rate = -1e-4\n", "ppo.learning_rate");
     check("[ppo]\nlerning_rate = 1e-4\n", "lerning_rate");
     check("[world]\nsettings = [\"crowded/5\"]\n", "world.settings");
+    check("[world]\ngroup_distance = -0.3\n", "world.group_distance");
     check("iterations = 0\n", "iterations");
     check("[net]\nmlp1 = []\n", "mlp1");
 }
@@ -224,4 +225,19 @@ fn shipped_models_are_what_their_configs_train() {
         assert!(ppo::setting_configs(&got, &EnvConfig::paper()).is_ok());
         assert_eq!(net.config(), &want.net);
     }
+}
+
+#[test]
+fn the_run_sets_c_group_and_d_group_in_every_setting() {
+    let cfg = TrainConfig::from_toml_file(&root().join("configs/train/group_aware_10_disc.toml"))
+        .unwrap();
+    let base = EnvConfig::paper();
+    assert_eq!(base.reward.d_group, 0.6, "Eq. (1)'s group space");
+    let settings = ppo::setting_configs(&cfg, &base).unwrap();
+    assert_eq!(settings.len(), 2);
+    for s in &settings {
+        assert_eq!((s.reward.group, s.reward.d_group), (0.25, 0.3));
+    }
+    let shipped = ppo::setting_configs(&TrainConfig::default(), &base).unwrap();
+    assert!(shipped.iter().all(|s| s.reward.d_group == 0.6));
 }
