@@ -365,12 +365,8 @@ fn run_train(args: &Args) -> Result<()> {
     // on the calling thread.
     let act_us = {
         use eval::Policy;
-        let mut env_cfg = eval::Setting::PAPER[1].config(&env);
-        env_cfg.reward.group = cfg.world.group_reward;
-        if let Some(d) = cfg.world.group_distance {
-            env_cfg.reward.d_group = d;
-        }
-        let mut e = crowdnav::Env::new(env_cfg, 0)?;
+        // (The reward does not enter acting.)
+        let mut e = crowdnav::Env::new(eval::Setting::PAPER[1].config(&env), 0)?;
         e.reset(0)?;
         let net = std::sync::Arc::new(trainer.network().clone());
         let mut learned = eval::Learned::new(net)?;
