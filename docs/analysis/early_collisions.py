@@ -69,7 +69,7 @@ def main():
     summary = {}
     for line in open(args.trajectories):
         r = json.loads(line)
-        pol = r["policy"]
+        pol = f"{r['policy']} {r['setting']}"
         s = summary.setdefault(pol, {"trials": 0, "collisions": 0, "early": 0, "own": 0, "behind": 0, "space": 0})
         s["trials"] += 1
         reach = r["robot_radius"] + r["human_radius"]
@@ -80,7 +80,13 @@ def main():
         )
         s.setdefault("starts_in_space", 0)
         s.setdefault("their_collisions", 0)
+        s.setdefault("forward", 0)
         s["starts_in_space"] += d_group < reach
+        if d_group < reach:
+            # First move "forward": more than 0.5 m/s of it towards the goal.
+            g, v = r["robot_goal"], r["steps"][0]["robot_velocity"]
+            to_goal = (g[0] - rs[0], g[1] - rs[1])
+            s["forward"] += (v[0] * to_goal[0] + v[1] * to_goal[1]) / math.hypot(*to_goal) > 0.5
         if r["outcome"] != "collision":
             continue
         s["collisions"] += 1
@@ -103,7 +109,7 @@ def main():
         s["behind"] += ahead < 0
         v = first["robot_velocity"]
         print(
-            f"{pol:<16} trial {r['trial']:>3}  t = {last['time']:.2f} s  pedestrian at "
+            f"{pol:<26} trial {r['trial']:>3}  t = {last['time']:.2f} s  pedestrian at "
             f"{math.hypot(*rel):.2f} m, {math.degrees(math.atan2(rel[1], rel[0])):4.0f} deg  "
             f"start {d_group:.2f} m from a group's hull  "
             f"first velocity ({v[0]:5.2f}, {v[1]:5.2f})  first move meets a standing pedestrian: "
@@ -116,7 +122,8 @@ def main():
             f"{s['behind']}, the robot started within {0.6:g} m of a group's hull (its space) in "
             f"{s['space']}, and the first move alone meets a standing pedestrian in {s['own']}. "
             f"The robot started in a group's space in {s['starts_in_space']} trials, "
-            f"{s['their_collisions']} of them collisions."
+            f"{s['their_collisions']} of them collisions; its first move there was forward in "
+            f"{s['forward']}."
         )
 
 

@@ -205,6 +205,12 @@ fn shipped_models_are_what_their_configs_train() {
         ("group_aware_seed3", "group_aware", 3, "group-aware"),
         ("group_aware_10", "group_aware_10", 1, "group-aware"),
         (
+            "group_aware_10_disc",
+            "group_aware_10_disc",
+            1,
+            "group-aware",
+        ),
+        (
             "group_aware_single10",
             "group_aware_single10",
             1,
