@@ -51,6 +51,7 @@ pub(crate) fn dense(
     y: &mut Vec<f32>,
 ) {
     y.clear();
+    y.reserve(rows * l.output);
     let bias = &params[l.b..l.b + l.output];
     for _ in 0..rows {
         y.extend_from_slice(bias);
