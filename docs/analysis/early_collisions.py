@@ -65,12 +65,14 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("trajectories")
     ap.add_argument("--within", type=float, default=1.0)
+    ap.add_argument("--d-group", type=float, default=0.6, help="a group's space (reward.d_group)")
     args = ap.parse_args()
+    keys = ["trials", "collisions", "early", "own", "behind", "space", "starts_in_space", "their_collisions", "forward"]
     summary = {}
     for line in open(args.trajectories):
         r = json.loads(line)
         pol = f"{r['policy']} {r['setting']}"
-        s = summary.setdefault(pol, {"trials": 0, "collisions": 0, "early": 0, "own": 0, "behind": 0, "space": 0})
+        s = summary.setdefault(pol, dict.fromkeys(keys, 0))
         s["trials"] += 1
         reach = r["robot_radius"] + r["human_radius"]
         rs = r["robot_start"]
@@ -78,11 +80,9 @@ def main():
             (hull_distance(hull([r["human_starts"][i] for i in g]), rs) for g in r["groups"] if len(g) > 1),
             default=math.inf,
         )
-        s.setdefault("starts_in_space", 0)
-        s.setdefault("their_collisions", 0)
-        s.setdefault("forward", 0)
-        s["starts_in_space"] += d_group < reach
-        if d_group < reach:
+        in_space = d_group < args.d_group
+        s["starts_in_space"] += in_space
+        if in_space:
             # First move "forward": more than 0.5 m/s of it towards the goal.
             g, v = r["robot_goal"], r["steps"][0]["robot_velocity"]
             to_goal = (g[0] - rs[0], g[1] - rs[1])
@@ -90,7 +90,7 @@ def main():
         if r["outcome"] != "collision":
             continue
         s["collisions"] += 1
-        s["their_collisions"] += d_group < reach
+        s["their_collisions"] += in_space
         last = r["steps"][-1]
         if last["time"] > args.within + 1e-9:
             continue
@@ -105,7 +105,7 @@ def main():
         goal = r["robot_goal"]
         ahead = (goal[0] - rs[0]) * rel[0] + (goal[1] - rs[1]) * rel[1]
         s["own"] += own
-        s["space"] += d_group < reach
+        s["space"] += in_space
         s["behind"] += ahead < 0
         v = first["robot_velocity"]
         print(
@@ -119,7 +119,7 @@ def main():
         print(
             f"{pol}: {s['collisions']} collisions in {s['trials']} trials, {s['early']} within "
             f"{args.within:g} s; of those, the colliding pedestrian started behind the robot in "
-            f"{s['behind']}, the robot started within {0.6:g} m of a group's hull (its space) in "
+            f"{s['behind']}, the robot started within {args.d_group:g} m of a group's hull (its space) in "
             f"{s['space']}, and the first move alone meets a standing pedestrian in {s['own']}. "
             f"The robot started in a group's space in {s['starts_in_space']} trials, "
             f"{s['their_collisions']} of them collisions; its first move there was forward in "

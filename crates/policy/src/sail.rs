@@ -181,12 +181,12 @@ pub fn sail_input(
 /// The student and its contrastive heads.
 #[derive(Debug, Clone)]
 pub struct SailNet {
-    cfg: SailConfig,
     tensors: Vec<(String, Vec<usize>, usize)>,
     size: usize,
     params: Var,
     /// The same parameters as plain values, for the hand-written forward pass.
     values: Vec<f32>,
+    /// The configuration and the hand-written pass built from it.
     kernel: SailKernel,
 }
 
@@ -238,7 +238,6 @@ impl SailNet {
         let params = Var::from_tensor(&Tensor::from_slice(&flat, size, &Device::Cpu)?)?;
         Ok(Self {
             kernel: SailKernel::new(&cfg),
-            cfg,
             tensors,
             size,
             params,
@@ -248,7 +247,7 @@ impl SailNet {
 
     /// The configuration.
     pub fn config(&self) -> &SailConfig {
-        &self.cfg
+        self.kernel.config()
     }
 
     /// The hand-written step and forward pass for this configuration.
@@ -324,7 +323,7 @@ impl SailNet {
     /// The forward pass: `robot (b, 6)`, `humans (b, max_humans, 4·max_humans)`, `mask (b,
     /// max_humans)` (see [`sail_input`]).
     pub fn forward(&self, robot: &Tensor, humans: &Tensor, mask: &Tensor) -> Result<SailOutput> {
-        let n = self.cfg.max_humans;
+        let n = self.config().max_humans;
         let b = robot.dims()[0];
         let r4 = robot.narrow(1, 0, 4)?;
         let emb_robot = self.relu_linear(
@@ -338,7 +337,7 @@ impl SailNet {
         let emb_human = self.relu_linear(&feat_human, "human_head")?;
         let emb_robot = emb_robot
             .unsqueeze(1)?
-            .broadcast_as((b, n, self.cfg.local))?
+            .broadcast_as((b, n, self.config().local))?
             .contiguous()?;
         let emb_concat = Tensor::cat(&[&emb_robot, &emb_human], 2)?;
         let emb_pairwise = self.relu_linear(&emb_concat, "joint_embedding")?;
@@ -389,7 +388,7 @@ impl SailNet {
     /// Velocities for a batch of plain inputs (acting), by the hand-written forward pass
     /// ([`SailKernel::actions`], equal to [`Self::forward`]; tested).
     pub fn act(&self, robot: &[f32], humans: &[f32], mask: &[f32]) -> Result<Vec<f32>> {
-        let (n, w) = (self.cfg.max_humans, self.cfg.human_features());
+        let (n, w) = (self.config().max_humans, self.config().human_features());
         let b = robot.len() / 6;
         if robot.len() != 6 * b || humans.len() != b * n * w || mask.len() != b * n {
             return Err(Error::Shape {
