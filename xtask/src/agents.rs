@@ -25,7 +25,7 @@ pub(crate) enum Choice {
         name: String,
         net: Arc<Network>,
         flat: Arc<Vec<f32>>,
-        gamma: f64,
+        rule: eval::LookaheadRule,
     },
     Sail {
         name: String,
@@ -87,17 +87,14 @@ impl Choice {
             let flat = Arc::new(net.flat()?);
             let acting = &info.extra["acting"];
             if acting["kind"].as_str() == Some("value-lookahead") {
-                let gamma = acting["gamma"].as_f64().with_context(|| {
-                    format!(
-                        "model file {}: value-lookahead without gamma",
-                        path.display()
-                    )
-                })?;
+                // It acts by the rule it was trained with, never by `env`'s reward.
+                let rule = eval::LookaheadRule::from_metadata(&info.extra)
+                    .map_err(|why| anyhow::anyhow!("model file {}: {why}", path.display()))?;
                 return Ok(Choice::Lookahead {
                     name: info.name,
                     net: Arc::new(net),
                     flat,
-                    gamma,
+                    rule,
                 });
             }
             return Ok(Choice::Learned {
@@ -128,13 +125,9 @@ impl Choice {
             Choice::Learned { net, flat, .. } => {
                 Agent::Learned(Box::new(Learned::with_flat(net.clone(), flat.clone())))
             }
-            Choice::Lookahead {
-                net, flat, gamma, ..
-            } => Agent::Lookahead(Box::new(ValueLookahead::new(
-                net.clone(),
-                flat.clone(),
-                *gamma,
-            ))),
+            Choice::Lookahead { net, flat, rule, .. } => Agent::Lookahead(Box::new(
+                ValueLookahead::new(net.clone(), flat.clone(), rule.clone()),
+            )),
             Choice::Sail { net, .. } => Agent::Sail(Box::new(SailPolicy::new(net.clone()))),
         }
     }

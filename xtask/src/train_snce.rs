@@ -9,7 +9,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use baselines::{SnceConfig, SnceProgress, SnceTrainer};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -39,24 +39,20 @@ fn resolve(args: &Args) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
     Ok((cfg, env))
 }
 
-/// The SARL expert the config names, with its discount.
-fn expert(cfg: &SnceConfig) -> Result<(policy::Network, f64)> {
+/// The SARL expert the config names, with the rule it acts by.
+fn expert(cfg: &SnceConfig) -> Result<(policy::Network, eval::LookaheadRule)> {
     let path = crate::workspace_root().join(&cfg.data.expert);
     let (net, info) = policy::file::load(&path).context(
         "data.expert (train SARL first: cargo xtask train --config configs/train/sarl.toml)",
     )?;
-    let acting = &info.extra["acting"];
-    if acting["kind"].as_str() != Some("value-lookahead") {
-        bail!(
-            "data.expert {}: model `{}` does not act by value lookahead (not a SARL model)",
+    let rule = eval::LookaheadRule::from_metadata(&info.extra).map_err(|why| {
+        anyhow::anyhow!(
+            "data.expert {}: model `{}`: {why}",
             path.display(),
             info.name
-        );
-    }
-    let gamma = acting["gamma"]
-        .as_f64()
-        .with_context(|| format!("data.expert {}: no gamma in its metadata", path.display()))?;
-    Ok((net, gamma))
+        )
+    })?;
+    Ok((net, rule))
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {

@@ -89,8 +89,8 @@ impl Demos {
 }
 
 /// Runs `episodes` demonstration episodes (episode e in setting e mod len, scenes from
-/// `scene_seed`, noise from `seed`) with the expert acting by lookahead with discount
-/// `expert_gamma`; values are discounted by `value_gamma` per second.
+/// `scene_seed`, noise from `seed`) with the expert acting by lookahead by
+/// `rule` (its model file's); values are discounted by `value_gamma` per second.
 #[allow(clippy::too_many_arguments)]
 pub fn collect(
     settings: &[EnvConfig],
@@ -98,7 +98,7 @@ pub fn collect(
     seed: u64,
     episodes: u64,
     expert: Arc<Network>,
-    expert_gamma: f64,
+    rule: &eval::LookaheadRule,
     noise: f64,
     value_gamma: f64,
     max_humans: usize,
@@ -113,7 +113,7 @@ pub fn collect(
         .map(|e| {
             let mut env = templates[e as usize % templates.len()].clone();
             env.reset(e)?;
-            let mut actor = ValueLookahead::new(expert.clone(), flat.clone(), expert_gamma);
+            let mut actor = ValueLookahead::new(expert.clone(), flat.clone(), rule.clone());
             let mut rng = crowdnav::seed::stream_rng(seed, "snce-demo-noise", e);
             let mut d = Demos {
                 max_humans,

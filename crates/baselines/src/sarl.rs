@@ -301,7 +301,7 @@ impl SarlTrainer {
         let mut actor = ValueLookahead::new(
             Arc::new(self.net.clone()),
             Arc::new(self.flat.clone()),
-            self.cfg.rl.gamma,
+            self.cfg.lookahead_rule(),
         );
         let mut rng = crowdnav::seed::stream_rng(self.cfg.seed, "sarl-explore", e);
         let n_actions = env.action_space().len();
@@ -384,7 +384,7 @@ impl SarlTrainer {
     pub fn evaluate(&self) -> Result<Vec<(String, f64, f64, f64)>> {
         let net = Arc::new(self.net.clone());
         let flat = Arc::new(self.flat.clone());
-        let gamma = self.cfg.rl.gamma;
+        let rule = self.cfg.lookahead_rule();
         let mut rows = Vec::new();
         for c in &self.settings {
             let setting = eval::Setting {
@@ -397,7 +397,7 @@ impl SarlTrainer {
                 self.cfg.log.eval_seed,
                 self.cfg.log.eval_trials,
                 &self.cfg.name,
-                || ValueLookahead::new(net.clone(), flat.clone(), gamma),
+                || ValueLookahead::new(net.clone(), flat.clone(), rule.clone()),
                 &|| {},
             )?;
             let total = |m: eval::Metric| {
@@ -416,11 +416,11 @@ impl SarlTrainer {
         Ok(rows)
     }
 
-    /// The metadata a SARL model file carries: how it acts (value lookahead, γ) and what
-    /// trained it.
+    /// The metadata a SARL model file carries: how it acts (the lookahead rule: γ, the
+    /// propagation, the bootstrapping and its training reward) and what trained it.
     pub fn model_extra(&self) -> serde_json::Value {
         serde_json::json!({
-            "acting": {"kind": "value-lookahead", "gamma": self.cfg.rl.gamma},
+            "acting": self.cfg.lookahead_rule().to_metadata(),
             "train_config": self.cfg,
             "imitation_epochs": self.il_epochs,
             "episode": self.rl_episodes,

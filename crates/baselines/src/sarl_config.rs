@@ -176,6 +176,9 @@ pub struct SarlConfig {
     pub il: IlConfig,
     /// Reinforcement phase.
     pub rl: RlConfig,
+    /// How it acts by lookahead, in training and wherever its model acts (default: the
+    /// authors' fork: pedestrians at constant velocity, every candidate bootstrapped).
+    pub lookahead: eval::LookaheadMode,
     /// The value network: SARL's (the policy crate's network; SARL reads only its value).
     pub net: NetConfig,
     /// Checkpoints and evaluations.
@@ -191,6 +194,7 @@ impl Default for SarlConfig {
             world: SarlWorld::default(),
             il: IlConfig::default(),
             rl: RlConfig::default(),
+            lookahead: eval::LookaheadMode::default(),
             net: NetConfig::default(),
             log: SarlLog::default(),
         }
@@ -274,6 +278,15 @@ impl SarlConfig {
         }
         self.net.validate().map_err(|e| invalid(origin, "net", e))?;
         Ok(())
+    }
+
+    /// The rule its model acts by: the lookahead mode, `rl.gamma` and the training reward.
+    pub fn lookahead_rule(&self) -> eval::LookaheadRule {
+        eval::LookaheadRule {
+            gamma: self.rl.gamma,
+            mode: self.lookahead,
+            reward: self.world.reward.clone(),
+        }
     }
 
     /// The environment config of each setting: `base` with this config's reward and the

@@ -71,7 +71,7 @@ pub struct EpochLog {
 pub struct SnceTrainer {
     pub(crate) cfg: SnceConfig,
     pub(crate) settings: Vec<EnvConfig>,
-    expert: Option<(Arc<Network>, f64)>,
+    expert: Option<(Arc<Network>, eval::LookaheadRule)>,
     pub(crate) net: SailNet,
     pub(crate) flat: Vec<f32>,
     pub(crate) adam: Adam,
@@ -104,9 +104,10 @@ impl Batch {
 }
 
 impl SnceTrainer {
-    /// A fresh run in world `base` with `expert` (a SARL value network and its discount per
-    /// second); the expert is only needed until the demonstrations are collected.
-    pub fn new(cfg: SnceConfig, base: &EnvConfig, expert: Option<(Network, f64)>) -> Result<Self> {
+    /// A fresh run in world `base` with `expert` (a SARL value network and the rule it acts
+    /// by, from its model file); the expert is only needed until the demonstrations are
+    /// collected.
+    pub fn new(cfg: SnceConfig, base: &EnvConfig, expert: Option<(Network, eval::LookaheadRule)>) -> Result<Self> {
         cfg.validate(std::path::Path::new("(config)"))?;
         let expert_net = expert.as_ref().map(|(n, _)| n.config().clone());
         let net_cfg = expert_net.unwrap_or_else(|| policy::NetConfig {
@@ -189,7 +190,7 @@ impl SnceTrainer {
     }
 
     fn collect(&mut self) -> Result<SnceProgress> {
-        let (expert, gamma) = self.expert.clone().ok_or_else(|| Error::Config {
+        let (expert, rule) = self.expert.clone().ok_or_else(|| Error::Config {
             path: "data.expert".into(),
             message: "the demonstrations need the expert model".into(),
         })?;
@@ -199,7 +200,7 @@ impl SnceTrainer {
             self.cfg.seed,
             self.cfg.data.episodes,
             expert,
-            gamma,
+            &rule,
             self.cfg.data.noise,
             self.cfg.data.gamma,
             self.cfg.net.max_humans,

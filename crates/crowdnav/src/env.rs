@@ -5,7 +5,7 @@ use crowd_geom::{ConvexHull, min_distance_moving_points};
 use socialforce::{Agent, Sim};
 
 use crate::action::{Action, ActionSpace, clip_velocity};
-use crate::config::{CollisionTest, Dynamics, EnvConfig};
+use crate::config::{CollisionTest, Dynamics, EnvConfig, RewardConfig};
 use crate::dynamics::preferred_velocity;
 use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, rotate};
 use crate::record::StepRecord;
@@ -204,6 +204,7 @@ impl Env {
         }
         let (terms, outcome) = judge(
             &self.cfg,
+            &self.cfg.reward,
             self.robot.goal,
             (robot_before, robot_after),
             &self.scratch,
@@ -418,6 +419,7 @@ impl Env {
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn judge(
     cfg: &EnvConfig,
+    reward: &RewardConfig,
     goal: Vec2,
     (robot_before, robot_after): (Vec2, Vec2),
     humans_before: &[Vec2],
@@ -430,7 +432,7 @@ pub(crate) fn judge(
     let reach = cfg.robot.radius + cfg.humans.radius;
     let dt = cfg.scene.time_step;
     let collided = finite
-        && match cfg.reward.collision_test {
+        && match reward.collision_test {
             CollisionTest::Swept => humans_before.iter().zip(humans_after).any(|(h0, h1)| {
                 min_distance_moving_points(robot_before, robot_after, *h0, *h1) < reach
             }),
@@ -440,7 +442,7 @@ pub(crate) fn judge(
             }),
         };
     let terms = RewardTerms::compute(
-        &cfg.reward,
+        reward,
         (goal - robot_before).length(),
         (goal - robot_after).length(),
         humans_after.iter().map(|h| (*h - robot_after).length()),
@@ -450,7 +452,7 @@ pub(crate) fn judge(
         Some(Outcome::NonFinite)
     } else if collided {
         Some(Outcome::Collision)
-    } else if (goal - robot_after).length() < cfg.reward.d_coll {
+    } else if (goal - robot_after).length() < reward.d_coll {
         Some(Outcome::Success)
     } else if time >= cfg.scene.time_limit - 1e-9 {
         Some(Outcome::Timeout)

@@ -41,7 +41,7 @@ pub use config::{
 pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Outcome, Step};
 pub use error::{Error, Result};
-pub use lookahead::Lookahead;
+pub use lookahead::{Lookahead, Propagation};
 pub use obs::{
     HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotFrame, RobotState, SELF_STATE_LEN,
     rotate, rotate_in,

@@ -28,7 +28,7 @@ mod trial;
 
 pub use error::{Error, Result};
 pub use learned::Learned;
-pub use lookahead::ValueLookahead;
+pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, ValueLookahead};
 pub use metrics::{Metric, trial_metrics};
 pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
 pub use runner::{BuiltIn, Policy, Setting, run_setting, run_trial};

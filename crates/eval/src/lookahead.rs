@@ -2,17 +2,124 @@
 //! actions, `value(a) = r(s, a) + γ^(Δt·v_pref) · V(s'_a)`, with the pedestrians propagated
 //! once per step ([`crowdnav::Lookahead`]) and the candidates' next states evaluated by the
 //! value head of a [`policy::Network`] as one batch.
+//!
+//! How it acts is a [`LookaheadRule`] that the model file records: the discount, the
+//! propagation (CrowdNav's `query_env`), which candidates are bootstrapped, and the reward
+//! the values were learned under. It never reads the reward of the world it is evaluated
+//! in, so a SARL model acts the same in every world (`docs/learned-baselines.md`).
 
 use std::sync::Arc;
 
-use crowdnav::{Action, Env, JOINT_STATE_LEN, Lookahead, Vec2};
+use crowdnav::{Action, Env, JOINT_STATE_LEN, Lookahead, Propagation, RewardConfig, Vec2};
 use policy::{NetConfig, Network};
+use serde::{Deserialize, Serialize};
 
 use crate::Policy;
 
 /// The discount of one step: `gamma^(dt · v_pref)` (CrowdNav's time-scaled discount).
 pub fn step_discount(gamma: f64, env: &crowdnav::EnvConfig) -> f64 {
     gamma.powf(env.scene.time_step * env.robot.v_pref)
+}
+
+/// Which candidates get `γ̄·V(s')` added to their reward.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Bootstrap {
+    /// Every candidate, those that end the episode included (CrowdNav's
+    /// `MultiHumanRL.predict`).
+    #[default]
+    All,
+    /// Only candidates that do not end the episode (this project's first SARL).
+    NonTerminal,
+}
+
+/// The lookahead's two switches, as a training config writes them (`[lookahead]`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LookaheadMode {
+    /// How the pedestrians move one step ahead (default: `constant-velocity`, the
+    /// authors' fork's `query_env = false`).
+    pub propagation: Propagation,
+    /// Which candidates are bootstrapped (default: `all`, CrowdNav's).
+    pub bootstrap: Bootstrap,
+}
+
+/// Everything a value network needs to act: what its model file's `acting` records
+/// (written by [`LookaheadRule::to_metadata`], read by [`LookaheadRule::from_metadata`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LookaheadRule {
+    /// Discount per second (CrowdNav: 0.9).
+    pub gamma: f64,
+    /// Propagation and bootstrapping.
+    #[serde(flatten)]
+    pub mode: LookaheadMode,
+    /// The reward the values were learned under (the training world's). With the
+    /// simulator's propagation every candidate is scored with it exactly as `Env::step`
+    /// would; with constant velocity by CrowdNav's `compute_reward` with its constants
+    /// ([`crowdnav::Lookahead::judge_crowdnav`]).
+    pub reward: RewardConfig,
+}
+
+impl LookaheadRule {
+    /// The rule a model file's metadata records: `acting` (`gamma`, `propagation`,
+    /// `bootstrap`, `reward`). Files written before the rule was recorded carry only
+    /// `gamma`: they get the simulator's propagation and non-terminal bootstrapping they
+    /// were trained with, and the reward of their `train_config.world.reward`.
+    pub fn from_metadata(extra: &serde_json::Value) -> std::result::Result<Self, String> {
+        let acting = &extra["acting"];
+        if acting["kind"].as_str() != Some("value-lookahead") {
+            return Err("it does not act by value lookahead (not a SARL model)".into());
+        }
+        let gamma = acting["gamma"]
+            .as_f64()
+            .ok_or("acting.gamma is missing or not a number")?;
+        let field = |name: &str| acting.get(name).cloned();
+        fn parse<T: serde::de::DeserializeOwned>(
+            name: &str,
+            v: serde_json::Value,
+        ) -> std::result::Result<T, String> {
+            serde_json::from_value(v.clone()).map_err(|e| format!("acting.{name} = {v}: {e}"))
+        }
+        let propagation = match field("propagation") {
+            Some(v) => parse("propagation", v)?,
+            None => Propagation::Simulator,
+        };
+        let bootstrap = match field("bootstrap") {
+            Some(v) => parse("bootstrap", v)?,
+            None => Bootstrap::NonTerminal,
+        };
+        let reward = match field("reward") {
+            Some(v) => parse("reward", v)?,
+            None => {
+                let v = extra["train_config"]["world"]["reward"].clone();
+                if v.is_null() {
+                    return Err(
+                        "neither acting.reward nor train_config.world.reward: the reward its values were learned under is unknown"
+                            .into(),
+                    );
+                }
+                parse("reward", v)?
+            }
+        };
+        if !(gamma > 0.0 && gamma <= 1.0) {
+            return Err(format!("acting.gamma = {gamma}: must be in (0, 1]"));
+        }
+        Ok(Self {
+            gamma,
+            mode: LookaheadMode {
+                propagation,
+                bootstrap,
+            },
+            reward,
+        })
+    }
+
+    /// The `acting` metadata of a model file that acts by this rule.
+    pub fn to_metadata(&self) -> serde_json::Value {
+        let mut v = serde_json::to_value(self).expect("a lookahead rule serialises");
+        v["kind"] = "value-lookahead".into();
+        v
+    }
 }
 
 /// Interleaves rotated rows and their mask into network input rows (features, then mask).
@@ -30,27 +137,26 @@ pub fn interleave(cfg: &NetConfig, rows: &[f32], mask: &[f32], out: &mut [f32]) 
 pub struct ValueLookahead {
     net: Arc<Network>,
     flat: Arc<Vec<f32>>,
-    /// Discount per second (CrowdNav: 0.9).
-    gamma: f64,
+    rule: LookaheadRule,
     look: Lookahead,
     rows: Vec<f32>,
     mask: Vec<f32>,
     input: Vec<f32>,
-    /// The value of each action at the last step (`r + γ̄·V(s')`, or `r` where the step
-    /// would end the episode).
+    /// The value of each action at the last step (`r + γ̄·V(s')`; `r` alone where the step
+    /// would end the episode and the rule bootstraps non-terminal candidates only).
     pub values: Vec<f64>,
     /// The attention weights behind the chosen action.
     pub attention: Vec<f32>,
 }
 
 impl ValueLookahead {
-    /// A policy from a network whose value head estimates V, with discount `gamma` per
-    /// second; the parameters are shared, cheap to clone per trial.
-    pub fn new(net: Arc<Network>, flat: Arc<Vec<f32>>, gamma: f64) -> Self {
+    /// A policy from a network whose value head estimates V, acting by `rule`; the
+    /// parameters are shared, cheap to clone per trial.
+    pub fn new(net: Arc<Network>, flat: Arc<Vec<f32>>, rule: LookaheadRule) -> Self {
         Self {
             net,
             flat,
-            gamma,
+            rule,
             look: Lookahead::default(),
             rows: Vec::new(),
             mask: Vec::new(),
@@ -60,11 +166,19 @@ impl ValueLookahead {
         }
     }
 
+    /// The rule it acts by.
+    pub fn rule(&self) -> &LookaheadRule {
+        &self.rule
+    }
+
     /// Fills [`ValueLookahead::values`] for the environment's current state and returns
-    /// the best action (the lowest index among equal values). A lookahead that fails (a
-    /// finished episode) leaves the robot standing.
+    /// the best action (the lowest index among equal values). A lookahead that fails
+    /// leaves the robot standing.
     pub fn best_action(&mut self, env: &Env) -> usize {
-        if env.lookahead(&mut self.look).is_err() {
+        if env
+            .lookahead_by(self.rule.mode.propagation, &mut self.look)
+            .is_err()
+        {
             return 0;
         }
         let cfg = self.net.config();
@@ -74,14 +188,22 @@ impl ValueLookahead {
         self.rows.resize(m * JOINT_STATE_LEN, 0.0);
         self.mask.resize(m, 0.0);
         self.input.resize(a * w, 0.0);
-        let gamma_bar = step_discount(self.gamma, env.config());
+        let gamma_bar = step_discount(self.rule.gamma, env.config());
         self.values.clear();
         let mut done = Vec::with_capacity(a);
         for (k, out) in self.input.chunks_exact_mut(w).enumerate() {
             let v = space.velocity(k).unwrap_or(Vec2::ZERO);
-            let (reward, _, outcome) = self.look.judge(env, v);
+            let (reward, outcome) = match self.rule.mode.propagation {
+                Propagation::ConstantVelocity => {
+                    self.look.judge_crowdnav(env, v, &self.rule.reward)
+                }
+                Propagation::Simulator => {
+                    let (r, _, o) = self.look.judge_with(env, v, &self.rule.reward);
+                    (r, o)
+                }
+            };
             self.values.push(reward);
-            done.push(outcome.is_some());
+            done.push(outcome.is_some() && self.rule.mode.bootstrap == Bootstrap::NonTerminal);
             self.look
                 .write_joint_state(env, v, &mut self.rows, &mut self.mask);
             interleave(cfg, &self.rows, &self.mask, out);
@@ -155,7 +277,17 @@ mod tests {
         };
         env.reset_to_scene(0, scene).unwrap();
         let (net, flat) = constant(0.5);
-        let mut policy = ValueLookahead::new(net, flat, 0.9);
+        // The simulator's propagation, the world's reward, terminal candidates not
+        // bootstrapped: exactly what stepping a copy gives.
+        let rule = LookaheadRule {
+            gamma: 0.9,
+            mode: LookaheadMode {
+                propagation: Propagation::Simulator,
+                bootstrap: Bootstrap::NonTerminal,
+            },
+            reward: env.config().reward.clone(),
+        };
+        let mut policy = ValueLookahead::new(net, flat, rule);
         let best = policy.best_action(&env);
         let gamma_bar = 0.9f64.powf(0.25);
         // Check every value by stepping a copy of the environment.
@@ -187,5 +319,109 @@ mod tests {
         // The chosen step does not collide.
         let mut copy = env.clone();
         assert_eq!(copy.step(Action::Discrete(best)).unwrap().outcome, None);
+    }
+
+    /// The robot 0.7 m below its goal, no pedestrian within 5 m, a constant value `c`.
+    fn near_the_goal() -> Env {
+        let mut cfg = EnvConfig::paper();
+        cfg.humans.n_humans = 1;
+        cfg.humans.grouping = Grouping::None;
+        let mut env = Env::new(cfg, 0).unwrap();
+        let scene = Scene {
+            starts: vec![Vec2::new(6.0, -3.0)],
+            goals: vec![Vec2::new(6.0, 3.0)],
+            groups: vec![vec![0]],
+            robot_start: Vec2::new(0.0, 3.3),
+            robot_goal: Vec2::new(0.0, 4.0),
+        };
+        env.reset_to_scene(0, scene).unwrap();
+        env
+    }
+
+    #[test]
+    fn the_goal_reaching_candidate_wins_when_every_candidate_is_bootstrapped() {
+        // V = 1.2 everywhere, as our first SARL put it just outside the goal: arriving is
+        // worth 1 + γ̄·1.2 under CrowdNav's rule and only 1 < γ̄·1.2 ≈ 1.17 when terminal
+        // candidates are not bootstrapped, so the old rule keeps the robot outside.
+        let env = near_the_goal();
+        let (net, flat) = constant(1.2);
+        for propagation in [Propagation::ConstantVelocity, Propagation::Simulator] {
+            let rule = |bootstrap| LookaheadRule {
+                gamma: 0.9,
+                mode: LookaheadMode {
+                    propagation,
+                    bootstrap,
+                },
+                reward: env.config().reward.clone(),
+            };
+            let arrives = |a: usize| {
+                let mut copy = env.clone();
+                copy.step(Action::Discrete(a)).unwrap().outcome
+                    == Some(crowdnav::Outcome::Success)
+            };
+            let mut all = ValueLookahead::new(net.clone(), flat.clone(), rule(Bootstrap::All));
+            let best = all.best_action(&env);
+            assert!(arrives(best), "{propagation:?}: action {best} does not arrive");
+            let mut old = ValueLookahead::new(
+                net.clone(),
+                flat.clone(),
+                rule(Bootstrap::NonTerminal),
+            );
+            let best = old.best_action(&env);
+            assert!(!arrives(best), "{propagation:?}: action {best} arrives");
+        }
+    }
+
+    #[test]
+    fn a_model_acts_with_its_own_reward_in_any_world() {
+        // The same scenes in two worlds that differ only in the group term of their
+        // reward: a model acting by its recorded (group-free) reward takes the same
+        // actions with the same values in both, under either propagation.
+        let net = Arc::new(Network::new(NetConfig::default(), 7).unwrap());
+        let flat = Arc::new(net.flat().unwrap());
+        let mut grouped = EnvConfig::paper();
+        grouped.humans.n_humans = 10;
+        grouped.humans.grouping = Grouping::Single;
+        grouped.reward.group = 0.25;
+        let mut plain = grouped.clone();
+        plain.reward.group = 0.0;
+        let mut worlds_differ = 0;
+        for propagation in [Propagation::ConstantVelocity, Propagation::Simulator] {
+            let rule = LookaheadRule {
+                gamma: 0.9,
+                mode: LookaheadMode {
+                    propagation,
+                    bootstrap: Bootstrap::All,
+                },
+                reward: plain.reward.clone(),
+            };
+            for episode in 0..3 {
+                let mut a = Env::new(grouped.clone(), 11).unwrap();
+                let mut b = Env::new(plain.clone(), 11).unwrap();
+                a.reset(episode).unwrap();
+                b.reset(episode).unwrap();
+                let mut pa = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
+                let mut pb = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
+                let mut look = Lookahead::default();
+                for _ in 0..40 {
+                    let (ka, kb) = (pa.best_action(&a), pb.best_action(&b));
+                    assert_eq!((ka, &pa.values), (kb, &pb.values));
+                    // The worlds' own rewards do differ somewhere (the test has teeth).
+                    a.lookahead(&mut look).unwrap();
+                    for k in 0..a.action_space().len() {
+                        let v = a.action_space().velocity(k).unwrap();
+                        if look.judge(&a, v).0 != look.judge(&b, v).0 {
+                            worlds_differ += 1;
+                        }
+                    }
+                    let sa = a.step(Action::Discrete(ka)).unwrap();
+                    b.step(Action::Discrete(kb)).unwrap();
+                    if sa.outcome.is_some() {
+                        break;
+                    }
+                }
+            }
+        }
+        assert!(worlds_differ > 0);
     }
 }

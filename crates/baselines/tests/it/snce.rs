@@ -25,10 +25,10 @@ fn short_world() -> EnvConfig {
     base
 }
 
-fn expert() -> Option<(policy::Network, f64)> {
+fn expert() -> Option<(policy::Network, eval::LookaheadRule)> {
     Some((
         policy::Network::new(policy::NetConfig::default(), 5).unwrap(),
-        0.9,
+        baselines::SarlConfig::default().lookahead_rule(),
     ))
 }
 
