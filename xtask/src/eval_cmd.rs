@@ -54,7 +54,9 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let policies = args
         .policies
         .iter()
-        .map(|name| crate::agents::Choice::parse(name, &cfg))
+        .map(|name| {
+            eval::agents::Choice::parse(name, &cfg).with_context(|| format!("--policy {name}"))
+        })
         .collect::<Result<Vec<_>>>()?;
     unique_names(&policies)?;
     let settings = settings(&args.setting, &args.humans)?;
@@ -121,7 +123,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
 pub(crate) type Evaluated = (Vec<SettingReport>, Vec<serde_json::Value>, Vec<Vec<Trial>>);
 pub(crate) fn evaluate(
     cfg: &EnvConfig,
-    policies: &[crate::agents::Choice],
+    policies: &[eval::agents::Choice],
     settings: &[Setting],
     trials: u64,
     seed: u64,
@@ -189,7 +191,7 @@ fn settings(setting: &str, humans: &str) -> Result<Vec<Setting>> {
 }
 
 /// Every row needs its own name.
-pub(crate) fn unique_names(policies: &[crate::agents::Choice]) -> Result<()> {
+pub(crate) fn unique_names(policies: &[eval::agents::Choice]) -> Result<()> {
     let mut names: Vec<&str> = policies.iter().map(|p| p.name()).collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {

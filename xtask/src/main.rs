@@ -1,6 +1,5 @@
 //! `cargo xtask`: the user-facing commands of groupnav (thin glue over the library crates).
 
-mod agents;
 mod bench;
 mod bench_snce;
 mod curve;

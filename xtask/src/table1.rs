@@ -72,7 +72,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                     m.display()
                 );
             }
-            crate::agents::Choice::parse(&format!("learned={}", m.display()), &cfg)
+            Ok(eval::agents::Choice::parse(
+                &format!("learned={}", m.display()),
+                &cfg,
+            )?)
         })
         .collect::<Result<Vec<_>>>()?;
     unique_names(&policies)?;

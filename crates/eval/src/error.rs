@@ -16,6 +16,14 @@ pub enum Error {
         /// The name given.
         name: String,
     },
+    /// A model file that cannot act here: missing, corrupt, or not fitting the world.
+    #[error("model file {}: {message}", path.display())]
+    Model {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        message: String,
+    },
     /// A t-test needs at least two values per sample.
     #[error("a t-test needs at least two values in each sample (got {a} and {b})")]
     TooFewValues {

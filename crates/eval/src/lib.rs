@@ -15,6 +15,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod agents;
 mod error;
 pub mod learned;
 pub mod lookahead;
@@ -31,7 +32,7 @@ pub use learned::Learned;
 pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, ValueLookahead};
 pub use metrics::{Metric, trial_metrics};
 pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
-pub use runner::{BuiltIn, Policy, Setting, run_setting, run_trial};
+pub use runner::{BuiltIn, Policy, Setting, TrialRecorder, run_setting, run_trial};
 pub use sail::SailPolicy;
 pub use trial::Trial;
 

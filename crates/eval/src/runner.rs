@@ -170,38 +170,72 @@ pub fn run_trial(
     let mut env = Env::new(cfg.clone(), seed)?;
     env.reset(episode)?;
     env.set_recording(true);
-    let scene = env.scene().clone();
-    let human_starts = env.human_positions().to_vec();
-    let human_start_velocities = env.human_velocities().to_vec();
-    let mut steps = Vec::with_capacity(100);
-    let mut attention = Vec::new();
-    let outcome = loop {
+    let mut trial = TrialRecorder::start(&env, setting, policy_name);
+    loop {
         let action = policy.act(&env);
-        if let Some(w) = policy.attention() {
-            attention.push(w[..cfg.humans.n_humans.min(w.len())].to_vec());
-        }
+        let attention = policy.attention().map(<[f32]>::to_vec);
         let step = env.step(action)?;
-        steps.push(env.record().expect("recording is on").clone());
+        trial.push(&env, attention.as_deref());
         if let Some(outcome) = step.outcome {
-            break outcome;
+            return Ok(trial.finish(outcome));
         }
-    };
-    Ok(Trial {
-        policy: policy_name.to_owned(),
-        setting: setting.to_owned(),
-        trial: episode,
-        groups: scene.groups,
-        human_starts,
-        human_start_velocities,
-        human_goals: scene.goals,
-        robot_start: scene.robot_start,
-        robot_goal: scene.robot_goal,
-        time_step: cfg.scene.time_step,
-        robot_radius: cfg.robot.radius,
-        human_radius: cfg.humans.radius,
-        human_stop_distance: cfg.socialforce.scene.goal_stop_distance,
-        steps,
-        attention,
-        outcome,
-    })
+    }
+}
+
+/// A trial recorded step by step from an environment whose recording is on: what
+/// [`run_trial`] and the Python environment's end-of-episode metrics share.
+#[derive(Debug, Clone)]
+pub struct TrialRecorder {
+    trial: Trial,
+}
+
+impl TrialRecorder {
+    /// Starts a trial of `env`'s current episode (just reset: its scene and initial state).
+    pub fn start(env: &Env, setting: &str, policy_name: &str) -> Self {
+        let cfg = env.config();
+        let scene = env.scene();
+        Self {
+            trial: Trial {
+                policy: policy_name.to_owned(),
+                setting: setting.to_owned(),
+                trial: env.episode(),
+                groups: scene.groups.clone(),
+                human_starts: env.human_positions().to_vec(),
+                human_start_velocities: env.human_velocities().to_vec(),
+                human_goals: scene.goals.clone(),
+                robot_start: scene.robot_start,
+                robot_goal: scene.robot_goal,
+                time_step: cfg.scene.time_step,
+                robot_radius: cfg.robot.radius,
+                human_radius: cfg.humans.radius,
+                human_stop_distance: cfg.socialforce.scene.goal_stop_distance,
+                steps: Vec::with_capacity(100),
+                attention: Vec::new(),
+                outcome: crowdnav::Outcome::Timeout,
+            },
+        }
+    }
+
+    /// Adds the step `env` just took (its record), with the policy's attention weights
+    /// behind it, if it has them.
+    pub fn push(&mut self, env: &Env, attention: Option<&[f32]>) {
+        if let Some(w) = attention {
+            let n = env.config().humans.n_humans.min(w.len());
+            self.trial.attention.push(w[..n].to_vec());
+        }
+        self.trial
+            .steps
+            .push(env.record().expect("recording is on").clone());
+    }
+
+    /// The steps so far.
+    pub fn steps(&self) -> usize {
+        self.trial.steps.len()
+    }
+
+    /// The finished trial.
+    pub fn finish(mut self, outcome: crowdnav::Outcome) -> Trial {
+        self.trial.outcome = outcome;
+        self.trial
+    }
 }

@@ -1,40 +1,61 @@
-//! The policies a command line can name: a built-in robot (`straight`, `orca`,
-//! `social-force`) or `learned=PATH`, a model file whose metadata names its row and says how
-//! it acts: by its logits (PPO), by value lookahead (SARL) or by its velocity output
-//! (SocialNCE's student).
+//! The policies a user can name (`cargo xtask eval --policy`, `groupnav.evaluate`): a
+//! built-in robot (`straight`, `orca`, `social-force`) or `learned=PATH`, a model file whose
+//! metadata names its row and says how it acts: by its logits (PPO), by value lookahead
+//! (SARL, by the rule its file records) or by its velocity output (SocialNCE's student).
 
 use std::path::Path;
 use std::sync::Arc;
 
-use anyhow::{Context, Result, bail};
 use crowdnav::{Action, Env, EnvConfig};
-use eval::{BuiltIn, Learned, Policy, SailPolicy, ValueLookahead};
 use policy::Network;
 use policy::sail::SailNet;
 
-/// A parsed `--policy` value.
+use crate::{BuiltIn, Error, Learned, LookaheadRule, Policy, Result, SailPolicy, ValueLookahead};
+
+fn model_error(path: &Path, message: impl std::fmt::Display) -> Error {
+    Error::Model {
+        path: path.to_path_buf(),
+        message: message.to_string(),
+    }
+}
+
+/// A parsed policy name, ready to make one acting policy per trial.
 #[derive(Clone)]
-pub(crate) enum Choice {
+pub enum Choice {
+    /// A built-in robot.
     BuiltIn(BuiltIn),
+    /// An actor-critic acting by its logits (PPO).
     Learned {
+        /// The model's row name.
         name: String,
+        /// The network.
         net: Arc<Network>,
+        /// Its parameters, shared by every trial.
         flat: Arc<Vec<f32>>,
     },
+    /// A value network acting by lookahead (SARL).
     Lookahead {
+        /// The model's row name.
         name: String,
+        /// The network.
         net: Arc<Network>,
+        /// Its parameters.
         flat: Arc<Vec<f32>>,
-        rule: eval::LookaheadRule,
+        /// How it acts (its file's record).
+        rule: LookaheadRule,
     },
+    /// SocialNCE's student, acting by its velocity output.
     Sail {
+        /// The model's row name.
         name: String,
+        /// The network.
         net: Arc<SailNet>,
     },
 }
 
 /// One acting policy made from a [`Choice`].
-pub(crate) enum Agent {
+#[allow(missing_docs)]
+pub enum Agent {
     BuiltIn(BuiltIn),
     Learned(Box<Learned>),
     Lookahead(Box<ValueLookahead>),
@@ -62,34 +83,38 @@ impl Policy for Agent {
 
 impl Choice {
     /// Parses a name; a model must fit `env` (rows, features, actions).
-    pub(crate) fn parse(name: &str, env: &EnvConfig) -> Result<Self> {
+    pub fn parse(name: &str, env: &EnvConfig) -> Result<Self> {
         if let Some(path) = name.strip_prefix("learned=") {
             let path = Path::new(path);
-            if policy::sail_file::format_of(path)? == policy::sail_file::FORMAT {
-                let (net, info) = policy::sail_file::load(path)?;
+            let format = policy::sail_file::format_of(path).map_err(|e| model_error(path, e))?;
+            if format == policy::sail_file::FORMAT {
+                let (net, info) =
+                    policy::sail_file::load(path).map_err(|e| model_error(path, e))?;
                 if net.config().max_humans < env.humans.n_humans {
-                    bail!(
-                        "model file {}: the student reads {} pedestrians, the environment has {}",
-                        path.display(),
-                        net.config().max_humans,
-                        env.humans.n_humans
-                    );
+                    return Err(model_error(
+                        path,
+                        format!(
+                            "the student reads {} pedestrians, the environment has {}",
+                            net.config().max_humans,
+                            env.humans.n_humans
+                        ),
+                    ));
                 }
                 return Ok(Choice::Sail {
                     name: info.name,
                     net: Arc::new(net),
                 });
             }
-            let (net, info) = policy::file::load(path)?;
-            if let Err(why) = eval::learned::check_fits(net.config(), env) {
-                bail!("model file {}: {why}", path.display());
+            let (net, info) = policy::file::load(path).map_err(|e| model_error(path, e))?;
+            if let Err(why) = crate::learned::check_fits(net.config(), env) {
+                return Err(model_error(path, why));
             }
-            let flat = Arc::new(net.flat()?);
+            let flat = Arc::new(net.flat().map_err(|e| model_error(path, e))?);
             let acting = &info.extra["acting"];
             if acting["kind"].as_str() == Some("value-lookahead") {
                 // It acts by the rule it was trained with, never by `env`'s reward.
-                let rule = eval::LookaheadRule::from_metadata(&info.extra)
-                    .map_err(|why| anyhow::anyhow!("model file {}: {why}", path.display()))?;
+                let rule =
+                    LookaheadRule::from_metadata(&info.extra).map_err(|why| model_error(path, why))?;
                 return Ok(Choice::Lookahead {
                     name: info.name,
                     net: Arc::new(net),
@@ -103,13 +128,11 @@ impl Choice {
                 flat,
             });
         }
-        Ok(Choice::BuiltIn(
-            BuiltIn::parse(name).with_context(|| format!("--policy {name}"))?,
-        ))
+        Ok(Choice::BuiltIn(BuiltIn::parse(name)?))
     }
 
     /// The row name: the built-in's, or the model's metadata name.
-    pub(crate) fn name(&self) -> &str {
+    pub fn name(&self) -> &str {
         match self {
             Choice::BuiltIn(b) => b.name(),
             Choice::Learned { name, .. }
@@ -119,7 +142,7 @@ impl Choice {
     }
 
     /// A fresh acting policy.
-    pub(crate) fn make(&self) -> Agent {
+    pub fn make(&self) -> Agent {
         match self {
             Choice::BuiltIn(b) => Agent::BuiltIn(*b),
             Choice::Learned { net, flat, .. } => {
