@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use crowdnav::{EnvConfig, Grouping};
-use eval::{Setting, SettingReport, Trial, csv, latex, markdown, run_setting};
+use eval::{Setting, csv, latex, markdown};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(clap::Args)]
@@ -118,9 +118,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Per-setting reports (and their JSON with the setting's env config) and every policy's
-/// trials (setting-major: `trials[s · policies + p]`), with a progress bar.
-pub(crate) type Evaluated = (Vec<SettingReport>, Vec<serde_json::Value>, Vec<Vec<Trial>>);
+/// Every policy on every setting (`eval::evaluate`), with a progress bar.
 pub(crate) fn evaluate(
     cfg: &EnvConfig,
     policies: &[eval::agents::Choice],
@@ -128,7 +126,7 @@ pub(crate) fn evaluate(
     trials: u64,
     seed: u64,
     reference: &str,
-) -> Result<Evaluated> {
+) -> Result<eval::Evaluated> {
     let total = trials * (settings.len() * policies.len()) as u64;
     let bar = ProgressBar::new(total);
     bar.set_style(
@@ -136,31 +134,12 @@ pub(crate) fn evaluate(
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let (mut reports, mut json, mut all) = (Vec::new(), Vec::new(), Vec::new());
-    for setting in settings {
-        let mut runs: Vec<(String, Vec<Trial>)> = Vec::new();
-        for policy in policies {
-            bar.set_message(format!("{} {}", setting.name(), policy.name()));
-            let t = run_setting(
-                cfg,
-                *setting,
-                seed,
-                trials,
-                policy.name(),
-                || policy.make(),
-                &|| bar.inc(1),
-            )?;
-            runs.push((policy.name().to_owned(), t));
-        }
-        let report = SettingReport::new(*setting, &runs, reference);
-        let mut value = serde_json::to_value(&report)?;
-        value["env_config"] = serde_json::to_value(setting.config(cfg))?;
-        reports.push(report);
-        json.push(value);
-        all.extend(runs.into_iter().map(|(_, t)| t));
-    }
+    let out = eval::evaluate(cfg, policies, settings, trials, seed, reference, &|e| match e {
+        eval::Progress::Started(name) => bar.set_message(name),
+        eval::Progress::Trial => bar.inc(1),
+    })?;
     bar.finish_and_clear();
-    Ok((reports, json, all))
+    Ok(out)
 }
 
 fn settings(setting: &str, humans: &str) -> Result<Vec<Setting>> {

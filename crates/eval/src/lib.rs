@@ -27,6 +27,7 @@ pub mod sail;
 pub mod stats;
 mod trial;
 
+pub use agents::{Evaluated, Progress, evaluate};
 pub use error::{Error, Result};
 pub use learned::Learned;
 pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, ValueLookahead};

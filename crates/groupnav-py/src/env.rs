@@ -1,0 +1,255 @@
+//! `EnvCore`: one environment, what `groupnav.GroupCrossingEnv` steps. Observations are
+//! written into NumPy arrays the caller owns (no copy); the episode is recorded so that its
+//! end reports the per-trial metrics of `cargo xtask eval`.
+
+use crowdnav::{Action, Env, EnvConfig, JOINT_STATE_LEN, Step, Vec2};
+use eval::TrialRecorder;
+use numpy::PyUntypedArrayMethods;
+use numpy::{PyArray2, PyReadwriteArray1, PyReadwriteArray2};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{outcome_name, terms_dict, value_error};
+
+/// Width of one observation row: the 13 rotated joint-state features, then the mask.
+pub(crate) const ROW: usize = JOINT_STATE_LEN + 1;
+
+/// Writes the observation of `env` (rows × 14, features then mask) into `out`; `scratch`
+/// is reused.
+pub(crate) fn write_obs(env: &Env, scratch: &mut Vec<f32>, out: &mut [f32]) {
+    let rows = env.config().humans.max_humans;
+    scratch.resize(rows * JOINT_STATE_LEN + rows, 0.0);
+    let (feat, mask) = scratch.split_at_mut(rows * JOINT_STATE_LEN);
+    env.write_joint_state(feat, mask);
+    for (slot, o) in out.chunks_exact_mut(ROW).enumerate() {
+        o[..JOINT_STATE_LEN]
+            .copy_from_slice(&feat[slot * JOINT_STATE_LEN..(slot + 1) * JOINT_STATE_LEN]);
+        o[JOINT_STATE_LEN] = mask[slot];
+    }
+}
+
+/// Checks that `shape` is `want`, naming the array.
+pub(crate) fn check_shape(name: &str, shape: &[usize], want: &[usize]) -> PyResult<()> {
+    if shape != want {
+        return Err(PyValueError::new_err(format!(
+            "{name} has shape {shape:?}, expected {want:?}"
+        )));
+    }
+    Ok(())
+}
+
+/// One environment of one setting.
+#[pyclass(module = "groupnav._groupnav")]
+pub struct EnvCore {
+    cfg: EnvConfig,
+    setting: String,
+    env: Env,
+    seed: u64,
+    scratch: Vec<f32>,
+    trial: Option<TrialRecorder>,
+    last: Option<Step>,
+}
+
+#[pymethods]
+impl EnvCore {
+    /// `world` (`paper` or `default`) or `config` (a TOML file), then the setting's
+    /// grouping and pedestrian count (None keeps the config's) and the observation's rows.
+    #[new]
+    #[pyo3(signature = (world="paper", config=None, setting=None, humans=None, max_humans=None, seed=0))]
+    fn new(
+        world: &str,
+        config: Option<&str>,
+        setting: Option<&str>,
+        humans: Option<usize>,
+        max_humans: Option<usize>,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let base = crate::world::base(world, config)?;
+        let (cfg, setting) = crate::world::setting_config(&base, setting, humans, max_humans)?;
+        let mut env = Env::new(cfg.clone(), seed).map_err(value_error)?;
+        env.reset(0).map_err(value_error)?;
+        Ok(Self {
+            cfg,
+            setting: setting.name(),
+            env,
+            seed,
+            scratch: Vec::new(),
+            trial: None,
+            last: None,
+        })
+    }
+
+    /// Starts episode `episode` of scene seed `seed`: trial `episode` of
+    /// `cargo xtask eval --seed seed`.
+    fn reset(&mut self, seed: u64, episode: u64) -> PyResult<()> {
+        if seed != self.seed {
+            self.env = Env::new(self.cfg.clone(), seed).map_err(value_error)?;
+            self.seed = seed;
+        }
+        self.env.reset(episode).map_err(value_error)?;
+        self.env.set_recording(true);
+        self.trial = Some(TrialRecorder::start(&self.env, &self.setting, "python"));
+        self.last = None;
+        Ok(())
+    }
+
+    /// Steps with discrete action `index` (0 stops; then 1 + rotation·speeds + speed).
+    /// Returns the reward and the outcome's name if the step ended the episode.
+    fn step(&mut self, index: i64) -> PyResult<(f64, Option<&'static str>)> {
+        let n = self.env.action_space().len();
+        if index < 0 || index as usize >= n {
+            return Err(PyValueError::new_err(format!(
+                "action {index} is out of range: Discrete({n}) takes 0..{}",
+                n - 1
+            )));
+        }
+        self.apply(Action::Discrete(index as usize))
+    }
+
+    /// Steps with the holonomic velocity (vx, vy) in m/s, clipped to the robot's speed.
+    fn step_velocity(&mut self, vx: f64, vy: f64) -> PyResult<(f64, Option<&'static str>)> {
+        self.apply(Action::Velocity(Vec2::new(vx, vy)))
+    }
+
+    /// Writes the observation (rows × 14, float32, C order) into `out`.
+    fn observe(&mut self, mut out: PyReadwriteArray2<'_, f32>) -> PyResult<()> {
+        check_shape("out", out.shape(), &[self.rows(), ROW])?;
+        let slice = out.as_slice_mut().map_err(value_error)?;
+        write_obs(&self.env, &mut self.scratch, slice);
+        Ok(())
+    }
+
+    /// Writes the world-frame states: the robot's 9 values `[px, py, vx, vy, r, gx, gy,
+    /// v_pref, theta]` and each pedestrian slot's `[px, py, vx, vy, r]` (zeros past the
+    /// real pedestrians).
+    fn observe_raw(
+        &self,
+        mut robot: PyReadwriteArray1<'_, f32>,
+        mut humans: PyReadwriteArray2<'_, f32>,
+    ) -> PyResult<()> {
+        check_shape("robot", robot.shape(), &[crowdnav::ROBOT_STATE_LEN])?;
+        check_shape(
+            "humans",
+            humans.shape(),
+            &[self.rows(), crowdnav::HUMAN_STATE_LEN],
+        )?;
+        self.env.write_raw(
+            robot.as_slice_mut().map_err(value_error)?,
+            humans.as_slice_mut().map_err(value_error)?,
+        );
+        Ok(())
+    }
+
+    /// The last step's details: time, outcome, the reward's terms, group-space entries,
+    /// and, once the episode is over, the trial's metrics (`cargo xtask eval`'s keys).
+    fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        d.set_item("time", self.env.time())?;
+        d.set_item("episode", self.env.episode())?;
+        d.set_item("seed", self.seed)?;
+        d.set_item("outcome", self.env.outcome().map(outcome_name))?;
+        if let Some(step) = &self.last {
+            d.set_item("reward_terms", terms_dict(py, &step.terms)?)?;
+        }
+        if let (Some(record), Some(_)) = (self.env.record(), &self.last) {
+            d.set_item("group_entries", record.group_entries.clone())?;
+            d.set_item("discomfort_events", record.discomfort_events)?;
+            let nearest = record
+                .human_distances
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+            d.set_item("min_distance", nearest)?;
+        }
+        if let (Some(outcome), Some(trial)) = (self.env.outcome(), &self.trial) {
+            let trial = trial.clone().finish(outcome);
+            let m = PyDict::new(py);
+            // An undefined metric (time to goal without success) is None, as JSON's null.
+            for (metric, value) in eval::trial_metrics(&trial) {
+                let value = (!value.is_nan()).then_some(value);
+                m.set_item(metric.key().trim_start_matches("eval/"), value)?;
+            }
+            d.set_item("metrics", m)?;
+        }
+        Ok(d)
+    }
+
+    /// The discrete actions' velocities, `(n_actions, 2)` in m/s (world frame).
+    fn action_velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let space = self.env.action_space();
+        let rows: Vec<Vec<f64>> = (0..space.len())
+            .map(|k| {
+                let v = space.velocity(k).expect("in range");
+                vec![v.x, v.y]
+            })
+            .collect();
+        PyArray2::from_vec2(py, &rows).map_err(value_error)
+    }
+
+    /// The environment config as JSON (every field, defaults included).
+    fn config_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.cfg).map_err(value_error)
+    }
+
+    /// Observation rows (pedestrian slots).
+    #[getter]
+    fn rows(&self) -> usize {
+        self.cfg.humans.max_humans
+    }
+
+    /// Real pedestrians.
+    #[getter]
+    fn n_humans(&self) -> usize {
+        self.cfg.humans.n_humans
+    }
+
+    /// Discrete actions.
+    #[getter]
+    fn n_actions(&self) -> usize {
+        self.env.action_space().len()
+    }
+
+    /// The robot's preferred (and maximum) speed in m/s.
+    #[getter]
+    fn v_pref(&self) -> f64 {
+        self.cfg.robot.v_pref
+    }
+
+    /// Seconds per step.
+    #[getter]
+    fn time_step(&self) -> f64 {
+        self.cfg.scene.time_step
+    }
+
+    /// The setting's name, e.g. `stochastic/10`.
+    #[getter]
+    fn setting(&self) -> String {
+        self.setting.clone()
+    }
+
+    /// Whether the current episode has ended.
+    #[getter]
+    fn done(&self) -> bool {
+        self.env.outcome().is_some()
+    }
+}
+
+impl EnvCore {
+    fn apply(&mut self, action: Action) -> PyResult<(f64, Option<&'static str>)> {
+        if self.trial.is_none() {
+            return Err(PyRuntimeError::new_err("call reset() before step()"));
+        }
+        if self.env.outcome().is_some() {
+            return Err(PyRuntimeError::new_err(
+                "the episode is over (terminated or truncated): call reset() before step(), as Gymnasium requires",
+            ));
+        }
+        let step = self.env.step(action).map_err(value_error)?;
+        if let Some(trial) = &mut self.trial {
+            trial.push(&self.env, None);
+        }
+        self.last = Some(step);
+        Ok((step.reward, step.outcome.map(outcome_name)))
+    }
+}

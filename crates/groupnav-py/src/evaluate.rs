@@ -1,0 +1,248 @@
+//! The evaluation from Python: named policies (built-ins and model files) through
+//! `eval::evaluate`, exactly as `cargo xtask eval`; and [`TrialBatch`], the trials of one
+//! setting stepped in lockstep for a policy that lives in Python (a callable from an
+//! observation batch to actions), reported by the same code.
+
+use crowdnav::{Action, Env, EnvConfig};
+use eval::{Setting, TrialRecorder};
+use numpy::PyUntypedArrayMethods;
+use numpy::{PyReadonlyArray1, PyReadwriteArray3};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use rayon::prelude::*;
+
+use crate::convert::value_error;
+use crate::env::{ROW, check_shape, write_obs};
+
+/// Evaluates named policies (`straight`, `orca`, `social-force`, `learned=PATH`) on the
+/// given settings (`(grouping, pedestrians)` pairs), the GIL released. Returns the JSON of
+/// `results.json`'s `settings` list.
+#[pyfunction]
+#[pyo3(signature = (policies, settings, trials, seed, reference, world="paper", config=None))]
+pub(crate) fn evaluate_named(
+    py: Python<'_>,
+    policies: Vec<String>,
+    settings: Vec<(String, usize)>,
+    trials: u64,
+    seed: u64,
+    reference: &str,
+    world: &str,
+    config: Option<&str>,
+) -> PyResult<String> {
+    if trials == 0 {
+        return Err(PyValueError::new_err("trials = 0: need at least one"));
+    }
+    let cfg = crate::world::base(world, config)?;
+    let settings = parse_settings(&settings)?;
+    let choices = policies
+        .iter()
+        .map(|p| eval::agents::Choice::parse(p, &cfg).map_err(model_error))
+        .collect::<PyResult<Vec<_>>>()?;
+    for s in &settings {
+        let c = s.config(&cfg);
+        for (name, choice) in policies.iter().zip(&choices) {
+            if let eval::agents::Choice::Learned { net, .. }
+            | eval::agents::Choice::Lookahead { net, .. } = choice
+            {
+                eval::learned::check_fits(net.config(), &c).map_err(|why| {
+                    PyValueError::new_err(format!("{name} in setting {}: {why}", s.name()))
+                })?;
+            }
+        }
+    }
+    let (_, json, _) = py
+        .detach(|| eval::evaluate(&cfg, &choices, &settings, trials, seed, reference, &|_| {}))
+        .map_err(model_error)?;
+    serde_json::to_string(&json).map_err(value_error)
+}
+
+/// The metric keys in `results.json`'s order.
+#[pyfunction]
+pub(crate) fn metric_keys() -> Vec<&'static str> {
+    eval::Metric::ALL.iter().map(|m| m.key()).collect()
+}
+
+fn parse_settings(settings: &[(String, usize)]) -> PyResult<Vec<Setting>> {
+    if settings.is_empty() {
+        return Err(PyValueError::new_err("no settings to evaluate"));
+    }
+    settings
+        .iter()
+        .map(|(g, n)| {
+            if *n == 0 {
+                return Err(PyValueError::new_err("humans = 0: need at least one"));
+            }
+            Ok(Setting {
+                grouping: crate::world::grouping(g)?,
+                n_humans: *n,
+            })
+        })
+        .collect()
+}
+
+/// A missing model file is a `FileNotFoundError`, anything else a `ValueError`.
+fn model_error(e: eval::Error) -> PyErr {
+    if let eval::Error::Model { path, .. } = &e
+        && !path.exists()
+    {
+        return pyo3::exceptions::PyFileNotFoundError::new_err(e.to_string());
+    }
+    PyValueError::new_err(e.to_string())
+}
+
+struct Running {
+    env: Env,
+    trial: TrialRecorder,
+    scratch: Vec<f32>,
+}
+
+/// The `trials` trials of one setting, stepped together for a Python policy.
+#[pyclass(module = "groupnav._groupnav")]
+pub struct TrialBatch {
+    cfg: EnvConfig,
+    setting: Setting,
+    name: String,
+    running: Vec<Option<Running>>,
+    done: Vec<Option<eval::Trial>>,
+}
+
+#[pymethods]
+impl TrialBatch {
+    /// Trials 0..trials of `(grouping, humans)` with scene seed `seed`, in the named
+    /// world or config, `max_humans` observation rows (default: the config's), the
+    /// policy's row name `name`.
+    #[new]
+    #[pyo3(signature = (name, grouping, humans, trials, seed, world="paper", config=None, max_humans=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        name: &str,
+        grouping: &str,
+        humans: usize,
+        trials: u64,
+        seed: u64,
+        world: &str,
+        config: Option<&str>,
+        max_humans: Option<usize>,
+    ) -> PyResult<Self> {
+        if trials == 0 {
+            return Err(PyValueError::new_err("trials = 0: need at least one"));
+        }
+        let base = crate::world::base(world, config)?;
+        let (cfg, setting) =
+            crate::world::setting_config(&base, Some(grouping), Some(humans), max_humans)?;
+        let running = (0..trials)
+            .map(|i| {
+                let mut env = Env::new(cfg.clone(), seed).map_err(value_error)?;
+                env.reset(i).map_err(value_error)?;
+                env.set_recording(true);
+                let trial = TrialRecorder::start(&env, &setting.name(), name);
+                Ok(Some(Running {
+                    env,
+                    trial,
+                    scratch: Vec::new(),
+                }))
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        Ok(Self {
+            cfg,
+            setting,
+            name: name.to_owned(),
+            done: (0..trials).map(|_| None).collect(),
+            running,
+        })
+    }
+
+    /// The trials still running, in order.
+    fn active(&self) -> Vec<usize> {
+        (0..self.running.len())
+            .filter(|&i| self.running[i].is_some())
+            .collect()
+    }
+
+    /// Observation rows.
+    #[getter]
+    fn rows(&self) -> usize {
+        self.cfg.humans.max_humans
+    }
+
+    /// Writes the running trials' observations (`len(active()) × rows × 14`).
+    fn observe(&mut self, mut out: PyReadwriteArray3<'_, f32>) -> PyResult<()> {
+        let active = self.active();
+        check_shape("out", out.shape(), &[active.len(), self.rows(), ROW])?;
+        let out = out.as_slice_mut().map_err(value_error)?;
+        let width = self.rows() * ROW;
+        for (r, o) in self
+            .running
+            .iter_mut()
+            .flatten()
+            .zip(out.chunks_exact_mut(width))
+        {
+            write_obs(&r.env, &mut r.scratch, o);
+        }
+        Ok(())
+    }
+
+    /// Steps each running trial with its discrete action (in `active()`'s order).
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray1<'_, i64>) -> PyResult<()> {
+        let active = self.active();
+        check_shape("actions", actions.shape(), &[active.len()])?;
+        let n_actions = 1 + self.cfg.actions.speed_samples * self.cfg.actions.rotation_samples;
+        let actions = actions.as_slice().map_err(value_error)?;
+        if let Some(a) = actions.iter().find(|a| **a < 0 || **a as usize >= n_actions) {
+            return Err(PyValueError::new_err(format!(
+                "action {a} is out of range: Discrete({n_actions}) takes 0..{}",
+                n_actions - 1
+            )));
+        }
+        let actions: Vec<Action> = actions
+            .iter()
+            .map(|a| Action::Discrete(*a as usize))
+            .collect();
+        self.step_all(py, &actions)
+    }
+
+    /// Whether every trial has ended.
+    fn finished(&self) -> bool {
+        self.running.iter().all(Option::is_none)
+    }
+
+    /// The setting's report (`results.json`'s entry) for this policy alone, as JSON.
+    fn report(&self) -> PyResult<String> {
+        let trials: Vec<eval::Trial> = self
+            .done
+            .iter()
+            .map(|t| t.clone().ok_or_else(|| PyRuntimeError::new_err("trials still running")))
+            .collect::<PyResult<_>>()?;
+        let report =
+            eval::SettingReport::new(self.setting, &[(self.name.clone(), trials)], &self.name);
+        serde_json::to_string(&eval::agents::report_json(&report, &self.cfg))
+            .map_err(value_error)
+    }
+}
+
+impl TrialBatch {
+    fn step_all(&mut self, py: Python<'_>, actions: &[Action]) -> PyResult<()> {
+        let mut slots: Vec<(&mut Option<Running>, &mut Option<eval::Trial>)> = self
+            .running
+            .iter_mut()
+            .zip(self.done.iter_mut())
+            .filter(|(r, _)| r.is_some())
+            .collect();
+        py.detach(|| {
+            slots
+                .par_iter_mut()
+                .zip(actions.par_iter())
+                .try_for_each(|((running, done), action)| -> crowdnav::Result<()> {
+                    let r = running.as_mut().expect("active");
+                    let step = r.env.step(*action)?;
+                    r.trial.push(&r.env, None);
+                    if let Some(outcome) = step.outcome {
+                        let r = running.take().expect("active");
+                        **done = Some(r.trial.finish(outcome));
+                    }
+                    Ok(())
+                })
+        })
+        .map_err(value_error)
+    }
+}

@@ -1,0 +1,33 @@
+//! `groupnav._groupnav`: the Rust core of the `groupnav` Python package (see
+//! `docs/python.md`). Thin classes over the workspace crates: [`env::EnvCore`] (one
+//! environment), [`vec_env::VecCore`] (many, stepped in Rust threads with the GIL
+//! released), [`sf::SimCore`] (the social force simulator behind
+//! `groupnav.socialforce.Simulator`) and [`evaluate`] (`cargo xtask eval`'s evaluation).
+//! The Python layer (`python/groupnav/`) gives them Gymnasium's and PySocialForce's APIs.
+//!
+//! Every Rust error becomes a Python exception; a Rust panic becomes pyo3's
+//! `PanicException` and never aborts the interpreter.
+
+use pyo3::prelude::*;
+
+mod convert;
+mod env;
+mod evaluate;
+mod sf;
+mod vec_env;
+mod world;
+
+#[pymodule]
+fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("JOINT_STATE_LEN", crowdnav::JOINT_STATE_LEN)?;
+    m.add("ROBOT_STATE_LEN", crowdnav::ROBOT_STATE_LEN)?;
+    m.add("HUMAN_STATE_LEN", crowdnav::HUMAN_STATE_LEN)?;
+    m.add_class::<env::EnvCore>()?;
+    m.add_class::<vec_env::VecCore>()?;
+    m.add_class::<sf::SimCore>()?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate_named, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::metric_keys, m)?)?;
+    m.add_class::<evaluate::TrialBatch>()?;
+    Ok(())
+}

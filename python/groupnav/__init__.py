@@ -1,0 +1,25 @@
+"""groupnav: group-aware robot navigation in crowds, from Python.
+
+The paper's environment as a Gymnasium environment (``groupnav/GroupCrossing-v0``,
+registered on import), a vectorised environment stepped in Rust threads
+(:func:`make_vec`), the social force simulator behind PySocialForce's API
+(:mod:`groupnav.socialforce`) and the paper's evaluation (:func:`evaluate`).
+See ``docs/python.md``.
+"""
+
+from gymnasium.envs.registration import register
+
+from ._groupnav import __version__
+from .env import GroupCrossingEnv
+from .evaluation import evaluate
+from .vector import GroupCrossingVectorEnv, make_vec
+
+__all__ = [
+    "GroupCrossingEnv",
+    "GroupCrossingVectorEnv",
+    "__version__",
+    "evaluate",
+    "make_vec",
+]
+
+register(id="groupnav/GroupCrossing-v0", entry_point="groupnav.env:GroupCrossingEnv")

@@ -1,0 +1,151 @@
+"""The paper's group crossing as a Gymnasium environment.
+
+Observation (``observation="joint"``, the default): a ``Box(max_humans, 14)`` float32
+array (bounds ±1000), one row per pedestrian slot: the 13 robot-centric joint-state features CrowdNav's
+``rotate`` computes (``dg, v_pref, θ, vx, vy, r`` of the robot, then the pedestrian's
+``px, py, vx, vy, r, d, r + r_robot`` in the robot's frame), then a mask (1 for a real
+pedestrian, 0 for padding). That is exactly what the shipped networks read.
+``observation="raw"``: a ``Dict`` of world-frame states, ``robot`` (9: px, py, vx, vy,
+radius, gx, gy, v_pref, theta) and ``humans`` (max_humans × 5: px, py, vx, vy, radius).
+
+Actions (``actions="discrete"``): ``Discrete(81)``, index 0 stops and index
+``1 + 5·k + i`` moves at speed ``s_i = (e^((i+1)/5) − 1)/(e − 1)·v_pref`` towards heading
+``k·π/8`` in the world frame (CrowdNav's order). ``actions="continuous"``: a
+``Box(-v_pref, v_pref, (2,))`` holonomic velocity, clipped to the robot's speed.
+
+Episodes: ``reset(seed=s)`` starts the scene seed ``s`` at episode 0 and every later
+``reset()`` the next episode, so the i-th episode after ``reset(seed=s)`` is trial i of
+``cargo xtask eval --seed s``; ``options={"episode": i}`` jumps to trial i. A collision
+or success terminates; the time limit truncates.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ._groupnav import HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, EnvCore
+
+ROW = JOINT_STATE_LEN + 1
+#: Bound of every observation value (m, m/s, rad): far beyond any world's extent.
+BOUND = 1.0e3
+_SETTINGS = ("single", "stochastic", "none")
+
+
+class GroupCrossingEnv(gym.Env):
+    """One robot among pedestrian groups, in the paper's world by default."""
+
+    metadata = {"render_modes": [], "render_fps": 4}
+
+    def __init__(
+        self,
+        setting: str = "stochastic",
+        humans: int = 10,
+        world: str = "paper",
+        config: str | None = None,
+        actions: str = "discrete",
+        observation: str = "joint",
+        max_humans: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if setting not in _SETTINGS:
+            raise ValueError(f"setting = {setting!r}: expected one of {_SETTINGS}")
+        if actions not in ("discrete", "continuous"):
+            raise ValueError(f"actions = {actions!r}: expected 'discrete' or 'continuous'")
+        if observation not in ("joint", "raw"):
+            raise ValueError(f"observation = {observation!r}: expected 'joint' or 'raw'")
+        if render_mode is not None:
+            raise ValueError(f"render_mode = {render_mode!r}: not supported yet (None only)")
+        self.render_mode = render_mode
+        self._core = EnvCore(
+            world=world,
+            config=None if config is None else str(config),
+            setting=setting,
+            humans=int(humans),
+            max_humans=max_humans,
+        )
+        self._observation = observation
+        self._discrete = actions == "discrete"
+        rows = self._core.rows
+        v = self._core.v_pref
+        if self._discrete:
+            self.action_space = spaces.Discrete(self._core.n_actions)
+        else:
+            self.action_space = spaces.Box(-v, v, shape=(2,), dtype=np.float32)
+        if observation == "joint":
+            self.observation_space = spaces.Box(-BOUND, BOUND, shape=(rows, ROW), dtype=np.float32)
+        else:
+            self.observation_space = spaces.Dict(
+                {
+                    "robot": spaces.Box(-BOUND, BOUND, shape=(ROBOT_STATE_LEN,), dtype=np.float32),
+                    "humans": spaces.Box(
+                        -BOUND, BOUND, shape=(rows, HUMAN_STATE_LEN), dtype=np.float32
+                    ),
+                }
+            )
+        self._scene_seed: int | None = None
+        self._episode = -1
+        self._started = False
+
+    @property
+    def setting(self) -> str:
+        """The setting's name, e.g. ``stochastic/10``."""
+        return self._core.setting
+
+    def action_velocities(self) -> np.ndarray:
+        """The discrete actions' velocities, ``(81, 2)`` in m/s (world frame)."""
+        return self._core.action_velocities()
+
+    def _obs(self) -> Any:
+        if self._observation == "joint":
+            out = np.empty((self._core.rows, ROW), dtype=np.float32)
+            self._core.observe(out)
+            return out
+        robot = np.empty(ROBOT_STATE_LEN, dtype=np.float32)
+        humans = np.empty((self._core.rows, HUMAN_STATE_LEN), dtype=np.float32)
+        self._core.observe_raw(robot, humans)
+        return {"robot": robot, "humans": humans}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = options or {}
+        unknown = set(options) - {"episode"}
+        if unknown:
+            raise ValueError(f"unknown reset options {sorted(unknown)}: only 'episode' is known")
+        if seed is not None:
+            if seed < 0:
+                raise ValueError(f"seed = {seed}: must be >= 0")
+            self._scene_seed = int(seed)
+            self._episode = -1
+        elif self._scene_seed is None:
+            self._scene_seed = int(self.np_random.integers(2**62))
+        if "episode" in options:
+            episode = int(options["episode"])
+            if episode < 0:
+                raise ValueError(f"options['episode'] = {episode}: must be >= 0")
+            self._episode = episode
+        else:
+            self._episode += 1
+        self._core.reset(self._scene_seed, self._episode)
+        self._started = True
+        return self._obs(), self._core.info()
+
+    def step(self, action):
+        if self._discrete:
+            a = np.asarray(action)
+            if a.shape != () or not np.issubdtype(a.dtype, np.integer):
+                raise TypeError(
+                    f"action {action!r}: expected one integer in 0..{self.action_space.n - 1}"
+                )
+            reward, outcome = self._core.step(int(a))
+        else:
+            a = np.asarray(action, dtype=np.float64)
+            if a.shape != (2,):
+                raise ValueError(f"action has shape {a.shape}, expected (2,): (vx, vy) in m/s")
+            reward, outcome = self._core.step_velocity(float(a[0]), float(a[1]))
+        terminated = outcome is not None and outcome != "timeout"
+        truncated = outcome == "timeout"
+        return self._obs(), float(reward), terminated, truncated, self._core.info()

@@ -1,0 +1,86 @@
+"""The paper's evaluation from Python: ``evaluate(policy, ...)`` scores a policy on the
+paper's metrics over the paper's scenes and returns ``results.json``'s structure.
+
+``policy`` is a model file path (any shipped kind), a built-in robot name (``straight``,
+``orca``, ``social-force``), or a callable from an observation batch
+``(k, max_humans, 14)`` float32 to ``k`` discrete action indices (an SB3 or PyTorch agent
+wrapped in a function). For a model path or a name it equals ``cargo xtask eval`` exactly.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any, Callable, Sequence
+
+import numpy as np
+
+from ._groupnav import JOINT_STATE_LEN, TrialBatch, evaluate_named
+
+_BUILT_IN = ("straight", "orca", "social-force")
+
+
+def _settings(setting: str | Sequence[str], humans: int | Sequence[int]) -> list[tuple[str, int]]:
+    groupings = ["single", "stochastic"] if setting == "all" else (
+        [setting] if isinstance(setting, str) else list(setting)
+    )
+    counts = [5, 10] if humans == "all" else ([humans] if isinstance(humans, int) else list(humans))
+    return [(g, int(n)) for g in groupings for n in counts]
+
+
+def evaluate(
+    policy: str | os.PathLike | Callable[[np.ndarray], Any],
+    setting: str | Sequence[str] = "all",
+    humans: int | Sequence[int] | str = "all",
+    trials: int = 250,
+    seed: int = 0,
+    world: str = "paper",
+    config: str | None = None,
+    name: str = "python",
+) -> dict[str, Any]:
+    """Evaluates ``policy`` (see the module doc); returns ``{"seed", "trials", "policies",
+    "reference", "settings": [...]}`` as ``results.json`` has it."""
+    settings = _settings(setting, humans)
+    if trials < 1:
+        raise ValueError(f"trials = {trials}: need at least one")
+    if callable(policy):
+        reports = [_evaluate_callable(policy, g, n, trials, seed, world, config, name) for g, n in settings]
+        label, names = name, [name]
+    else:
+        text = os.fspath(policy)
+        if text in _BUILT_IN:
+            spec = text
+        else:
+            if not os.path.exists(text):
+                raise FileNotFoundError(f"model file {text} does not exist")
+            spec = f"learned={text}"
+        reports = json.loads(
+            evaluate_named([spec], settings, trials, seed, "group-aware", world=world,
+                           config=None if config is None else str(config))
+        )
+        label = reports[0]["reference"] if reports else text
+        names = [spec]
+    return {
+        "seed": seed,
+        "trials": trials,
+        "policies": names,
+        "reference": label,
+        "settings": reports,
+    }
+
+
+def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name) -> dict[str, Any]:
+    batch = TrialBatch(name, grouping, n, trials, seed, world=world,
+                       config=None if config is None else str(config))
+    rows = batch.rows
+    while not batch.finished():
+        k = len(batch.active())
+        obs = np.empty((k, rows, JOINT_STATE_LEN + 1), dtype=np.float32)
+        batch.observe(obs)
+        actions = np.asarray(policy(obs))
+        if actions.shape != (k,) or not np.issubdtype(actions.dtype, np.integer):
+            raise TypeError(
+                f"the policy returned {actions.dtype} of shape {actions.shape}; expected {k} action indices"
+            )
+        batch.step(np.ascontiguousarray(actions, dtype=np.int64))
+    return json.loads(batch.report())

@@ -1,0 +1,129 @@
+"""Many environments stepped together in Rust threads, with the GIL released.
+
+``make_vec(num_envs=64, setting=..., humans=..., world=...)`` is a
+:class:`gymnasium.vector.VectorEnv` with Gymnasium 1.x's ``NEXT_STEP`` autoreset (the
+default of ``SyncVectorEnv``): the step that ends an episode returns its final
+observation, and the next ``step`` resets that environment (its action is ignored) and
+returns the new episode's first observation with reward 0 and no termination.
+``reset(seed=s)`` gives environment k the scene seed ``s + k``, episode 0, as
+``SyncVectorEnv`` does for the single environment; each autoreset moves it to its next
+episode. So it returns exactly what ``SyncVectorEnv`` over ``GroupCrossingEnv`` returns.
+
+``infos["outcome"]`` holds, for the environments whose episode ended at this step, the
+outcome's code (1 success, 2 collision, 3 timeout, 4 non-finite, 5 invalid action;
+``infos["_outcome"]`` is the mask).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from ._groupnav import JOINT_STATE_LEN, VecCore
+
+ROW = JOINT_STATE_LEN + 1
+OUTCOMES = ("none", "success", "collision", "timeout", "non_finite", "invalid_action")
+
+
+class GroupCrossingVectorEnv(VectorEnv):
+    """``num_envs`` group crossing environments of one setting."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 64,
+        setting: str = "stochastic",
+        humans: int = 10,
+        world: str = "paper",
+        config: str | None = None,
+        actions: str = "discrete",
+        max_humans: int | None = None,
+        copy: bool = True,
+    ) -> None:
+        if actions not in ("discrete", "continuous"):
+            raise ValueError(f"actions = {actions!r}: expected 'discrete' or 'continuous'")
+        self._core = VecCore(
+            int(num_envs),
+            world=world,
+            config=None if config is None else str(config),
+            setting=setting,
+            humans=int(humans),
+            max_humans=max_humans,
+        )
+        from .env import GroupCrossingEnv
+
+        template = GroupCrossingEnv(
+            setting=setting, humans=humans, world=world, config=config, actions=actions,
+            max_humans=max_humans,
+        )
+        self.num_envs = int(num_envs)
+        self.single_observation_space = template.observation_space
+        self.single_action_space = template.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._discrete = isinstance(self.single_action_space, spaces.Discrete)
+        self._copy = copy
+        n, rows = self.num_envs, self._core.rows
+        self._obs = np.zeros((n, rows, ROW), dtype=np.float32)
+        self._rewards = np.zeros(n, dtype=np.float64)
+        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._truncated = np.zeros(n, dtype=np.bool_)
+        self._outcomes = np.zeros(n, dtype=np.int8)
+        self._reset_done = False
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}")
+        if seed is None:
+            seeds = [int(s) for s in self.np_random.integers(2**62, size=self.num_envs)]
+        elif isinstance(seed, int):
+            seeds = [seed + k for k in range(self.num_envs)]
+        else:
+            seeds = [int(s) for s in seed]
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"{len(seeds)} seeds for {self.num_envs} environments")
+        if any(s < 0 for s in seeds):
+            raise ValueError("seeds must be >= 0")
+        self._core.reset(seeds, self._obs)
+        self._reset_done = True
+        return (self._obs.copy() if self._copy else self._obs), {}
+
+    def step(self, actions):
+        if not self._reset_done:
+            raise RuntimeError("call reset() before step()")
+        if self._discrete:
+            a = np.asarray(actions)
+            if a.shape != (self.num_envs,) or not np.issubdtype(a.dtype, np.integer):
+                raise TypeError(
+                    f"actions: expected {self.num_envs} integers, got {a.dtype} of shape {a.shape}"
+                )
+            self._core.step(
+                np.ascontiguousarray(a, dtype=np.int64), self._obs, self._rewards,
+                self._terminated, self._truncated, self._outcomes,
+            )
+        else:
+            a = np.ascontiguousarray(actions, dtype=np.float64)
+            if a.shape != (self.num_envs, 2):
+                raise ValueError(f"actions have shape {a.shape}, expected ({self.num_envs}, 2)")
+            self._core.step_velocity(
+                a, self._obs, self._rewards, self._terminated, self._truncated, self._outcomes
+            )
+        ended = self._outcomes > 0
+        infos = {"outcome": self._outcomes.copy(), "_outcome": ended} if ended.any() else {}
+        if self._copy:
+            return (
+                self._obs.copy(), self._rewards.copy(), self._terminated.copy(),
+                self._truncated.copy(), infos,
+            )
+        return self._obs, self._rewards, self._terminated, self._truncated, infos
+
+
+def make_vec(num_envs: int = 64, **kwargs: Any) -> GroupCrossingVectorEnv:
+    """``num_envs`` environments stepped in Rust threads (see :class:`GroupCrossingVectorEnv`)."""
+    return GroupCrossingVectorEnv(num_envs=num_envs, **kwargs)
