@@ -134,10 +134,18 @@ pub(crate) fn evaluate(
             .expect("valid template")
             .progress_chars("=> "),
     );
-    let out = eval::evaluate(cfg, policies, settings, trials, seed, reference, &|e| match e {
-        eval::Progress::Started(name) => bar.set_message(name),
-        eval::Progress::Trial => bar.inc(1),
-    })?;
+    let out = eval::evaluate(
+        cfg,
+        policies,
+        settings,
+        trials,
+        seed,
+        reference,
+        &|e| match e {
+            eval::Progress::Started(name) => bar.set_message(name),
+            eval::Progress::Trial => bar.inc(1),
+        },
+    )?;
     bar.finish_and_clear();
     Ok(out)
 }

@@ -23,6 +23,7 @@ pub(crate) const LAYERS: &[(&str, u32)] = &[
     ("baselines", 4),
     ("groupnav-benches", 5),
     ("xtask", 6),
+    ("groupnav-py", 6),
 ];
 
 /// Crates that must never see candle, directly or through any dependency.

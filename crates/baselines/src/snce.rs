@@ -107,7 +107,11 @@ impl SnceTrainer {
     /// A fresh run in world `base` with `expert` (a SARL value network and the rule it acts
     /// by, from its model file); the expert is only needed until the demonstrations are
     /// collected.
-    pub fn new(cfg: SnceConfig, base: &EnvConfig, expert: Option<(Network, eval::LookaheadRule)>) -> Result<Self> {
+    pub fn new(
+        cfg: SnceConfig,
+        base: &EnvConfig,
+        expert: Option<(Network, eval::LookaheadRule)>,
+    ) -> Result<Self> {
         cfg.validate(std::path::Path::new("(config)"))?;
         let expert_net = expert.as_ref().map(|(n, _)| n.config().clone());
         let net_cfg = expert_net.unwrap_or_else(|| policy::NetConfig {

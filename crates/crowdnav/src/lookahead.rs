@@ -72,8 +72,12 @@ impl Env {
             self.config().scene.time_step
         };
         out.after.clear();
-        out.after
-            .extend(out.before.iter().zip(&out.start_v).map(|(p, v)| *p + *v * dt));
+        out.after.extend(
+            out.before
+                .iter()
+                .zip(&out.start_v)
+                .map(|(p, v)| *p + *v * dt),
+        );
         out.velocities.clone_from(&out.start_v);
         out.hulls.clear();
         out.hulls.extend_from_slice(self.group_hulls());

@@ -113,8 +113,8 @@ impl Choice {
             let acting = &info.extra["acting"];
             if acting["kind"].as_str() == Some("value-lookahead") {
                 // It acts by the rule it was trained with, never by `env`'s reward.
-                let rule =
-                    LookaheadRule::from_metadata(&info.extra).map_err(|why| model_error(path, why))?;
+                let rule = LookaheadRule::from_metadata(&info.extra)
+                    .map_err(|why| model_error(path, why))?;
                 return Ok(Choice::Lookahead {
                     name: info.name,
                     net: Arc::new(net),
@@ -148,9 +148,13 @@ impl Choice {
             Choice::Learned { net, flat, .. } => {
                 Agent::Learned(Box::new(Learned::with_flat(net.clone(), flat.clone())))
             }
-            Choice::Lookahead { net, flat, rule, .. } => Agent::Lookahead(Box::new(
-                ValueLookahead::new(net.clone(), flat.clone(), rule.clone()),
-            )),
+            Choice::Lookahead {
+                net, flat, rule, ..
+            } => Agent::Lookahead(Box::new(ValueLookahead::new(
+                net.clone(),
+                flat.clone(),
+                rule.clone(),
+            ))),
             Choice::Sail { net, .. } => Agent::Sail(Box::new(SailPolicy::new(net.clone()))),
         }
     }

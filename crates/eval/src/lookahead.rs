@@ -356,17 +356,16 @@ mod tests {
             };
             let arrives = |a: usize| {
                 let mut copy = env.clone();
-                copy.step(Action::Discrete(a)).unwrap().outcome
-                    == Some(crowdnav::Outcome::Success)
+                copy.step(Action::Discrete(a)).unwrap().outcome == Some(crowdnav::Outcome::Success)
             };
             let mut all = ValueLookahead::new(net.clone(), flat.clone(), rule(Bootstrap::All));
             let best = all.best_action(&env);
-            assert!(arrives(best), "{propagation:?}: action {best} does not arrive");
-            let mut old = ValueLookahead::new(
-                net.clone(),
-                flat.clone(),
-                rule(Bootstrap::NonTerminal),
+            assert!(
+                arrives(best),
+                "{propagation:?}: action {best} does not arrive"
             );
+            let mut old =
+                ValueLookahead::new(net.clone(), flat.clone(), rule(Bootstrap::NonTerminal));
             let best = old.best_action(&env);
             assert!(!arrives(best), "{propagation:?}: action {best} arrives");
         }

@@ -188,7 +188,10 @@ impl TrialBatch {
         check_shape("actions", actions.shape(), &[active.len()])?;
         let n_actions = 1 + self.cfg.actions.speed_samples * self.cfg.actions.rotation_samples;
         let actions = actions.as_slice().map_err(value_error)?;
-        if let Some(a) = actions.iter().find(|a| **a < 0 || **a as usize >= n_actions) {
+        if let Some(a) = actions
+            .iter()
+            .find(|a| **a < 0 || **a as usize >= n_actions)
+        {
             return Err(PyValueError::new_err(format!(
                 "action {a} is out of range: Discrete({n_actions}) takes 0..{}",
                 n_actions - 1
@@ -211,12 +214,14 @@ impl TrialBatch {
         let trials: Vec<eval::Trial> = self
             .done
             .iter()
-            .map(|t| t.clone().ok_or_else(|| PyRuntimeError::new_err("trials still running")))
+            .map(|t| {
+                t.clone()
+                    .ok_or_else(|| PyRuntimeError::new_err("trials still running"))
+            })
             .collect::<PyResult<_>>()?;
         let report =
             eval::SettingReport::new(self.setting, &[(self.name.clone(), trials)], &self.name);
-        serde_json::to_string(&eval::agents::report_json(&report, &self.cfg))
-            .map_err(value_error)
+        serde_json::to_string(&eval::agents::report_json(&report, &self.cfg)).map_err(value_error)
     }
 }
 
@@ -229,10 +234,8 @@ impl TrialBatch {
             .filter(|(r, _)| r.is_some())
             .collect();
         py.detach(|| {
-            slots
-                .par_iter_mut()
-                .zip(actions.par_iter())
-                .try_for_each(|((running, done), action)| -> crowdnav::Result<()> {
+            slots.par_iter_mut().zip(actions.par_iter()).try_for_each(
+                |((running, done), action)| -> crowdnav::Result<()> {
                     let r = running.as_mut().expect("active");
                     let step = r.env.step(*action)?;
                     r.trial.push(&r.env, None);
@@ -241,7 +244,8 @@ impl TrialBatch {
                         **done = Some(r.trial.finish(outcome));
                     }
                     Ok(())
-                })
+                },
+            )
         })
         .map_err(value_error)
     }

@@ -6,8 +6,8 @@
 use std::path::Path;
 
 use crowd_geom::{Segment, sample_segment_pysocialforce};
-use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use numpy::{PyArray2, PyArray3, PyReadonlyArray2};
+use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyFileNotFoundError, PyValueError};
 use pyo3::prelude::*;
 use socialforce::{Agent, Profile, Sim, SocialForceConfig, Vec2};
@@ -140,15 +140,17 @@ impl SimCore {
         let n = self.sim.n_agents();
         let frames = self.history.len() / (n * COLS).max(1);
         let array = numpy::PyArray1::from_slice(py, &self.history);
-        array
-            .reshape([frames, n, COLS])
-            .map_err(value_error)
+        array.reshape([frames, n, COLS]).map_err(value_error)
     }
 
     /// Frames recorded (steps + 1).
     fn length(&self) -> usize {
         let n = self.sim.n_agents();
-        if n == 0 { 0 } else { self.history.len() / (n * COLS) }
+        if n == 0 {
+            0
+        } else {
+            self.history.len() / (n * COLS)
+        }
     }
 
     /// Each obstacle's sample points, `(m, 2)`, as PySocialForce's `EnvState` makes them.
@@ -190,10 +192,21 @@ impl SimCore {
 
 impl SimCore {
     fn record(&mut self) {
-        let (p, v, g) = (self.sim.positions(), self.sim.velocities(), self.sim.goals());
+        let (p, v, g) = (
+            self.sim.positions(),
+            self.sim.velocities(),
+            self.sim.goals(),
+        );
         for i in 0..p.len() {
-            self.history
-                .extend_from_slice(&[p[i].x, p[i].y, v[i].x, v[i].y, g[i].x, g[i].y, self.tau[i]]);
+            self.history.extend_from_slice(&[
+                p[i].x,
+                p[i].y,
+                v[i].x,
+                v[i].y,
+                g[i].x,
+                g[i].y,
+                self.tau[i],
+            ]);
         }
     }
 }

@@ -223,24 +223,26 @@ impl VecCore {
                 .zip(out.terminated.par_iter_mut())
                 .zip(out.truncated.par_iter_mut())
                 .zip(out.outcomes.par_iter_mut())
-                .try_for_each(|((((((slot, action), o), r), term), trunc), code)| -> crowdnav::Result<()> {
-                    let outcome: Option<Outcome> = if slot.needs_reset {
-                        slot.episode += 1;
-                        slot.env.reset(slot.episode)?;
-                        slot.needs_reset = false;
-                        *r = 0.0;
-                        None
-                    } else {
-                        let step = slot.env.step(*action)?;
-                        *r = step.reward;
-                        slot.needs_reset = step.outcome.is_some();
-                        step.outcome
-                    };
-                    (*term, *trunc) = ends(outcome);
-                    *code = outcome_code(outcome);
-                    write_obs(&slot.env, &mut slot.scratch, o);
-                    Ok(())
-                })
+                .try_for_each(
+                    |((((((slot, action), o), r), term), trunc), code)| -> crowdnav::Result<()> {
+                        let outcome: Option<Outcome> = if slot.needs_reset {
+                            slot.episode += 1;
+                            slot.env.reset(slot.episode)?;
+                            slot.needs_reset = false;
+                            *r = 0.0;
+                            None
+                        } else {
+                            let step = slot.env.step(*action)?;
+                            *r = step.reward;
+                            slot.needs_reset = step.outcome.is_some();
+                            step.outcome
+                        };
+                        (*term, *trunc) = ends(outcome);
+                        *code = outcome_code(outcome);
+                        write_obs(&slot.env, &mut slot.scratch, o);
+                        Ok(())
+                    },
+                )
         })
         .map_err(value_error)
     }

@@ -56,7 +56,9 @@ pub(crate) fn setting_config(
         n_humans: humans.unwrap_or(base.humans.n_humans),
     };
     if setting.n_humans == 0 {
-        return Err(PyValueError::new_err("humans = 0: need at least one pedestrian"));
+        return Err(PyValueError::new_err(
+            "humans = 0: need at least one pedestrian",
+        ));
     }
     let mut cfg = setting.config(base);
     if let Some(m) = max_humans {
