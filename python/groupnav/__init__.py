@@ -12,11 +12,13 @@ from gymnasium.envs.registration import register
 from ._groupnav import __version__
 from .env import GroupCrossingEnv
 from .evaluation import evaluate
+from .policy import Policy
 from .vector import GroupCrossingVectorEnv, make_vec
 
 __all__ = [
     "GroupCrossingEnv",
     "GroupCrossingVectorEnv",
+    "Policy",
     "__version__",
     "evaluate",
     "make_vec",

@@ -140,6 +140,50 @@ impl Env {
         Ok(())
     }
 
+    /// Puts the robot and the pedestrians in an observed state (a tracker's positions and
+    /// velocities, as a real robot acts): the scene's goals and groups stay, the groups'
+    /// hulls follow the new positions, time and outcome are unchanged. `humans` holds one
+    /// `(position, velocity)` per pedestrian (`humans.n_humans` of them).
+    pub fn set_observed(
+        &mut self,
+        robot_position: Vec2,
+        robot_velocity: Vec2,
+        humans: &[(Vec2, Vec2)],
+    ) -> Result<()> {
+        let n = self.cfg.humans.n_humans;
+        if humans.len() != n {
+            return Err(Error::InvalidConfig {
+                field: "humans.n_humans",
+                value: n as Real,
+                expected: format!("{} observed pedestrians", humans.len()),
+            });
+        }
+        for (i, (p, v)) in humans.iter().enumerate() {
+            self.sim.set_agent(i, *p, *v)?;
+        }
+        if self.cfg.robot.visible {
+            self.sim.set_agent(n, robot_position, robot_velocity)?;
+        }
+        self.robot.position = robot_position;
+        self.robot.velocity = robot_velocity;
+        self.update_hulls();
+        Ok(())
+    }
+
+    /// Recomputes the multi-member groups' hulls from the pedestrians' positions.
+    fn update_hulls(&mut self) {
+        let humans = &self.sim.positions()[..self.cfg.humans.n_humans];
+        for (hull, members) in self
+            .hulls
+            .iter_mut()
+            .zip(self.scene.groups.iter().filter(|g| g.len() >= 2))
+        {
+            self.scratch2.clear();
+            self.scratch2.extend(members.iter().map(|&m| humans[m]));
+            hull.recompute(&self.scratch2);
+        }
+    }
+
     /// Advances the episode by one time step under `action`.
     ///
     /// Order: pedestrians react to the robot's current state and all move (socialforce),
@@ -192,16 +236,8 @@ impl Env {
         self.robot.velocity = velocity;
         self.time += dt;
         self.steps += 1;
+        self.update_hulls();
         let humans = &self.sim.positions()[..n];
-        for (hull, members) in self
-            .hulls
-            .iter_mut()
-            .zip(self.scene.groups.iter().filter(|g| g.len() >= 2))
-        {
-            self.scratch2.clear();
-            self.scratch2.extend(members.iter().map(|&m| humans[m]));
-            hull.recompute(&self.scratch2);
-        }
         let (terms, outcome) = judge(
             &self.cfg,
             &self.cfg.reward,

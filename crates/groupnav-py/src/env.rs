@@ -175,6 +175,29 @@ impl EnvCore {
         Ok(d)
     }
 
+    /// The world-frame state in float64, as a tracker would give it: the robot's
+    /// `(px, py, vx, vy)`, its goal `(gx, gy)` and the pedestrians' `(n, 4)`
+    /// `[px, py, vx, vy]`.
+    #[allow(clippy::type_complexity)]
+    fn world_state<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<((f64, f64, f64, f64), (f64, f64), Bound<'py, PyArray2<f64>>)> {
+        let r = self.env.robot();
+        let rows: Vec<Vec<f64>> = self
+            .env
+            .human_positions()
+            .iter()
+            .zip(self.env.human_velocities())
+            .map(|(p, v)| vec![p.x, p.y, v.x, v.y])
+            .collect();
+        Ok((
+            (r.position.x, r.position.y, r.velocity.x, r.velocity.y),
+            (r.goal.x, r.goal.y),
+            PyArray2::from_vec2(py, &rows).map_err(value_error)?,
+        ))
+    }
+
     /// The discrete actions' velocities, `(n_actions, 2)` in m/s (world frame).
     fn action_velocities<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let space = self.env.action_space();

@@ -2,7 +2,7 @@
 //! `docs/python.md`). Thin classes over the workspace crates: [`env::EnvCore`] (one
 //! environment), [`vec_env::VecCore`] (many, stepped in Rust threads with the GIL
 //! released), [`sf::SimCore`] (the social force simulator behind
-//! `groupnav.socialforce.Simulator`) and [`evaluate`] (`cargo xtask eval`'s evaluation).
+//! `groupnav.socialforce.Simulator`), [`policy::PolicyCore`] (a shipped model) and [`evaluate`] (`cargo xtask eval`'s evaluation).
 //! The Python layer (`python/groupnav/`) gives them Gymnasium's and PySocialForce's APIs.
 //!
 //! Every Rust error becomes a Python exception; a Rust panic becomes pyo3's
@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 mod convert;
 mod env;
 mod evaluate;
+mod policy;
 mod sf;
 mod vec_env;
 mod world;
@@ -26,6 +27,7 @@ fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<env::EnvCore>()?;
     m.add_class::<vec_env::VecCore>()?;
     m.add_class::<sf::SimCore>()?;
+    m.add_class::<policy::PolicyCore>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate_named, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::metric_keys, m)?)?;
     m.add_class::<evaluate::TrialBatch>()?;

@@ -1,0 +1,211 @@
+//! `PolicyCore`: a shipped model of any kind (the attention actor-critic, SARL, a
+//! SocialNCE student) for `groupnav.Policy`: batched acting and the network's outputs from
+//! observations, and a robot's command from world-frame positions and velocities (what a
+//! tracker gives), computed by the very code the environment's evaluation acts with.
+
+use std::path::Path;
+
+use crowdnav::{Action, Env, EnvConfig, Grouping, Scene, Vec2, clip_velocity};
+use eval::Policy as _;
+use eval::agents::{Agent, Choice};
+use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+
+use crate::convert::value_error;
+use crate::env::{ROW, check_shape};
+
+/// A loaded model.
+#[pyclass(module = "groupnav._groupnav")]
+pub struct PolicyCore {
+    choice: Choice,
+    agent: Agent,
+    cfg: EnvConfig,
+    metadata: String,
+}
+
+fn metadata_of(path: &Path) -> PyResult<String> {
+    let format = policy::sail_file::format_of(path).map_err(value_error)?;
+    let extra = if format == policy::sail_file::FORMAT {
+        policy::sail_file::load(path).map_err(value_error)?.1.extra
+    } else {
+        policy::file::load(path).map_err(value_error)?.1.extra
+    };
+    serde_json::to_string(&extra).map_err(value_error)
+}
+
+#[pymethods]
+impl PolicyCore {
+    /// Loads `path`, a model file of any shipped kind, to act in `world` (or `config`).
+    #[new]
+    #[pyo3(signature = (path, world="paper", config=None))]
+    fn new(path: &str, world: &str, config: Option<&str>) -> PyResult<Self> {
+        if !Path::new(path).exists() {
+            return Err(PyFileNotFoundError::new_err(format!(
+                "model file {path} does not exist"
+            )));
+        }
+        let cfg = crate::world::base(world, config)?;
+        let choice = Choice::parse(&format!("learned={path}"), &cfg).map_err(value_error)?;
+        Ok(Self {
+            agent: choice.make(),
+            metadata: metadata_of(Path::new(path))?,
+            choice,
+            cfg,
+        })
+    }
+
+    /// The model's name (its Table I row).
+    #[getter]
+    fn name(&self) -> String {
+        self.choice.name().to_owned()
+    }
+
+    /// `actor-critic`, `sarl` or `socialnce`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.choice {
+            Choice::Learned { .. } => "actor-critic",
+            Choice::Lookahead { .. } => "sarl",
+            Choice::Sail { .. } => "socialnce",
+            Choice::BuiltIn(_) => "built-in",
+        }
+    }
+
+    /// The file's metadata (training config, acting rule, …) as JSON.
+    fn metadata_json(&self) -> String {
+        self.metadata.clone()
+    }
+
+    /// Pedestrian rows the network reads.
+    #[getter]
+    fn rows(&self) -> usize {
+        match &self.choice {
+            Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => net.config().max_humans,
+            Choice::Sail { net, .. } => net.config().max_humans,
+            Choice::BuiltIn(_) => self.cfg.humans.max_humans,
+        }
+    }
+
+    /// The attention network's outputs for a batch of observations `(B, rows, 14)`:
+    /// logits `(B, 81)`, values `(B,)`, attention `(B, rows)`.
+    #[allow(clippy::type_complexity)]
+    fn forward<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArray3<'_, f32>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f32>>,
+        Bound<'py, PyArray2<f32>>,
+    )> {
+        let (net, flat) = match &self.choice {
+            Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => (net, flat),
+            _ => {
+                return Err(PyTypeError::new_err(format!(
+                    "forward() is for the attention network; `{}` is a {} model",
+                    self.choice.name(),
+                    self.kind()
+                )));
+            }
+        };
+        let b = obs.shape()[0];
+        check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
+        let input = obs.as_slice().map_err(value_error)?;
+        let out = py.detach(|| net.forward_with(flat, input, b));
+        let a = net.config().n_actions;
+        let m = net.config().max_humans;
+        Ok((
+            PyArray1::from_vec(py, out.logits).reshape([b, a])?,
+            PyArray1::from_vec(py, out.values),
+            PyArray1::from_vec(py, out.attention).reshape([b, m])?,
+        ))
+    }
+
+    /// Greedy discrete actions of the actor-critic for a batch `(B, rows, 14)`.
+    fn act<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArray3<'_, f32>,
+    ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        let Choice::Learned { net, flat, .. } = &self.choice else {
+            return Err(PyTypeError::new_err(format!(
+                "act(obs) needs an actor-critic; `{}` is a {} model, which acts from the world state: use command(robot, goal, pedestrians)",
+                self.choice.name(),
+                self.kind()
+            )));
+        };
+        let b = obs.shape()[0];
+        check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
+        let input = obs.as_slice().map_err(value_error)?;
+        let out = py.detach(|| net.forward_with(flat, input, b));
+        let a = net.config().n_actions;
+        let actions: Vec<i64> = out
+            .logits
+            .chunks_exact(a)
+            .map(|l| policy::act::argmax(l) as i64)
+            .collect();
+        Ok(PyArray1::from_vec(py, actions))
+    }
+
+    /// The robot's velocity command (vx, vy) in m/s for the world-frame state: the robot's
+    /// `(px, py, vx, vy)`, its goal `(gx, gy)` and each pedestrian's `(px, py, vx, vy)`
+    /// (`(k, 4)`, k ≤ rows); what the environment's evaluation would do in that state.
+    fn command(
+        &mut self,
+        robot: (f64, f64, f64, f64),
+        goal: (f64, f64),
+        pedestrians: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<(f64, f64)> {
+        let k = pedestrians.shape()[0];
+        check_shape("pedestrians", pedestrians.shape(), &[k, 4])?;
+        if k == 0 {
+            return Err(PyValueError::new_err(
+                "no pedestrians: the shipped networks need at least one (command the goal directly)",
+            ));
+        }
+        if k > self.rows() {
+            return Err(PyValueError::new_err(format!(
+                "{k} pedestrians, but `{}` reads {} rows",
+                self.choice.name(),
+                self.rows()
+            )));
+        }
+        let p = pedestrians.as_array();
+        let humans: Vec<(Vec2, Vec2)> = (0..k)
+            .map(|i| {
+                (
+                    Vec2::new(p[[i, 0]], p[[i, 1]]),
+                    Vec2::new(p[[i, 2]], p[[i, 3]]),
+                )
+            })
+            .collect();
+        let mut cfg = self.cfg.clone();
+        cfg.humans.n_humans = k;
+        cfg.humans.grouping = Grouping::None;
+        cfg.humans.max_humans = self.rows();
+        let mut env = Env::new(cfg, 0).map_err(value_error)?;
+        let scene = Scene {
+            starts: humans.iter().map(|h| h.0).collect(),
+            // A tracker knows no goals: each pedestrian heads on along its velocity.
+            goals: humans.iter().map(|h| h.0 + h.1 * 100.0).collect(),
+            groups: (0..k).map(|i| vec![i]).collect(),
+            robot_start: Vec2::new(robot.0, robot.1),
+            robot_goal: Vec2::new(goal.0, goal.1),
+        };
+        env.reset_to_scene(0, scene).map_err(value_error)?;
+        env.set_observed(
+            Vec2::new(robot.0, robot.1),
+            Vec2::new(robot.2, robot.3),
+            &humans,
+        )
+        .map_err(value_error)?;
+        let v = match self.agent.act(&env) {
+            Action::Discrete(a) => env.action_space().velocity(a).map_err(value_error)?,
+            Action::Velocity(v) => clip_velocity(v, env.config().robot.v_pref)
+                .ok_or_else(|| PyValueError::new_err("the policy gave a non-finite velocity"))?,
+        };
+        Ok((v.x, v.y))
+    }
+}

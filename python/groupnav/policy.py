@@ -1,0 +1,82 @@
+"""Shipped models from Python: ``groupnav.Policy.load(path)``.
+
+Every kind loads: the attention actor-critic (``kind == "actor-critic"``), SARL
+(``"sarl"``) and SocialNCE's students (``"socialnce"``).
+
+- ``act(obs)``: greedy discrete actions of the actor-critic for a batch ``(B, 10, 14)``.
+- ``forward(obs)``: its ``(logits (B, 81), values (B,), attention (B, 10))``.
+- ``command(robot, goal, pedestrians)``: the velocity command ``(vx, vy)`` in m/s for a
+  world-frame state: the robot's ``(px, py, vx, vy)``, its goal and each pedestrian's
+  ``(px, py, vx, vy)`` (``(k, 4)``, what a tracker gives); for every kind, by the code the
+  evaluation acts with, so it equals the environment's action in the same state.
+  SARL's lookahead propagates pedestrians as its model file records: at constant velocity
+  (the authors' fork, exact from a tracker) or, for models trained with the simulator's
+  propagation, by the simulator with goals straight ahead (a tracker knows no goals).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from typing import Any
+
+import numpy as np
+
+from ._groupnav import PolicyCore
+
+
+class Policy:
+    """A loaded model (see the module doc)."""
+
+    def __init__(self, core: PolicyCore) -> None:
+        self._core = core
+
+    @classmethod
+    def load(cls, path: str | os.PathLike, world: str = "paper", config: str | None = None) -> "Policy":
+        """Loads a model file of any shipped kind, to act in ``world`` (or ``config``)."""
+        return cls(PolicyCore(os.fspath(path), world=world, config=None if config is None else str(config)))
+
+    @property
+    def name(self) -> str:
+        """The model's name (its Table I row)."""
+        return self._core.name
+
+    @property
+    def kind(self) -> str:
+        """``actor-critic``, ``sarl`` or ``socialnce``."""
+        return self._core.kind
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The file's metadata: the training config and how the model acts."""
+        return json.loads(self._core.metadata_json())
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Greedy discrete actions for a batch of observations ``(B, rows, 14)``."""
+        return self._core.act(_batch(obs))
+
+    def forward(self, obs: np.ndarray):
+        """``(logits, values, attention)`` of the attention network for ``(B, rows, 14)``."""
+        return self._core.forward(_batch(obs))
+
+    def command(self, robot, goal, pedestrians) -> tuple[float, float]:
+        """The velocity command for a world-frame state (see the module doc)."""
+        robot = tuple(float(x) for x in np.asarray(robot, dtype=np.float64).reshape(-1))
+        goal = tuple(float(x) for x in np.asarray(goal, dtype=np.float64).reshape(-1))
+        if len(robot) != 4:
+            raise ValueError(f"robot has {len(robot)} values, expected 4: (px, py, vx, vy)")
+        if len(goal) != 2:
+            raise ValueError(f"goal has {len(goal)} values, expected 2: (gx, gy)")
+        peds = np.ascontiguousarray(pedestrians, dtype=np.float64)
+        if peds.ndim != 2 or peds.shape[1] != 4:
+            raise ValueError(f"pedestrians have shape {peds.shape}, expected (k, 4): px, py, vx, vy")
+        return self._core.command(robot, goal, peds)
+
+
+def _batch(obs: np.ndarray) -> np.ndarray:
+    a = np.asarray(obs)
+    if a.dtype != np.float32:
+        raise TypeError(f"obs has dtype {a.dtype}, expected float32")
+    if a.ndim == 2:
+        a = a[None]
+    return np.ascontiguousarray(a)

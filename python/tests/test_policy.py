@@ -1,0 +1,92 @@
+"""`groupnav.Policy`: every shipped kind loads; `act`/`forward` on observations;
+`command` from world-frame states equals what `cargo xtask eval` did in the same states."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import groupnav
+from conftest import ROOT, xtask
+
+
+def replay(tmp_path, model: str, continuous: bool, trials: int = 2):
+    """Drives the env by `command` on its own world state over trials of `cargo xtask
+    eval --trajectories`, checking each command against the recorded robot velocity."""
+    xtask("eval", "--policy", f"learned={model}", "--config", "configs/paper.toml",
+          "--setting", "single", "--humans", "10", "--trials", str(trials), "--seed", "4",
+          "--trajectories", "--out", str(tmp_path))
+    recorded = [json.loads(l) for l in (tmp_path / "trajectories.jsonl").read_text().splitlines()]
+    policy = groupnav.Policy.load(ROOT / model)
+    env = groupnav.GroupCrossingEnv(setting="single", humans=10,
+                                    actions="continuous" if continuous else "discrete")
+    table = env.action_velocities()
+    for i, trial in enumerate(recorded):
+        env.reset(seed=4, options={"episode": i})
+        for step in trial["steps"]:
+            robot, goal, peds = env.unwrapped._core.world_state()
+            v = np.array(policy.command(robot, goal, peds))
+            if continuous:
+                np.testing.assert_allclose(v, step["robot_velocity"], atol=1e-9)
+                env.step(v)
+            else:
+                np.testing.assert_array_equal(v, step["robot_velocity"])
+                env.step(int(np.argmin(np.linalg.norm(table - v, axis=1))))
+        assert env.unwrapped._core.done
+    return policy
+
+
+def test_the_actor_critic_commands_what_the_evaluation_did(tmp_path):
+    policy = replay(tmp_path, "models/group_aware.safetensors", continuous=False)
+    assert (policy.name, policy.kind) == ("group-aware", "actor-critic")
+    assert policy.config["train_config"]["name"] == "group-aware"
+
+
+def test_socialnce_commands_what_the_evaluation_did(tmp_path):
+    policy = replay(tmp_path, "models/socialnce.safetensors", continuous=True)
+    assert policy.kind == "socialnce"
+
+
+def test_act_and_forward_agree_with_the_environment():
+    policy = groupnav.Policy.load(ROOT / "models/group_aware.safetensors")
+    env = groupnav.GroupCrossingEnv(setting="stochastic", humans=10)
+    obs = np.stack([env.reset(seed=1, options={"episode": i})[0] for i in range(5)])
+    logits, values, attention = policy.forward(obs)
+    assert logits.shape == (5, 81) and values.shape == (5,) and attention.shape == (5, 10)
+    np.testing.assert_allclose(attention.sum(axis=1), 1.0, rtol=1e-5)
+    actions = policy.act(obs)
+    np.testing.assert_array_equal(actions, logits.argmax(axis=1))
+    # One observation's command is the action the batch gives it.
+    env.reset(seed=1, options={"episode": 3})
+    robot, goal, peds = env.unwrapped._core.world_state()
+    np.testing.assert_array_equal(policy.command(robot, goal, peds), env.action_velocities()[actions[3]])
+
+
+def test_sarl_loads_and_acts_from_the_world_state():
+    policy = groupnav.Policy.load(ROOT / "models/sarl.safetensors")
+    assert policy.kind == "sarl"
+    assert policy.config["acting"]["kind"] == "value-lookahead"
+    vx, vy = policy.command((0.0, -4.0, 0.0, 0.0), (0.0, 4.0), np.array([[5.0, 5.0, 0.0, 0.0]]))
+    assert np.hypot(vx, vy) <= 1.0 + 1e-12
+    with pytest.raises(TypeError, match="command"):
+        policy.act(np.zeros((1, 10, 14), dtype=np.float32))
+
+
+def test_bad_input(tmp_path):
+    with pytest.raises(FileNotFoundError, match="nothing.safetensors"):
+        groupnav.Policy.load(tmp_path / "nothing.safetensors")
+    bad = tmp_path / "bad.safetensors"
+    bad.write_bytes(b"\x00" * 16)
+    with pytest.raises(ValueError, match="bad.safetensors"):
+        groupnav.Policy.load(bad)
+    policy = groupnav.Policy.load(ROOT / "models/group_aware.safetensors")
+    with pytest.raises(TypeError, match="float32"):
+        policy.act(np.zeros((1, 10, 14)))
+    with pytest.raises(ValueError, match=r"\[1, 10, 14\]"):
+        policy.act(np.zeros((1, 9, 14), dtype=np.float32))
+    with pytest.raises(ValueError, match="reads 10 rows"):
+        policy.command((0, 0, 0, 0), (0, 4), np.zeros((12, 4)))
+    with pytest.raises(ValueError, match=r"\(k, 4\)"):
+        policy.command((0, 0, 0, 0), (0, 4), np.zeros((3, 2)))
