@@ -61,16 +61,25 @@ class Policy:
 
     def command(self, robot, goal, pedestrians) -> tuple[float, float]:
         """The velocity command for a world-frame state (see the module doc)."""
-        robot = tuple(float(x) for x in np.asarray(robot, dtype=np.float64).reshape(-1))
-        goal = tuple(float(x) for x in np.asarray(goal, dtype=np.float64).reshape(-1))
-        if len(robot) != 4:
-            raise ValueError(f"robot has {len(robot)} values, expected 4: (px, py, vx, vy)")
-        if len(goal) != 2:
-            raise ValueError(f"goal has {len(goal)} values, expected 2: (gx, gy)")
-        peds = np.ascontiguousarray(pedestrians, dtype=np.float64)
-        if peds.ndim != 2 or peds.shape[1] != 4:
-            raise ValueError(f"pedestrians have shape {peds.shape}, expected (k, 4): px, py, vx, vy")
-        return self._core.command(robot, goal, peds)
+        return self._core.command(*_world(robot, goal, pedestrians))
+
+    def value(self, robot, goal, pedestrians) -> float:
+        """V(s) of the value head (the actor-critic's critic, SARL's value network) for a
+        world-frame state (``command``'s arguments)."""
+        return self._core.value(*_world(robot, goal, pedestrians))
+
+
+def _world(robot, goal, pedestrians):
+    robot = tuple(float(x) for x in np.asarray(robot, dtype=np.float64).reshape(-1))
+    goal = tuple(float(x) for x in np.asarray(goal, dtype=np.float64).reshape(-1))
+    if len(robot) != 4:
+        raise ValueError(f"robot has {len(robot)} values, expected 4: (px, py, vx, vy)")
+    if len(goal) != 2:
+        raise ValueError(f"goal has {len(goal)} values, expected 2: (gx, gy)")
+    peds = np.ascontiguousarray(pedestrians, dtype=np.float64)
+    if peds.ndim != 2 or peds.shape[1] != 4:
+        raise ValueError(f"pedestrians have shape {peds.shape}, expected (k, 4): px, py, vx, vy")
+    return robot, goal, peds
 
 
 def _batch(obs: np.ndarray) -> np.ndarray:

@@ -90,3 +90,33 @@ def test_bad_input(tmp_path):
         policy.command((0, 0, 0, 0), (0, 4), np.zeros((12, 4)))
     with pytest.raises(ValueError, match=r"\(k, 4\)"):
         policy.command((0, 0, 0, 0), (0, 4), np.zeros((3, 2)))
+
+
+def test_trajectories_carry_actions_and_outputs(tmp_path):
+    # `--trajectories` lines: each step's action index and what the policy computed; the
+    # actor-critic's logits give its action, SARL's values give its action.
+    xtask("eval", "--policy", "learned=models/group_aware.safetensors", "--policy",
+          "learned=models/sarl.safetensors", "--policy", "orca", "--config", "configs/paper.toml",
+          "--setting", "single", "--humans", "5", "--trials", "2", "--trajectories",
+          "--out", str(tmp_path))
+    lines = [json.loads(l) for l in (tmp_path / "trajectories.jsonl").read_text().splitlines()]
+    seen = set()
+    for t in lines:
+        assert len(t["actions"]) == len(t["steps"]) and t["robot_start_velocity"] == [0.0, 0.0]
+        if t["policy"] == "group-aware":
+            assert [int(np.argmax(l)) for l in t["logits"]] == t["actions"]
+        elif t["policy"] == "sarl":
+            assert [int(np.argmax(v)) for v in t["action_values"]] == t["actions"]
+        else:
+            assert set(t["actions"]) == {None} and "logits" not in t
+        seen.add(t["policy"])
+    assert seen == {"group-aware", "sarl", "orca"}
+
+
+def test_value_is_the_value_head():
+    policy = groupnav.Policy.load(ROOT / "models/group_aware.safetensors")
+    env = groupnav.GroupCrossingEnv(setting="single", humans=10)
+    obs, _ = env.reset(seed=0)
+    robot, goal, peds = env.unwrapped._core.world_state()
+    _, values, _ = policy.forward(obs)
+    assert policy.value(robot, goal, peds) == pytest.approx(float(values[0]), abs=1e-6)

@@ -71,6 +71,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         args.trials,
         args.seed,
         &args.reference,
+        args.trajectories,
     )?;
     let mut trajectories = String::new();
     if args.trajectories {
@@ -126,6 +127,7 @@ pub(crate) fn evaluate(
     trials: u64,
     seed: u64,
     reference: &str,
+    outputs: bool,
 ) -> Result<eval::Evaluated> {
     let total = trials * (settings.len() * policies.len()) as u64;
     let bar = ProgressBar::new(total);
@@ -141,6 +143,7 @@ pub(crate) fn evaluate(
         trials,
         seed,
         reference,
+        outputs,
         &|e| match e {
             eval::Progress::Started(name) => bar.set_message(name),
             eval::Progress::Trial => bar.inc(1),

@@ -93,6 +93,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         args.trials,
         args.seed,
         "group-aware",
+        false,
     )?;
     let eval_s = start.elapsed().as_secs_f64();
     let results = serde_json::json!({

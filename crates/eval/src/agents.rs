@@ -28,6 +28,8 @@ pub enum Choice {
     Learned {
         /// The model's row name.
         name: String,
+        /// Its file.
+        path: std::path::PathBuf,
         /// The network.
         net: Arc<Network>,
         /// Its parameters, shared by every trial.
@@ -37,6 +39,8 @@ pub enum Choice {
     Lookahead {
         /// The model's row name.
         name: String,
+        /// Its file.
+        path: std::path::PathBuf,
         /// The network.
         net: Arc<Network>,
         /// Its parameters.
@@ -48,6 +52,8 @@ pub enum Choice {
     Sail {
         /// The model's row name.
         name: String,
+        /// Its file.
+        path: std::path::PathBuf,
         /// The network.
         net: Arc<SailNet>,
     },
@@ -79,6 +85,14 @@ impl Policy for Agent {
             Agent::Lookahead(l) => l.attention(),
         }
     }
+
+    fn outputs(&self) -> Option<crate::Outputs<'_>> {
+        match self {
+            Agent::BuiltIn(_) | Agent::Sail(_) => None,
+            Agent::Learned(l) => l.outputs(),
+            Agent::Lookahead(l) => l.outputs(),
+        }
+    }
 }
 
 impl Choice {
@@ -102,6 +116,7 @@ impl Choice {
                 }
                 return Ok(Choice::Sail {
                     name: info.name,
+                    path: path.to_path_buf(),
                     net: Arc::new(net),
                 });
             }
@@ -117,6 +132,7 @@ impl Choice {
                     .map_err(|why| model_error(path, why))?;
                 return Ok(Choice::Lookahead {
                     name: info.name,
+                    path: path.to_path_buf(),
                     net: Arc::new(net),
                     flat,
                     rule,
@@ -124,11 +140,39 @@ impl Choice {
             }
             return Ok(Choice::Learned {
                 name: info.name,
+                path: path.to_path_buf(),
                 net: Arc::new(net),
                 flat,
             });
         }
         Ok(Choice::BuiltIn(BuiltIn::parse(name)?))
+    }
+
+    /// Whether this policy can see every pedestrian of `env` (a setting's config): a model
+    /// must read as many rows as the setting writes, a student at least as many
+    /// pedestrians as it has. The error names the model, the rows and the pedestrians.
+    pub fn check_fits(&self, env: &EnvConfig) -> Result<()> {
+        let misfit = |path: &Path, rows: usize| Error::Model {
+            path: path.to_path_buf(),
+            message: format!(
+                "the model reads {rows} pedestrian rows; the setting has {} pedestrians ({} rows), so some would never be seen",
+                env.humans.n_humans, env.humans.max_humans
+            ),
+        };
+        match self {
+            Choice::BuiltIn(_) => Ok(()),
+            Choice::Learned { net, path, .. } | Choice::Lookahead { net, path, .. } => {
+                crate::learned::check_fits(net.config(), env)
+                    .map_err(|_| misfit(path, net.config().max_humans))
+            }
+            Choice::Sail { net, path, .. } => {
+                if net.config().max_humans < env.humans.n_humans {
+                    Err(misfit(path, net.config().max_humans))
+                } else {
+                    Ok(())
+                }
+            }
+        }
     }
 
     /// The row name: the built-in's, or the model's metadata name.
@@ -180,6 +224,9 @@ pub type Evaluated = (
 
 /// Runs every policy on the same scenes of every setting: what `cargo xtask eval` and
 /// `groupnav.evaluate` report.
+/// With `outputs`, every trial also records what the policy computed at each step (its
+/// logits or action values, for `--trajectories`).
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     cfg: &EnvConfig,
     policies: &[Choice],
@@ -187,8 +234,21 @@ pub fn evaluate(
     trials: u64,
     seed: u64,
     reference: &str,
+    outputs: bool,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Evaluated> {
+    for setting in settings {
+        let c = setting.config(cfg);
+        for policy in policies {
+            policy.check_fits(&c).map_err(|e| match e {
+                Error::Model { path, message } => Error::Model {
+                    path,
+                    message: format!("in setting {}: {message}", setting.name()),
+                },
+                e => e,
+            })?;
+        }
+    }
     let (mut reports, mut json, mut all) = (Vec::new(), Vec::new(), Vec::new());
     for setting in settings {
         let mut runs: Vec<(String, Vec<crate::Trial>)> = Vec::new();
@@ -198,7 +258,7 @@ pub fn evaluate(
                 setting.name(),
                 policy.name()
             )));
-            let t = crate::run_setting(
+            let t = crate::run_setting_recording(
                 cfg,
                 *setting,
                 seed,
@@ -206,6 +266,7 @@ pub fn evaluate(
                 policy.name(),
                 || policy.make(),
                 &|| progress(Progress::Trial),
+                outputs,
             )?;
             runs.push((policy.name().to_owned(), t));
         }

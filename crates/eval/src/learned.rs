@@ -54,6 +54,8 @@ pub struct Learned {
     scratch: Vec<f32>,
     /// The attention weights of the last action (one per pedestrian slot).
     pub attention: Vec<f32>,
+    /// The logits behind the last action.
+    pub logits: Vec<f32>,
 }
 
 impl Learned {
@@ -72,6 +74,7 @@ impl Learned {
             input: vec![0.0; n],
             scratch: Vec::new(),
             attention: Vec::new(),
+            logits: Vec::new(),
         }
     }
 }
@@ -81,11 +84,17 @@ impl Policy for Learned {
         write_input(env, self.net.config(), &mut self.scratch, &mut self.input);
         let out = self.net.forward_with(&self.flat, &self.input, 1);
         self.attention.clone_from(&out.attention);
-        Action::Discrete(policy::act::argmax(&out.logits))
+        let action = policy::act::argmax(&out.logits);
+        self.logits = out.logits;
+        Action::Discrete(action)
     }
 
     fn attention(&self) -> Option<&[f32]> {
         Some(&self.attention)
+    }
+
+    fn outputs(&self) -> Option<crate::Outputs<'_>> {
+        Some(crate::Outputs::Logits(&self.logits))
     }
 }
 

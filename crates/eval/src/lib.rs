@@ -33,7 +33,10 @@ pub use learned::Learned;
 pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, ValueLookahead};
 pub use metrics::{Metric, trial_metrics};
 pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
-pub use runner::{BuiltIn, Policy, Setting, TrialRecorder, run_setting, run_trial};
+pub use runner::{
+    BuiltIn, Outputs, Policy, Setting, TrialRecorder, run_setting, run_setting_recording,
+    run_trial, run_trial_recording,
+};
 pub use sail::SailPolicy;
 pub use trial::Trial;
 

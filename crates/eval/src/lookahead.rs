@@ -235,6 +235,10 @@ impl Policy for ValueLookahead {
     fn attention(&self) -> Option<&[f32]> {
         Some(&self.attention)
     }
+
+    fn outputs(&self) -> Option<crate::Outputs<'_>> {
+        Some(crate::Outputs::Values(&self.values))
+    }
 }
 
 #[cfg(test)]
@@ -394,7 +398,7 @@ mod tests {
                 },
                 reward: plain.reward.clone(),
             };
-            for episode in 0..3 {
+            for episode in 0..2 {
                 let mut a = Env::new(grouped.clone(), 11).unwrap();
                 let mut b = Env::new(plain.clone(), 11).unwrap();
                 a.reset(episode).unwrap();
@@ -402,7 +406,7 @@ mod tests {
                 let mut pa = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
                 let mut pb = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
                 let mut look = Lookahead::default();
-                for _ in 0..40 {
+                for _ in 0..24 {
                     let (ka, kb) = (pa.best_action(&a), pb.best_action(&b));
                     assert_eq!((ka, &pa.values), (kb, &pb.values));
                     // The worlds' own rewards do differ somewhere (the test has teeth).

@@ -16,6 +16,21 @@ pub trait Policy: Send {
     fn attention(&self) -> Option<&[f32]> {
         None
     }
+
+    /// What the policy computed for the last action (recorded in [`Trial::logits`] or
+    /// [`Trial::action_values`] when asked for).
+    fn outputs(&self) -> Option<Outputs<'_>> {
+        None
+    }
+}
+
+/// A policy's outputs behind one action.
+#[derive(Debug, Clone, Copy)]
+pub enum Outputs<'a> {
+    /// An actor-critic's logits.
+    Logits(&'a [f32]),
+    /// A value lookahead's value of every action.
+    Values(&'a [f64]),
 }
 
 /// The non-learned policies of `crowdnav::policies`, by name.
@@ -146,12 +161,44 @@ pub fn run_setting<P: Policy>(
     make: impl Fn() -> P + Sync,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Trial>> {
+    run_setting_recording(
+        base,
+        setting,
+        seed,
+        trials,
+        policy_name,
+        make,
+        progress,
+        false,
+    )
+}
+
+/// [`run_setting`], also recording the policy's outputs at every step when `outputs`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_setting_recording<P: Policy>(
+    base: &EnvConfig,
+    setting: Setting,
+    seed: u64,
+    trials: u64,
+    policy_name: &str,
+    make: impl Fn() -> P + Sync,
+    progress: &(dyn Fn() + Sync),
+    outputs: bool,
+) -> Result<Vec<Trial>> {
     let cfg = setting.config(base);
     cfg.validate()?;
     (0..trials)
         .into_par_iter()
         .map(|i| {
-            let trial = run_trial(&cfg, &setting.name(), seed, i, policy_name, &mut make())?;
+            let trial = run_trial_recording(
+                &cfg,
+                &setting.name(),
+                seed,
+                i,
+                policy_name,
+                &mut make(),
+                outputs,
+            )?;
             progress();
             Ok(trial)
         })
@@ -167,6 +214,19 @@ pub fn run_trial(
     policy_name: &str,
     policy: &mut impl Policy,
 ) -> Result<Trial> {
+    run_trial_recording(cfg, setting, seed, episode, policy_name, policy, false)
+}
+
+/// [`run_trial`], also recording the policy's outputs at every step when `outputs`.
+pub fn run_trial_recording(
+    cfg: &EnvConfig,
+    setting: &str,
+    seed: u64,
+    episode: u64,
+    policy_name: &str,
+    policy: &mut impl Policy,
+    outputs: bool,
+) -> Result<Trial> {
     let mut env = Env::new(cfg.clone(), seed)?;
     env.reset(episode)?;
     env.set_recording(true);
@@ -174,8 +234,11 @@ pub fn run_trial(
     loop {
         let action = policy.act(&env);
         let attention = policy.attention().map(<[f32]>::to_vec);
+        if outputs {
+            trial.push_outputs(policy.outputs());
+        }
         let step = env.step(action)?;
-        trial.push(&env, attention.as_deref());
+        trial.push(&env, action, attention.as_deref());
         if let Some(outcome) = step.outcome {
             return Ok(trial.finish(outcome));
         }
@@ -204,6 +267,7 @@ impl TrialRecorder {
                 human_start_velocities: env.human_velocities().to_vec(),
                 human_goals: scene.goals.clone(),
                 robot_start: scene.robot_start,
+                robot_start_velocity: env.robot().velocity,
                 robot_goal: scene.robot_goal,
                 time_step: cfg.scene.time_step,
                 robot_radius: cfg.robot.radius,
@@ -211,14 +275,30 @@ impl TrialRecorder {
                 human_stop_distance: cfg.socialforce.scene.goal_stop_distance,
                 steps: Vec::with_capacity(100),
                 attention: Vec::new(),
+                actions: Vec::new(),
+                logits: Vec::new(),
+                action_values: Vec::new(),
                 outcome: crowdnav::Outcome::Timeout,
             },
         }
     }
 
-    /// Adds the step `env` just took (its record), with the policy's attention weights
-    /// behind it, if it has them.
-    pub fn push(&mut self, env: &Env, attention: Option<&[f32]>) {
+    /// Records the policy's outputs behind the next step.
+    pub fn push_outputs(&mut self, outputs: Option<Outputs<'_>>) {
+        match outputs {
+            Some(Outputs::Logits(l)) => self.trial.logits.push(l.to_vec()),
+            Some(Outputs::Values(v)) => self.trial.action_values.push(v.to_vec()),
+            None => {}
+        }
+    }
+
+    /// Adds the step `env` just took under `action` (its record), with the policy's
+    /// attention weights behind it, if it has them.
+    pub fn push(&mut self, env: &Env, action: Action, attention: Option<&[f32]>) {
+        self.trial.actions.push(match action {
+            Action::Discrete(a) => Some(a),
+            Action::Velocity(_) => None,
+        });
         if let Some(w) = attention {
             let n = env.config().humans.n_humans.min(w.len());
             self.trial.attention.push(w[..n].to_vec());

@@ -24,6 +24,8 @@ pub struct Trial {
     pub human_goals: Vec<Vec2>,
     /// Robot start and goal (m).
     pub robot_start: Vec2,
+    /// Robot velocity at time 0 (m/s).
+    pub robot_start_velocity: Vec2,
     /// Robot goal (m).
     pub robot_goal: Vec2,
     /// Environment time step (s).
@@ -40,6 +42,15 @@ pub struct Trial {
     /// action taken at the start of that step (empty otherwise).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub attention: Vec<Vec<f32>>,
+    /// Per step, the discrete action index the policy chose (`null` for a velocity
+    /// command).
+    pub actions: Vec<Option<usize>>,
+    /// Per step, the logits the policy computed (actor-critic), when outputs are recorded.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub logits: Vec<Vec<f32>>,
+    /// Per step, the value of each action (`r + γ̄·V(s')`, SARL), when outputs are recorded.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub action_values: Vec<Vec<f64>>,
     /// How the episode ended.
     pub outcome: Outcome,
 }

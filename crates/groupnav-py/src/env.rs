@@ -270,7 +270,7 @@ impl EnvCore {
         }
         let step = self.env.step(action).map_err(value_error)?;
         if let Some(trial) = &mut self.trial {
-            trial.push(&self.env, None);
+            trial.push(&self.env, action, None);
         }
         self.last = Some(step);
         Ok((step.reward, step.outcome.map(outcome_name)))

@@ -38,20 +38,19 @@ pub(crate) fn evaluate_named(
         .iter()
         .map(|p| eval::agents::Choice::parse(p, &cfg).map_err(model_error))
         .collect::<PyResult<Vec<_>>>()?;
-    for s in &settings {
-        let c = s.config(&cfg);
-        for (name, choice) in policies.iter().zip(&choices) {
-            if let eval::agents::Choice::Learned { net, .. }
-            | eval::agents::Choice::Lookahead { net, .. } = choice
-            {
-                eval::learned::check_fits(net.config(), &c).map_err(|why| {
-                    PyValueError::new_err(format!("{name} in setting {}: {why}", s.name()))
-                })?;
-            }
-        }
-    }
     let (_, json, _) = py
-        .detach(|| eval::evaluate(&cfg, &choices, &settings, trials, seed, reference, &|_| {}))
+        .detach(|| {
+            eval::evaluate(
+                &cfg,
+                &choices,
+                &settings,
+                trials,
+                seed,
+                reference,
+                false,
+                &|_| {},
+            )
+        })
         .map_err(model_error)?;
     serde_json::to_string(&json).map_err(value_error)
 }
@@ -238,7 +237,7 @@ impl TrialBatch {
                 |((running, done), action)| -> crowdnav::Result<()> {
                     let r = running.as_mut().expect("active");
                     let step = r.env.step(*action)?;
-                    r.trial.push(&r.env, None);
+                    r.trial.push(&r.env, *action, None);
                     if let Some(outcome) = step.outcome {
                         let r = running.take().expect("active");
                         **done = Some(r.trial.finish(outcome));

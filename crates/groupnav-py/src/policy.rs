@@ -158,6 +158,49 @@ impl PolicyCore {
         goal: (f64, f64),
         pedestrians: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<(f64, f64)> {
+        let env = self.observed_env(robot, goal, pedestrians)?;
+        let v = match self.agent.act(&env) {
+            Action::Discrete(a) => env.action_space().velocity(a).map_err(value_error)?,
+            Action::Velocity(v) => clip_velocity(v, env.config().robot.v_pref)
+                .ok_or_else(|| PyValueError::new_err("the policy gave a non-finite velocity"))?,
+        };
+        Ok((v.x, v.y))
+    }
+
+    /// The value head's V(s) for the world-frame state (`command`'s arguments): the
+    /// actor-critic's critic or SARL's value network.
+    fn value(
+        &mut self,
+        robot: (f64, f64, f64, f64),
+        goal: (f64, f64),
+        pedestrians: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<f64> {
+        let env = self.observed_env(robot, goal, pedestrians)?;
+        let (net, flat) = match &self.choice {
+            Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => (net, flat),
+            _ => {
+                return Err(PyTypeError::new_err(format!(
+                    "value() needs a value head; `{}` is a {} model",
+                    self.choice.name(),
+                    self.kind()
+                )));
+            }
+        };
+        let mut input = vec![0f32; net.config().max_humans * net.config().input_width()];
+        eval::learned::write_input(&env, net.config(), &mut Vec::new(), &mut input);
+        Ok(net.forward_with(flat, &input, 1).values[0] as f64)
+    }
+}
+
+impl PolicyCore {
+    /// An environment in the observed state: k pedestrians, no groups, the robot at its
+    /// position and velocity heading for `goal`.
+    fn observed_env(
+        &self,
+        robot: (f64, f64, f64, f64),
+        goal: (f64, f64),
+        pedestrians: PyReadonlyArray2<'_, f64>,
+    ) -> PyResult<Env> {
         let k = pedestrians.shape()[0];
         check_shape("pedestrians", pedestrians.shape(), &[k, 4])?;
         if k == 0 {
@@ -201,11 +244,6 @@ impl PolicyCore {
             &humans,
         )
         .map_err(value_error)?;
-        let v = match self.agent.act(&env) {
-            Action::Discrete(a) => env.action_space().velocity(a).map_err(value_error)?,
-            Action::Velocity(v) => clip_velocity(v, env.config().robot.v_pref)
-                .ok_or_else(|| PyValueError::new_err("the policy gave a non-finite velocity"))?,
-        };
-        Ok((v.x, v.y))
+        Ok(env)
     }
 }

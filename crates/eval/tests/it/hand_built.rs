@@ -55,12 +55,16 @@ fn trial(outcome: Outcome) -> Trial {
         ],
         robot_start: Vec2::new(0.0, -4.0),
         robot_goal: Vec2::new(0.0, 4.0),
+        robot_start_velocity: Vec2::ZERO,
         time_step: 0.25,
         robot_radius: 0.3,
         human_radius: 0.3,
         human_stop_distance: 0.5,
         steps,
         attention: Vec::new(),
+        actions: Vec::new(),
+        logits: Vec::new(),
+        action_values: Vec::new(),
         outcome,
     }
 }

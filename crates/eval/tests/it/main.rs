@@ -2,4 +2,5 @@
 //! the table writers, and a small end-to-end evaluation.
 
 mod end_to_end;
+mod fits;
 mod hand_built;

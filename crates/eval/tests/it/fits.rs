@@ -1,0 +1,47 @@
+//! A model that cannot see every pedestrian of a setting is refused before any trial runs,
+//! with an error naming the file, the rows it reads and the pedestrians the setting has.
+
+use std::path::Path;
+
+use eval::Setting;
+use eval::agents::Choice;
+
+#[test]
+fn a_model_that_cannot_see_every_pedestrian_is_refused() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let cfg = crowdnav::EnvConfig::paper();
+    for model in ["group_aware", "socialnce"] {
+        let path = root.join(format!("models/{model}.safetensors"));
+        let choice = Choice::parse(&format!("learned={}", path.display()), &cfg).unwrap();
+        let twelve = Setting {
+            grouping: crowdnav::Grouping::Single,
+            n_humans: 12,
+        };
+        let err = eval::evaluate(
+            &cfg,
+            &[choice.clone()],
+            &[twelve],
+            1,
+            0,
+            "x",
+            false,
+            &|_| {},
+        )
+        .err()
+        .expect("12 pedestrians for a 10-row model")
+        .to_string();
+        assert!(
+            err.contains(&format!("{model}.safetensors"))
+                && err.contains("reads 10")
+                && err.contains("12 pedestrians")
+                && err.contains("single/12"),
+            "{err}"
+        );
+        // Ten fit.
+        let ten = Setting {
+            n_humans: 10,
+            ..twelve
+        };
+        assert!(eval::evaluate(&cfg, &[choice], &[ten], 1, 0, "x", false, &|_| {}).is_ok());
+    }
+}
