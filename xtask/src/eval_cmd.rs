@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use crowdnav::{EnvConfig, Grouping};
-use eval::{Setting, csv, latex, markdown};
+use eval::{Setting, csv_with, latex_with, markdown_with};
 use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(clap::Args)]
@@ -40,6 +40,10 @@ pub(crate) struct Args {
     /// Also write every step of every trial to `trajectories.jsonl`.
     #[arg(long)]
     trajectories: bool,
+    /// The table's columns: `paper` (Table I's), `francis` (the field's standard set,
+    /// docs/metrics.md) or `all`; `results.json` always carries every metric.
+    #[arg(long, default_value = "paper")]
+    metrics: String,
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
@@ -47,6 +51,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     if args.trials == 0 {
         bail!("--trials 0: need at least one trial per setting and policy");
     }
+    let columns =
+        eval::Columns::parse(&args.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))?;
     let cfg = match &args.config {
         Some(path) => EnvConfig::from_toml_file(path)?,
         None => EnvConfig::default(),
@@ -95,10 +101,16 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &args.out.join("results.json"),
         serde_json::to_string_pretty(&results)?.as_bytes(),
     )?;
-    let md = markdown(&reports);
+    let md = markdown_with(&reports, columns);
     write_atomic(&args.out.join("table.md"), md.as_bytes())?;
-    write_atomic(&args.out.join("table.tex"), latex(&reports).as_bytes())?;
-    write_atomic(&args.out.join("table.csv"), csv(&reports).as_bytes())?;
+    write_atomic(
+        &args.out.join("table.tex"),
+        latex_with(&reports, columns).as_bytes(),
+    )?;
+    write_atomic(
+        &args.out.join("table.csv"),
+        csv_with(&reports, columns).as_bytes(),
+    )?;
     if args.trajectories {
         write_atomic(
             &args.out.join("trajectories.jsonl"),

@@ -11,7 +11,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use crowdnav::EnvConfig;
 use eval::metrics::{Metric, metric};
-use eval::{Setting, Trial, latex, markdown, run_trial};
+use eval::{Setting, Trial, run_trial};
 
 use crate::eval_cmd::{check_writable, evaluate, git_commit, unique_names, write_atomic};
 
@@ -44,6 +44,9 @@ pub(crate) struct Args {
     /// Setting of the Fig. 4 pair.
     #[arg(long, default_value = "single/5")]
     figure_setting: String,
+    /// The table's columns: `paper`, `francis` or `all` (docs/metrics.md).
+    #[arg(long, default_value = "paper")]
+    metrics: String,
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
@@ -110,11 +113,19 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &args.out.join("results.json"),
         serde_json::to_string_pretty(&results)?.as_bytes(),
     )?;
-    let md = markdown(&reports);
+    let columns =
+        eval::Columns::parse(&args.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))?;
+    let md = eval::markdown_with(&reports, columns);
     let beside = eval::paper::markdown_beside_paper(&reports);
     write_atomic(&args.out.join("table.md"), md.as_bytes())?;
-    write_atomic(&args.out.join("table.tex"), latex(&reports).as_bytes())?;
-    write_atomic(&args.out.join("table.csv"), eval::csv(&reports).as_bytes())?;
+    write_atomic(
+        &args.out.join("table.tex"),
+        eval::latex_with(&reports, columns).as_bytes(),
+    )?;
+    write_atomic(
+        &args.out.join("table.csv"),
+        eval::csv_with(&reports, columns).as_bytes(),
+    )?;
     write_atomic(&args.out.join("table_vs_paper.md"), beside.as_bytes())?;
     write_atomic(
         &args.out.join("table_vs_paper.csv"),

@@ -32,7 +32,10 @@ pub use error::{Error, Result};
 pub use learned::Learned;
 pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, ValueLookahead};
 pub use metrics::{Metric, trial_metrics};
-pub use report::{MetricSummary, PolicyReport, SettingReport, csv, latex, markdown};
+pub use report::{
+    Columns, MetricSummary, PolicyReport, SettingReport, csv, csv_with, latex, latex_with,
+    markdown, markdown_with,
+};
 pub use runner::{
     BuiltIn, Outputs, Policy, Setting, TrialRecorder, run_setting, run_setting_recording,
     run_trial, run_trial_recording,

@@ -45,6 +45,45 @@ pub enum Metric {
     PathLength,
     /// Mean magnitude of the robot's jerk (m/s³).
     Jerk,
+    /// Success weighted by path length (SPL): success × ℓ / max(p, ℓ).
+    Spl,
+    /// Path length over the straight-line distance to the goal region (successful trials).
+    PathLengthRatio,
+    /// Total heading change per metre of path (rad/m, SocNavBench's path irregularity).
+    PathIrregularity,
+    /// Time with the robot slower than 0.05 m/s (s).
+    TimeNotMoving,
+    /// 1 if some 5 s window brought the robot less than 0.1 m closer to its goal.
+    FailureToProgress,
+    /// Mean magnitude of the robot's acceleration (m/s²).
+    AccelerationMean,
+    /// Largest magnitude of the robot's acceleration (m/s²).
+    AccelerationMax,
+    /// Largest magnitude of the robot's jerk (m/s³).
+    JerkMax,
+    /// Total heading change of the robot's velocity (rad).
+    HeadingChange,
+    /// Smallest time to collision with a pedestrian, both moving at constant velocity (s);
+    /// excluded (NaN) when no pedestrian is ever on a collision course.
+    MinTimeToCollision,
+    /// Smallest distance between the robot's centre and a pedestrian's (m).
+    MinDistance,
+    /// Share of steps with some pedestrian in the robot's intimate space (gap < 0.45 m).
+    IntimateSpace,
+    /// Share of steps with some pedestrian in its personal space (gap < 1.2 m).
+    PersonalSpace,
+    /// Share of steps with some pedestrian in its social space (gap < 3.6 m).
+    SocialSpace,
+    /// Share of steps with no pedestrian within a 0.5 m gap.
+    PersonalSpaceCompliance,
+    /// Share of steps with the robot inside some group's space.
+    GroupSpaceShare,
+    /// Longest stay inside groups' space (s).
+    GroupSpaceLongest,
+    /// 1 if the robot collided with a pedestrian.
+    CollisionPedestrian,
+    /// 1 if it collided with a wall (the environment has no walls yet: always 0).
+    CollisionWall,
 }
 
 /// Whether a larger value of a metric is better, worse, or neither (for bolding the best).
@@ -60,7 +99,7 @@ pub enum Better {
 
 impl Metric {
     /// Every metric.
-    pub const ALL: [Metric; 16] = [
+    pub const ALL: [Metric; 35] = [
         Metric::Success,
         Metric::Collision,
         Metric::Timeout,
@@ -77,6 +116,25 @@ impl Metric {
         Metric::MinSeparation,
         Metric::PathLength,
         Metric::Jerk,
+        Metric::Spl,
+        Metric::PathLengthRatio,
+        Metric::PathIrregularity,
+        Metric::TimeNotMoving,
+        Metric::FailureToProgress,
+        Metric::AccelerationMean,
+        Metric::AccelerationMax,
+        Metric::JerkMax,
+        Metric::HeadingChange,
+        Metric::MinTimeToCollision,
+        Metric::MinDistance,
+        Metric::IntimateSpace,
+        Metric::PersonalSpace,
+        Metric::SocialSpace,
+        Metric::PersonalSpaceCompliance,
+        Metric::GroupSpaceShare,
+        Metric::GroupSpaceLongest,
+        Metric::CollisionPedestrian,
+        Metric::CollisionWall,
     ];
 
     /// The key in `results.json`, e.g. `eval/success`.
@@ -98,6 +156,25 @@ impl Metric {
             Metric::MinSeparation => "eval/min_separation_m",
             Metric::PathLength => "eval/path_length_m",
             Metric::Jerk => "eval/jerk_mps3",
+            Metric::Spl => "eval/spl",
+            Metric::PathLengthRatio => "eval/path_length_ratio",
+            Metric::PathIrregularity => "eval/path_irregularity_rad_per_m",
+            Metric::TimeNotMoving => "eval/time_not_moving_s",
+            Metric::FailureToProgress => "eval/failure_to_progress",
+            Metric::AccelerationMean => "eval/acceleration_mean_mps2",
+            Metric::AccelerationMax => "eval/acceleration_max_mps2",
+            Metric::JerkMax => "eval/jerk_max_mps3",
+            Metric::HeadingChange => "eval/heading_change_rad",
+            Metric::MinTimeToCollision => "eval/min_time_to_collision_s",
+            Metric::MinDistance => "eval/min_distance_m",
+            Metric::IntimateSpace => "eval/intimate_space_share",
+            Metric::PersonalSpace => "eval/personal_space_share",
+            Metric::SocialSpace => "eval/social_space_share",
+            Metric::PersonalSpaceCompliance => "eval/personal_space_compliance",
+            Metric::GroupSpaceShare => "eval/group_space_share",
+            Metric::GroupSpaceLongest => "eval/group_space_longest_s",
+            Metric::CollisionPedestrian => "eval/collision_pedestrian",
+            Metric::CollisionWall => "eval/collision_wall",
         }
     }
 
@@ -107,7 +184,11 @@ impl Metric {
             Metric::Success
             | Metric::RobotVelocity
             | Metric::PedestrianVelocity
-            | Metric::MinSeparation => Better::Higher,
+            | Metric::MinSeparation
+            | Metric::Spl
+            | Metric::MinTimeToCollision
+            | Metric::MinDistance
+            | Metric::PersonalSpaceCompliance => Better::Higher,
             Metric::Groups => Better::Neither,
             _ => Better::Lower,
         }
@@ -117,7 +198,13 @@ impl Metric {
     pub fn is_count(self) -> bool {
         matches!(
             self,
-            Metric::Success | Metric::Collision | Metric::Timeout | Metric::GroupIntersections
+            Metric::Success
+                | Metric::Collision
+                | Metric::Timeout
+                | Metric::GroupIntersections
+                | Metric::FailureToProgress
+                | Metric::CollisionPedestrian
+                | Metric::CollisionWall
         )
     }
 }
@@ -229,7 +316,204 @@ pub fn metric(trial: &Trial, m: Metric) -> Real {
             let accel: Vec<Vec2> = velocities.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
             mean_over(accel.windows(2).map(|w| ((w[1] - w[0]) / dt).length()))
         }
+        Metric::Spl => {
+            let l = straight_line(trial);
+            let p = metric(trial, Metric::PathLength);
+            if trial.outcome != Outcome::Success {
+                0.0
+            } else if l <= 0.0 {
+                1.0
+            } else {
+                l / p.max(l)
+            }
+        }
+        Metric::PathLengthRatio => {
+            let l = straight_line(trial);
+            if trial.outcome == Outcome::Success && l > 0.0 {
+                metric(trial, Metric::PathLength) / l
+            } else {
+                Real::NAN
+            }
+        }
+        Metric::PathIrregularity => {
+            let p = metric(trial, Metric::PathLength);
+            if p > 0.0 {
+                metric(trial, Metric::HeadingChange) / p
+            } else {
+                Real::NAN
+            }
+        }
+        Metric::TimeNotMoving => {
+            steps
+                .iter()
+                .filter(|s| s.robot_velocity.length() < NOT_MOVING)
+                .count() as Real
+                * trial.time_step
+        }
+        Metric::FailureToProgress => {
+            let w = (PROGRESS_WINDOW / trial.time_step).round() as usize;
+            let d: Vec<Real> = std::iter::once(trial.robot_start)
+                .chain(steps.iter().map(|s| s.robot_position))
+                .map(|p| (trial.robot_goal - p).length())
+                .collect();
+            (d.len() > w && d.windows(w + 1).any(|x| x[0] - x[w] < MIN_PROGRESS)) as u8 as Real
+        }
+        Metric::AccelerationMean => mean_over(accelerations(trial).map(|a| a.length())),
+        Metric::AccelerationMax => max_over(accelerations(trial).map(|a| a.length())),
+        Metric::JerkMax => {
+            let accel: Vec<Vec2> = accelerations(trial).collect();
+            max_over(
+                accel
+                    .windows(2)
+                    .map(|w| ((w[1] - w[0]) / trial.time_step).length()),
+            )
+        }
+        Metric::HeadingChange => {
+            let headings: Vec<Real> = steps
+                .iter()
+                .filter(|s| s.robot_velocity.length() >= 1e-6)
+                .map(|s| s.robot_velocity.y.atan2(s.robot_velocity.x))
+                .collect();
+            headings
+                .windows(2)
+                .map(|w| wrap_angle(w[1] - w[0]).abs())
+                .sum()
+        }
+        Metric::MinTimeToCollision => {
+            let reach = trial.robot_radius + trial.human_radius;
+            let start = trial
+                .human_starts
+                .iter()
+                .zip(&trial.human_start_velocities)
+                .map(|(p, v)| {
+                    time_to_collision(
+                        *p - trial.robot_start,
+                        *v - trial.robot_start_velocity,
+                        reach,
+                    )
+                });
+            let later = steps.iter().flat_map(|s| {
+                s.human_positions
+                    .iter()
+                    .zip(&s.human_velocities)
+                    .map(move |(p, v)| {
+                        time_to_collision(*p - s.robot_position, *v - s.robot_velocity, reach)
+                    })
+            });
+            let t = start.chain(later).fold(Real::INFINITY, Real::min);
+            if t.is_finite() { t } else { Real::NAN }
+        }
+        Metric::MinDistance => steps
+            .iter()
+            .flat_map(|s| s.human_distances.iter().copied())
+            .fold(Real::INFINITY, Real::min),
+        Metric::IntimateSpace => share_within(trial, INTIMATE),
+        Metric::PersonalSpace => share_within(trial, PERSONAL),
+        Metric::SocialSpace => share_within(trial, SOCIAL),
+        Metric::PersonalSpaceCompliance => 1.0 - share_within(trial, COMPLIANCE),
+        Metric::GroupSpaceShare => {
+            steps
+                .iter()
+                .filter(|s| s.group_entries.iter().any(|e| *e))
+                .count() as Real
+                / n_steps
+        }
+        Metric::GroupSpaceLongest => {
+            let (mut run, mut longest) = (0usize, 0usize);
+            for s in steps {
+                run = if s.group_entries.iter().any(|e| *e) {
+                    run + 1
+                } else {
+                    0
+                };
+                longest = longest.max(run);
+            }
+            longest as Real * trial.time_step
+        }
+        // The environment's collisions are all with pedestrians: it has no walls yet.
+        Metric::CollisionPedestrian => (trial.outcome == Outcome::Collision) as u8 as Real,
+        Metric::CollisionWall => 0.0,
     }
+}
+
+/// Below this speed the robot is not moving (m/s; Francis et al.'s "time not moving").
+pub const NOT_MOVING: Real = 0.05;
+/// The failure-to-progress window (s) and the progress it must make (m).
+pub const PROGRESS_WINDOW: Real = 5.0;
+/// See [`PROGRESS_WINDOW`].
+pub const MIN_PROGRESS: Real = 0.1;
+/// Hall's proxemic distances as boundary gaps (m): intimate, personal, social.
+pub const INTIMATE: Real = 0.45;
+/// See [`INTIMATE`].
+pub const PERSONAL: Real = 1.2;
+/// See [`INTIMATE`].
+pub const SOCIAL: Real = 3.6;
+/// The gap personal-space compliance asks for (m).
+pub const COMPLIANCE: Real = 0.5;
+
+/// The straight-line distance from the robot's start to its goal region (the disc of the
+/// success radius around the goal).
+fn straight_line(trial: &Trial) -> Real {
+    ((trial.robot_goal - trial.robot_start).length() - trial.goal_radius).max(0.0)
+}
+
+/// The robot's accelerations by finite differences of its velocity per step, from its
+/// initial velocity.
+fn accelerations(trial: &Trial) -> impl Iterator<Item = Vec2> + '_ {
+    let dt = trial.time_step;
+    std::iter::once(trial.robot_start_velocity)
+        .chain(trial.steps.iter().map(|s| s.robot_velocity))
+        .collect::<Vec<_>>()
+        .windows(2)
+        .map(|w| (w[1] - w[0]) / dt)
+        .collect::<Vec<_>>()
+        .into_iter()
+}
+
+/// Share of steps with some pedestrian within boundary gap `gap` of the robot.
+fn share_within(trial: &Trial, gap: Real) -> Real {
+    let reach = trial.robot_radius + trial.human_radius + gap;
+    trial
+        .steps
+        .iter()
+        .filter(|s| s.human_distances.iter().any(|d| *d < reach))
+        .count() as Real
+        / trial.steps.len().max(1) as Real
+}
+
+/// The first time t ≥ 0 at which two discs whose centres are `dp` apart (other minus
+/// robot) and move apart at `dv` come within `reach`: 0 if they overlap already, infinite if
+/// never.
+pub fn time_to_collision(dp: Vec2, dv: Vec2, reach: Real) -> Real {
+    let c = dp.length_squared() - reach * reach;
+    if c < 0.0 {
+        return 0.0;
+    }
+    let a = dv.length_squared();
+    let b = dp.dot(dv);
+    if a == 0.0 || b >= 0.0 {
+        return Real::INFINITY;
+    }
+    let disc = b * b - a * c;
+    if disc < 0.0 {
+        return Real::INFINITY;
+    }
+    (-b - disc.sqrt()) / a
+}
+
+fn wrap_angle(a: Real) -> Real {
+    let two_pi = std::f64::consts::TAU;
+    let mut a = a % two_pi;
+    if a > std::f64::consts::PI {
+        a -= two_pi;
+    } else if a <= -std::f64::consts::PI {
+        a += two_pi;
+    }
+    a
+}
+
+fn max_over(xs: impl Iterator<Item = Real>) -> Real {
+    xs.fold(Real::NAN, Real::max)
 }
 
 fn mean_over(xs: impl Iterator<Item = Real>) -> Real {

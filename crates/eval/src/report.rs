@@ -123,6 +123,88 @@ pub(crate) const COLUMNS: [(&str, Metric, usize); 11] = [
     ("Robot social force", Metric::RobotSocialForce, 3),
 ];
 
+/// The Francis et al. (2023) table: outcomes, path efficiency, motion quality, safety and
+/// comfort, groups.
+pub(crate) const FRANCIS: [(&str, Metric, usize); 16] = [
+    ("Successes", Metric::Success, 0),
+    ("Collisions", Metric::Collision, 0),
+    ("Timeouts", Metric::Timeout, 0),
+    ("SPL", Metric::Spl, 3),
+    ("Path length ratio†", Metric::PathLengthRatio, 3),
+    ("Path irregularity (rad/m)", Metric::PathIrregularity, 3),
+    ("Time not moving (s)", Metric::TimeNotMoving, 2),
+    ("Failures to progress", Metric::FailureToProgress, 0),
+    ("Mean accel. (m/s²)", Metric::AccelerationMean, 2),
+    ("Max jerk (m/s³)", Metric::JerkMax, 1),
+    ("Min TTC (s)‡", Metric::MinTimeToCollision, 2),
+    ("Min distance (m)", Metric::MinDistance, 3),
+    ("Personal space share", Metric::PersonalSpace, 3),
+    (
+        "Personal space compliance",
+        Metric::PersonalSpaceCompliance,
+        3,
+    ),
+    ("Group space share", Metric::GroupSpaceShare, 3),
+    ("Longest group stay (s)", Metric::GroupSpaceLongest, 2),
+];
+
+/// The columns of the remaining metrics, for `all`.
+const REST: [(&str, Metric, usize); 12] = [
+    ("Discomfort frequency", Metric::DiscomfortFrequency, 3),
+    ("Min separation (m)", Metric::MinSeparation, 3),
+    ("Path length (m)", Metric::PathLength, 2),
+    ("Mean jerk (m/s³)", Metric::Jerk, 1),
+    ("Max accel. (m/s²)", Metric::AccelerationMax, 2),
+    ("Heading change (rad)", Metric::HeadingChange, 2),
+    ("Intimate space share", Metric::IntimateSpace, 3),
+    ("Social space share", Metric::SocialSpace, 3),
+    ("Pedestrian collisions", Metric::CollisionPedestrian, 0),
+    ("Wall collisions", Metric::CollisionWall, 0),
+    ("# Groups (mean)", Metric::Groups, 3),
+    ("Mean time (s)†", Metric::TimeToGoal, 2),
+];
+
+/// Which metrics a table shows (`--metrics`); `results.json` always carries all.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Columns {
+    /// Table I's eleven (the default).
+    #[default]
+    Paper,
+    /// The field's standard set (Francis et al. 2023, SocNavBench, SPL).
+    Francis,
+    /// Every metric.
+    All,
+}
+
+impl Columns {
+    /// Parses `paper`, `francis` or `all`.
+    pub fn parse(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "paper" => Ok(Self::Paper),
+            "francis" => Ok(Self::Francis),
+            "all" => Ok(Self::All),
+            _ => Err(format!("`{s}`: expected paper, francis or all")),
+        }
+    }
+
+    /// The columns: header, metric, decimals.
+    pub(crate) fn list(self) -> Vec<(&'static str, Metric, usize)> {
+        match self {
+            Self::Paper => COLUMNS.to_vec(),
+            Self::Francis => FRANCIS.to_vec(),
+            Self::All => {
+                let mut all = COLUMNS.to_vec();
+                for c in FRANCIS.iter().chain(&REST) {
+                    if !all.iter().any(|a| a.1 == c.1) {
+                        all.push(*c);
+                    }
+                }
+                all
+            }
+        }
+    }
+}
+
 /// What a cell shows: the total for counts, the mean otherwise.
 pub(crate) fn shown(s: &MetricSummary, m: Metric) -> Real {
     if m.is_count() { s.total } else { s.mean }
@@ -156,10 +238,16 @@ fn groups_cell(rep: &SettingReport, p: &PolicyReport) -> String {
 /// Table I in Markdown: best value of each column in bold, `*` where p < 0.05 against the
 /// reference policy.
 pub fn markdown(reports: &[SettingReport]) -> String {
+    markdown_with(reports, Columns::Paper)
+}
+
+/// [`markdown`] with the chosen columns.
+pub fn markdown_with(reports: &[SettingReport], columns: Columns) -> String {
+    let cols = columns.list();
     let mut out = String::new();
     let header: Vec<&str> = ["Method", "# Groups", "# Peds"]
         .into_iter()
-        .chain(COLUMNS.iter().map(|c| c.0))
+        .chain(cols.iter().map(|c| c.0))
         .collect();
     let _ = writeln!(out, "| {} |", header.join(" | "));
     let _ = writeln!(out, "|{}", "---|".repeat(header.len()));
@@ -170,7 +258,7 @@ pub fn markdown(reports: &[SettingReport]) -> String {
                 groups_cell(rep, p),
                 rep.spec.n_humans.to_string(),
             ];
-            for (_, m, decimals) in COLUMNS {
+            for &(_, m, decimals) in &cols {
                 let s = &p.metrics[m.key()];
                 let mut cell = fmt_num(shown(s, m), decimals);
                 if s.p_value.is_some_and(|pv| pv < 0.05) {
@@ -186,8 +274,13 @@ pub fn markdown(reports: &[SettingReport]) -> String {
     }
     let _ = writeln!(
         out,
-        "\n{} trials per setting; counts are totals over the trials, other columns means per trial. † over successful trials only. * p < 0.05 (two-tailed Welch t-test against {}). Bold: best in the setting.",
+        "\n{} trials per setting; counts are totals over the trials, other columns means per trial. † over successful trials only.{} * p < 0.05 (two-tailed Welch t-test against {}). Bold: best in the setting.",
         reports.first().map_or(0, |r| r.trials),
+        if columns == Columns::Paper {
+            ""
+        } else {
+            " ‡ over trials with some pedestrian on a collision course."
+        },
         reports.first().map_or("-", |r| r.reference.as_str())
     );
     out
@@ -195,14 +288,23 @@ pub fn markdown(reports: &[SettingReport]) -> String {
 
 /// Table I in LaTeX (a `tabular` to `\input`).
 pub fn latex(reports: &[SettingReport]) -> String {
+    latex_with(reports, Columns::Paper)
+}
+
+/// [`latex`] with the chosen columns.
+pub fn latex_with(reports: &[SettingReport], columns: Columns) -> String {
+    let cols = columns.list();
     let mut out = String::new();
-    let n_cols = 3 + COLUMNS.len();
+    let n_cols = 3 + cols.len();
     let _ = writeln!(out, "\\begin{{tabular}}{{|{}}}", "l|".repeat(n_cols));
     let _ = writeln!(out, "\\hline");
     let header: Vec<String> = ["Method", "\\# Groups", "\\# Peds"]
         .into_iter()
         .map(str::to_owned)
-        .chain(COLUMNS.iter().map(|c| c.0.replace('†', "$^\\dagger$")))
+        .chain(
+            cols.iter()
+                .map(|c| c.0.replace('†', "$^\\dagger$").replace('‡', "$^\\ddagger$")),
+        )
         .collect();
     let _ = writeln!(out, "{} \\\\ \\hline", header.join(" & "));
     for rep in reports {
@@ -212,7 +314,7 @@ pub fn latex(reports: &[SettingReport]) -> String {
                 groups_cell(rep, p),
                 rep.spec.n_humans.to_string(),
             ];
-            for (_, m, decimals) in COLUMNS {
+            for &(_, m, decimals) in &cols {
                 let s = &p.metrics[m.key()];
                 let mut cell = fmt_num(shown(s, m), decimals);
                 if is_best(rep, k, m) {
@@ -233,8 +335,14 @@ pub fn latex(reports: &[SettingReport]) -> String {
 
 /// Table I as CSV: one row per (setting, policy), each column's value and p-value.
 pub fn csv(reports: &[SettingReport]) -> String {
+    csv_with(reports, Columns::Paper)
+}
+
+/// [`csv`] with the chosen columns.
+pub fn csv_with(reports: &[SettingReport], columns: Columns) -> String {
+    let cols = columns.list();
     let mut out = String::from("method,setting,groups,pedestrians");
-    for (_, m, _) in COLUMNS {
+    for &(_, m, _) in &cols {
         let key = m.key().trim_start_matches("eval/");
         let _ = write!(out, ",{key},{key}_p");
     }
@@ -249,7 +357,7 @@ pub fn csv(reports: &[SettingReport]) -> String {
                 groups_cell(rep, p),
                 rep.spec.n_humans
             );
-            for (_, m, _) in COLUMNS {
+            for &(_, m, _) in &cols {
                 let s = &p.metrics[m.key()];
                 let pv = s.p_value.map_or(String::new(), |v| format!("{v:.6}"));
                 let _ = write!(out, ",{},{pv}", shown(s, m));

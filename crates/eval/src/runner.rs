@@ -270,6 +270,7 @@ impl TrialRecorder {
                 robot_start_velocity: env.robot().velocity,
                 robot_goal: scene.robot_goal,
                 time_step: cfg.scene.time_step,
+                goal_radius: cfg.reward.d_coll,
                 robot_radius: cfg.robot.radius,
                 human_radius: cfg.humans.radius,
                 human_stop_distance: cfg.socialforce.scene.goal_stop_distance,

@@ -30,6 +30,8 @@ pub struct Trial {
     pub robot_goal: Vec2,
     /// Environment time step (s).
     pub time_step: Real,
+    /// Distance from the goal within which the robot has arrived (m, `reward.d_coll`).
+    pub goal_radius: Real,
     /// Robot and pedestrian radii (m).
     pub robot_radius: Real,
     /// Pedestrian radius (m).

@@ -57,6 +57,7 @@ fn trial(outcome: Outcome) -> Trial {
         robot_goal: Vec2::new(0.0, 4.0),
         robot_start_velocity: Vec2::ZERO,
         time_step: 0.25,
+        goal_radius: 0.6,
         robot_radius: 0.3,
         human_radius: 0.3,
         human_stop_distance: 0.5,

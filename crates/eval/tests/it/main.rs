@@ -2,5 +2,6 @@
 //! the table writers, and a small end-to-end evaluation.
 
 mod end_to_end;
+mod field_metrics;
 mod fits;
 mod hand_built;
