@@ -38,7 +38,7 @@ _SETTINGS = ("single", "stochastic", "none")
 class GroupCrossingEnv(gym.Env):
     """One robot among pedestrian groups, in the paper's world by default."""
 
-    metadata = {"render_modes": [], "render_fps": 4}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -57,8 +57,8 @@ class GroupCrossingEnv(gym.Env):
             raise ValueError(f"actions = {actions!r}: expected 'discrete' or 'continuous'")
         if observation not in ("joint", "raw"):
             raise ValueError(f"observation = {observation!r}: expected 'joint' or 'raw'")
-        if render_mode is not None:
-            raise ValueError(f"render_mode = {render_mode!r}: not supported yet (None only)")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
         self._core = EnvCore(
             world=world,
@@ -108,6 +108,13 @@ class GroupCrossingEnv(gym.Env):
         humans = np.empty((self._core.rows, HUMAN_STATE_LEN), dtype=np.float32)
         self._core.observe_raw(robot, humans)
         return {"robot": robot, "humans": humans}
+
+    def render(self):
+        """With ``render_mode="rgb_array"``: the current state drawn by groupnav's renderer
+        (``cargo xtask render``'s frames), a ``(620, 600, 3)`` uint8 array."""
+        if self.render_mode is None:
+            return None
+        return self._core.render(600, 620)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)

@@ -118,3 +118,22 @@ def test_bad_input_names_what_is_wrong(tmp_path):
     obs, _, terminated, *_ = cont.step([np.nan, 0.0])
     assert terminated  # a NaN command ends the episode as an invalid action, never travels
     assert cont.unwrapped._core.info()["outcome"] == "invalid_action"
+
+
+def test_rgb_array_frames_are_groupnavs_renderer(tmp_path):
+    env = gym.make("groupnav/GroupCrossing-v0", setting="single", humans=5, render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    assert first.shape == (620, 600, 3) and first.dtype == np.uint8
+    env.step(25)
+    second = env.render()
+    assert second.shape == first.shape and not np.array_equal(first, second)  # the robot moved
+    # Mostly white background, some coloured pixels (pedestrians, robot, axes).
+    assert (first == 255).all(axis=2).mean() > 0.5 and (first != 255).any()
+    plain = gym.make("groupnav/GroupCrossing-v0")
+    plain.reset(seed=0)
+    assert plain.render() is None  # render_mode None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+    assert [str(w.message) for w in caught] == []

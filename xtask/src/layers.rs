@@ -21,6 +21,7 @@ pub(crate) const LAYERS: &[(&str, u32)] = &[
     ("eval", 3),
     ("ppo", 4),
     ("baselines", 4),
+    ("groupnav-viz", 4),
     ("groupnav-benches", 5),
     ("xtask", 6),
     ("groupnav-py", 6),

@@ -10,7 +10,7 @@ use eval::{Setting, Trial, run_trial};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::plot::{group_colour, hull_ring, register_font, world_chart};
+use groupnav_viz::{attention_share, extent, group_colour, hull_ring, register_font, world_chart};
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -101,36 +101,6 @@ pub(crate) fn draw_trials(trials: &[Trial], out: &std::path::Path) -> Result<()>
     }
     std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))?;
     Ok(())
-}
-
-/// Farthest point drawn (m): the paper's world puts goals 400 m away and pedestrians walk
-/// on past the crossing; the figure shows the crossing.
-const MAX_EXTENT: f64 = 9.0;
-
-/// Half-width of the square drawn around the origin (m).
-fn extent(trial: &Trial) -> f64 {
-    (trial
-        .steps
-        .iter()
-        .flat_map(|s| s.human_positions.iter().chain([&s.robot_position]))
-        .chain(&trial.human_goals)
-        .map(|p| p.x.abs().max(p.y.abs()))
-        .filter(|d| *d <= MAX_EXTENT)
-        .fold(4.5, f64::max)
-        + 0.8)
-        .min(MAX_EXTENT + 0.8)
-}
-
-/// A pedestrian's attention weight at step k relative to the largest at that step (1 for
-/// policies without attention).
-fn attention_share(t: &Trial, k: usize, m: usize) -> f64 {
-    match t.attention.get(k) {
-        Some(w) if !w.is_empty() => {
-            let max = w.iter().copied().fold(0f32, f32::max).max(1e-6);
-            (w.get(m).copied().unwrap_or(0.0) / max) as f64
-        }
-        _ => 1.0,
-    }
 }
 
 fn draw_png(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
@@ -353,77 +323,9 @@ fn draw_gif(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
         root.fill(&WHITE).map_err(e)?;
         let panels = root.split_evenly((1, trials.len()));
         for (area, t) in panels.iter().zip(trials) {
-            frame(area, t, k.min(t.steps.len() - 1))?;
+            groupnav_viz::draw_frame(area, t, Some(k.min(t.steps.len() - 1)))?;
         }
         root.present().map_err(e)?;
     }
-    Ok(())
-}
-
-fn frame(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial, k: usize) -> DrawResult<()> {
-    let s = &t.steps[k];
-    let ext = extent(t);
-    let title = format!(
-        "{} · {} · trial {} · t = {:.2} s",
-        t.policy, t.setting, t.trial, s.time
-    );
-    let mut chart = world_chart(area, &title, ext, 18)?;
-    let ppm = 540.0 / (2.0 * ext);
-    let disc = (t.human_radius * ppm).round().max(2.0) as i32;
-    let inside = |m: &usize| {
-        let p = s.human_positions[*m];
-        p.x.abs().max(p.y.abs()) <= ext
-    };
-    for (g, all) in t.groups.iter().enumerate() {
-        let colour = group_colour(g);
-        // Pedestrians that walked out of the chart are not drawn.
-        let members: Vec<usize> = all.iter().copied().filter(inside).collect();
-        if members.len() >= 2 && members.len() == all.len() {
-            let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
-            chart
-                .draw_series(LineSeries::new(ring, colour.stroke_width(2)))
-                .map_err(e)?;
-        }
-        // With attention, a pedestrian's shade is its weight (darkest: the largest).
-        chart
-            .draw_series(members.iter().map(|&m| {
-                let p = s.human_positions[m];
-                let shade = 0.15 + 0.85 * attention_share(t, k, m);
-                Circle::new((p.x, p.y), disc, colour.mix(shade).filled())
-            }))
-            .map_err(e)?;
-        if let Some(w) = t.attention.get(k) {
-            chart
-                .draw_series(members.iter().map(|&m| {
-                    let p = s.human_positions[m];
-                    Text::new(
-                        format!("{:.2}", w.get(m).copied().unwrap_or(0.0)),
-                        (p.x + 0.35, p.y + 0.35),
-                        ("sans-serif", 12),
-                    )
-                }))
-                .map_err(e)?;
-        }
-        chart
-            .draw_series(
-                members
-                    .iter()
-                    .map(|&m| t.human_goals[m])
-                    .filter(|g| g.x.abs().max(g.y.abs()) <= ext)
-                    .map(|g| Cross::new((g.x, g.y), 5, colour.stroke_width(2))),
-            )
-            .map_err(e)?;
-    }
-    let r = s.robot_position;
-    let robot_disc = (t.robot_radius * ppm).round().max(2.0) as i32;
-    let hit = s.outcome == Some(crowdnav::Outcome::Collision);
-    let colour = if hit { RED } else { BLACK };
-    chart
-        .draw_series([Circle::new((r.x, r.y), robot_disc, colour.filled())])
-        .map_err(e)?;
-    let g = t.robot_goal;
-    chart
-        .draw_series([TriangleMarker::new((g.x, g.y), 9, RED.filled())])
-        .map_err(e)?;
     Ok(())
 }

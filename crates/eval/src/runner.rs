@@ -314,6 +314,11 @@ impl TrialRecorder {
         self.trial.steps.len()
     }
 
+    /// The trial so far (its outcome is not set until [`TrialRecorder::finish`]).
+    pub fn trial(&self) -> &Trial {
+        &self.trial
+    }
+
     /// The finished trial.
     pub fn finish(mut self, outcome: crowdnav::Outcome) -> Trial {
         self.trial.outcome = outcome;

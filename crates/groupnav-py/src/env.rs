@@ -4,8 +4,8 @@
 
 use crowdnav::{Action, Env, EnvConfig, JOINT_STATE_LEN, Step, Vec2};
 use eval::TrialRecorder;
-use numpy::PyUntypedArrayMethods;
 use numpy::{PyArray2, PyReadwriteArray1, PyReadwriteArray2};
+use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -196,6 +196,32 @@ impl EnvCore {
             (r.goal.x, r.goal.y),
             PyArray2::from_vec2(py, &rows).map_err(value_error)?,
         ))
+    }
+
+    /// The current state drawn by groupnav's renderer (`cargo xtask render`'s frames):
+    /// a `(height, width, 3)` uint8 RGB image.
+    #[pyo3(signature = (width=600, height=620))]
+    fn render<'py>(
+        &self,
+        py: Python<'py>,
+        width: u32,
+        height: u32,
+    ) -> PyResult<Bound<'py, numpy::PyArray3<u8>>> {
+        if !(64..=4096).contains(&width) || !(64..=4096).contains(&height) {
+            return Err(PyValueError::new_err(format!(
+                "render size {width} x {height}: each side must be in 64..=4096 pixels"
+            )));
+        }
+        let trial = self
+            .trial
+            .as_ref()
+            .ok_or_else(|| PyRuntimeError::new_err("call reset() before render()"))?
+            .trial();
+        let k = trial.steps.len().checked_sub(1);
+        let pixels = py
+            .detach(|| groupnav_viz::frame_rgb(trial, k, width, height))
+            .map_err(value_error)?;
+        numpy::PyArray1::from_vec(py, pixels).reshape([height as usize, width as usize, 3])
     }
 
     /// The discrete actions' velocities, `(n_actions, 2)` in m/s (world frame).

@@ -1,0 +1,82 @@
+//! The pieces every figure shares: the embedded font, the square world chart, group
+//! colours and the outline of a group's convex hull.
+
+use std::sync::Once;
+
+use crowdnav::Vec2;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::{Result, draw_error};
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Registers the embedded font as "sans-serif" (once per process).
+pub fn register_font() {
+    REGISTER.call_once(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+            .map_err(|_| ())
+            .expect("the embedded DejaVu Sans is a valid font");
+    });
+}
+
+/// A square chart of the world `[−extent, extent]²` in metres, titled, with labelled axes.
+pub fn world_chart<'a, 'b>(
+    area: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    extent: f64,
+    title_size: u32,
+) -> Result<
+    ChartContext<
+        'a,
+        BitMapBackend<'b>,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+> {
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", title_size))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(-extent..extent, -extent..extent)
+        .map_err(draw_error)?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 14))
+        .light_line_style(WHITE)
+        .draw()
+        .map_err(draw_error)?;
+    Ok(chart)
+}
+
+/// The closed outline of the convex hull of `points`, ready for a `LineSeries`.
+pub fn hull_ring(points: impl Iterator<Item = Vec2>) -> Vec<(f64, f64)> {
+    let pts: Vec<Vec2> = points.collect();
+    let hull = crowd_geom::ConvexHull::from_points(&pts);
+    let mut ring: Vec<(f64, f64)> = hull.vertices().iter().map(|p| (p.x, p.y)).collect();
+    if let Some(&first) = ring.first() {
+        ring.push(first);
+    }
+    ring
+}
+
+/// Distinct colours for groups (Tableau 10), cycled.
+pub fn group_colour(g: usize) -> RGBColor {
+    const TAB10: [(u8, u8, u8); 10] = [
+        (31, 119, 180),
+        (255, 127, 14),
+        (44, 160, 44),
+        (214, 39, 40),
+        (148, 103, 189),
+        (140, 86, 75),
+        (227, 119, 194),
+        (127, 127, 127),
+        (188, 189, 34),
+        (23, 190, 207),
+    ];
+    let (r, gr, b) = TAB10[g % TAB10.len()];
+    RGBColor(r, gr, b)
+}

@@ -1,0 +1,27 @@
+//! `groupnav-viz`: the figures of groupnav trials, drawn with plotters and an embedded
+//! font (no system font needed): one frame of a trial (the animations of
+//! `cargo xtask render`, the Python environment's `rgb_array`), the world chart, group
+//! colours and hull outlines that the command line's other figures share.
+//!
+//! Layer 4 (beside `ppo` and `baselines`): it depends on `eval`'s trials, `crowdnav` and
+//! `crowd-geom`.
+#![warn(missing_docs)]
+
+pub mod chart;
+pub mod frame;
+
+pub use chart::{group_colour, hull_ring, register_font, world_chart};
+pub use frame::{attention_share, draw_frame, extent, frame_rgb};
+
+/// Why a figure could not be drawn (plotters' message).
+#[derive(Debug, thiserror::Error)]
+#[error("cannot draw: {0}")]
+pub struct Error(pub String);
+
+/// Result alias of this crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Wraps any drawing error.
+pub fn draw_error(e: impl std::fmt::Display) -> Error {
+    Error(e.to_string())
+}
