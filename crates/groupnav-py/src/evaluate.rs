@@ -19,6 +19,7 @@ use crate::env::{ROW, check_shape, write_obs};
 /// `results.json`'s `settings` list.
 #[pyfunction]
 #[pyo3(signature = (policies, settings, trials, seed, reference, world="paper", config=None))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_named(
     py: Python<'_>,
     policies: Vec<String>,

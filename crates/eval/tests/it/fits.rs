@@ -17,19 +17,19 @@ fn a_model_that_cannot_see_every_pedestrian_is_refused() {
             grouping: crowdnav::Grouping::Single,
             n_humans: 12,
         };
-        let err = eval::evaluate(
+        let Err(err) = eval::evaluate(
             &cfg,
-            &[choice.clone()],
+            std::slice::from_ref(&choice),
             &[twelve],
             1,
             0,
             "x",
             false,
             &|_| {},
-        )
-        .err()
-        .expect("12 pedestrians for a 10-row model")
-        .to_string();
+        ) else {
+            panic!("12 pedestrians for a 10-row model were accepted");
+        };
+        let err = err.to_string();
         assert!(
             err.contains(&format!("{model}.safetensors"))
                 && err.contains("reads 10")
