@@ -30,7 +30,7 @@ mod trial;
 pub use agents::{Evaluated, Progress, evaluate};
 pub use error::{Error, Result};
 pub use learned::Learned;
-pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, ValueLookahead};
+pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, Score, ValueLookahead};
 pub use metrics::{Metric, trial_metrics};
 pub use report::{
     Columns, MetricSummary, PolicyReport, SettingReport, csv, csv_with, latex, latex_with,

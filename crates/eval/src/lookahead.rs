@@ -33,7 +33,21 @@ pub enum Bootstrap {
     NonTerminal,
 }
 
-/// The lookahead's two switches, as a training config writes them (`[lookahead]`).
+/// How a candidate's immediate reward is scored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Score {
+    /// The recorded training reward, by `Env::step`'s own collision test and terms, at the
+    /// propagated pedestrians (progress, goal, discomfort, collision, group).
+    #[default]
+    TrainingReward,
+    /// CrowdNav's `MultiHumanRL.compute_reward` with the training reward's constants:
+    /// centre distances at the next positions, no progress, group or time term
+    /// ([`crowdnav::Lookahead::judge_crowdnav`]).
+    Crowdnav,
+}
+
+/// The lookahead's switches, as a training config writes them (`[lookahead]`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LookaheadMode {
@@ -42,6 +56,8 @@ pub struct LookaheadMode {
     pub propagation: Propagation,
     /// Which candidates are bootstrapped (default: `all`, CrowdNav's).
     pub bootstrap: Bootstrap,
+    /// How candidates are scored (default: `training-reward`).
+    pub score: Score,
 }
 
 /// Everything a value network needs to act: what its model file's `acting` records
@@ -53,10 +69,8 @@ pub struct LookaheadRule {
     /// Propagation and bootstrapping.
     #[serde(flatten)]
     pub mode: LookaheadMode,
-    /// The reward the values were learned under (the training world's). With the
-    /// simulator's propagation every candidate is scored with it exactly as `Env::step`
-    /// would; with constant velocity by CrowdNav's `compute_reward` with its constants
-    /// ([`crowdnav::Lookahead::judge_crowdnav`]).
+    /// The reward the values were learned under (the training world's); candidates are
+    /// scored with it (see [`Score`]).
     pub reward: RewardConfig,
 }
 
@@ -88,6 +102,10 @@ impl LookaheadRule {
             Some(v) => parse("bootstrap", v)?,
             None => Bootstrap::NonTerminal,
         };
+        let score = match field("score") {
+            Some(v) => parse("score", v)?,
+            None => Score::TrainingReward,
+        };
         let reward = match field("reward") {
             Some(v) => parse("reward", v)?,
             None => {
@@ -109,6 +127,7 @@ impl LookaheadRule {
             mode: LookaheadMode {
                 propagation,
                 bootstrap,
+                score,
             },
             reward,
         })
@@ -193,11 +212,9 @@ impl ValueLookahead {
         let mut done = Vec::with_capacity(a);
         for (k, out) in self.input.chunks_exact_mut(w).enumerate() {
             let v = space.velocity(k).unwrap_or(Vec2::ZERO);
-            let (reward, outcome) = match self.rule.mode.propagation {
-                Propagation::ConstantVelocity => {
-                    self.look.judge_crowdnav(env, v, &self.rule.reward)
-                }
-                Propagation::Simulator => {
+            let (reward, outcome) = match self.rule.mode.score {
+                Score::Crowdnav => self.look.judge_crowdnav(env, v, &self.rule.reward),
+                Score::TrainingReward => {
                     let (r, _, o) = self.look.judge_with(env, v, &self.rule.reward);
                     (r, o)
                 }
@@ -288,6 +305,7 @@ mod tests {
             mode: LookaheadMode {
                 propagation: Propagation::Simulator,
                 bootstrap: Bootstrap::NonTerminal,
+                score: Score::TrainingReward,
             },
             reward: env.config().reward.clone(),
         };
@@ -355,6 +373,7 @@ mod tests {
                 mode: LookaheadMode {
                     propagation,
                     bootstrap,
+                    score: Score::TrainingReward,
                 },
                 reward: env.config().reward.clone(),
             };
@@ -395,6 +414,7 @@ mod tests {
                 mode: LookaheadMode {
                     propagation,
                     bootstrap: Bootstrap::All,
+                    score: Score::TrainingReward,
                 },
                 reward: plain.reward.clone(),
             };

@@ -136,4 +136,15 @@ fn crowdnavs_compute_reward_on_hand_built_steps() {
     // Up at full speed: 0.45 m from the goal (< d_coll) and 0.7 m from the pedestrian:
     // the goal wins over discomfort, as in CrowdNav.
     assert_eq!(score(Vec2::new(0.0, 1.0)), (1.0, Some(Outcome::Success)));
+    // The same step judged with the training reward (`Env::step`'s terms) at the
+    // propagated pedestrian: progress 0.1 × 0.25 m, the goal, and discomfort summed.
+    let (r, terms, outcome) = look.judge_with(&env, Vec2::new(0.0, 1.0), &reward);
+    let d_up = (h - Vec2::new(0.0, 0.25)).length();
+    assert_eq!(outcome, Some(Outcome::Success));
+    assert!((terms.progress - 0.025).abs() < 1e-12 && terms.goal == 1.0);
+    assert!(
+        (terms.discomfort + 0.125 * (0.8 - d_up)).abs() < 1e-12,
+        "{terms:?}"
+    );
+    assert!((r - terms.total()).abs() < 1e-15);
 }
