@@ -17,7 +17,7 @@ pub(crate) const LAYERS: &[(&str, u32)] = &[
     ("crowd-geom", 0),
     ("socialforce", 1),
     ("crowdnav", 2),
-    ("policy", 2),
+    ("policy", 0),
     ("eval", 3),
     ("ppo", 4),
     ("baselines", 4),

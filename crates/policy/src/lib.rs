@@ -1,7 +1,8 @@
 //! `policy`: the paper's attention actor-critic (Section IV.B, Table II, Fig. 3) on candle.
 //!
-//! Layer 2 of groupnav: it depends on no simulation crate; observations come in as `f32`
-//! rows (SARL's 13 robot-centric features per pedestrian, then a mask value).
+//! Layer 0 of groupnav (beside `crowd-geom`): it depends on no workspace crate;
+//! observations come in as `f32` rows (SARL's 13 robot-centric features per pedestrian,
+//! then a mask value).
 //!
 //! - [`Network`]: the flat parameter `Var`, a candle forward pass whose backward pass is
 //!   hand-written (`kernel.rs`, checked against the same network built from candle ops,

@@ -44,11 +44,11 @@ pub struct IterationLog {
     pub episodes: u64,
     /// Their mean undiscounted return (NaN if none).
     pub mean_return: f64,
-    /// Their share of successes, collisions and timeouts.
+    /// Share of those episodes that reached the goal.
     pub success_rate: f64,
-    /// Share of collisions.
+    /// Share of those episodes that ended in a collision.
     pub collision_rate: f64,
-    /// Share of timeouts.
+    /// Share of those episodes that ran out of time.
     pub timeout_rate: f64,
     /// Mean clipped-surrogate loss over the minibatches.
     pub policy_loss: f64,
