@@ -84,9 +84,8 @@ class Controller:
             if old is None or t - old.t > self.forget_after:
                 self._tracks[track_id] = _Track(t, p)
                 continue
-            v = (p - old.position) / (t - old.t)
-            if old.t != t:
-                v = self.smoothing * old.velocity + (1.0 - self.smoothing) * v
+            v_fd = (p - old.position) / (t - old.t)  # t > old.t: earlier times returned above
+            v = self.smoothing * old.velocity + (1.0 - self.smoothing) * v_fd
             self._tracks[track_id] = _Track(t, p, v)
         for track_id in [k for k, tr in self._tracks.items() if t - tr.t > self.forget_after]:
             del self._tracks[track_id]

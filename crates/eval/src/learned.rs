@@ -12,11 +12,23 @@ use crate::Policy;
 /// features followed by the mask value. `out` holds `max_humans × 14` values; `scratch`
 /// is reused between calls.
 pub fn write_input(env: &Env, cfg: &NetConfig, scratch: &mut Vec<f32>, out: &mut [f32]) {
-    let n = cfg.max_humans;
+    write_rows(env, cfg.max_humans, cfg.input_width(), scratch, out);
+}
+
+/// Width of one observation row: the 13 rotated features, then the mask.
+pub const OBSERVATION_ROW: usize = JOINT_STATE_LEN + 1;
+
+/// [`write_input`] for the environment's own `humans.max_humans` rows of
+/// [`OBSERVATION_ROW`] values (what the Python environment observes).
+pub fn write_observation(env: &Env, scratch: &mut Vec<f32>, out: &mut [f32]) {
+    let n = env.config().humans.max_humans;
+    write_rows(env, n, OBSERVATION_ROW, scratch, out);
+}
+
+fn write_rows(env: &Env, n: usize, w: usize, scratch: &mut Vec<f32>, out: &mut [f32]) {
     scratch.resize(n * JOINT_STATE_LEN + n, 0.0);
     let (rows, mask) = scratch.split_at_mut(n * JOINT_STATE_LEN);
     env.write_joint_state(rows, mask);
-    let w = cfg.input_width();
     for (slot, o) in out.chunks_exact_mut(w).enumerate() {
         o[..JOINT_STATE_LEN]
             .copy_from_slice(&rows[slot * JOINT_STATE_LEN..(slot + 1) * JOINT_STATE_LEN]);

@@ -308,14 +308,7 @@ pub fn metric(trial: &Trial, m: Metric) -> Real {
             }
             total
         }
-        Metric::Jerk => {
-            let dt = trial.time_step;
-            let velocities: Vec<Vec2> = std::iter::once(Vec2::ZERO)
-                .chain(steps.iter().map(|s| s.robot_velocity))
-                .collect();
-            let accel: Vec<Vec2> = velocities.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
-            mean_over(accel.windows(2).map(|w| ((w[1] - w[0]) / dt).length()))
-        }
+        Metric::Jerk => mean_over(jerks(trial).iter().map(|j| j.length())),
         Metric::Spl => {
             let l = straight_line(trial);
             let p = metric(trial, Metric::PathLength);
@@ -358,16 +351,9 @@ pub fn metric(trial: &Trial, m: Metric) -> Real {
                 .collect();
             (d.len() > w && d.windows(w + 1).any(|x| x[0] - x[w] < MIN_PROGRESS)) as u8 as Real
         }
-        Metric::AccelerationMean => mean_over(accelerations(trial).map(|a| a.length())),
-        Metric::AccelerationMax => max_over(accelerations(trial).map(|a| a.length())),
-        Metric::JerkMax => {
-            let accel: Vec<Vec2> = accelerations(trial).collect();
-            max_over(
-                accel
-                    .windows(2)
-                    .map(|w| ((w[1] - w[0]) / trial.time_step).length()),
-            )
-        }
+        Metric::AccelerationMean => mean_over(accelerations(trial).iter().map(|a| a.length())),
+        Metric::AccelerationMax => max_over(accelerations(trial).iter().map(|a| a.length())),
+        Metric::JerkMax => max_over(jerks(trial).iter().map(|j| j.length())),
         Metric::HeadingChange => {
             let headings: Vec<Real> = steps
                 .iter()
@@ -459,15 +445,22 @@ fn straight_line(trial: &Trial) -> Real {
 
 /// The robot's accelerations by finite differences of its velocity per step, from its
 /// initial velocity.
-fn accelerations(trial: &Trial) -> impl Iterator<Item = Vec2> + '_ {
-    let dt = trial.time_step;
-    std::iter::once(trial.robot_start_velocity)
-        .chain(trial.steps.iter().map(|s| s.robot_velocity))
-        .collect::<Vec<_>>()
-        .windows(2)
-        .map(|w| (w[1] - w[0]) / dt)
-        .collect::<Vec<_>>()
-        .into_iter()
+fn accelerations(trial: &Trial) -> Vec<Vec2> {
+    differences(
+        std::iter::once(trial.robot_start_velocity)
+            .chain(trial.steps.iter().map(|s| s.robot_velocity))
+            .collect(),
+        trial.time_step,
+    )
+}
+
+/// The robot's jerks: finite differences of [`accelerations`].
+fn jerks(trial: &Trial) -> Vec<Vec2> {
+    differences(accelerations(trial), trial.time_step)
+}
+
+fn differences(xs: Vec<Vec2>, dt: Real) -> Vec<Vec2> {
+    xs.windows(2).map(|w| (w[1] - w[0]) / dt).collect()
 }
 
 /// Share of steps with some pedestrian within boundary gap `gap` of the robot.

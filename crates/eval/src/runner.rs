@@ -233,12 +233,12 @@ pub fn run_trial_recording(
     let mut trial = TrialRecorder::start(&env, setting, policy_name);
     loop {
         let action = policy.act(&env);
-        let attention = policy.attention().map(<[f32]>::to_vec);
         if outputs {
             trial.push_outputs(policy.outputs());
         }
+        // Stepping the environment leaves the policy as it acted.
         let step = env.step(action)?;
-        trial.push(&env, action, attention.as_deref());
+        trial.push(&env, action, policy.attention());
         if let Some(outcome) = step.outcome {
             return Ok(trial.finish(outcome));
         }

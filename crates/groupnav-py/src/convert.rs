@@ -1,6 +1,6 @@
 //! Conversions between Rust values and Python ones: outcomes, reward terms, errors.
 
-use crowdnav::{Outcome, RewardTerms};
+use crowdnav::{Action, Outcome, RewardTerms};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -52,4 +52,27 @@ pub(crate) fn terms_dict<'py>(py: Python<'py>, t: &RewardTerms) -> PyResult<Boun
 /// Any displayable error as a `ValueError`.
 pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
+}
+
+/// Discrete action indices checked against `Discrete(n)`; the error names the first one
+/// out of range and where it is.
+pub(crate) fn discrete_actions(actions: &[i64], n: usize) -> PyResult<Vec<Action>> {
+    actions
+        .iter()
+        .enumerate()
+        .map(|(k, &a)| {
+            if a < 0 || a as usize >= n {
+                let at = if actions.len() > 1 {
+                    format!(" (entry {k})")
+                } else {
+                    String::new()
+                };
+                return Err(PyValueError::new_err(format!(
+                    "action {a}{at} is out of range: Discrete({n}) takes 0..{}",
+                    n - 1
+                )));
+            }
+            Ok(Action::Discrete(a as usize))
+        })
+        .collect()
 }

@@ -2,7 +2,7 @@
 //! written into NumPy arrays the caller owns (no copy); the episode is recorded so that its
 //! end reports the per-trial metrics of `cargo xtask eval`.
 
-use crowdnav::{Action, Env, EnvConfig, JOINT_STATE_LEN, Step, Vec2};
+use crowdnav::{Action, Env, EnvConfig, Step, Vec2};
 use eval::TrialRecorder;
 use numpy::{PyArray2, PyReadwriteArray1, PyReadwriteArray2};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
@@ -10,24 +10,10 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{outcome_name, terms_dict, value_error};
+use crate::convert::{discrete_actions, outcome_name, terms_dict, value_error};
 
 /// Width of one observation row: the 13 rotated joint-state features, then the mask.
-pub(crate) const ROW: usize = JOINT_STATE_LEN + 1;
-
-/// Writes the observation of `env` (rows × 14, features then mask) into `out`; `scratch`
-/// is reused.
-pub(crate) fn write_obs(env: &Env, scratch: &mut Vec<f32>, out: &mut [f32]) {
-    let rows = env.config().humans.max_humans;
-    scratch.resize(rows * JOINT_STATE_LEN + rows, 0.0);
-    let (feat, mask) = scratch.split_at_mut(rows * JOINT_STATE_LEN);
-    env.write_joint_state(feat, mask);
-    for (slot, o) in out.chunks_exact_mut(ROW).enumerate() {
-        o[..JOINT_STATE_LEN]
-            .copy_from_slice(&feat[slot * JOINT_STATE_LEN..(slot + 1) * JOINT_STATE_LEN]);
-        o[JOINT_STATE_LEN] = mask[slot];
-    }
-}
+pub(crate) const ROW: usize = eval::learned::OBSERVATION_ROW;
 
 /// Checks that `shape` is `want`, naming the array.
 pub(crate) fn check_shape(name: &str, shape: &[usize], want: &[usize]) -> PyResult<()> {
@@ -97,14 +83,8 @@ impl EnvCore {
     /// Steps with discrete action `index` (0 stops; then 1 + rotation·speeds + speed).
     /// Returns the reward and the outcome's name if the step ended the episode.
     fn step(&mut self, index: i64) -> PyResult<(f64, Option<&'static str>)> {
-        let n = self.env.action_space().len();
-        if index < 0 || index as usize >= n {
-            return Err(PyValueError::new_err(format!(
-                "action {index} is out of range: Discrete({n}) takes 0..{}",
-                n - 1
-            )));
-        }
-        self.apply(Action::Discrete(index as usize))
+        let action = discrete_actions(&[index], self.env.action_space().len())?;
+        self.apply(action[0])
     }
 
     /// Steps with the holonomic velocity (vx, vy) in m/s, clipped to the robot's speed.
@@ -116,7 +96,7 @@ impl EnvCore {
     fn observe(&mut self, mut out: PyReadwriteArray2<'_, f32>) -> PyResult<()> {
         check_shape("out", out.shape(), &[self.rows(), ROW])?;
         let slice = out.as_slice_mut().map_err(value_error)?;
-        write_obs(&self.env, &mut self.scratch, slice);
+        eval::learned::write_observation(&self.env, &mut self.scratch, slice);
         Ok(())
     }
 

@@ -11,8 +11,8 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use crate::convert::value_error;
-use crate::env::{ROW, check_shape, write_obs};
+use crate::convert::{discrete_actions, value_error};
+use crate::env::{ROW, check_shape};
 
 /// Evaluates named policies (`straight`, `orca`, `social-force`, `learned=PATH`) on the
 /// given settings (`(grouping, pedestrians)` pairs), the GIL released. Returns the JSON of
@@ -177,7 +177,7 @@ impl TrialBatch {
             .flatten()
             .zip(out.chunks_exact_mut(width))
         {
-            write_obs(&r.env, &mut r.scratch, o);
+            eval::learned::write_observation(&r.env, &mut r.scratch, o);
         }
         Ok(())
     }
@@ -187,20 +187,7 @@ impl TrialBatch {
         let active = self.active();
         check_shape("actions", actions.shape(), &[active.len()])?;
         let n_actions = 1 + self.cfg.actions.speed_samples * self.cfg.actions.rotation_samples;
-        let actions = actions.as_slice().map_err(value_error)?;
-        if let Some(a) = actions
-            .iter()
-            .find(|a| **a < 0 || **a as usize >= n_actions)
-        {
-            return Err(PyValueError::new_err(format!(
-                "action {a} is out of range: Discrete({n_actions}) takes 0..{}",
-                n_actions - 1
-            )));
-        }
-        let actions: Vec<Action> = actions
-            .iter()
-            .map(|a| Action::Discrete(*a as usize))
-            .collect();
+        let actions = discrete_actions(actions.as_slice().map_err(value_error)?, n_actions)?;
         self.step_all(py, &actions)
     }
 

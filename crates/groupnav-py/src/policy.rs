@@ -4,12 +4,14 @@
 //! tracker gives), computed by the very code the environment's evaluation acts with.
 
 use std::path::Path;
+use std::sync::Arc;
 
 use crowdnav::{Action, Env, EnvConfig, Grouping, Scene, Vec2, clip_velocity};
 use eval::Policy as _;
 use eval::agents::{Agent, Choice};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+use policy::Network;
 use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -100,20 +102,8 @@ impl PolicyCore {
         Bound<'py, PyArray1<f32>>,
         Bound<'py, PyArray2<f32>>,
     )> {
-        let (net, flat) = match &self.choice {
-            Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => (net, flat),
-            _ => {
-                return Err(PyTypeError::new_err(format!(
-                    "forward() is for the attention network; `{}` is a {} model",
-                    self.choice.name(),
-                    self.kind()
-                )));
-            }
-        };
-        let b = obs.shape()[0];
-        check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
-        let input = obs.as_slice().map_err(value_error)?;
-        let out = py.detach(|| net.forward_with(flat, input, b));
+        let (net, flat) = self.attention_net("forward()")?;
+        let (b, out) = forward_batch(py, net, flat, &obs)?;
         let a = net.config().n_actions;
         let m = net.config().max_humans;
         Ok((
@@ -136,10 +126,7 @@ impl PolicyCore {
                 self.kind()
             )));
         };
-        let b = obs.shape()[0];
-        check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
-        let input = obs.as_slice().map_err(value_error)?;
-        let out = py.detach(|| net.forward_with(flat, input, b));
+        let (_, out) = forward_batch(py, net, flat, &obs)?;
         let a = net.config().n_actions;
         let actions: Vec<i64> = out
             .logits
@@ -176,16 +163,7 @@ impl PolicyCore {
         pedestrians: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<f64> {
         let env = self.observed_env(robot, goal, pedestrians)?;
-        let (net, flat) = match &self.choice {
-            Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => (net, flat),
-            _ => {
-                return Err(PyTypeError::new_err(format!(
-                    "value() needs a value head; `{}` is a {} model",
-                    self.choice.name(),
-                    self.kind()
-                )));
-            }
-        };
+        let (net, flat) = self.attention_net("value()")?;
         let mut input = vec![0f32; net.config().max_humans * net.config().input_width()];
         eval::learned::write_input(&env, net.config(), &mut Vec::new(), &mut input);
         Ok(net.forward_with(flat, &input, 1).values[0] as f64)
@@ -193,6 +171,21 @@ impl PolicyCore {
 }
 
 impl PolicyCore {
+    /// The attention network and its parameters (the actor-critic's or SARL's), for
+    /// `what`, which needs them.
+    fn attention_net(&self, what: &str) -> PyResult<(&Arc<Network>, &Arc<Vec<f32>>)> {
+        match &self.choice {
+            Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => {
+                Ok((net, flat))
+            }
+            _ => Err(PyTypeError::new_err(format!(
+                "{what} needs the attention network; `{}` is a {} model",
+                self.choice.name(),
+                self.kind()
+            ))),
+        }
+    }
+
     /// An environment in the observed state: k pedestrians, no groups, the robot at its
     /// position and velocity heading for `goal`.
     fn observed_env(
@@ -246,4 +239,17 @@ impl PolicyCore {
         .map_err(value_error)?;
         Ok(env)
     }
+}
+
+/// The network's outputs for a batch of observations `(B, rows, 14)`, the GIL released.
+fn forward_batch(
+    py: Python<'_>,
+    net: &Network,
+    flat: &[f32],
+    obs: &PyReadonlyArray3<'_, f32>,
+) -> PyResult<(usize, policy::Output)> {
+    let b = obs.shape()[0];
+    check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
+    let input = obs.as_slice().map_err(value_error)?;
+    Ok((b, py.detach(|| net.forward_with(flat, input, b))))
 }

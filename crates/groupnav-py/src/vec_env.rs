@@ -15,8 +15,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rayon::prelude::*;
 
-use crate::convert::{ends, outcome_code, value_error};
-use crate::env::{ROW, check_shape, write_obs};
+use crate::convert::{discrete_actions, ends, outcome_code, value_error};
+use crate::env::{ROW, check_shape};
 
 struct Slot {
     env: Env,
@@ -101,7 +101,7 @@ impl VecCore {
                     slot.env.reset(0)?;
                     slot.episode = 0;
                     slot.needs_reset = false;
-                    write_obs(&slot.env, &mut slot.scratch, o);
+                    eval::learned::write_observation(&slot.env, &mut slot.scratch, o);
                     Ok(())
                 })
         })
@@ -124,21 +124,7 @@ impl VecCore {
         let n = self.slots.len();
         check_shape("actions", actions.shape(), &[n])?;
         let actions = actions.as_slice().map_err(value_error)?;
-        let n_actions = self.slots[0].env.action_space().len() as i64;
-        if let Some((k, a)) = actions
-            .iter()
-            .enumerate()
-            .find(|(_, a)| **a < 0 || **a >= n_actions)
-        {
-            return Err(PyValueError::new_err(format!(
-                "actions[{k}] = {a} is out of range: Discrete({n_actions}) takes 0..{}",
-                n_actions - 1
-            )));
-        }
-        let actions: Vec<Action> = actions
-            .iter()
-            .map(|a| Action::Discrete(*a as usize))
-            .collect();
+        let actions = discrete_actions(actions, self.slots[0].env.action_space().len())?;
         self.step_all(py, &actions, obs, rewards, terminated, truncated, outcomes)
     }
 
@@ -239,7 +225,7 @@ impl VecCore {
                         };
                         (*term, *trunc) = ends(outcome);
                         *code = outcome_code(outcome);
-                        write_obs(&slot.env, &mut slot.scratch, o);
+                        eval::learned::write_observation(&slot.env, &mut slot.scratch, o);
                         Ok(())
                     },
                 )
