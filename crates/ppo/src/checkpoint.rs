@@ -11,7 +11,8 @@ use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
 use crate::adam::Adam;
-use crate::trainer::{Slot, Trainer};
+use crate::rollout::Slot;
+use crate::trainer::Trainer;
 use crate::{Error, Result, TrainConfig};
 
 const FORMAT: &str = "groupnav-checkpoint/1";
@@ -62,7 +63,7 @@ impl Trainer {
             &[
                 ("adam.m", &self.adam.m),
                 ("adam.v", &self.adam.v),
-                ("params", &self.flat),
+                ("params", &self.net.flat()?),
             ],
         )
         .map_err(|why| bad(Path::new("(memory)"), why))
@@ -95,7 +96,7 @@ impl Trainer {
         let read = |name: &str| tensors.f32(name).map_err(|w| bad(path, w));
         let mut trainer = Trainer::new(cfg, base)?;
         let (params, m, v) = (read("params")?, read("adam.m")?, read("adam.v")?);
-        let n = trainer.flat.len();
+        let n = trainer.net.layout().size;
         if params.len() != n || m.len() != n || v.len() != n {
             return Err(bad(
                 path,
@@ -116,7 +117,6 @@ impl Trainer {
             ));
         }
         trainer.net.set_flat(&params)?;
-        trainer.flat = params;
         trainer.adam = Adam {
             m,
             v,
@@ -139,7 +139,7 @@ impl Trainer {
                     ));
                 }
             }
-            *slot = Slot::rebuilt(env, state.actions.clone(), ret);
+            *slot = Slot::new(env, state.actions.clone(), ret);
         }
         Ok(trainer)
     }

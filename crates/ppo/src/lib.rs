@@ -15,7 +15,9 @@ mod checkpoint;
 mod config;
 mod error;
 pub mod gae;
+mod rollout;
 mod trainer;
+mod update;
 
 pub use config::{LogConfig, PpoConfig, TrainConfig, WorldConfig, parse_setting};
 pub use error::{Error, Result};

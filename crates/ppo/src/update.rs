@@ -1,0 +1,220 @@
+//! The PPO update: `epochs` passes over the rollout in shuffled minibatches, each a clipped
+//! surrogate policy loss, a (clipped) value loss and an entropy bonus, back-propagated
+//! through the network's candle op, clipped to `max_grad_norm` and applied with Adam.
+
+use candle_core::{Device, Tensor};
+use rand::seq::SliceRandom;
+
+use crate::rollout::Rollout;
+use crate::trainer::Trainer;
+use crate::{Error, Result};
+
+/// What the minibatch updates of one iteration measured, averaged over them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct UpdateStats {
+    /// Clipped-surrogate policy loss.
+    pub(crate) policy_loss: f64,
+    /// Value loss (½ mean squared error).
+    pub(crate) value_loss: f64,
+    /// Entropy of the policy.
+    pub(crate) entropy: f64,
+    /// Approximate KL divergence between the rollout policy and the updated one.
+    pub(crate) approx_kl: f64,
+    /// Share of samples whose ratio was clipped.
+    pub(crate) clip_fraction: f64,
+    /// Global gradient norm before clipping.
+    pub(crate) grad_norm: f64,
+}
+
+impl UpdateStats {
+    fn add(&mut self, o: &Self) {
+        self.policy_loss += o.policy_loss;
+        self.value_loss += o.value_loss;
+        self.entropy += o.entropy;
+        self.approx_kl += o.approx_kl;
+        self.clip_fraction += o.clip_fraction;
+        self.grad_norm += o.grad_norm;
+    }
+
+    fn divided(self, k: f64) -> Self {
+        Self {
+            policy_loss: self.policy_loss / k,
+            value_loss: self.value_loss / k,
+            entropy: self.entropy / k,
+            approx_kl: self.approx_kl / k,
+            clip_fraction: self.clip_fraction / k,
+            grad_norm: self.grad_norm / k,
+        }
+    }
+}
+
+/// One minibatch, gathered from the rollout.
+struct Minibatch {
+    len: usize,
+    obs: Vec<f32>,
+    actions: Vec<u32>,
+    logps: Vec<f32>,
+    values: Vec<f32>,
+    advantages: Vec<f32>,
+    returns: Vec<f32>,
+}
+
+impl Minibatch {
+    fn gather(r: &Rollout, advantages: &[f32], returns: &[f32], idx: &[usize]) -> Self {
+        let w = r.width;
+        let mut obs = Vec::with_capacity(idx.len() * w);
+        for &i in idx {
+            obs.extend_from_slice(&r.obs[i * w..(i + 1) * w]);
+        }
+        let pick = |v: &[f32]| idx.iter().map(|&i| v[i]).collect::<Vec<f32>>();
+        Self {
+            len: idx.len(),
+            obs,
+            actions: idx.iter().map(|&i| r.actions[i]).collect(),
+            logps: pick(&r.logps),
+            values: pick(&r.values),
+            advantages: pick(advantages),
+            returns: pick(returns),
+        }
+    }
+
+    /// Normalises the advantages to zero mean and unit (sample) standard deviation.
+    fn normalise_advantages(&mut self) {
+        let m = self.len;
+        if m < 2 {
+            return;
+        }
+        let adv = &mut self.advantages;
+        let mean = adv.iter().map(|x| *x as f64).sum::<f64>() / m as f64;
+        let var = adv.iter().map(|x| (*x as f64 - mean).powi(2)).sum::<f64>() / (m - 1) as f64;
+        let sd = var.sqrt() + 1e-8;
+        adv.iter_mut()
+            .for_each(|x| *x = ((*x as f64 - mean) / sd) as f32);
+    }
+}
+
+impl Trainer {
+    /// `epochs` passes of minibatch updates over `rollout` with learning rate `lr` and clip
+    /// `clip`.
+    pub(crate) fn update(
+        &mut self,
+        rollout: &Rollout,
+        advantages: &[f32],
+        returns: &[f32],
+        lr: f64,
+        clip: f64,
+    ) -> Result<UpdateStats> {
+        let p = self.cfg.ppo.clone();
+        let mut order: Vec<usize> = (0..rollout.len()).collect();
+        let mut shuffle = crowdnav::seed::stream_rng(self.cfg.seed, "minibatches", self.iteration);
+        let (mut sum, mut updates) = (UpdateStats::default(), 0usize);
+        for _ in 0..p.epochs {
+            order.shuffle(&mut shuffle);
+            for idx in order.chunks(p.minibatch_size) {
+                let mut mb = Minibatch::gather(rollout, advantages, returns, idx);
+                if p.norm_adv {
+                    mb.normalise_advantages();
+                }
+                sum.add(&self.minibatch(&mb, lr, clip)?);
+                updates += 1;
+            }
+        }
+        Ok(sum.divided(updates.max(1) as f64))
+    }
+
+    /// One gradient step on one minibatch.
+    fn minibatch(&mut self, mb: &Minibatch, lr: f64, clip: f64) -> Result<UpdateStats> {
+        let p = &self.cfg.ppo;
+        let net_cfg = &self.cfg.net;
+        let (a, m) = (net_cfg.n_actions, mb.len);
+        let dev = Device::Cpu;
+        let iteration = self.iteration + 1;
+        let non_finite = |what| Error::NonFinite { iteration, what };
+
+        // Forward: logits, value, log-probabilities.
+        let shape = (m, net_cfg.max_humans, net_cfg.input_width());
+        let x = Tensor::from_vec(mb.obs.clone(), shape, &dev)?;
+        let out = self.net.forward(&x)?;
+        let logits = out.narrow(1, 0, a)?;
+        let value = out.narrow(1, a, 1)?.squeeze(1)?;
+        let max = logits.max_keepdim(1)?.detach();
+        let shifted = logits.broadcast_sub(&max)?;
+        let lse = shifted.exp()?.sum_keepdim(1)?.log()?;
+        let logp_all = shifted.broadcast_sub(&lse)?;
+        let act = Tensor::from_vec(mb.actions.clone(), (m, 1), &dev)?;
+        let new_logp = logp_all.gather(&act, 1)?.squeeze(1)?;
+        let entropy = (logp_all.exp()? * &logp_all)?.sum(1)?.neg()?.mean_all()?;
+
+        // Policy loss: the clipped surrogate.
+        let old_logp = Tensor::from_vec(mb.logps.clone(), m, &dev)?;
+        let log_ratio = (&new_logp - &old_logp)?;
+        let ratio = log_ratio.exp()?;
+        let adv = Tensor::from_vec(mb.advantages.clone(), m, &dev)?;
+        let pg1 = (ratio.neg()? * &adv)?;
+        let pg2 = (ratio.clamp(1.0 - clip, 1.0 + clip)?.neg()? * &adv)?;
+        let pg_loss = pg1.maximum(&pg2)?.mean_all()?;
+
+        // Value loss, clipped around the rollout's values if asked.
+        let ret = Tensor::from_vec(mb.returns.clone(), m, &dev)?;
+        let v_loss = if p.clip_value_loss {
+            let old_v = Tensor::from_vec(mb.values.clone(), m, &dev)?;
+            let clipped = (&old_v + (&value - &old_v)?.clamp(-clip, clip)?)?;
+            let a1 = (&value - &ret)?.sqr()?;
+            let a2 = (clipped - &ret)?.sqr()?;
+            (a1.maximum(&a2)?.mean_all()? * 0.5)?
+        } else {
+            ((&value - &ret)?.sqr()?.mean_all()? * 0.5)?
+        };
+
+        // Total loss, backward, gradient clipping, Adam.
+        let loss = ((&pg_loss - (&entropy * p.ent_coef)?)? + (&v_loss * p.vf_coef)?)?;
+        if !loss.to_scalar::<f32>()?.is_finite() {
+            return Err(non_finite("loss"));
+        }
+        let grads = loss.backward()?;
+        let mut g: Vec<f32> = grads
+            .get(self.net.params())
+            .ok_or(non_finite("gradient (none reached the parameters)"))?
+            .to_vec1()?;
+        let norm = g
+            .iter()
+            .map(|x| (*x as f64) * (*x as f64))
+            .sum::<f64>()
+            .sqrt();
+        if !norm.is_finite() {
+            return Err(non_finite("gradient"));
+        }
+        if norm > p.max_grad_norm {
+            let k = (p.max_grad_norm / (norm + 1e-6)) as f32;
+            g.iter_mut().for_each(|x| *x *= k);
+        }
+        let mut flat = self.net.flat()?;
+        self.adam.step(&mut flat, &g, lr);
+        if flat.iter().any(|x| !x.is_finite()) {
+            return Err(non_finite("parameter vector"));
+        }
+        self.net.set_flat(&flat)?;
+
+        // Diagnostics.
+        let log_ratio: Vec<f32> = log_ratio.to_vec1()?;
+        let ratio: Vec<f32> = ratio.to_vec1()?;
+        let approx_kl = log_ratio
+            .iter()
+            .zip(&ratio)
+            .map(|(l, r)| ((r - 1.0) - l) as f64)
+            .sum::<f64>()
+            / m as f64;
+        let clipped = ratio
+            .iter()
+            .filter(|r| ((**r as f64) - 1.0).abs() > clip)
+            .count();
+        Ok(UpdateStats {
+            policy_loss: pg_loss.to_scalar::<f32>()? as f64,
+            value_loss: v_loss.to_scalar::<f32>()? as f64,
+            entropy: entropy.to_scalar::<f32>()? as f64,
+            approx_kl,
+            clip_fraction: clipped as f64 / m as f64,
+            grad_norm: norm,
+        })
+    }
+}
