@@ -2,19 +2,14 @@
 
 mod bench;
 mod bench_snce;
-mod curve;
 mod eval_cmd;
+mod figures;
 mod layers;
-mod plot;
-mod render;
 mod replay;
-mod run_dir;
 mod scenarios;
 mod table1;
 mod tidy;
 mod train;
-mod train_sarl;
-mod train_snce;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -49,7 +44,7 @@ enum Command {
     /// Table I: the five shipped models in the four settings of the paper's world, beside the paper's numbers.
     Table1(table1::Args),
     /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
-    Render(render::Args),
+    Render(figures::render::Args),
     /// Sample scenes of a setting, print their group statistics, optionally draw one.
     Scenarios(scenarios::Args),
     /// Check that every crate depends only on lower layers (docs/ARCHITECTURE.md).
@@ -63,6 +58,10 @@ enum Command {
 /// small tensors of the SocialNCE student that made an epoch 4× slower than one thread
 /// (docs/perf.md); our own parallelism (rayon, over environments and batch halves) is
 /// unaffected, and results are the same either way (tested bit for bit).
+///
+/// Under `cargo xtask`, `.cargo/config.toml` has already set `RAYON_NUM_THREADS = 2` (the
+/// project machine's cores) unless the caller set it; this default (the core count) applies
+/// to the binary run directly.
 fn set_thread_defaults() {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     for (key, value) in [("CANDLE_NUM_THREADS", 1), ("RAYON_NUM_THREADS", cores)] {
@@ -86,7 +85,7 @@ fn main() -> ExitCode {
         Command::Scenarios(args) => scenarios::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
         Command::Train(args) => train::run(&args),
-        Command::Render(args) => render::run(&args),
+        Command::Render(args) => figures::render::run(&args),
         Command::Table1(args) => table1::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),

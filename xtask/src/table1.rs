@@ -162,8 +162,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 )?);
             }
             let path = args.out.join("fig4.png");
-            crate::plot::register_font();
-            crate::render::draw_trials(&pair, &path)?;
+            crate::figures::plot::register_font();
+            crate::figures::render::draw_trials(&pair, &path)?;
             figure_note = format!(
                 "fig4.png: {} trial {i} (seed {}), SARL {} group intersection(s), group-aware {}",
                 figure.name(),

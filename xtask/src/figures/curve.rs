@@ -8,26 +8,27 @@ use std::path::Path;
 use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 
-use crate::plot::register_font;
+use crate::figures::plot::register_font;
 
-/// One log row's values by column name.
+/// A log's column names and its rows' values (NaN where a cell is empty).
 fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines
-        .next()
-        .context("empty log")?
-        .split(',')
+    let mut reader =
+        csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let header = reader
+        .headers()
+        .with_context(|| format!("{}: no header", path.display()))?
+        .iter()
         .map(str::to_owned)
         .collect();
-    let rows = lines
-        .map(|l| {
-            l.split(',')
+    let rows = reader
+        .records()
+        .map(|r| {
+            let r = r.with_context(|| format!("{}: a bad row", path.display()))?;
+            Ok(r.iter()
                 .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
-                .collect()
+                .collect())
         })
-        .collect();
+        .collect::<Result<_>>()?;
     Ok((header, rows))
 }
 

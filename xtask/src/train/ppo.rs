@@ -1,0 +1,169 @@
+//! PPO for the driver (`configs/train/group_aware.toml` and the other PPO configs): one
+//! unit is one iteration; greedy evaluations every `log.eval_every` iterations and at the
+//! end; checkpoints every `log.checkpoint_every`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use ppo::{IterationLog, TrainConfig, Trainer};
+
+use crate::train::driver::{Training, Unit};
+use crate::train::run_dir::RunDir;
+use crate::train::{Args, EvalColumns, finite, rounded};
+
+/// A training config with the command line's overrides, and the world it names.
+pub(crate) fn resolve(
+    path: &Path,
+    iterations: Option<u64>,
+    seed: Option<u64>,
+) -> Result<(TrainConfig, crowdnav::EnvConfig)> {
+    let path = crate::train::in_workspace(path);
+    let mut cfg = TrainConfig::from_toml_file(&path)?;
+    if let Some(n) = iterations {
+        cfg.iterations = n;
+    }
+    if let Some(s) = seed {
+        cfg.seed = s;
+    }
+    cfg.validate(&path)?;
+    let env = crate::train::env_config(&cfg.world.env_config, &path)?;
+    Ok((cfg, env))
+}
+
+/// One row of a PPO run's `log.csv`.
+#[derive(Debug, Default, serde::Serialize)]
+pub(crate) struct PpoRow {
+    iteration: u64,
+    env_steps: u64,
+    wall_s: f64,
+    env_steps_per_s: f64,
+    learning_rate: Option<f64>,
+    clip: Option<f64>,
+    episodes: u64,
+    mean_return: Option<f64>,
+    success_rate: Option<f64>,
+    collision_rate: Option<f64>,
+    timeout_rate: Option<f64>,
+    policy_loss: Option<f64>,
+    value_loss: Option<f64>,
+    entropy: Option<f64>,
+    approx_kl: Option<f64>,
+    clip_fraction: Option<f64>,
+    grad_norm: Option<f64>,
+    sim_s: f64,
+    rollout_s: f64,
+    update_s: f64,
+    eval_success_rate: Option<f64>,
+    eval_collision_rate: Option<f64>,
+    eval_group_intersections_per_trial: Option<f64>,
+}
+
+impl PpoRow {
+    fn new(it: &IterationLog, wall: f64, rate: f64, eval: EvalColumns) -> Self {
+        Self {
+            iteration: it.iteration,
+            env_steps: it.env_steps,
+            wall_s: rounded(wall, 3),
+            env_steps_per_s: rounded(rate, 1),
+            learning_rate: finite(it.learning_rate),
+            clip: finite(it.clip),
+            episodes: it.episodes,
+            mean_return: finite(it.mean_return),
+            success_rate: finite(it.success_rate),
+            collision_rate: finite(it.collision_rate),
+            timeout_rate: finite(it.timeout_rate),
+            policy_loss: finite(it.policy_loss),
+            value_loss: finite(it.value_loss),
+            entropy: finite(it.entropy),
+            approx_kl: finite(it.approx_kl),
+            clip_fraction: finite(it.clip_fraction),
+            grad_norm: finite(it.grad_norm),
+            sim_s: rounded(it.sim_s, 4),
+            rollout_s: rounded(it.rollout_s, 4),
+            update_s: rounded(it.update_s, 4),
+            eval_success_rate: eval.eval_success_rate,
+            eval_collision_rate: eval.eval_collision_rate,
+            eval_group_intersections_per_trial: eval.eval_group_intersections_per_trial,
+        }
+    }
+}
+
+/// A PPO run.
+pub(crate) struct PpoRun {
+    trainer: Trainer,
+    /// The iteration this invocation started at (for the step rate).
+    first: u64,
+}
+
+impl PpoRun {
+    /// A new run in `dir`, or the one it holds with `--resume`.
+    pub(crate) fn open(args: &Args, dir: &RunDir) -> Result<Self> {
+        let (cfg, env) = resolve(&args.config, args.iterations, args.seed)?;
+        let trainer = if args.resume {
+            let t = Trainer::resume(cfg, &env, &dir.ckpt)?;
+            dir.resumed::<PpoRow>(t.iteration())?;
+            t
+        } else {
+            let more = serde_json::json!({ "iterations": cfg.iterations });
+            let run = crate::train::run_json(args, cfg.seed, "ppo", &env, more);
+            dir.start::<PpoRow>(&cfg, run)?;
+            Trainer::new(cfg, &env)?
+        };
+        let first = trainer.iteration();
+        Ok(Self { trainer, first })
+    }
+}
+
+impl Training for PpoRun {
+    type Row = PpoRow;
+
+    fn units(&self) -> (u64, u64) {
+        (self.trainer.iteration(), self.trainer.config().iterations)
+    }
+
+    fn advance(&mut self, started: Instant) -> Result<Unit<PpoRow>> {
+        let it = self.trainer.iterate()?;
+        let cfg = self.trainer.config();
+        let wall = started.elapsed().as_secs_f64();
+        let steps = (it.iteration - self.first) * (cfg.ppo.n_envs * cfg.ppo.n_steps) as u64;
+        let rate = steps as f64 / wall;
+        let due = cfg.log.eval_every > 0 && it.iteration % cfg.log.eval_every == 0;
+        let eval = if due || self.trainer.finished() {
+            EvalColumns::of(&self.trainer.evaluate()?, cfg.log.eval_trials)
+        } else {
+            EvalColumns::default()
+        };
+        let message = format!(
+            "{rate:.0} steps/s | return {:.3} | success {:.2} | collision {:.2}{}",
+            it.mean_return,
+            it.success_rate,
+            it.collision_rate,
+            eval.message()
+        );
+        Ok(Unit {
+            checkpoint: it.iteration % cfg.log.checkpoint_every == 0,
+            row: PpoRow::new(&it, wall, rate, eval),
+            message,
+        })
+    }
+
+    fn save_checkpoint(&self, path: &Path) -> Result<()> {
+        Ok(self.trainer.save_checkpoint(path)?)
+    }
+
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        Ok(self.trainer.save_model(path, extra)?)
+    }
+
+    fn model_extra(&self) -> serde_json::Value {
+        serde_json::json!({
+            "train_config": self.trainer.config(),
+            "iteration": self.trainer.iteration(),
+        })
+    }
+
+    fn draw_curve(&self, log: &Path, png: &Path) -> Result<()> {
+        crate::figures::curve::draw(log, png, &self.trainer.config().name)
+    }
+}

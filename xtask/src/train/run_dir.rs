@@ -1,0 +1,149 @@
+//! A training run's folder, shared by the three trainers: where it is (`--out`, else
+//! `runs/<config stem>`), its files (`config.toml`, `run.json`, `log.csv`,
+//! `checkpoint.safetensors`), the checks that keep a new run from overwriting an old one
+//! and a resume from starting without a checkpoint, and the append-only log, one row per
+//! unit of work serialised from the trainer's row struct (its field names are the header).
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use serde::Serialize;
+
+use crate::eval_cmd::write_atomic;
+use crate::train::Args;
+
+/// The folder of one run.
+pub(crate) struct RunDir {
+    /// The folder.
+    pub(crate) out: PathBuf,
+    /// Its checkpoint.
+    pub(crate) ckpt: PathBuf,
+    /// Its CSV log.
+    pub(crate) log: PathBuf,
+}
+
+impl RunDir {
+    /// The run folder `args` names, created; with `--resume` it must hold a checkpoint,
+    /// without it it must not.
+    pub(crate) fn open(args: &Args) -> Result<Self> {
+        let stem = args
+            .config
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("run")
+            .to_owned();
+        let out = args
+            .out
+            .clone()
+            .unwrap_or_else(|| crate::workspace_root().join("runs").join(&stem));
+        std::fs::create_dir_all(&out)
+            .with_context(|| format!("cannot create {}", out.display()))?;
+        let dir = Self {
+            ckpt: out.join("checkpoint.safetensors"),
+            log: out.join("log.csv"),
+            out,
+        };
+        match (args.resume, dir.ckpt.exists()) {
+            (true, false) => bail!(
+                "--resume: {} has no checkpoint.safetensors",
+                dir.out.display()
+            ),
+            (false, true) => bail!(
+                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or --out for a new one",
+                dir.out.display()
+            ),
+            _ => Ok(dir),
+        }
+    }
+
+    /// Starts a new run: the resolved config, `run` (what the run is: its config file, seed,
+    /// commit, world) and the log's header, written first so that a run is described even
+    /// if it is interrupted at once.
+    pub(crate) fn start<Row: Serialize + Default>(
+        &self,
+        cfg: &impl Serialize,
+        run: serde_json::Value,
+    ) -> Result<()> {
+        write_atomic(
+            &self.out.join("config.toml"),
+            toml::to_string(cfg)?.as_bytes(),
+        )?;
+        write_atomic(
+            &self.out.join("run.json"),
+            serde_json::to_string_pretty(&run)?.as_bytes(),
+        )?;
+        write_atomic(&self.log, format!("{}\n", header::<Row>()?).as_bytes())
+    }
+
+    /// On resume: cuts the log back to the `units` rows the checkpoint holds.
+    pub(crate) fn resumed<Row: Serialize + Default>(&self, units: u64) -> Result<()> {
+        truncate_log_to(&self.log, units, &header::<Row>()?)?;
+        eprintln!("resuming {} at unit {units}", self.out.display());
+        Ok(())
+    }
+
+    /// The log, opened for appending rows.
+    pub(crate) fn append_log(&self) -> Result<Log> {
+        let file = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&self.log)
+            .with_context(|| format!("cannot append to {}", self.log.display()))?;
+        Ok(Log {
+            writer: csv::WriterBuilder::new()
+                .has_headers(false)
+                .from_writer(file),
+            path: self.log.clone(),
+        })
+    }
+}
+
+/// `log.csv`, open for appending.
+pub(crate) struct Log {
+    writer: csv::Writer<File>,
+    path: PathBuf,
+}
+
+impl Log {
+    /// Appends one row.
+    pub(crate) fn write(&mut self, row: &impl Serialize) -> Result<()> {
+        self.writer
+            .serialize(row)
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// Writes what is buffered (before a checkpoint, so the log holds every row it covers).
+    pub(crate) fn flush(&mut self) -> Result<()> {
+        self.writer
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+/// The header line of a log of `Row`s: its field names.
+fn header<Row: Serialize + Default>() -> Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.serialize(Row::default())?;
+    let bytes = w.into_inner().context("cannot write a log header")?;
+    let text = String::from_utf8(bytes)?;
+    Ok(text.lines().next().unwrap_or_default().to_owned())
+}
+
+/// Drops the rows after unit `units` (written after the checkpoint a run resumes from).
+fn truncate_log_to(path: &Path, units: u64, header: &str) -> Result<()> {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|_| format!("{header}\n"));
+    let mut kept = String::new();
+    for (k, line) in text.lines().enumerate() {
+        let keep = k == 0
+            || line
+                .split(',')
+                .next()
+                .and_then(|x| x.parse::<u64>().ok())
+                .is_some_and(|i| i <= units);
+        if keep {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    write_atomic(path, kept.as_bytes())
+}
