@@ -414,31 +414,6 @@ fn run_train(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// Forward FLOPs of the attention network for one sample with `rows` real pedestrians, as
-/// the fused kernel computes it (the mean embedding's share of the attention layer once per
-/// sample).
-fn forward_flops(net: &policy::NetConfig, rows: f64) -> f64 {
-    let chain = |input: usize, widths: &[usize]| -> f64 {
-        let mut i = input;
-        let mut f = 0.0;
-        for &o in widths {
-            f += 2.0 * (i * o) as f64;
-            i = o;
-        }
-        f
-    };
-    let e = net.embed();
-    let per_row = chain(net.row_features, &net.mlp1)
-        + chain(e, &net.mlp2)
-        + 2.0 * (e * net.mlp3[0]) as f64
-        + chain(net.mlp3[0], &net.mlp3[1..])
-        + 2.0 * *net.mlp3.last().expect("validated") as f64;
-    let per_sample = 2.0 * (e * net.mlp3[0]) as f64
-        + chain(net.self_features + net.interaction(), &net.mlp4)
-        + 2.0 * (net.joint() * (net.n_actions + 1)) as f64;
-    per_row * rows + per_sample
-}
-
 /// The machine's matrix speed: a 512³ f32 product through candle, median of 20 (FLOP/s).
 fn matrix_flops_per_s() -> Result<f64> {
     use candle_core::{Device, Tensor};
@@ -479,7 +454,8 @@ fn run_sarl(args: &Args) -> Result<()> {
     trainer.advance()?;
     let epoch_s = t.elapsed().as_secs_f64();
     let il_batch_s = epoch_s / samples.div_ceil(cfg.il.batch_size) as f64;
-    let (mut act_per_step, mut update_per_batch, mut steps) = (Vec::new(), Vec::new(), 0u64);
+    let (mut act_per_step, mut update_per_batch) = (Vec::new(), Vec::new());
+    let (mut steps, mut timed) = (0u64, 0u64);
     for k in 0..cfg.rl.episodes {
         let baselines::Progress::Episode(ep) = trainer.advance()? else {
             bail!("reinforcement episodes follow the imitation epoch")
@@ -488,6 +464,7 @@ fn run_sarl(args: &Args) -> Result<()> {
             act_per_step.push(ep.act_s / ep.steps as f64);
             update_per_batch.push(ep.update_s / cfg.rl.train_batches as f64);
             steps += ep.steps;
+            timed += 1;
         }
     }
     let med = |v: &mut Vec<f64>| {
@@ -495,16 +472,18 @@ fn run_sarl(args: &Args) -> Result<()> {
         v[v.len() / 2]
     };
     let (act_step, rl_batch) = (med(&mut act_per_step), med(&mut update_per_batch));
-    // The full run: 3000 demonstration episodes, 50 epochs over the memory the shipped run
-    // fills (82,685 samples with seed 1), 10000 episodes of ~40 steps, 100 updates each.
-    let il_samples = 82_685.0_f64.min(full.rl.capacity as f64);
-    let steps_per_episode = 40.0;
+    // The full run: its demonstration episodes, its epochs over the memory they fill (the
+    // timed episodes' samples scaled up, at most the capacity), its RL episodes of as many
+    // steps as the timed ones took, each followed by its updates.
+    let il_samples = (samples as f64 * full.il.episodes as f64 / cfg.il.episodes as f64)
+        .min(full.rl.capacity as f64);
+    let steps_per_episode = steps as f64 / timed.max(1) as f64;
     let projected = demo_s * full.il.episodes as f64 / cfg.il.episodes as f64
         + full.il.epochs as f64 * (il_samples / full.il.batch_size as f64).ceil() * il_batch_s
         + full.rl.episodes as f64
             * (steps_per_episode * act_step + full.rl.train_batches as f64 * rl_batch);
     // Floor: 7.5 pedestrians on average (5 and 10 alternate); backward = 2 × forward.
-    let f = forward_flops(&full.net, 7.5);
+    let f = policy::Layout::new(&full.net).forward_flops(7.5);
     let flops = 3.0 * f * full.il.epochs as f64 * il_samples
         + 3.0 * f * (full.rl.episodes * full.rl.train_batches) as f64 * full.rl.batch_size as f64
         + f * full.rl.episodes as f64 * steps_per_episode * full.net.n_actions as f64;
@@ -517,6 +496,8 @@ fn run_sarl(args: &Args) -> Result<()> {
         "rl_update_batch_s": rl_batch,
         "rl_act_s_per_step": act_step,
         "rl_steps_timed": steps,
+        "rl_steps_per_episode": steps_per_episode,
+        "imitation_samples_projected": il_samples,
         "projected_full_run_h": projected / 3600.0,
         "flop_full_run": flops,
         "matrix_flop_per_s": speed,

@@ -1,13 +1,13 @@
 //! `cargo xtask bench snce [--json]`: one SocialNCE minibatch (128 frames, half with 5 and
 //! half with 10 pedestrians, the shipped config's horizon and negatives) through the
-//! hand-written training step (`policy::sail_kernel::SailKernel::train_step`) and through the same
+//! hand-written training step (`policy::sail::fused::SailFused::train_step`) and through the same
 //! network and loss on candle's autograd (`SailNet::forward`, `query`, `event_nce`,
 //! `backward`), with and without the contrastive loss, timed side by side in one run.
 
 use anyhow::Result;
 use candle_core::{Device, Tensor};
+use policy::sail::synthetic::SyntheticBatch;
 use policy::sail::{SailNet, event_nce};
-use policy::sail_synthetic::SyntheticBatch;
 
 /// The candle-autograd step: loss and the gradient as values.
 fn candle_step(
@@ -68,7 +68,7 @@ pub(crate) fn run(json: bool) -> Result<()> {
         let reps = 30;
         let kernel = median_ms(
             || {
-                std::hint::black_box(net.kernel().train_step(
+                std::hint::black_box(net.fused().train_step(
                     &params,
                     bt.frames(),
                     &bt.target,

@@ -9,7 +9,7 @@ use crowdnav::{Action, Env, EnvConfig, Vec2};
 use eval::ValueLookahead;
 use eval::lookahead::step_discount;
 use eval::sail::sail_state;
-use policy::Network;
+use policy::AttentionNet;
 use rand::RngExt;
 use rayon::prelude::*;
 
@@ -97,7 +97,7 @@ pub fn collect(
     scene_seed: u64,
     seed: u64,
     episodes: u64,
-    expert: Arc<Network>,
+    expert: Arc<AttentionNet>,
     rule: &eval::LookaheadRule,
     noise: f64,
     value_gamma: f64,

@@ -14,7 +14,7 @@ use crowdnav::{Action, Env, EnvConfig, Outcome};
 use eval::ValueLookahead;
 use eval::learned::write_input;
 use eval::lookahead::step_discount;
-use policy::Network;
+use policy::AttentionNet;
 use rand::RngExt;
 use rayon::prelude::*;
 
@@ -82,7 +82,7 @@ pub struct SarlTrainer {
     pub(crate) settings: Vec<EnvConfig>,
     il_envs: Vec<Env>,
     rl_envs: Vec<Env>,
-    pub(crate) net: Network,
+    pub(crate) net: AttentionNet,
     pub(crate) flat: Vec<f32>,
     pub(crate) target: Vec<f32>,
     pub(crate) sgd: Sgd,
@@ -115,7 +115,7 @@ impl SarlTrainer {
                 .collect::<crowdnav::Result<Vec<_>>>()
         };
         let (il_envs, rl_envs) = (envs(il_seed)?, envs(rl_seed)?);
-        let net = Network::new(
+        let net = AttentionNet::new(
             cfg.net.clone(),
             crowdnav::seed::sub_seed(cfg.seed, "sarl-init", 0),
         )?;
@@ -145,7 +145,7 @@ impl SarlTrainer {
     }
 
     /// The network with the current parameters.
-    pub fn network(&self) -> &Network {
+    pub fn network(&self) -> &AttentionNet {
         &self.net
     }
 

@@ -7,10 +7,10 @@
 use std::sync::Arc;
 
 use crowdnav::EnvConfig;
-use policy::Network;
+use policy::AttentionNet;
 use policy::adam::Adam;
+use policy::sail::fused::{Events, Frames};
 use policy::sail::{EventSamples, SailNet, sail_input};
-use policy::sail_kernel::{Events, Frames};
 use rand::RngExt;
 
 use crate::demos::{Demos, collect};
@@ -71,7 +71,7 @@ pub struct EpochLog {
 pub struct SnceTrainer {
     pub(crate) cfg: SnceConfig,
     pub(crate) settings: Vec<EnvConfig>,
-    expert: Option<(Arc<Network>, eval::LookaheadRule)>,
+    expert: Option<(Arc<AttentionNet>, eval::LookaheadRule)>,
     pub(crate) net: SailNet,
     pub(crate) flat: Vec<f32>,
     pub(crate) adam: Adam,
@@ -110,7 +110,7 @@ impl SnceTrainer {
     pub fn new(
         cfg: SnceConfig,
         base: &EnvConfig,
-        expert: Option<(Network, eval::LookaheadRule)>,
+        expert: Option<(AttentionNet, eval::LookaheadRule)>,
     ) -> Result<Self> {
         cfg.validate(std::path::Path::new("(config)"))?;
         let expert_net = expert.as_ref().map(|(n, _)| n.config().clone());
@@ -348,7 +348,7 @@ impl SnceTrainer {
                 tau: self.cfg.contrast.temperature as f32,
                 weight: weight as f32,
             });
-            let step = self.net.kernel().train_step(
+            let step = self.net.fused().train_step(
                 &self.flat,
                 batch.frames(),
                 &batch.target,
@@ -420,7 +420,7 @@ impl SnceTrainer {
         let (mut sum, mut n) = (0.0, 0usize);
         for idx in self.validation.chunks(1024) {
             let batch = self.batch(idx, &mut rng, false)?;
-            let action = self.net.kernel().actions(&self.flat, batch.frames());
+            let action = self.net.fused().actions(&self.flat, batch.frames());
             sum += action
                 .iter()
                 .zip(&batch.target)
@@ -475,7 +475,7 @@ impl SnceTrainer {
         if let (Some(m), serde_json::Value::Object(e)) = (meta.as_object_mut(), extra) {
             m.extend(e);
         }
-        policy::sail_file::save(&self.net, &self.cfg.name, meta, path)?;
+        policy::sail::file::save(&self.net, &self.cfg.name, meta, path)?;
         Ok(())
     }
 }

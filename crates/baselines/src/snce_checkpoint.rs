@@ -80,7 +80,7 @@ impl SnceTrainer {
     pub fn resume(
         cfg: SnceConfig,
         base: &crowdnav::EnvConfig,
-        expert: Option<(policy::Network, eval::LookaheadRule)>,
+        expert: Option<(policy::AttentionNet, eval::LookaheadRule)>,
         path: &Path,
     ) -> Result<Self> {
         let bytes = std::fs::read(path).map_err(|e| bad(path, e.to_string()))?;
@@ -91,7 +91,7 @@ impl SnceTrainer {
     pub fn resume_from_bytes(
         cfg: SnceConfig,
         base: &crowdnav::EnvConfig,
-        expert: Option<(policy::Network, eval::LookaheadRule)>,
+        expert: Option<(policy::AttentionNet, eval::LookaheadRule)>,
         bytes: &[u8],
         path: &Path,
     ) -> Result<Self> {

@@ -2,7 +2,7 @@
 //! minibatch, gradients through the network's candle op, SGD with momentum.
 
 use candle_core::{Device, Tensor};
-use policy::Network;
+use policy::AttentionNet;
 
 use crate::sgd::Sgd;
 use crate::{Error, Result};
@@ -10,7 +10,7 @@ use crate::{Error, Result};
 /// Fits `net` (whose parameters are `flat`) one step towards `targets` on `inputs` (`m`
 /// network inputs); returns the loss before the step. `at` names the step in errors.
 pub(crate) fn value_step(
-    net: &Network,
+    net: &AttentionNet,
     flat: &mut [f32],
     sgd: &mut Sgd,
     inputs: &[f32],

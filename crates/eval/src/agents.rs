@@ -7,7 +7,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use crowdnav::{Action, Env, EnvConfig};
-use policy::Network;
+use policy::AttentionNet;
 use policy::sail::SailNet;
 
 use crate::{BuiltIn, Error, Learned, LookaheadRule, Policy, Result, SailPolicy, ValueLookahead};
@@ -31,7 +31,7 @@ pub enum Choice {
         /// Its file.
         path: std::path::PathBuf,
         /// The network.
-        net: Arc<Network>,
+        net: Arc<AttentionNet>,
         /// Its parameters, shared by every trial.
         flat: Arc<Vec<f32>>,
     },
@@ -42,7 +42,7 @@ pub enum Choice {
         /// Its file.
         path: std::path::PathBuf,
         /// The network.
-        net: Arc<Network>,
+        net: Arc<AttentionNet>,
         /// Its parameters.
         flat: Arc<Vec<f32>>,
         /// How it acts (its file's record).
@@ -100,10 +100,10 @@ impl Choice {
     pub fn parse(name: &str, env: &EnvConfig) -> Result<Self> {
         if let Some(path) = name.strip_prefix("learned=") {
             let path = Path::new(path);
-            let format = policy::sail_file::format_of(path).map_err(|e| model_error(path, e))?;
-            if format == policy::sail_file::FORMAT {
+            let format = policy::sail::file::format_of(path).map_err(|e| model_error(path, e))?;
+            if format == policy::sail::file::FORMAT {
                 let (net, info) =
-                    policy::sail_file::load(path).map_err(|e| model_error(path, e))?;
+                    policy::sail::file::load(path).map_err(|e| model_error(path, e))?;
                 if net.config().max_humans < env.humans.n_humans {
                     return Err(model_error(
                         path,

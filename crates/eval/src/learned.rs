@@ -1,10 +1,10 @@
-//! Learned policies in the evaluation: a [`policy::Network`] acting by the argmax of its
+//! Learned policies in the evaluation: a [`policy::AttentionNet`] acting by the argmax of its
 //! logits (the paper's choice), fed the environment's rotated joint state with its mask.
 
 use std::sync::Arc;
 
 use crowdnav::{Action, Env, JOINT_STATE_LEN};
-use policy::{NetConfig, Network};
+use policy::{AttentionNet, NetConfig};
 
 use crate::Policy;
 
@@ -60,7 +60,7 @@ pub fn check_fits(cfg: &NetConfig, env: &crowdnav::EnvConfig) -> std::result::Re
 /// A network acting greedily, one environment at a time.
 #[derive(Debug, Clone)]
 pub struct Learned {
-    net: Arc<Network>,
+    net: Arc<AttentionNet>,
     flat: Arc<Vec<f32>>,
     input: Vec<f32>,
     scratch: Vec<f32>,
@@ -72,13 +72,13 @@ pub struct Learned {
 
 impl Learned {
     /// A policy from a network (its parameters are read once).
-    pub fn new(net: Arc<Network>) -> policy::Result<Self> {
+    pub fn new(net: Arc<AttentionNet>) -> policy::Result<Self> {
         let flat = Arc::new(net.flat()?);
         Ok(Self::with_flat(net, flat))
     }
 
     /// A policy sharing already-read parameters (cheap to clone per trial).
-    pub fn with_flat(net: Arc<Network>, flat: Arc<Vec<f32>>) -> Self {
+    pub fn with_flat(net: Arc<AttentionNet>, flat: Arc<Vec<f32>>) -> Self {
         let n = net.config().max_humans * net.config().input_width();
         Self {
             net,

@@ -1,7 +1,7 @@
 //! Value-based acting (SARL, Chen et al. 2019): one-step lookahead over the discrete
 //! actions, `value(a) = r(s, a) + γ^(Δt·v_pref) · V(s'_a)`, with the pedestrians propagated
 //! once per step ([`crowdnav::Lookahead`]) and the candidates' next states evaluated by the
-//! value head of a [`policy::Network`] as one batch.
+//! value head of a [`policy::AttentionNet`] as one batch.
 //!
 //! How it acts is a [`LookaheadRule`] that the model file records: the discount, the
 //! propagation (CrowdNav's `query_env`), which candidates are bootstrapped, and the reward
@@ -11,7 +11,7 @@
 use std::sync::Arc;
 
 use crowdnav::{Action, Env, JOINT_STATE_LEN, Lookahead, Propagation, RewardConfig, Vec2};
-use policy::{NetConfig, Network};
+use policy::{AttentionNet, NetConfig};
 use serde::{Deserialize, Serialize};
 
 use crate::Policy;
@@ -154,7 +154,7 @@ pub fn interleave(cfg: &NetConfig, rows: &[f32], mask: &[f32], out: &mut [f32]) 
 /// A value network acting by one-step lookahead.
 #[derive(Debug, Clone)]
 pub struct ValueLookahead {
-    net: Arc<Network>,
+    net: Arc<AttentionNet>,
     flat: Arc<Vec<f32>>,
     rule: LookaheadRule,
     look: Lookahead,
@@ -171,7 +171,7 @@ pub struct ValueLookahead {
 impl ValueLookahead {
     /// A policy from a network whose value head estimates V, acting by `rule`; the
     /// parameters are shared, cheap to clone per trial.
-    pub fn new(net: Arc<Network>, flat: Arc<Vec<f32>>, rule: LookaheadRule) -> Self {
+    pub fn new(net: Arc<AttentionNet>, flat: Arc<Vec<f32>>, rule: LookaheadRule) -> Self {
         Self {
             net,
             flat,
@@ -264,9 +264,9 @@ mod tests {
     use crowdnav::{EnvConfig, Grouping, Scene};
 
     /// A network whose value is the constant `c` everywhere (all weights 0, value bias c).
-    fn constant(c: f32) -> (Arc<Network>, Arc<Vec<f32>>) {
+    fn constant(c: f32) -> (Arc<AttentionNet>, Arc<Vec<f32>>) {
         let cfg = NetConfig::default();
-        let net = Network::new(cfg, 0).unwrap();
+        let net = AttentionNet::new(cfg, 0).unwrap();
         let mut flat = vec![0f32; net.layout().size];
         let bias = net
             .layout()
@@ -399,7 +399,7 @@ mod tests {
         // The same scenes in two worlds that differ only in the group term of their
         // reward: a model acting by its recorded (group-free) reward takes the same
         // actions with the same values in both, under either propagation.
-        let net = Arc::new(Network::new(NetConfig::default(), 7).unwrap());
+        let net = Arc::new(AttentionNet::new(NetConfig::default(), 7).unwrap());
         let flat = Arc::new(net.flat().unwrap());
         let mut grouped = EnvConfig::paper();
         grouped.humans.n_humans = 10;

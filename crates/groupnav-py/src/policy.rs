@@ -11,7 +11,7 @@ use eval::Policy as _;
 use eval::agents::{Agent, Choice};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
-use policy::Network;
+use policy::AttentionNet;
 use pyo3::exceptions::{PyFileNotFoundError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -28,9 +28,9 @@ pub struct PolicyCore {
 }
 
 fn metadata_of(path: &Path) -> PyResult<String> {
-    let format = policy::sail_file::format_of(path).map_err(value_error)?;
-    let extra = if format == policy::sail_file::FORMAT {
-        policy::sail_file::load(path).map_err(value_error)?.1.extra
+    let format = policy::sail::file::format_of(path).map_err(value_error)?;
+    let extra = if format == policy::sail::file::FORMAT {
+        policy::sail::file::load(path).map_err(value_error)?.1.extra
     } else {
         policy::file::load(path).map_err(value_error)?.1.extra
     };
@@ -173,7 +173,7 @@ impl PolicyCore {
 impl PolicyCore {
     /// The attention network and its parameters (the actor-critic's or SARL's), for
     /// `what`, which needs them.
-    fn attention_net(&self, what: &str) -> PyResult<(&Arc<Network>, &Arc<Vec<f32>>)> {
+    fn attention_net(&self, what: &str) -> PyResult<(&Arc<AttentionNet>, &Arc<Vec<f32>>)> {
         match &self.choice {
             Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => {
                 Ok((net, flat))
@@ -244,7 +244,7 @@ impl PolicyCore {
 /// The network's outputs for a batch of observations `(B, rows, 14)`, the GIL released.
 fn forward_batch(
     py: Python<'_>,
-    net: &Network,
+    net: &AttentionNet,
     flat: &[f32],
     obs: &PyReadonlyArray3<'_, f32>,
 ) -> PyResult<(usize, policy::Output)> {

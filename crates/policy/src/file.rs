@@ -7,7 +7,7 @@ use std::path::Path;
 use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, NetConfig, Network, Result};
+use crate::{AttentionNet, Error, NetConfig, ParamSpec, Result};
 
 /// The metadata key under which [`ModelInfo`] is stored as JSON.
 const KEY: &str = "groupnav";
@@ -54,52 +54,39 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     std::fs::rename(&tmp, path)
 }
 
-fn file_error(path: &Path, why: impl Into<String>) -> Error {
+pub(crate) fn file_error(path: &Path, why: impl Into<String>) -> Error {
     Error::ModelFile {
         path: path.to_path_buf(),
         why: why.into(),
     }
 }
 
-/// The file's bytes for `net` named `name`.
-pub fn to_bytes(net: &Network, name: &str, extra: serde_json::Value) -> Result<Vec<u8>> {
-    let info = ModelInfo {
-        format: FORMAT.to_owned(),
-        name: name.to_owned(),
-        net: net.config().clone(),
-        extra,
-    };
-    let flat = net.flat()?;
-    let bytes = f32_to_le_bytes(&flat);
+/// A model file's bytes: every tensor of `specs` from `flat` under its name, F32, and
+/// `info` as the `groupnav` metadata; `path` names it in errors.
+pub(crate) fn model_bytes(
+    flat: &[f32],
+    specs: &[ParamSpec],
+    info: &impl Serialize,
+    path: &Path,
+) -> Result<Vec<u8>> {
+    let bytes = f32_to_le_bytes(flat);
     let mut views = Vec::new();
-    for p in &net.layout().params {
+    for p in specs {
         let data = &bytes[p.offset * 4..(p.offset + p.len()) * 4];
-        let view =
-            TensorView::new(Dtype::F32, p.shape.clone(), data).map_err(|e| Error::ModelFile {
-                path: name.into(),
-                why: e.to_string(),
-            })?;
+        let view = TensorView::new(Dtype::F32, p.shape.clone(), data)
+            .map_err(|e| file_error(path, e.to_string()))?;
         views.push((p.name.clone(), view));
     }
     let mut meta = HashMap::new();
     meta.insert(
         KEY.to_owned(),
-        serde_json::to_string(&info).expect("model info serialises"),
+        serde_json::to_string(info).expect("model info serialises"),
     );
-    safetensors::serialize(views, Some(meta)).map_err(|e| Error::ModelFile {
-        path: name.into(),
-        why: e.to_string(),
-    })
+    safetensors::serialize(views, Some(meta)).map_err(|e| file_error(path, e.to_string()))
 }
 
-/// Writes `net` to `path` atomically (a temporary sibling, then a rename).
-pub fn save(net: &Network, name: &str, extra: serde_json::Value, path: &Path) -> Result<()> {
-    let bytes = to_bytes(net, name, extra)?;
-    write_atomic(path, &bytes).map_err(|e| file_error(path, e.to_string()))
-}
-
-/// Reads a model from bytes; `path` names it in errors.
-pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(Network, ModelInfo)> {
+/// A groupnav model file's `groupnav` metadata, from its header alone.
+pub(crate) fn read_metadata(bytes: &[u8], path: &Path) -> Result<serde_json::Value> {
     let (_, meta) = safetensors::SafeTensors::read_metadata(bytes)
         .map_err(|e| file_error(path, format!("not a safetensors file ({e})")))?;
     let json = meta
@@ -107,26 +94,21 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(Network, ModelInfo)> {
         .as_ref()
         .and_then(|m| m.get(KEY))
         .ok_or_else(|| file_error(path, format!("no `{KEY}` metadata: not a groupnav model")))?;
-    let value: serde_json::Value = serde_json::from_str(json)
-        .map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))?;
-    // The format first: another kind of groupnav model (e.g. a SAIL student) says so.
-    let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
-    if format != FORMAT {
-        return Err(file_error(
-            path,
-            format!("format `{format}`, this reader takes `{FORMAT}`"),
-        ));
-    }
-    let info: ModelInfo = serde_json::from_value(value)
-        .map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))?;
-    info.net
-        .validate()
-        .map_err(|e| file_error(path, e.to_string()))?;
+    serde_json::from_str(json).map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))
+}
+
+/// The flat parameters (`size` values) of a model file whose tensors are `specs`: every
+/// tensor present, F32, of its shape, and every value finite.
+pub(crate) fn read_flat(
+    bytes: &[u8],
+    specs: &[ParamSpec],
+    size: usize,
+    path: &Path,
+) -> Result<Vec<f32>> {
     let tensors = safetensors::SafeTensors::deserialize(bytes)
         .map_err(|e| file_error(path, format!("corrupt tensors ({e})")))?;
-    let layout = crate::Layout::new(&info.net);
-    let mut flat = vec![0f32; layout.size];
-    for p in &layout.params {
+    let mut flat = vec![0f32; size];
+    for p in specs {
         let t = tensors
             .tensor(&p.name)
             .map_err(|_| file_error(path, format!("tensor `{}` missing", p.name)))?;
@@ -147,18 +129,56 @@ pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(Network, ModelInfo)> {
     if let Some(bad) = flat.iter().position(|x| !x.is_finite()) {
         return Err(file_error(path, format!("parameter {bad} is not finite")));
     }
-    Ok((Network::from_flat(info.net.clone(), flat)?, info))
+    Ok(flat)
+}
+
+/// The file's bytes for `net` named `name`.
+pub fn to_bytes(net: &AttentionNet, name: &str, extra: serde_json::Value) -> Result<Vec<u8>> {
+    let info = ModelInfo {
+        format: FORMAT.to_owned(),
+        name: name.to_owned(),
+        net: net.config().clone(),
+        extra,
+    };
+    model_bytes(&net.flat()?, &net.layout().params, &info, Path::new(name))
+}
+
+/// Writes `net` to `path` atomically (a temporary sibling, then a rename).
+pub fn save(net: &AttentionNet, name: &str, extra: serde_json::Value, path: &Path) -> Result<()> {
+    let bytes = to_bytes(net, name, extra)?;
+    write_atomic(path, &bytes).map_err(|e| file_error(path, e.to_string()))
+}
+
+/// Reads a model from bytes; `path` names it in errors.
+pub fn from_bytes(bytes: &[u8], path: &Path) -> Result<(AttentionNet, ModelInfo)> {
+    let value = read_metadata(bytes, path)?;
+    // The format first: another kind of groupnav model (e.g. a SAIL student) says so.
+    let format = value.get("format").and_then(|f| f.as_str()).unwrap_or("");
+    if format != FORMAT {
+        return Err(file_error(
+            path,
+            format!("format `{format}`, this reader takes `{FORMAT}`"),
+        ));
+    }
+    let info: ModelInfo = serde_json::from_value(value)
+        .map_err(|e| file_error(path, format!("bad `{KEY}` metadata: {e}")))?;
+    info.net
+        .validate()
+        .map_err(|e| file_error(path, e.to_string()))?;
+    let layout = crate::Layout::new(&info.net);
+    let flat = read_flat(bytes, &layout.params, layout.size, path)?;
+    Ok((AttentionNet::from_flat(info.net.clone(), flat)?, info))
 }
 
 /// Reads a model file.
-pub fn load(path: &Path) -> Result<(Network, ModelInfo)> {
+pub fn load(path: &Path) -> Result<(AttentionNet, ModelInfo)> {
     let bytes = std::fs::read(path).map_err(|e| file_error(path, e.to_string()))?;
     from_bytes(&bytes, path)
 }
 
 /// Reads a model file whose network must be `expected` (e.g. the observation size of the
 /// environment it is to run in).
-pub fn load_expecting(path: &Path, expected: &NetConfig) -> Result<(Network, ModelInfo)> {
+pub fn load_expecting(path: &Path, expected: &NetConfig) -> Result<(AttentionNet, ModelInfo)> {
     let (net, info) = load(path)?;
     if &info.net != expected {
         return Err(file_error(

@@ -6,7 +6,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use crowdnav::{Env, EnvConfig};
-use policy::Network;
+use policy::AttentionNet;
 
 use crate::adam::Adam;
 use crate::config::{TrainConfig, parse_setting};
@@ -99,7 +99,7 @@ pub struct Trainer {
     pub(crate) scene_seed: u64,
     pub(crate) slots: Vec<Slot>,
     /// The network, and the one place its parameters live.
-    pub(crate) net: Network,
+    pub(crate) net: AttentionNet,
     pub(crate) adam: Adam,
     pub(crate) iteration: u64,
     pub(crate) env_steps: u64,
@@ -169,7 +169,7 @@ impl Trainer {
                 Ok(Slot::new(env, Vec::new(), 0.0))
             })
             .collect::<Result<Vec<_>>>()?;
-        let net = Network::new(
+        let net = AttentionNet::new(
             cfg.net.clone(),
             crowdnav::seed::sub_seed(cfg.seed, "weights", 0),
         )?;
@@ -207,7 +207,7 @@ impl Trainer {
     }
 
     /// The network (its parameters are the current ones).
-    pub fn network(&self) -> &Network {
+    pub fn network(&self) -> &AttentionNet {
         &self.net
     }
 

@@ -28,7 +28,7 @@ fn resolve(args: &Args) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
 }
 
 /// The SARL expert the config names, with the rule it acts by.
-fn expert(cfg: &SnceConfig) -> Result<(policy::Network, eval::LookaheadRule)> {
+fn expert(cfg: &SnceConfig) -> Result<(policy::AttentionNet, eval::LookaheadRule)> {
     let path = crate::workspace_root().join(&cfg.data.expert);
     let (net, info) = policy::file::load(&path).context(
         "data.expert (train SARL first: cargo xtask train --config configs/train/sarl.toml)",

@@ -25,9 +25,9 @@ fn short_world() -> EnvConfig {
     base
 }
 
-fn expert() -> Option<(policy::Network, eval::LookaheadRule)> {
+fn expert() -> Option<(policy::AttentionNet, eval::LookaheadRule)> {
     Some((
-        policy::Network::new(policy::NetConfig::default(), 5).unwrap(),
+        policy::AttentionNet::new(policy::NetConfig::default(), 5).unwrap(),
         baselines::SarlConfig::default().lookahead_rule(),
     ))
 }
@@ -140,7 +140,7 @@ fn the_shipped_socialnce_models_are_what_their_configs_train() {
         ("socialnce_nocl", "socialnce_nocl", "socialnce-nocl"),
     ] {
         let (net, info) =
-            policy::sail_file::load(&root.join(format!("models/{file}.safetensors"))).unwrap();
+            policy::sail::file::load(&root.join(format!("models/{file}.safetensors"))).unwrap();
         assert_eq!(info.name, name);
         let want =
             SnceConfig::from_toml_file(&root.join(format!("configs/train/{config}.toml"))).unwrap();

@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use policy::{NetConfig, Network, file};
+use policy::{AttentionNet, NetConfig, file};
 
 fn tmp(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("groupnav-policy-test-{}", std::process::id()));
@@ -12,7 +12,7 @@ fn tmp(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn round_trip_keeps_weights_name_and_config() {
-    let net = Network::new(NetConfig::default(), 4).unwrap();
+    let net = AttentionNet::new(NetConfig::default(), 4).unwrap();
     let path = tmp("a.safetensors");
     file::save(&net, "group-aware", serde_json::json!({"seed": 4}), &path).unwrap();
     let (back, info) = file::load(&path).unwrap();
@@ -28,7 +28,7 @@ fn round_trip_keeps_weights_name_and_config() {
 
 #[test]
 fn bad_files_are_errors_that_name_the_file() {
-    let net = Network::new(NetConfig::default(), 4).unwrap();
+    let net = AttentionNet::new(NetConfig::default(), 4).unwrap();
     let bytes = file::to_bytes(&net, "m", serde_json::Value::Null).unwrap();
     let path = Path::new("models/broken.safetensors");
     // Truncated.

@@ -2,7 +2,7 @@
 //! differences.
 
 use candle_core::{DType, Device, Tensor, Var};
-use policy::{Layout, NetConfig, Network, reference_forward};
+use policy::{AttentionNet, Layout, NetConfig, reference_forward};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -69,7 +69,7 @@ fn max_rel(a: &[f32], b: &[f32]) -> f32 {
 }
 
 fn check_against_reference(cfg: NetConfig, b: usize) {
-    let net = Network::new(cfg.clone(), 5).unwrap();
+    let net = AttentionNet::new(cfg.clone(), 5).unwrap();
     let input = batch(&cfg, b, 9);
     let x = Tensor::from_vec(
         input.clone(),
@@ -176,7 +176,7 @@ fn fused_gradients_equal_the_f64_reference() {
     let layout = Layout::new(&cfg);
     let b = 6;
     let input = batch(&cfg, b, 4);
-    let net = Network::new(cfg.clone(), 3).unwrap();
+    let net = AttentionNet::new(cfg.clone(), 3).unwrap();
     let x32 =
         Tensor::from_vec(input, (b, cfg.max_humans, cfg.input_width()), &Device::Cpu).unwrap();
     let g32: Vec<f32> = loss(
@@ -219,7 +219,7 @@ fn same_results_on_one_and_two_threads() {
             .build()
             .unwrap();
         pool.install(|| {
-            let net = Network::new(cfg.clone(), 11).unwrap();
+            let net = AttentionNet::new(cfg.clone(), 11).unwrap();
             let x = Tensor::from_vec(
                 input.clone(),
                 (b, cfg.max_humans, cfg.input_width()),
@@ -245,7 +245,7 @@ fn same_results_on_one_and_two_threads() {
 #[test]
 fn masked_rows_change_nothing() {
     let cfg = NetConfig::default();
-    let net = Network::new(cfg.clone(), 2).unwrap();
+    let net = AttentionNet::new(cfg.clone(), 2).unwrap();
     let mut input = batch(&cfg, 4, 6);
     let before = net.forward_values(&input, 4).unwrap();
     // Garbage in every masked row's features.

@@ -98,7 +98,12 @@ fn padding_does_not_change_the_action_and_gradients_reach_every_layer() {
     let loss = (out.action.sqr().unwrap().sum_all().unwrap() + nce).unwrap();
     let grads = loss.backward().unwrap();
     let g: Vec<f32> = grads.get(net.params()).unwrap().to_vec1().unwrap();
-    for (name, shape, at) in net.tensors() {
+    for policy::ParamSpec {
+        name,
+        shape,
+        offset: at,
+    } in net.tensors()
+    {
         if name.ends_with(".weight") {
             let len: usize = shape.iter().product();
             assert!(
@@ -115,12 +120,12 @@ fn model_files_round_trip_and_say_their_format() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("s.safetensors");
     let net = SailNet::new(SailConfig::default(), 3).unwrap();
-    policy::sail_file::save(&net, "socialnce", serde_json::json!({"epoch": 2}), &path).unwrap();
+    policy::sail::file::save(&net, "socialnce", serde_json::json!({"epoch": 2}), &path).unwrap();
     assert_eq!(
-        policy::sail_file::format_of(&path).unwrap(),
-        policy::sail_file::FORMAT
+        policy::sail::file::format_of(&path).unwrap(),
+        policy::sail::file::FORMAT
     );
-    let (back, info) = policy::sail_file::load(&path).unwrap();
+    let (back, info) = policy::sail::file::load(&path).unwrap();
     assert_eq!(back.flat().unwrap(), net.flat().unwrap());
     assert_eq!(
         (info.name.as_str(), info.extra["epoch"].as_u64()),
@@ -134,7 +139,7 @@ fn model_files_round_trip_and_say_their_format() {
     );
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-    let err = policy::sail_file::load(&path).err().unwrap().to_string();
+    let err = policy::sail::file::load(&path).err().unwrap().to_string();
     assert!(err.contains("s.safetensors"), "{err}");
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -14,7 +14,8 @@ use candle_core::{CpuStorage, CustomOp2, Layout as TensorLayout, Shape, Tensor};
 use rayon::prelude::*;
 
 use crate::sail::SailConfig;
-use crate::sail_kernel::SailLayers;
+use crate::sail::fused::SailLayers;
+use crate::storage::contiguous;
 use crate::{Error, Result};
 
 /// Frames per chunk of parallel work.
@@ -60,14 +61,14 @@ impl Offsets {
     fn new(cfg: &SailConfig) -> Self {
         let ly = SailLayers::new(cfg);
         Self {
-            tw: ly.temporal.w,
-            tb: ly.temporal.b,
-            sw: ly.spatial.w,
-            sb: ly.spatial.b,
-            w1: ly.event[0].w,
-            b1: ly.event[0].b,
-            w2: ly.event[1].w,
-            b2: ly.event[1].b,
+            tw: ly.event_temporal.w,
+            tb: ly.event_temporal.b,
+            sw: ly.event_spatial.w,
+            sb: ly.event_spatial.b,
+            w1: ly.event_encoder[0].w,
+            b1: ly.event_encoder[0].b,
+            w2: ly.event_encoder[1].w,
+            b2: ly.event_encoder[1].b,
             e: cfg.event_hidden,
             d: cfg.head_dim,
         }
@@ -256,13 +257,6 @@ struct EventNceOp {
     tau: f32,
 }
 
-fn slice<'a>(s: &'a CpuStorage, l: &TensorLayout, what: &str) -> candle_core::Result<&'a [f32]> {
-    let data = s.as_slice::<f32>()?;
-    l.contiguous_offsets()
-        .map(|(a, b)| &data[a..b])
-        .ok_or_else(|| candle_core::Error::Msg(format!("event NCE: {what} must be contiguous")))
-}
-
 impl EventNceOp {
     /// Loss, and with `back` the gradients of `back × loss` (query rows, full parameters).
     fn run(&self, q: &[f32], p: &[f32], back: Option<f32>) -> (f64, Vec<f32>, Vec<f32>) {
@@ -325,8 +319,8 @@ impl CustomOp2 for EventNceOp {
         s2: &CpuStorage,
         l2: &TensorLayout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let q = slice(s1, l1, "query")?;
-        let p = slice(s2, l2, "parameters")?;
+        let q = contiguous(s1, l1, "event NCE: query")?;
+        let p = contiguous(s2, l2, "event NCE: parameters")?;
         let n = (self.samples.frames * self.samples.horizon).max(1) as f64;
         let (loss, _, _) = self.run(q, p, None);
         Ok((CpuStorage::F32(vec![(loss / n) as f32]), Shape::from(())))

@@ -1,4 +1,4 @@
-//! The fused network as a candle op: `input.apply_op2(params, NetworkOp)` gives the output
+//! The fused network as a candle op: `input.apply_op2(params, AttentionOp)` gives the output
 //! rows with a backward pass into the flat parameter vector, so a loss built from candle ops
 //! on the logits and values trains the network through candle's autograd.
 
@@ -7,17 +7,18 @@ use std::sync::{Arc, Mutex};
 use candle_core::{CpuStorage, CustomOp2, Layout as TensorLayout, Shape, Tensor};
 
 use crate::NetConfig;
-use crate::kernel::{self, Forward};
-use crate::layout::Layout;
+use crate::attention::Layout;
+use crate::attention::fused::{self, Activations};
+use crate::storage::contiguous;
 
 /// The op; it keeps its forward pass's activations for its backward pass.
-pub(crate) struct NetworkOp {
+pub(crate) struct AttentionOp {
     pub(crate) cfg: Arc<NetConfig>,
     pub(crate) layout: Arc<Layout>,
-    cache: Mutex<Option<Vec<Forward>>>,
+    cache: Mutex<Option<Vec<Activations>>>,
 }
 
-impl NetworkOp {
+impl AttentionOp {
     pub(crate) fn new(cfg: Arc<NetConfig>, layout: Arc<Layout>) -> Self {
         Self {
             cfg,
@@ -27,21 +28,7 @@ impl NetworkOp {
     }
 }
 
-fn contiguous<'a>(
-    s: &'a CpuStorage,
-    l: &TensorLayout,
-    what: &str,
-) -> candle_core::Result<&'a [f32]> {
-    let data = s.as_slice::<f32>()?;
-    match l.contiguous_offsets() {
-        Some((from, to)) => Ok(&data[from..to]),
-        None => Err(candle_core::Error::Msg(format!(
-            "groupnav network: {what} must be contiguous"
-        ))),
-    }
-}
-
-impl CustomOp2 for NetworkOp {
+impl CustomOp2 for AttentionOp {
     fn name(&self) -> &'static str {
         "groupnav-attention-actor-critic"
     }
@@ -53,8 +40,8 @@ impl CustomOp2 for NetworkOp {
         s2: &CpuStorage,
         l2: &TensorLayout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let input = contiguous(s1, l1, "input")?;
-        let params = contiguous(s2, l2, "parameters")?;
+        let input = contiguous(s1, l1, "groupnav network: input")?;
+        let params = contiguous(s2, l2, "groupnav network: parameters")?;
         let dims = l1.dims();
         let (n, w) = (self.cfg.max_humans, self.cfg.input_width());
         if dims.len() != 3 || dims[1] != n || dims[2] != w {
@@ -70,8 +57,8 @@ impl CustomOp2 for NetworkOp {
             )));
         }
         let b = dims[0];
-        let parts = kernel::forward_split(&self.cfg, &self.layout, params, input, b);
-        let out = kernel::joined_output(&parts);
+        let parts = fused::forward_split(&self.cfg, &self.layout, params, input, b);
+        let out = fused::joined_output(&parts);
         *self.cache.lock().expect("cache lock") = Some(parts);
         Ok((
             CpuStorage::F32(out),
@@ -93,10 +80,10 @@ impl CustomOp2 for NetworkOp {
             Some(fw) => fw,
             None => {
                 let x: Vec<f32> = input.flatten_all()?.to_vec1()?;
-                kernel::forward_split(&self.cfg, &self.layout, &p, &x, input.dims()[0])
+                fused::forward_split(&self.cfg, &self.layout, &p, &x, input.dims()[0])
             }
         };
-        let g = kernel::backward_split(&self.cfg, &self.layout, &p, &fw, &grad);
+        let g = fused::backward_split(&self.cfg, &self.layout, &p, &fw, &grad);
         Ok((None, Some(Tensor::from_vec(g, p.len(), params.device())?)))
     }
 }

@@ -5,14 +5,14 @@ use std::sync::Arc;
 
 use candle_core::{Device, Tensor, Var};
 
-use crate::kernel;
-use crate::layout::Layout;
-use crate::op::NetworkOp;
+use crate::attention::Layout;
+use crate::attention::fused;
+use crate::attention::op::AttentionOp;
 use crate::{Error, NetConfig, Result};
 
 /// The attention actor-critic.
 #[derive(Debug, Clone)]
-pub struct Network {
+pub struct AttentionNet {
     cfg: Arc<NetConfig>,
     layout: Arc<Layout>,
     params: Var,
@@ -29,7 +29,7 @@ pub struct Output {
     pub attention: Vec<f32>,
 }
 
-impl Network {
+impl AttentionNet {
     /// A network with weights drawn from `seed` (see [`Layout::init`]).
     pub fn new(cfg: NetConfig, seed: u64) -> Result<Self> {
         cfg.validate()?;
@@ -92,11 +92,11 @@ impl Network {
         Ok(())
     }
 
-    /// The forward pass as a candle op with a backward pass into [`Network::params`]:
+    /// The forward pass as a candle op with a backward pass into [`AttentionNet::params`]:
     /// `input (b, max_humans, row_features + 1)` (features, then the mask) gives
     /// `(b, n_actions + 1 + max_humans)`: logits, value, attention weights.
     pub fn forward(&self, input: &Tensor) -> Result<Tensor> {
-        let op = NetworkOp::new(self.cfg.clone(), self.layout.clone());
+        let op = AttentionOp::new(self.cfg.clone(), self.layout.clone());
         Ok(input.apply_op2(self.params.as_tensor(), op)?)
     }
 
@@ -115,10 +115,10 @@ impl Network {
         Ok(self.forward_with(&flat, input, b))
     }
 
-    /// [`Network::forward_values`] with the parameters already read out.
+    /// [`AttentionNet::forward_values`] with the parameters already read out.
     pub fn forward_with(&self, flat: &[f32], input: &[f32], b: usize) -> Output {
-        let parts = kernel::forward_split(&self.cfg, &self.layout, flat, input, b);
-        let rows = kernel::joined_output(&parts);
+        let parts = fused::forward_split(&self.cfg, &self.layout, flat, input, b);
+        let rows = fused::joined_output(&parts);
         let (a, ow, n) = (
             self.cfg.n_actions,
             self.cfg.output_width(),

@@ -7,14 +7,24 @@
 //! fixed count): a padded row gets no attention and is left out of every other row's
 //! relative states.
 
+pub mod file;
+pub mod fused;
+mod nce_op;
+mod reference;
+pub mod synthetic;
+
+use std::collections::HashMap;
+
 use candle_core::{D, Device, Tensor, Var};
 use rand::RngExt;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-pub use crate::nce_op::{EventSamples, event_nce};
-use crate::sail_kernel::SailKernel;
+use crate::layers::{ParamSpec, lay_out, spec};
 use crate::{Error, Result};
+use fused::SailFused;
+pub use nce_op::{EventSamples, event_nce};
+pub use reference::SailReference;
 
 /// Sizes of the student and its contrastive heads (default: the authors').
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -106,40 +116,15 @@ impl SailConfig {
         v
     }
 
-    /// Every tensor as (name, shape, offset) in the flat vector, in name order, and the
-    /// total length.
-    pub fn tensors(&self) -> (Vec<(String, Vec<usize>, usize)>, usize) {
+    /// Every tensor and its place in the flat vector, in name order, and the total length.
+    pub fn tensors(&self) -> (Vec<ParamSpec>, usize) {
         let mut named: Vec<(String, Vec<usize>)> = Vec::new();
         for (name, i, o) in self.layers() {
             named.push((format!("{name}.bias"), vec![o]));
             named.push((format!("{name}.weight"), vec![o, i]));
         }
-        named.sort();
-        let mut offset = 0;
-        let out = named
-            .into_iter()
-            .map(|(name, shape)| {
-                let at = offset;
-                offset += shape.iter().product::<usize>();
-                (name, shape, at)
-            })
-            .collect();
-        (out, offset)
+        lay_out(named)
     }
-}
-
-/// The entry named `name` of a [`SailConfig::tensors`] list.
-///
-/// # Panics
-/// If there is none: every name asked for is one of the layout's own.
-pub(crate) fn tensor<'a>(
-    tensors: &'a [(String, Vec<usize>, usize)],
-    name: &str,
-) -> &'a (String, Vec<usize>, usize) {
-    tensors
-        .iter()
-        .find(|t| t.0 == name)
-        .unwrap_or_else(|| panic!("{name} is not in the SAIL layout"))
 }
 
 /// Writes one observation's network input: the robot's `[px, py, vx, vy, gx, gy]` (world
@@ -181,13 +166,13 @@ pub fn sail_input(
 /// The student and its contrastive heads.
 #[derive(Debug, Clone)]
 pub struct SailNet {
-    tensors: Vec<(String, Vec<usize>, usize)>,
+    tensors: Vec<ParamSpec>,
     size: usize,
     params: Var,
     /// The same parameters as plain values, for the hand-written forward pass.
     values: Vec<f32>,
     /// The configuration and the hand-written pass built from it.
-    kernel: SailKernel,
+    fused: SailFused,
 }
 
 /// What a forward pass gives.
@@ -207,17 +192,16 @@ impl SailNet {
         let (tensors, size) = cfg.tensors();
         let mut flat = vec![0f32; size];
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        for (name, shape, at) in &tensors {
-            let fan_in = if name.ends_with(".weight") {
-                shape[1]
+        for t in &tensors {
+            let fan_in = if t.name.ends_with(".weight") {
+                t.shape[1]
             } else {
                 // A bias's fan-in is its layer's input width.
-                let w = name.trim_end_matches(".bias").to_owned() + ".weight";
-                tensor(&tensors, &w).1[1]
+                let w = t.name.trim_end_matches(".bias").to_owned() + ".weight";
+                spec(&tensors, &w).shape[1]
             };
             let bound = 1.0 / (fan_in as f32).sqrt();
-            let len: usize = shape.iter().product();
-            for x in &mut flat[*at..at + len] {
+            for x in &mut flat[t.offset..t.offset + t.len()] {
                 *x = rng.random_range(-bound..bound);
             }
         }
@@ -237,7 +221,7 @@ impl SailNet {
         }
         let params = Var::from_tensor(&Tensor::from_slice(&flat, size, &Device::Cpu)?)?;
         Ok(Self {
-            kernel: SailKernel::new(&cfg),
+            fused: SailFused::new(&cfg),
             tensors,
             size,
             params,
@@ -247,16 +231,16 @@ impl SailNet {
 
     /// The configuration.
     pub fn config(&self) -> &SailConfig {
-        self.kernel.config()
+        self.fused.config()
     }
 
     /// The hand-written step and forward pass for this configuration.
-    pub fn kernel(&self) -> &SailKernel {
-        &self.kernel
+    pub fn fused(&self) -> &SailFused {
+        &self.fused
     }
 
     /// Tensor names, shapes and offsets in name order.
-    pub fn tensors(&self) -> &[(String, Vec<usize>, usize)] {
+    pub fn tensors(&self) -> &[ParamSpec] {
         &self.tensors
     }
 
@@ -290,103 +274,39 @@ impl SailNet {
         Ok(())
     }
 
-    fn slice(&self, name: &str) -> Result<Tensor> {
-        let (_, shape, at) = tensor(&self.tensors, name);
-        let len: usize = shape.iter().product();
-        Ok(self
-            .params
-            .as_tensor()
-            .narrow(0, *at, len)?
-            .reshape(shape.as_slice())?)
+    /// The candle-nn twin of the network over these parameters (gradients flow back into
+    /// [`SailNet::params`]).
+    pub fn reference(&self) -> Result<SailReference> {
+        let mut tensors = HashMap::new();
+        let flat = self.params.as_tensor();
+        for t in &self.tensors {
+            let x = flat
+                .narrow(0, t.offset, t.len())?
+                .reshape(t.shape.as_slice())?;
+            tensors.insert(t.name.clone(), x);
+        }
+        let vb = candle_nn::VarBuilder::from_tensors(tensors, flat.dtype(), flat.device());
+        SailReference::new(self.config(), vb)
     }
 
-    /// `x · Wᵀ + b` over the last dimension of `x` (any leading dimensions).
-    fn linear(&self, x: &Tensor, name: &str) -> Result<Tensor> {
-        let w = self.slice(&format!("{name}.weight"))?;
-        let b = self.slice(&format!("{name}.bias"))?;
-        let dims = x.dims().to_vec();
-        let last = *dims.last().expect("at least one dimension");
-        let rows: usize = dims[..dims.len() - 1].iter().product();
-        let y = x
-            .reshape((rows, last))?
-            .matmul(&w.t()?)?
-            .broadcast_add(&b)?;
-        let mut out = dims;
-        *out.last_mut().expect("at least one dimension") = w.dims()[0];
-        Ok(y.reshape(out)?)
-    }
-
-    fn relu_linear(&self, x: &Tensor, name: &str) -> Result<Tensor> {
-        Ok(self.linear(x, name)?.relu()?)
-    }
-
-    /// The forward pass: `robot (b, 6)`, `humans (b, max_humans, 4·max_humans)`, `mask (b,
-    /// max_humans)` (see [`sail_input`]).
+    /// The forward pass on candle ops: `robot (b, 6)`, `humans (b, max_humans,
+    /// 4·max_humans)`, `mask (b, max_humans)` (see [`sail_input`]).
     pub fn forward(&self, robot: &Tensor, humans: &Tensor, mask: &Tensor) -> Result<SailOutput> {
-        let n = self.config().max_humans;
-        let b = robot.dims()[0];
-        let r4 = robot.narrow(1, 0, 4)?;
-        let emb_robot = self.relu_linear(
-            &self.relu_linear(&r4, "robot_encoder.0")?,
-            "robot_encoder.1",
-        )?;
-        let feat_human = self.relu_linear(
-            &self.relu_linear(humans, "human_encoder.0")?,
-            "human_encoder.1",
-        )?;
-        let emb_human = self.relu_linear(&feat_human, "human_head")?;
-        let emb_robot = emb_robot
-            .unsqueeze(1)?
-            .broadcast_as((b, n, self.config().local))?
-            .contiguous()?;
-        let emb_concat = Tensor::cat(&[&emb_robot, &emb_human], 2)?;
-        let emb_pairwise = self.relu_linear(&emb_concat, "joint_embedding")?;
-        let feat_pairwise = self.linear(
-            &self.relu_linear(&emb_pairwise, "pairwise.0")?,
-            "pairwise.1",
-        )?;
-        let logit = self
-            .linear(
-                &self.relu_linear(&emb_pairwise, "attention.0")?,
-                "attention.1",
-            )?
-            .squeeze(2)?;
-        let score = masked_softmax(&logit, mask)?;
-        let feat_crowd = feat_pairwise.broadcast_mul(&score.unsqueeze(2)?)?.sum(1)?;
-        let goal_rel = (robot.narrow(1, 4, 2)? - robot.narrow(1, 0, 2)?)?;
-        let task_in = Tensor::cat(&[&goal_rel, &robot.narrow(1, 2, 2)?], 1)?;
-        let feat_task = self.relu_linear(
-            &self.relu_linear(&task_in, "task_encoder.0")?,
-            "task_encoder.1",
-        )?;
-        let feat_joint = self.relu_linear(
-            &Tensor::cat(&[&feat_task, &feat_crowd], 1)?,
-            "joint_encoder",
-        )?;
-        let action = self.linear(&feat_joint, "planner")?;
-        Ok(SailOutput { action, feat_joint })
+        self.reference()?.forward(robot, humans, mask)
     }
 
     /// The normalised query of the contrastive loss: `feat (b, hidden)` → `(b, head_dim)`.
     pub fn query(&self, feat: &Tensor) -> Result<Tensor> {
-        l2_normalise(&self.linear(&self.relu_linear(feat, "head.0")?, "head.1")?)
+        self.reference()?.query(feat)
     }
 
-    /// The normalised keys of events: `space (.., 2)` and `time (.., 1)` → `(.., head_dim)`
-    /// (the authors' EventEncoder: time and space embedded apart, then joined).
+    /// The normalised keys of events: `space (.., 2)` and `time (.., 1)` → `(.., head_dim)`.
     pub fn key(&self, space: &Tensor, time: &Tensor) -> Result<Tensor> {
-        let t = self.relu_linear(time, "event.temporal")?;
-        let s = self.relu_linear(space, "event.spatial")?;
-        let last = t.dims().len() - 1;
-        let joined = Tensor::cat(&[&t, &s], last)?;
-        l2_normalise(&self.linear(
-            &self.relu_linear(&joined, "event.encoder.0")?,
-            "event.encoder.1",
-        )?)
+        self.reference()?.key(space, time)
     }
 
     /// Velocities for a batch of plain inputs (acting), by the hand-written forward pass
-    /// ([`SailKernel::actions`], equal to [`Self::forward`]; tested).
+    /// ([`SailFused::actions`], equal to [`Self::forward`]; tested).
     pub fn act(&self, robot: &[f32], humans: &[f32], mask: &[f32]) -> Result<Vec<f32>> {
         let (n, w) = (self.config().max_humans, self.config().human_features());
         let b = robot.len() / 6;
@@ -397,9 +317,9 @@ impl SailNet {
                 got: format!("{}, {} and {}", robot.len(), humans.len(), mask.len()),
             });
         }
-        Ok(self.kernel.actions(
+        Ok(self.fused.actions(
             &self.values,
-            crate::sail_kernel::Frames {
+            fused::Frames {
                 frames: b,
                 robot,
                 humans,

@@ -3,8 +3,8 @@
 
 use rand::{RngExt, SeedableRng};
 
+use crate::sail::fused::{Events, Frames};
 use crate::sail::{EventSamples, SailConfig, sail_input};
-use crate::sail_kernel::{Events, Frames};
 
 /// Negatives per pedestrian and time step.
 const ZONE: usize = 8;

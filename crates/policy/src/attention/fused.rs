@@ -6,19 +6,20 @@
 //! with the bias and ReLU fused around it, only the real (unmasked) pedestrian rows are
 //! computed, and the mean embedding's share of the attention MLP's first layer is computed
 //! once per sample instead of once per row. `reference.rs` builds the same network from
-//! candle ops; the tests hold the two (values and gradients) together.
+//! candle-nn layers; the tests hold the two (values and gradients) together.
 //!
 //! Input: `b` samples of `n` rows of `f + 1` values (the `f` features, then the mask).
 //! Output: per sample `n_actions` logits, the value, then the attention weight of each of
 //! the `n` rows (0 for masked rows).
 
 use crate::NetConfig;
-use crate::layout::{Layout, Linear};
+use crate::attention::Layout;
+use crate::layers::{chain, chain_back, dense, dense_back};
 use crate::matmul::{View, gemm};
 
 /// Everything the backward pass needs from the forward pass.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct Forward {
+pub(crate) struct Activations {
     b: usize,
     n: usize,
     /// Sample of each compacted real row.
@@ -41,123 +42,6 @@ pub(crate) struct Forward {
     pub(crate) out: Vec<f32>,
 }
 
-/// `y = x·Wᵀ + b` for `rows` rows, then ReLU if asked.
-pub(crate) fn dense(
-    x: &[f32],
-    rows: usize,
-    l: Linear,
-    params: &[f32],
-    relu: bool,
-    y: &mut Vec<f32>,
-) {
-    y.clear();
-    y.reserve(rows * l.output);
-    let bias = &params[l.b..l.b + l.output];
-    for _ in 0..rows {
-        y.extend_from_slice(bias);
-    }
-    let w = View::rows(&params[l.w..l.w + l.output * l.input], l.output, l.input);
-    gemm(y, true, View::rows(x, rows, l.input), w.t());
-    if relu {
-        y.iter_mut().for_each(|v| *v = v.max(0.0));
-    }
-}
-
-/// Back through [`dense`]: turns `dy` into the pre-activation gradient, adds the weight and
-/// bias gradients into `grads`, and writes `dx = dy·W` when asked.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn dense_back(
-    x: &[f32],
-    y: &[f32],
-    rows: usize,
-    l: Linear,
-    params: &[f32],
-    relu: bool,
-    dy: &mut [f32],
-    grads: &mut [f32],
-    dx: Option<&mut Vec<f32>>,
-) {
-    if relu {
-        dy.iter_mut().zip(y).for_each(|(d, v)| {
-            // A select, not a conditional store, so that the loop vectorises.
-            *d = if *v <= 0.0 { 0.0 } else { *d };
-        });
-    }
-    let dyv = View::rows(dy, rows, l.output);
-    gemm(
-        &mut grads[l.w..l.w + l.output * l.input],
-        true,
-        dyv.t(),
-        View::rows(x, rows, l.input),
-    );
-    let db = &mut grads[l.b..l.b + l.output];
-    for r in 0..rows {
-        for (g, d) in db.iter_mut().zip(&dy[r * l.output..(r + 1) * l.output]) {
-            *g += d;
-        }
-    }
-    if let Some(dx) = dx {
-        dx.clear();
-        dx.resize(rows * l.input, 0.0);
-        let w = View::rows(&params[l.w..l.w + l.output * l.input], l.output, l.input);
-        gemm(dx, false, dyv, w);
-    }
-}
-
-/// Runs a chain of layers (ReLU after each one but, when `last_linear`, the last),
-/// keeping every layer's output in `outs`.
-pub(crate) fn chain(
-    x: &[f32],
-    rows: usize,
-    layers: &[Linear],
-    params: &[f32],
-    last_linear: bool,
-    outs: &mut Vec<Vec<f32>>,
-) {
-    outs.resize_with(layers.len(), Vec::new);
-    for (k, l) in layers.iter().enumerate() {
-        let relu = !(last_linear && k + 1 == layers.len());
-        let (done, rest) = outs.split_at_mut(k);
-        let input: &[f32] = if k == 0 { x } else { &done[k - 1] };
-        dense(input, rows, *l, params, relu, &mut rest[0]);
-    }
-}
-
-/// Back through [`chain`] from the gradient of its output; returns the gradient of its
-/// input when `want_dx`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn chain_back(
-    x: &[f32],
-    rows: usize,
-    layers: &[Linear],
-    params: &[f32],
-    last_linear: bool,
-    outs: &[Vec<f32>],
-    mut d: Vec<f32>,
-    grads: &mut [f32],
-    want_dx: bool,
-) -> Vec<f32> {
-    for k in (0..layers.len()).rev() {
-        let relu = !(last_linear && k + 1 == layers.len());
-        let input: &[f32] = if k == 0 { x } else { &outs[k - 1] };
-        let mut dx = Vec::new();
-        let need = k > 0 || want_dx;
-        dense_back(
-            input,
-            &outs[k],
-            rows,
-            layers[k],
-            params,
-            relu,
-            &mut d,
-            grads,
-            need.then_some(&mut dx),
-        );
-        d = dx;
-    }
-    d
-}
-
 /// The forward pass; `input` holds `b × n × (f + 1)` values.
 pub(crate) fn forward(
     cfg: &NetConfig,
@@ -165,15 +49,15 @@ pub(crate) fn forward(
     params: &[f32],
     input: &[f32],
     b: usize,
-) -> Forward {
+) -> Activations {
     let (n, f, s) = (cfg.max_humans, cfg.row_features, cfg.self_features);
     let width = f + 1;
     assert_eq!(input.len(), b * n * width, "input length");
     assert_eq!(params.len(), layout.size, "parameter count");
-    let mut fw = Forward {
+    let mut fw = Activations {
         b,
         n,
-        ..Forward::default()
+        ..Activations::default()
     };
     // Compact the real rows; the robot's own state comes from each sample's first row.
     for sample in 0..b {
@@ -315,7 +199,7 @@ pub(crate) fn backward(
     cfg: &NetConfig,
     layout: &Layout,
     params: &[f32],
-    fw: &Forward,
+    fw: &Activations,
     grad_out: &[f32],
 ) -> Vec<f32> {
     let (b, a, ow) = (fw.b, cfg.n_actions, cfg.output_width());
@@ -331,6 +215,7 @@ pub(crate) fn backward(
         dlogits.extend_from_slice(&g[..a]);
         dvalue.push(g[a]);
     }
+    // Heads: logits = W_p·z + b_p and value = W_v·z + b_v, so dz = d_logits·W_p + d_value·W_v.
     let mut dz = Vec::new();
     dense_back(
         z,
@@ -357,6 +242,7 @@ pub(crate) fn backward(
     );
     dz.iter_mut().zip(&dz_value).for_each(|(x, y)| *x += y);
     debug_assert_eq!(dz.len(), b * j);
+    // MLP4 (joint): a chain of ReLU layers on [robot state, crowd].
     let djoint = chain_back(
         &fw.joint_in,
         b,
@@ -368,7 +254,9 @@ pub(crate) fn backward(
         &mut grads,
         true,
     );
-    // Crowd feature → attention weights and interaction vectors.
+    // Crowd feature → attention weights and interaction vectors: crowd = Σ_r α_r·g_r with
+    // α = softmax(score) over the sample's rows, so d_g_r = α_r·d_crowd and, with
+    // dα_r = g_r·d_crowd, the softmax backward d_score_r = α_r·(dα_r − Σ_q α_q·dα_q).
     let (s, c, d) = (cfg.self_features, cfg.interaction(), cfg.embed());
     let jw = s + c;
     let rows = fw.row_sample.len();
@@ -392,6 +280,7 @@ pub(crate) fn backward(
             *ds = a * (*ds - weighted);
         }
     }
+    // MLP2 (interaction) on e: its chain backward gives the first part of d_e.
     let e = fw.embedding.last().expect("mlp1 has a layer");
     let mut de = chain_back(
         e,
@@ -404,7 +293,9 @@ pub(crate) fn backward(
         &mut grads,
         true,
     );
-    // Attention MLP, down to its split first layer.
+    // MLP3 (attention), down to its split first layer: pre_r = W_e·e_r + W_m·mean_s + b,
+    // so dW_e = Σ_r d_r·e_rᵀ, d_e_r += d_r·W_e, and the mean's half gets the per-sample sums
+    // (d_mean_s = (Σ_r∈s d_r)·W_m, spread back as d_e_r += d_mean_s/count_s).
     let n_att = layout.attention.len();
     let mut d_att = dscore;
     for k in (1..n_att).rev() {
@@ -489,6 +380,7 @@ pub(crate) fn backward(
             }
         }
     }
+    // MLP1 (embedding) on the rows' features: nothing flows further back.
     chain_back(
         &fw.x,
         rows,
@@ -515,7 +407,7 @@ pub(crate) fn forward_split(
     params: &[f32],
     input: &[f32],
     b: usize,
-) -> Vec<Forward> {
+) -> Vec<Activations> {
     if b < SPLIT_BATCH {
         return vec![forward(cfg, layout, params, input, b)];
     }
@@ -530,7 +422,7 @@ pub(crate) fn forward_split(
 }
 
 /// The output rows of [`forward_split`]'s parts, in order.
-pub(crate) fn joined_output(parts: &[Forward]) -> Vec<f32> {
+pub(crate) fn joined_output(parts: &[Activations]) -> Vec<f32> {
     parts.iter().flat_map(|p| p.out.iter().copied()).collect()
 }
 
@@ -540,7 +432,7 @@ pub(crate) fn backward_split(
     cfg: &NetConfig,
     layout: &Layout,
     params: &[f32],
-    parts: &[Forward],
+    parts: &[Activations],
     grad_out: &[f32],
 ) -> Vec<f32> {
     let ow = cfg.output_width();

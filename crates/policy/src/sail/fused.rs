@@ -4,7 +4,7 @@
 //! Why a hand-written step: on candle's generic ops an epoch of SocialNCE spent most of its
 //! time in per-op allocation and dispatch for this small network (64-wide rows), and the
 //! fused loss op encoded every key twice. Here every layer is one `gemm` call with bias and
-//! ReLU around it ([`crate::kernel`]'s `dense`), only the real (unmasked) pedestrian rows are
+//! ReLU around it ([`crate::layers`]'s `dense`), only the real (unmasked) pedestrian rows are
 //! computed (a padded row has zero attention, so it adds nothing to any value or gradient),
 //! the robot's half of `joint_embedding` is computed once per frame instead of once per row,
 //! and all keys of a batch go through the event encoder as one matrix. The candle version
@@ -14,59 +14,57 @@
 //! Batches of [`SPLIT`] frames or more are split into two fixed halves computed on two
 //! threads and summed in order, so results do not depend on the thread count.
 
-use crate::kernel::{chain, chain_back, dense, dense_back};
-use crate::layout::Linear;
+use crate::layers::{Linear, chain, chain_back, dense, dense_back, linear_of};
 use crate::matmul::{View, gemm};
 use crate::sail::SailConfig;
 
 /// Batches at least this large are split in two halves.
 pub const SPLIT: usize = 32;
 
-/// Every layer of the student and its heads in the flat vector.
+/// Every layer of the student and its heads in the flat vector, each field named as its
+/// tensors are (a chain `robot_encoder` is `robot_encoder.0`, `robot_encoder.1`, …).
 #[derive(Debug, Clone)]
 pub(crate) struct SailLayers {
-    robot: [Linear; 2],
-    human: [Linear; 3],
+    robot_encoder: Vec<Linear>,
+    /// `human_encoder.0`, `human_encoder.1`, then `human_head`.
+    human_encoder: Vec<Linear>,
     joint_embedding: Linear,
-    pairwise: [Linear; 2],
-    attention: [Linear; 2],
-    task: [Linear; 2],
-    joint: Linear,
+    pairwise: Vec<Linear>,
+    attention: Vec<Linear>,
+    task_encoder: Vec<Linear>,
+    joint_encoder: Linear,
     planner: Linear,
-    head: [Linear; 2],
-    pub(crate) temporal: Linear,
-    pub(crate) spatial: Linear,
-    pub(crate) event: [Linear; 2],
+    head: Vec<Linear>,
+    pub(crate) event_temporal: Linear,
+    pub(crate) event_spatial: Linear,
+    pub(crate) event_encoder: Vec<Linear>,
 }
 
 impl SailLayers {
     pub(crate) fn new(cfg: &SailConfig) -> Self {
-        let (tensors, _) = cfg.tensors();
-        let at = |n: &str| crate::sail::tensor(&tensors, n);
-        let l = |name: &str| {
-            let w = at(&format!("{name}.weight"));
-            Linear {
-                w: w.2,
-                b: at(&format!("{name}.bias")).2,
-                input: w.1[1],
-                output: w.1[0],
-            }
-        };
+        let (specs, _) = cfg.tensors();
+        let l = |name: &str| linear_of(&specs, name);
+        let chain = |names: &[&str]| names.iter().map(|n| l(n)).collect();
         Self {
-            robot: [l("robot_encoder.0"), l("robot_encoder.1")],
-            human: [l("human_encoder.0"), l("human_encoder.1"), l("human_head")],
+            robot_encoder: chain(&["robot_encoder.0", "robot_encoder.1"]),
+            human_encoder: chain(&["human_encoder.0", "human_encoder.1", "human_head"]),
             joint_embedding: l("joint_embedding"),
-            pairwise: [l("pairwise.0"), l("pairwise.1")],
-            attention: [l("attention.0"), l("attention.1")],
-            task: [l("task_encoder.0"), l("task_encoder.1")],
-            joint: l("joint_encoder"),
+            pairwise: chain(&["pairwise.0", "pairwise.1"]),
+            attention: chain(&["attention.0", "attention.1"]),
+            task_encoder: chain(&["task_encoder.0", "task_encoder.1"]),
+            joint_encoder: l("joint_encoder"),
             planner: l("planner"),
-            head: [l("head.0"), l("head.1")],
-            temporal: l("event.temporal"),
-            spatial: l("event.spatial"),
-            event: [l("event.encoder.0"), l("event.encoder.1")],
+            head: chain(&["head.0", "head.1"]),
+            event_temporal: l("event.temporal"),
+            event_spatial: l("event.spatial"),
+            event_encoder: chain(&["event.encoder.0", "event.encoder.1"]),
         }
     }
+}
+
+/// The output of a chain of layers (its last layer's activations).
+fn out(chain: &[Vec<f32>]) -> &[f32] {
+    chain.last().expect("every chain has a layer")
 }
 
 /// One batch of frames as plain rows (see [`crate::sail::sail_input`]).
@@ -106,31 +104,37 @@ pub struct StepLoss {
 
 /// The activations of one forward pass.
 #[derive(Debug, Default)]
-struct Pass {
+struct Activations {
     b: usize,
     /// Per frame, its range of compacted real rows.
     seg: Vec<(usize, usize)>,
+    /// The robot's (px, py, vx, vy) per frame, and what `robot_encoder` makes of them.
     r4: Vec<f32>,
-    robot: Vec<Vec<f32>>,
+    robot_encoder: Vec<Vec<f32>>,
+    /// The real pedestrian rows, and what `human_encoder` makes of them.
     x: Vec<f32>,
-    human: Vec<Vec<f32>>,
+    human_encoder: Vec<Vec<f32>>,
+    /// `joint_embedding` of [robot, human] per real row (after its ReLU).
     emb_pw: Vec<f32>,
     pairwise: Vec<Vec<f32>>,
     attention: Vec<Vec<f32>>,
+    /// The attention weight of each real row (softmax over its frame).
     score: Vec<f32>,
+    /// [goal − position, velocity] per frame, and what `task_encoder` makes of it.
     task_in: Vec<f32>,
-    task: Vec<Vec<f32>>,
+    task_encoder: Vec<Vec<f32>>,
+    /// [task, crowd] per frame, and `joint_encoder` of it (the contrastive feature).
     joint_in: Vec<f32>,
     joint: Vec<f32>,
     action: Vec<f32>,
 }
 
-fn forward_pass(cfg: &SailConfig, ly: &SailLayers, p: &[f32], f: Frames<'_>) -> Pass {
+fn forward_pass(cfg: &SailConfig, ly: &SailLayers, p: &[f32], f: Frames<'_>) -> Activations {
     let (n, w, h, l) = (cfg.max_humans, cfg.human_features(), cfg.hidden, cfg.local);
     let b = f.frames;
-    let mut s = Pass {
+    let mut s = Activations {
         b,
-        ..Pass::default()
+        ..Activations::default()
     };
     for k in 0..b {
         s.r4.extend_from_slice(&f.robot[6 * k..6 * k + 4]);
@@ -149,8 +153,15 @@ fn forward_pass(cfg: &SailConfig, ly: &SailLayers, p: &[f32], f: Frames<'_>) -> 
         s.seg.push((lo, s.x.len() / w));
     }
     let rows = s.x.len() / w;
-    chain(&s.r4, b, &ly.robot, p, false, &mut s.robot);
-    chain(&s.x, rows, &ly.human, p, false, &mut s.human);
+    chain(&s.r4, b, &ly.robot_encoder, p, false, &mut s.robot_encoder);
+    chain(
+        &s.x,
+        rows,
+        &ly.human_encoder,
+        p,
+        false,
+        &mut s.human_encoder,
+    );
     // joint_embedding on [robot, human]: the robot's half once per frame.
     let je = ly.joint_embedding;
     let wje = View::rows(&p[je.w..je.w + h * 2 * l], h, 2 * l);
@@ -158,7 +169,7 @@ fn forward_pass(cfg: &SailConfig, ly: &SailLayers, p: &[f32], f: Frames<'_>) -> 
     gemm(
         &mut robot_part,
         false,
-        View::rows(&s.robot[1], b, l),
+        View::rows(out(&s.robot_encoder), b, l),
         wje.cols(0, l).t(),
     );
     s.emb_pw = vec![0f32; rows * h];
@@ -172,13 +183,13 @@ fn forward_pass(cfg: &SailConfig, ly: &SailLayers, p: &[f32], f: Frames<'_>) -> 
     gemm(
         &mut s.emb_pw,
         true,
-        View::rows(&s.human[2], rows, l),
+        View::rows(out(&s.human_encoder), rows, l),
         wje.cols(l, l).t(),
     );
     s.emb_pw.iter_mut().for_each(|v| *v = v.max(0.0));
     chain(&s.emb_pw, rows, &ly.pairwise, p, true, &mut s.pairwise);
     chain(&s.emb_pw, rows, &ly.attention, p, true, &mut s.attention);
-    let logit = &s.attention[1];
+    let logit = out(&s.attention);
     s.score = vec![0f32; rows];
     let mut crowd = vec![0f32; b * h];
     for (k, &(lo, hi)) in s.seg.iter().enumerate() {
@@ -193,19 +204,27 @@ fn forward_pass(cfg: &SailConfig, ly: &SailLayers, p: &[f32], f: Frames<'_>) -> 
         }
         for r in lo..hi {
             s.score[r] /= sum + 1e-30;
-            let fp = &s.pairwise[1][r * h..(r + 1) * h];
+            let fp = &out(&s.pairwise)[r * h..(r + 1) * h];
             for (c, v) in crowd[k * h..(k + 1) * h].iter_mut().zip(fp) {
                 *c += s.score[r] * v;
             }
         }
     }
-    chain(&s.task_in, b, &ly.task, p, false, &mut s.task);
+    chain(
+        &s.task_in,
+        b,
+        &ly.task_encoder,
+        p,
+        false,
+        &mut s.task_encoder,
+    );
     s.joint_in = Vec::with_capacity(b * 2 * h);
     for k in 0..b {
-        s.joint_in.extend_from_slice(&s.task[1][k * h..(k + 1) * h]);
+        s.joint_in
+            .extend_from_slice(&out(&s.task_encoder)[k * h..(k + 1) * h]);
         s.joint_in.extend_from_slice(&crowd[k * h..(k + 1) * h]);
     }
-    dense(&s.joint_in, b, ly.joint, p, true, &mut s.joint);
+    dense(&s.joint_in, b, ly.joint_encoder, p, true, &mut s.joint);
     dense(&s.joint, b, ly.planner, p, false, &mut s.action);
     s
 }
@@ -215,12 +234,13 @@ fn backward_pass(
     cfg: &SailConfig,
     ly: &SailLayers,
     p: &[f32],
-    s: &Pass,
+    s: &Activations,
     mut d_action: Vec<f32>,
     mut d_joint: Vec<f32>,
     g: &mut [f32],
 ) {
     let (h, l, b) = (cfg.hidden, cfg.local, s.b);
+    // planner: action = W·joint + b, so d_joint += d_action·W, dW += d_actionᵀ·joint.
     let mut dj = Vec::new();
     dense_back(
         &s.joint,
@@ -234,12 +254,13 @@ fn backward_pass(
         Some(&mut dj),
     );
     d_joint.iter_mut().zip(&dj).for_each(|(a, c)| *a += c);
+    // joint_encoder: joint = relu(W·[task, crowd] + b); d_pre = d_joint ⊙ [joint > 0].
     let mut d_joint_in = Vec::new();
     dense_back(
         &s.joint_in,
         &s.joint,
         b,
-        ly.joint,
+        ly.joint_encoder,
         p,
         true,
         &mut d_joint,
@@ -251,15 +272,28 @@ fn backward_pass(
         d_task.extend_from_slice(&d_joint_in[k * 2 * h..k * 2 * h + h]);
         d_crowd.extend_from_slice(&d_joint_in[k * 2 * h + h..(k + 1) * 2 * h]);
     }
-    chain_back(&s.task_in, b, &ly.task, p, false, &s.task, d_task, g, false);
-    // Attention pooling.
+    // task_encoder: a chain of ReLU layers on [goal − position, velocity].
+    chain_back(
+        &s.task_in,
+        b,
+        &ly.task_encoder,
+        p,
+        false,
+        &s.task_encoder,
+        d_task,
+        g,
+        false,
+    );
+    // Attention pooling: crowd = Σ_r α_r·pw_r with α = softmax(logit) over the frame's rows,
+    // so d_pw_r = α_r·d_crowd and, with ds_r = pw_r·d_crowd, the softmax backward
+    // d_logit_r = α_r·(ds_r − Σ_q α_q·ds_q).
     let rows = s.score.len();
     let (mut d_pw, mut d_logit) = (vec![0f32; rows * h], vec![0f32; rows]);
     for (k, &(lo, hi)) in s.seg.iter().enumerate() {
         let dc = &d_crowd[k * h..(k + 1) * h];
         let mut mean = 0.0;
         for r in lo..hi {
-            let fp = &s.pairwise[1][r * h..(r + 1) * h];
+            let fp = &out(&s.pairwise)[r * h..(r + 1) * h];
             let ds: f32 = fp.iter().zip(dc).map(|(a, c)| a * c).sum();
             d_logit[r] = ds;
             mean += s.score[r] * ds;
@@ -293,12 +327,16 @@ fn backward_pass(
         g,
         true,
     );
+    // emb_pw feeds both chains: its gradient is their sum, through its ReLU.
     d_emb.iter_mut().zip(&d_att).for_each(|(a, c)| *a += c);
     d_emb.iter_mut().zip(&s.emb_pw).for_each(|(d, v)| {
         // A select, not a conditional store, so that the loop vectorises.
         *d = if *v <= 0.0 { 0.0 } else { *d };
     });
-    // joint_embedding: the human half per row, the robot half on the per-frame sums.
+    // joint_embedding: pre_r = W_robot·robot_k + W_human·human_r + b for the rows r of frame
+    // k, so db = Σ_r d_r, dW_human = Σ_r d_r·human_rᵀ, dW_robot = Σ_k (Σ_r∈k d_r)·robot_kᵀ,
+    // d_human_r = d_r·W_human, d_robot_k = (Σ_r∈k d_r)·W_robot: the robot half on the
+    // per-frame sums.
     let je = ly.joint_embedding;
     let mut d_sum = vec![0f32; b * h];
     for (k, &(lo, hi)) in s.seg.iter().enumerate() {
@@ -310,7 +348,10 @@ fn backward_pass(
         }
     }
     let mut gw = vec![0f32; h * l];
-    for (half, x, dy, m) in [(1, &s.human[2], &d_emb, rows), (0, &s.robot[1], &d_sum, b)] {
+    for (half, x, dy, m) in [
+        (1, out(&s.human_encoder), &d_emb[..], rows),
+        (0, out(&s.robot_encoder), &d_sum[..], b),
+    ] {
         gemm(
             &mut gw,
             false,
@@ -338,8 +379,29 @@ fn backward_pass(
         View::rows(&d_sum, b, h),
         wje.cols(0, l),
     );
-    chain_back(&s.x, rows, &ly.human, p, false, &s.human, d_human, g, false);
-    chain_back(&s.r4, b, &ly.robot, p, false, &s.robot, d_robot, g, false);
+    // The encoders: chains of ReLU layers on the pedestrian rows and the robot's state.
+    chain_back(
+        &s.x,
+        rows,
+        &ly.human_encoder,
+        p,
+        false,
+        &s.human_encoder,
+        d_human,
+        g,
+        false,
+    );
+    chain_back(
+        &s.r4,
+        b,
+        &ly.robot_encoder,
+        p,
+        false,
+        &s.robot_encoder,
+        d_robot,
+        g,
+        false,
+    );
 }
 
 /// `x / max(‖x‖, 1e-12)` per row of width `d`, returning the norms.
@@ -401,7 +463,7 @@ fn events(
     }
     let mut head = Vec::new();
     chain(&fj, nr, &ly.head, p, true, &mut head);
-    let mut q = head[1].clone();
+    let mut q = out(&head).to_vec();
     let q_norm = normalise_rows(&mut q, d);
     // Every key of these frames as one matrix: the positives, then the real negatives.
     let (mut xs, mut ts, mut seg) = (Vec::new(), Vec::new(), Vec::with_capacity(nr));
@@ -421,16 +483,16 @@ fn events(
     }
     let nk = ts.len();
     let (mut te, mut se) = (Vec::new(), Vec::new());
-    dense(&ts, nk, ly.temporal, p, true, &mut te);
-    dense(&xs, nk, ly.spatial, p, true, &mut se);
+    dense(&ts, nk, ly.event_temporal, p, true, &mut te);
+    dense(&xs, nk, ly.event_spatial, p, true, &mut se);
     let mut joined = Vec::with_capacity(nk * 2 * e);
     for k in 0..nk {
         joined.extend_from_slice(&te[k * e..(k + 1) * e]);
         joined.extend_from_slice(&se[k * e..(k + 1) * e]);
     }
     let mut enc = Vec::new();
-    chain(&joined, nk, &ly.event, p, true, &mut enc);
-    let mut keys = enc[1].clone();
+    chain(&joined, nk, &ly.event_encoder, p, true, &mut enc);
+    let mut keys = out(&enc).to_vec();
     let k_norm = normalise_rows(&mut keys, d);
     // Similarities and InfoNCE per frame.
     let mut loss = 0.0f64;
@@ -453,6 +515,7 @@ fn events(
             let sum = (sp - max).exp() + neg.iter().map(|v| (v - max).exp()).sum::<f32>();
             let lse = sum.ln() + max;
             loss += (lse - sp) as f64;
+            // loss = lse − sim_pos: d sim_j = softmax_j − [j is the positive].
             if let Some(c) = scale {
                 d_sim[a + k] += ((sp - lse).exp() - 1.0) * c;
                 for (j, v) in neg.iter().enumerate() {
@@ -465,6 +528,7 @@ fn events(
         return loss;
     };
     // Back into the query and the keys.
+    // sim_k = q·key_k/τ: dq += d_sim_k·key_k/τ, d_key_k = d_sim_k·q/τ.
     let mut dq = vec![0f32; nr * d];
     let mut dk = vec![0f32; nk * d];
     for (fi, &(a, z)) in seg.iter().enumerate() {
@@ -477,15 +541,16 @@ fn events(
             }
         }
     }
+    // Keys y = x/‖x‖: dx = (dy − y·(y·dy))/‖x‖; then back through the event encoder.
     normalise_rows_back(&keys, &k_norm, d, &mut dk);
-    let d_joined = chain_back(&joined, nk, &ly.event, p, true, &enc, dk, g, true);
+    let d_joined = chain_back(&joined, nk, &ly.event_encoder, p, true, &enc, dk, g, true);
     let (mut d_te, mut d_se) = (Vec::with_capacity(nk * e), Vec::with_capacity(nk * e));
     for k in 0..nk {
         d_te.extend_from_slice(&d_joined[k * 2 * e..k * 2 * e + e]);
         d_se.extend_from_slice(&d_joined[k * 2 * e + e..(k + 1) * 2 * e]);
     }
-    dense_back(&ts, &te, nk, ly.temporal, p, true, &mut d_te, g, None);
-    dense_back(&xs, &se, nk, ly.spatial, p, true, &mut d_se, g, None);
+    dense_back(&ts, &te, nk, ly.event_temporal, p, true, &mut d_te, g, None);
+    dense_back(&xs, &se, nk, ly.event_spatial, p, true, &mut d_se, g, None);
     normalise_rows_back(&q, &q_norm, d, &mut dq);
     let d_fj = chain_back(&fj, nr, &ly.head, p, true, &head, dq, g, true);
     for (i, &r) in ev.rows[lo..hi].iter().enumerate() {
@@ -555,12 +620,12 @@ fn part(
 /// The hand-written step and forward pass for one configuration, with the layers' places
 /// in the flat parameter vector looked up once.
 #[derive(Debug, Clone)]
-pub struct SailKernel {
+pub struct SailFused {
     cfg: SailConfig,
     ly: SailLayers,
 }
 
-impl SailKernel {
+impl SailFused {
     /// The kernel of the student described by `cfg`.
     pub fn new(cfg: &SailConfig) -> Self {
         Self {
@@ -665,8 +730,8 @@ impl SailKernel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sail::synthetic::SyntheticBatch;
     use crate::sail::{SailNet, event_nce};
-    use crate::sail_synthetic::SyntheticBatch;
     use candle_core::{Device, Tensor};
 
     /// A batch of `b` frames, frame k with 10 pedestrians when k is odd, 5 otherwise, the
@@ -693,7 +758,7 @@ mod tests {
             let net = SailNet::new(cfg.clone(), 3).unwrap();
             let params = net.flat().unwrap();
             let bt = batch(&cfg, b);
-            let kernel = SailKernel::new(&cfg);
+            let kernel = SailFused::new(&cfg);
             let (n, w) = (cfg.max_humans, cfg.human_features());
             let dev = Device::Cpu;
             let out = net
@@ -763,7 +828,7 @@ mod tests {
         let cfg = SailConfig::default();
         let params = SailNet::new(cfg.clone(), 4).unwrap().flat().unwrap();
         let bt = batch(&cfg, 64);
-        let kernel = SailKernel::new(&cfg);
+        let kernel = SailFused::new(&cfg);
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

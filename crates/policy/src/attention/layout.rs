@@ -6,40 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
 use crate::NetConfig;
-
-/// One named tensor of the network.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ParamSpec {
-    /// E.g. `embedding.0.weight`.
-    pub name: String,
-    /// `[out, in]` for a weight, `[out]` for a bias.
-    pub shape: Vec<usize>,
-    /// Offset in the flat vector.
-    pub offset: usize,
-}
-
-impl ParamSpec {
-    /// Number of values.
-    pub fn len(&self) -> usize {
-        self.shape.iter().product()
-    }
-
-    /// Whether it holds no value.
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-}
-
-/// A linear layer's place in the flat vector.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) struct Linear {
-    /// Offset of the `[out, in]` row-major weight.
-    pub(crate) w: usize,
-    /// Offset of the bias.
-    pub(crate) b: usize,
-    pub(crate) input: usize,
-    pub(crate) output: usize,
-}
+use crate::layers::{Linear, ParamSpec, lay_out, linear_of};
 
 /// The whole network's layout.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -98,35 +65,8 @@ impl Layout {
                 named.push((format!("{prefix}.bias"), vec![o]));
             }
         }
-        named.sort();
-        let mut offset = 0;
-        let params: Vec<ParamSpec> = named
-            .into_iter()
-            .map(|(name, shape)| {
-                let spec = ParamSpec {
-                    name,
-                    shape,
-                    offset,
-                };
-                offset += spec.len();
-                spec
-            })
-            .collect();
-        let find = |name: &str| {
-            params
-                .iter()
-                .find(|p| p.name == name)
-                .expect("every layer was named above")
-        };
-        let linear = |prefix: &str| {
-            let w = find(&format!("{prefix}.weight"));
-            Linear {
-                w: w.offset,
-                b: find(&format!("{prefix}.bias")).offset,
-                input: w.shape[1],
-                output: w.shape[0],
-            }
-        };
+        let (params, size) = lay_out(named);
+        let linear = |name: &str| linear_of(&params, name);
         let mlp = |group: &str, n: usize| (0..n).map(|k| linear(&format!("{group}.{k}"))).collect();
         Self {
             embedding: mlp("embedding", cfg.mlp1.len()),
@@ -135,9 +75,27 @@ impl Layout {
             joint: mlp("joint", cfg.mlp4.len()),
             policy: linear("policy"),
             value: linear("value"),
-            size: offset,
+            size,
             params,
         }
+    }
+
+    /// Multiply-add FLOPs of one forward pass for one sample with `rows` real pedestrians,
+    /// as the fused pass computes it: the per-row layers for every row, the mean
+    /// embedding's half of the attention's first layer, MLP4 and the heads once per sample.
+    pub fn forward_flops(&self, rows: f64) -> f64 {
+        let flops = |l: &Linear| 2.0 * (l.input * l.output) as f64;
+        let first = self.attention[0];
+        let half = 2.0 * (first.input / 2 * first.output) as f64;
+        let per_row = self.embedding.iter().map(flops).sum::<f64>()
+            + self.interaction.iter().map(flops).sum::<f64>()
+            + half
+            + self.attention[1..].iter().map(flops).sum::<f64>();
+        let per_sample = half
+            + self.joint.iter().map(flops).sum::<f64>()
+            + flops(&self.policy)
+            + flops(&self.value);
+        per_row * rows + per_sample
     }
 
     /// Initial parameters from `seed`: orthogonal weights (gain √2 in hidden layers, 1 for
@@ -228,6 +186,18 @@ mod tests {
         assert!(names.contains(&"policy.weight") && names.contains(&"value.bias"));
         assert_eq!(layout.attention[0].input, 200);
         assert_eq!(layout.joint[0].input, 56);
+    }
+
+    #[test]
+    fn forward_flops_count_every_multiply_add_once() {
+        // Table II by hand: per row 13·150 + 150·100 (MLP1), 100·100 + 100·50 (MLP2),
+        // 100·100 (e's half of MLP3's first layer), 100·100 + 100·1 (the rest of MLP3);
+        // per sample 100·100 (the mean's half), 56·150 + 150·100 + 100·100 (MLP4), 100·82.
+        let per_row = 13 * 150 + 150 * 100 + 100 * 100 + 100 * 50 + 100 * 100 + 100 * 100 + 100;
+        let per_sample = 100 * 100 + 56 * 150 + 150 * 100 + 100 * 100 + 100 * 82;
+        let layout = Layout::new(&NetConfig::default());
+        let want = 2.0 * (3 * per_row + per_sample) as f64;
+        assert_eq!(layout.forward_flops(3.0), want);
     }
 
     #[test]
