@@ -381,39 +381,17 @@ impl SarlTrainer {
 
     /// Greedy evaluation on `log.eval_seed`: per setting (successes, collisions, group
     /// intersections).
-    pub fn evaluate(&self) -> Result<Vec<(String, f64, f64, f64)>> {
+    pub fn evaluate(&self) -> Result<Vec<eval::ValidationRow>> {
         let net = Arc::new(self.net.clone());
         let flat = Arc::new(self.flat.clone());
         let rule = self.cfg.lookahead_rule();
-        let mut rows = Vec::new();
-        for c in &self.settings {
-            let setting = eval::Setting {
-                grouping: c.humans.grouping,
-                n_humans: c.humans.n_humans,
-            };
-            let trials = eval::run_setting(
-                c,
-                setting,
-                self.cfg.log.eval_seed,
-                self.cfg.log.eval_trials,
-                &self.cfg.name,
-                || ValueLookahead::new(net.clone(), flat.clone(), rule.clone()),
-                &|| {},
-            )?;
-            let total = |m: eval::Metric| {
-                trials
-                    .iter()
-                    .map(|t| eval::metrics::metric(t, m))
-                    .sum::<f64>()
-            };
-            rows.push((
-                setting.name(),
-                total(eval::Metric::Success),
-                total(eval::Metric::Collision),
-                total(eval::Metric::GroupIntersections),
-            ));
-        }
-        Ok(rows)
+        Ok(eval::validate(
+            &self.settings,
+            self.cfg.log.eval_seed,
+            self.cfg.log.eval_trials,
+            &self.cfg.name,
+            || ValueLookahead::new(net.clone(), flat.clone(), rule.clone()),
+        )?)
     }
 
     /// The metadata a SARL model file carries: how it acts (the lookahead rule: γ, the

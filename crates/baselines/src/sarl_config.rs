@@ -211,9 +211,7 @@ pub(crate) fn invalid(origin: &Path, field: &str, why: impl std::fmt::Display) -
 impl SarlConfig {
     /// Parses and validates TOML; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: Self = crate::toml_file::parse(text, origin)?;
-        cfg.validate(origin)?;
-        Ok(cfg)
+        crate::toml_file::parse_valid(text, origin, Self::validate)
     }
 
     /// Reads and validates a file.

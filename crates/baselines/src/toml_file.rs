@@ -14,6 +14,17 @@ pub(crate) fn parse<T: DeserializeOwned>(text: &str, origin: &Path) -> Result<T>
     })
 }
 
+/// Parses `text` (from `origin`) into `T` and checks it with `validate`.
+pub(crate) fn parse_valid<T: DeserializeOwned>(
+    text: &str,
+    origin: &Path,
+    validate: impl Fn(&T, &Path) -> Result<()>,
+) -> Result<T> {
+    let cfg = parse(text, origin)?;
+    validate(&cfg, origin)?;
+    Ok(cfg)
+}
+
 /// Reads the file at `path`.
 pub(crate) fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|source| Error::Io {

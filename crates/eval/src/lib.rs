@@ -26,6 +26,7 @@ mod runner;
 pub mod sail;
 pub mod stats;
 mod trial;
+mod validation;
 
 pub use agents::{Evaluated, Progress, evaluate};
 pub use error::{Error, Result};
@@ -42,6 +43,7 @@ pub use runner::{
 };
 pub use sail::SailPolicy;
 pub use trial::Trial;
+pub use validation::{ValidationRow, validate};
 
 /// The scalar type (`f64`, from `crowd-geom`).
 pub use crowd_geom::Real;

@@ -263,43 +263,16 @@ impl Trainer {
     /// Evaluates the current network greedily over `log.eval_trials` trials of each of the
     /// run's settings (seed `log.eval_seed`): per setting (name, successes, collisions,
     /// group intersections).
-    pub fn evaluate(&self) -> Result<Vec<(String, f64, f64, f64)>> {
+    pub fn evaluate(&self) -> Result<Vec<eval::ValidationRow>> {
         let net = std::sync::Arc::new(self.net.clone());
         let flat = std::sync::Arc::new(self.net.flat()?);
-        let mut rows = Vec::new();
-        let mut seen = Vec::new();
-        for c in &self.env_cfgs {
-            let setting = eval::Setting {
-                grouping: c.humans.grouping,
-                n_humans: c.humans.n_humans,
-            };
-            if seen.contains(&setting) {
-                continue;
-            }
-            seen.push(setting);
-            let trials = eval::run_setting(
-                c,
-                setting,
-                self.cfg.log.eval_seed,
-                self.cfg.log.eval_trials,
-                &self.cfg.name,
-                || eval::Learned::with_flat(net.clone(), flat.clone()),
-                &|| {},
-            )?;
-            let total = |m: eval::Metric| {
-                trials
-                    .iter()
-                    .map(|t| eval::metrics::metric(t, m))
-                    .sum::<f64>()
-            };
-            rows.push((
-                setting.name(),
-                total(eval::Metric::Success),
-                total(eval::Metric::Collision),
-                total(eval::Metric::GroupIntersections),
-            ));
-        }
-        Ok(rows)
+        Ok(eval::validate(
+            &self.env_cfgs,
+            self.cfg.log.eval_seed,
+            self.cfg.log.eval_trials,
+            &self.cfg.name,
+            || eval::Learned::with_flat(net.clone(), flat.clone()),
+        )?)
     }
 
     /// Writes the current parameters as a model file named by the config.
