@@ -336,11 +336,9 @@ fn run_checked(cmd: &mut Command, what: &str) -> Result<()> {
 /// world, 64 × 16 steps, 3 epochs of 4 minibatches) after 2 warm-up iterations; prints env
 /// steps per second end to end and the split between simulation, rollout and update.
 fn run_train(args: &Args) -> Result<()> {
-    let (mut cfg, env) = crate::train::resolve(
-        std::path::Path::new("configs/train/group_aware.toml"),
-        None,
-        None,
-    )?;
+    let spec =
+        groupnav_train::RunSpec::new("configs/train/group_aware.toml", crate::workspace_root());
+    let (mut cfg, env) = groupnav_train::resolve(&spec)?;
     let timed = 20;
     cfg.iterations = 7000;
     let mut trainer = ppo::Trainer::new(cfg.clone(), &env)?;

@@ -23,6 +23,7 @@ pub(crate) const LAYERS: &[(&str, u32)] = &[
     ("baselines", 4),
     ("groupnav-viz", 4),
     ("groupnav-benches", 5),
+    ("groupnav-train", 5),
     ("xtask", 6),
     ("groupnav-py", 6),
 ];

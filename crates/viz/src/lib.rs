@@ -1,13 +1,15 @@
 //! `groupnav-viz`: the figures of groupnav trials, drawn with plotters and an embedded
 //! font (no system font needed): one frame of a trial (the animations of
 //! `cargo xtask render`, the Python environment's `rgb_array`), the world chart, group
-//! colours and hull outlines that the command line's other figures share.
+//! colours and hull outlines that the command line's other figures share, and the
+//! training curves of a run's `log.csv` (`curve`).
 //!
 //! Layer 4 (beside `ppo` and `baselines`): it depends on `eval`'s trials, `crowdnav` and
 //! `crowd-geom`.
 #![warn(missing_docs)]
 
 pub mod chart;
+pub mod curve;
 pub mod frame;
 
 pub use chart::{group_colour, hull_ring, register_font, world_chart};

@@ -6,39 +6,44 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
 use baselines::{SnceConfig, SnceProgress, SnceTrainer};
 
-use crate::train::driver::{Training, Unit};
-use crate::train::run_dir::RunDir;
-use crate::train::{Args, EvalColumns, finite, rounded};
+use crate::driver::{Training, Unit};
+use crate::run_dir::RunDir;
+use crate::{Error, EvalColumns, Result, RunSpec, finite, rounded};
 
-fn resolve(args: &Args) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
-    let path = crate::train::in_workspace(&args.config);
+fn resolve(spec: &RunSpec) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
+    let path = spec.resolve(&spec.config);
     let mut cfg = SnceConfig::from_toml_file(&path)?;
-    if let Some(n) = args.iterations {
+    if let Some(n) = spec.iterations {
         cfg.bc.epochs = n;
     }
-    if let Some(s) = args.seed {
+    if let Some(s) = spec.seed {
         cfg.seed = s;
     }
     cfg.validate(&path)?;
-    let env = crate::train::env_config(&cfg.world.env_config, &path)?;
+    let env = crate::env_config(spec, &cfg.world.env_config, &path)?;
     Ok((cfg, env))
 }
 
 /// The SARL expert the config names, with the rule it acts by.
-fn expert(cfg: &SnceConfig) -> Result<(policy::AttentionNet, eval::LookaheadRule)> {
-    let path = crate::workspace_root().join(&cfg.data.expert);
-    let (net, info) = policy::file::load(&path).context(
-        "data.expert (train SARL first: cargo xtask train --config configs/train/sarl.toml)",
-    )?;
+fn expert(spec: &RunSpec, cfg: &SnceConfig) -> Result<(policy::AttentionNet, eval::LookaheadRule)> {
+    let path = spec.resolve(&cfg.data.expert);
+    let bad = |message: String| Error::Config {
+        path: spec.config.clone(),
+        message,
+    };
+    let (net, info) = policy::file::load(&path).map_err(|e| {
+        bad(format!(
+            "data.expert: {e} (train SARL first: cargo xtask train --config configs/train/sarl.toml)"
+        ))
+    })?;
     let rule = eval::LookaheadRule::from_metadata(&info.extra).map_err(|why| {
-        anyhow::anyhow!(
+        bad(format!(
             "data.expert {}: model `{}`: {why}",
             path.display(),
             info.name
-        )
+        ))
     })?;
     Ok((net, rule))
 }
@@ -68,25 +73,23 @@ pub(crate) struct SnceRun {
 }
 
 impl SnceRun {
-    /// A new run in `dir`, or the one it holds with `--resume`.
-    pub(crate) fn open(args: &Args, dir: &RunDir) -> Result<Self> {
-        let (cfg, env) = resolve(args)?;
-        let expert = expert(&cfg)?;
-        let trainer = if args.resume {
+    /// A new run, or with `resume` the one in the run folder; the config is read before
+    /// the folder is made.
+    pub(crate) fn open(spec: &RunSpec) -> Result<(Self, RunDir)> {
+        let (cfg, env) = resolve(spec)?;
+        let expert = expert(spec, &cfg)?;
+        let dir = RunDir::open(spec)?;
+        let trainer = if spec.resume {
             let t = SnceTrainer::resume(cfg, &env, Some(expert), &dir.ckpt)?;
             dir.resumed::<SnceRow>(t.units().0)?;
             t
         } else {
             let more = serde_json::json!({ "expert": cfg.data.expert.display().to_string() });
-            let run = crate::train::run_json(args, cfg.seed, "socialnce", &env, more);
+            let run = crate::run_json(spec, cfg.seed, "socialnce", &env, more);
             dir.start::<SnceRow>(&cfg, run)?;
-            eprintln!(
-                "collecting {} demonstration episodes from the expert",
-                cfg.data.episodes
-            );
             SnceTrainer::new(cfg, &env, Some(expert))?
         };
-        Ok(Self { trainer })
+        Ok((Self { trainer }, dir))
     }
 }
 
@@ -171,6 +174,10 @@ impl Training for SnceRun {
     }
 
     fn draw_curve(&self, log: &Path, png: &Path) -> Result<()> {
-        crate::figures::curve::draw_snce(log, png, &self.trainer.config().name)
+        Ok(groupnav_viz::curve::draw_snce(
+            log,
+            png,
+            &self.trainer.config().name,
+        )?)
     }
 }

@@ -5,25 +5,24 @@
 
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
 use plotters::prelude::*;
 
-use crate::figures::plot::register_font;
+use crate::{Error, Result, draw_error, register_font};
 
 /// A log's column names and its rows' values (NaN where a cell is empty).
 fn read(path: &Path) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
-    let mut reader =
-        csv::Reader::from_path(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let bad = |why: String| Error(format!("{}: {why}", path.display()));
+    let mut reader = csv::Reader::from_path(path).map_err(|e| bad(format!("cannot read ({e})")))?;
     let header = reader
         .headers()
-        .with_context(|| format!("{}: no header", path.display()))?
+        .map_err(|e| bad(format!("no header ({e})")))?
         .iter()
         .map(str::to_owned)
         .collect();
     let rows = reader
         .records()
         .map(|r| {
-            let r = r.with_context(|| format!("{}: a bad row", path.display()))?;
+            let r = r.map_err(|e| bad(format!("a bad row ({e})")))?;
             Ok(r.iter()
                 .map(|x| x.parse::<f64>().unwrap_or(f64::NAN))
                 .collect())
@@ -52,7 +51,7 @@ fn smooth(xs: &[f64], window: usize) -> Vec<f64> {
 }
 
 /// Draws a PPO run's `log` into `png`.
-pub(crate) fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
+pub fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
     draw_with(
         log,
         png,
@@ -76,7 +75,7 @@ pub(crate) fn draw(log: &Path, png: &Path, name: &str) -> Result<()> {
 }
 
 /// Draws a SARL run's `log` (its reinforcement episodes) into `png`.
-pub(crate) fn draw_sarl(log: &Path, png: &Path, name: &str) -> Result<()> {
+pub fn draw_sarl(log: &Path, png: &Path, name: &str) -> Result<()> {
     draw_with(
         log,
         png,
@@ -96,7 +95,7 @@ pub(crate) fn draw_sarl(log: &Path, png: &Path, name: &str) -> Result<()> {
 }
 
 /// Draws a SocialNCE run's `log` (its epochs) into `png`.
-pub(crate) fn draw_snce(log: &Path, png: &Path, name: &str) -> Result<()> {
+pub fn draw_snce(log: &Path, png: &Path, name: &str) -> Result<()> {
     draw_with(
         log,
         png,
@@ -140,7 +139,7 @@ fn draw_with(
         header
             .iter()
             .position(|h| h == name)
-            .with_context(|| format!("{}: no column {name}", log.display()))
+            .ok_or_else(|| Error(format!("{}: no column {name}", log.display())))
     };
     if let Some(only) = only {
         let k = index(only)?;
@@ -171,7 +170,7 @@ fn draw_with(
         panels.push((title, line, points));
     }
     let root = BitMapBackend::new(png, (1500, 450)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(draw_error)?;
     let areas = root.split_evenly((1, 3));
     let x_max = steps.last().copied().unwrap_or(1.0).max(1e-3);
     for (area, (title, line, points)) in areas.iter().zip(panels) {
@@ -194,13 +193,13 @@ fn draw_with(
             .x_label_area_size(40)
             .y_label_area_size(50)
             .build_cartesian_2d(0.0..x_max, lo..hi)
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw_error)?;
         chart
             .configure_mesh()
             .x_desc(x_desc)
             .label_style(("sans-serif", 13))
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw_error)?;
         let pts = |ys: &[f64]| -> Vec<(f64, f64)> {
             steps
                 .iter()
@@ -212,14 +211,14 @@ fn draw_with(
         if !line.is_empty() {
             chart
                 .draw_series(LineSeries::new(pts(&line), BLUE.stroke_width(2)))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(draw_error)?
                 .label("training")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
         }
         if !points.is_empty() {
             chart
                 .draw_series(LineSeries::new(pts(&points), RED.stroke_width(1)).point_size(3))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(draw_error)?
                 .label("evaluation")
                 .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
         }
@@ -229,8 +228,8 @@ fn draw_with(
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw_error)?;
     }
-    root.present().map_err(|e| anyhow!("{e}"))?;
+    root.present().map_err(draw_error)?;
     Ok(())
 }

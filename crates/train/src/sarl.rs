@@ -6,24 +6,23 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::Result;
 use baselines::{Progress, SarlConfig, SarlTrainer};
 
-use crate::train::driver::{Training, Unit};
-use crate::train::run_dir::RunDir;
-use crate::train::{Args, EvalColumns, finite, rounded};
+use crate::driver::{Training, Unit};
+use crate::run_dir::RunDir;
+use crate::{EvalColumns, Result, RunSpec, finite, rounded};
 
-fn resolve(args: &Args) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
-    let path = crate::train::in_workspace(&args.config);
+fn resolve(spec: &RunSpec) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
+    let path = spec.resolve(&spec.config);
     let mut cfg = SarlConfig::from_toml_file(&path)?;
-    if let Some(n) = args.iterations {
+    if let Some(n) = spec.iterations {
         cfg.rl.episodes = n;
     }
-    if let Some(s) = args.seed {
+    if let Some(s) = spec.seed {
         cfg.seed = s;
     }
     cfg.validate(&path)?;
-    let env = crate::train::env_config(&cfg.world.env_config, &path)?;
+    let env = crate::env_config(spec, &cfg.world.env_config, &path)?;
     Ok((cfg, env))
 }
 
@@ -69,22 +68,25 @@ pub(crate) struct SarlRun {
 }
 
 impl SarlRun {
-    /// A new run in `dir`, or the one it holds with `--resume`.
-    pub(crate) fn open(args: &Args, dir: &RunDir) -> Result<Self> {
-        let (cfg, env) = resolve(args)?;
-        let trainer = if args.resume {
+    /// A new run, or with `resume` the one in the run folder; the config is read before
+    /// the folder is made.
+    pub(crate) fn open(spec: &RunSpec) -> Result<(Self, RunDir)> {
+        let (cfg, env) = resolve(spec)?;
+        let dir = RunDir::open(spec)?;
+        let trainer = if spec.resume {
             let t = SarlTrainer::resume(cfg, &env, &dir.ckpt)?;
             dir.resumed::<SarlRow>(t.units().0)?;
             t
         } else {
-            let run = crate::train::run_json(args, cfg.seed, "sarl", &env, serde_json::json!({}));
+            let run = crate::run_json(spec, cfg.seed, "sarl", &env, serde_json::json!({}));
             dir.start::<SarlRow>(&cfg, run)?;
             SarlTrainer::new(cfg, &env)?
         };
-        Ok(Self {
+        let run = Self {
             trainer,
             recent: (0, 0),
-        })
+        };
+        Ok((run, dir))
     }
 
     fn evaluate(&self) -> Result<EvalColumns> {
@@ -168,11 +170,11 @@ impl Training for SarlRun {
                 if n >= 100 {
                     self.recent = (0, 0);
                 }
-                let outcome = serde_json::to_value(ep.outcome)?;
+                let outcome = serde_json::to_value(ep.outcome).ok();
                 Unit {
                     row: SarlRow {
                         epsilon: Some(ep.epsilon),
-                        outcome: outcome.as_str().map(str::to_owned),
+                        outcome: outcome.and_then(|o| o.as_str().map(str::to_owned)),
                         success: Some(success as u8),
                         steps: Some(ep.steps),
                         ret: finite(ep.ret),
@@ -200,6 +202,10 @@ impl Training for SarlRun {
     }
 
     fn draw_curve(&self, log: &Path, png: &Path) -> Result<()> {
-        crate::figures::curve::draw_sarl(log, png, &self.trainer.config().name)
+        Ok(groupnav_viz::curve::draw_sarl(
+            log,
+            png,
+            &self.trainer.config().name,
+        )?)
     }
 }

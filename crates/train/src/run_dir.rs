@@ -7,11 +7,15 @@
 use std::fs::File;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result, bail};
 use serde::Serialize;
 
-use crate::eval_cmd::write_atomic;
-use crate::train::Args;
+use crate::error::file;
+use crate::{Error, Result, RunSpec};
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    policy::file::write_atomic(path, bytes)
+        .map_err(|e| file(path, format!("cannot write it ({e})")))
+}
 
 /// The folder of one run.
 pub(crate) struct RunDir {
@@ -24,35 +28,34 @@ pub(crate) struct RunDir {
 }
 
 impl RunDir {
-    /// The run folder `args` names, created; with `--resume` it must hold a checkpoint,
+    /// The run folder `spec` names, created; with `resume` it must hold a checkpoint,
     /// without it it must not.
-    pub(crate) fn open(args: &Args) -> Result<Self> {
-        let stem = args
+    pub(crate) fn open(spec: &RunSpec) -> Result<Self> {
+        let stem = spec
             .config
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("run")
             .to_owned();
-        let out = args
+        let out = spec
             .out
-            .clone()
-            .unwrap_or_else(|| crate::workspace_root().join("runs").join(&stem));
-        std::fs::create_dir_all(&out)
-            .with_context(|| format!("cannot create {}", out.display()))?;
+            .as_ref()
+            .map_or_else(|| spec.root.join("runs").join(&stem), |o| spec.resolve(o));
+        std::fs::create_dir_all(&out).map_err(|e| file(&out, format!("cannot create it ({e})")))?;
         let dir = Self {
             ckpt: out.join("checkpoint.safetensors"),
             log: out.join("log.csv"),
             out,
         };
-        match (args.resume, dir.ckpt.exists()) {
-            (true, false) => bail!(
-                "--resume: {} has no checkpoint.safetensors",
-                dir.out.display()
-            ),
-            (false, true) => bail!(
-                "{} already holds a run (checkpoint.safetensors); pass --resume to continue it or --out for a new one",
-                dir.out.display()
-            ),
+        let refuse = |why: &str| Error::RunDir {
+            path: dir.out.clone(),
+            why: why.to_owned(),
+        };
+        match (spec.resume, dir.ckpt.exists()) {
+            (true, false) => Err(refuse("resume: it has no checkpoint.safetensors")),
+            (false, true) => Err(refuse(
+                "it already holds a run (checkpoint.safetensors); resume it (--resume) or choose another output folder (--out)",
+            )),
             _ => Ok(dir),
         }
     }
@@ -67,20 +70,22 @@ impl RunDir {
     ) -> Result<()> {
         write_atomic(
             &self.out.join("config.toml"),
-            toml::to_string(cfg)?.as_bytes(),
+            toml::to_string(cfg)
+                .map_err(|e| file(&self.out.join("config.toml"), e))?
+                .as_bytes(),
         )?;
         write_atomic(
             &self.out.join("run.json"),
-            serde_json::to_string_pretty(&run)?.as_bytes(),
+            serde_json::to_string_pretty(&run)
+                .map_err(|e| file(&self.out.join("run.json"), e))?
+                .as_bytes(),
         )?;
         write_atomic(&self.log, format!("{}\n", header::<Row>()?).as_bytes())
     }
 
     /// On resume: cuts the log back to the `units` rows the checkpoint holds.
     pub(crate) fn resumed<Row: Serialize + Default>(&self, units: u64) -> Result<()> {
-        truncate_log_to(&self.log, units, &header::<Row>()?)?;
-        eprintln!("resuming {} at unit {units}", self.out.display());
-        Ok(())
+        truncate_log_to(&self.log, units, &header::<Row>()?)
     }
 
     /// The log, opened for appending rows.
@@ -88,7 +93,7 @@ impl RunDir {
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(&self.log)
-            .with_context(|| format!("cannot append to {}", self.log.display()))?;
+            .map_err(|e| file(&self.log, format!("cannot append to it ({e})")))?;
         Ok(Log {
             writer: csv::WriterBuilder::new()
                 .has_headers(false)
@@ -109,23 +114,24 @@ impl Log {
     pub(crate) fn write(&mut self, row: &impl Serialize) -> Result<()> {
         self.writer
             .serialize(row)
-            .with_context(|| format!("cannot write {}", self.path.display()))
+            .map_err(|e| file(&self.path, format!("cannot write it ({e})")))
     }
 
     /// Writes what is buffered (before a checkpoint, so the log holds every row it covers).
     pub(crate) fn flush(&mut self) -> Result<()> {
         self.writer
             .flush()
-            .with_context(|| format!("cannot write {}", self.path.display()))
+            .map_err(|e| file(&self.path, format!("cannot write it ({e})")))
     }
 }
 
 /// The header line of a log of `Row`s: its field names.
 fn header<Row: Serialize + Default>() -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.serialize(Row::default())?;
-    let bytes = w.into_inner().context("cannot write a log header")?;
-    let text = String::from_utf8(bytes)?;
+    let bad = |e: &dyn std::fmt::Display| file(Path::new("log.csv"), format!("no header ({e})"));
+    w.serialize(Row::default()).map_err(|e| bad(&e))?;
+    let bytes = w.into_inner().map_err(|e| bad(&e))?;
+    let text = String::from_utf8(bytes).map_err(|e| bad(&e))?;
     Ok(text.lines().next().unwrap_or_default().to_owned())
 }
 

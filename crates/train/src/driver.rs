@@ -6,12 +6,10 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::{Context, Result};
-use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::train::Args;
-use crate::train::run_dir::RunDir;
+use crate::run_dir::{Log, RunDir};
+use crate::{Error, Observer, Outcome, Result, RunSpec};
 
 /// What one unit of work gave.
 pub(crate) struct Unit<Row> {
@@ -19,7 +17,7 @@ pub(crate) struct Unit<Row> {
     pub(crate) row: Row,
     /// Write a checkpoint and the model now.
     pub(crate) checkpoint: bool,
-    /// The progress bar's message.
+    /// A one-line summary (the progress bar's message).
     pub(crate) message: String,
 }
 
@@ -56,71 +54,61 @@ pub(crate) trait Training {
     fn draw_curve(&self, log: &Path, png: &Path) -> Result<()>;
 }
 
-/// Runs `trainer` in `dir` until it is finished or `--stop-after` units are done.
-pub(crate) fn drive<T: Training>(mut trainer: T, dir: &RunDir, args: &Args) -> Result<()> {
+/// Runs `trainer` in `dir` until it is finished, `spec.stop_after` units are done or the
+/// observer asks it to stop.
+pub(crate) fn drive<T: Training>(
+    mut trainer: T,
+    dir: &RunDir,
+    spec: &RunSpec,
+    observer: &mut dyn Observer,
+) -> Result<Outcome> {
     let mut log = dir.append_log()?;
     let (done, total) = trainer.units();
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
-    bar.set_position(done);
+    observer.start(done, total);
     let start = Instant::now();
     let mut done_here = 0;
-    while !trainer.finished() && args.stop_after.is_none_or(|n| done_here < n) {
+    while !trainer.finished() && spec.stop_after.is_none_or(|n| done_here < n) {
         let unit = trainer.advance(start).map_err(|e| {
-            bar.abandon();
-            e.context(format!(
-                "training stopped; the last checkpoint in {} is kept (resume with --resume)",
-                dir.out.display()
-            ))
+            observer.abandon();
+            Error::Stopped {
+                out: dir.out.clone(),
+                source: Box::new(e),
+            }
         })?;
         done_here += 1;
         log.write(&unit.row)?;
-        bar.set_position(trainer.units().0);
-        bar.set_message(unit.message);
+        observer.unit(trainer.units().0, total, &unit.message);
         if unit.checkpoint || trainer.finished() {
-            save(&trainer, &mut log, dir, &args.config)?;
+            save(&trainer, &mut log, dir, spec)?;
+        }
+        if observer.should_stop() {
+            break;
         }
     }
-    bar.finish();
-    save(&trainer, &mut log, dir, &args.config)?;
+    save(&trainer, &mut log, dir, spec)?;
     trainer.draw_curve(&dir.log, &dir.out.join("curve.png"))?;
-    eprintln!(
-        "{} at unit {} of {total}: {}/model.safetensors, log.csv, curve.png ({:.0} s here)",
-        if trainer.finished() {
-            "done"
-        } else {
-            "stopped"
-        },
-        trainer.units().0,
-        dir.out.display(),
-        start.elapsed().as_secs_f64()
-    );
-    Ok(())
+    observer.finish();
+    Ok(Outcome {
+        out: dir.out.clone(),
+        done: trainer.units().0,
+        total,
+        finished: trainer.finished(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
 }
 
 /// The log flushed, then the checkpoint and the model.
-fn save(
-    trainer: &impl Training,
-    log: &mut crate::train::run_dir::Log,
-    dir: &RunDir,
-    config: &Path,
-) -> Result<()> {
+fn save(trainer: &impl Training, log: &mut Log, dir: &RunDir, spec: &RunSpec) -> Result<()> {
     log.flush()?;
     trainer.save_checkpoint(&dir.ckpt)?;
     let mut extra = serde_json::json!({
-        "config_file": config.display().to_string(),
-        "git_commit": crate::eval_cmd::git_commit(),
+        "config_file": spec.config.display().to_string(),
+        "git_commit": crate::git_commit(&spec.root),
     });
     if let (Some(e), serde_json::Value::Object(more)) =
         (extra.as_object_mut(), trainer.model_extra())
     {
         e.extend(more);
     }
-    trainer
-        .save_model(&dir.out.join("model.safetensors"), extra)
-        .context("cannot write the model")
+    trainer.save_model(&dir.out.join("model.safetensors"), extra)
 }

@@ -5,20 +5,16 @@
 use std::path::Path;
 use std::time::Instant;
 
-use anyhow::Result;
 use ppo::{IterationLog, TrainConfig, Trainer};
 
-use crate::train::driver::{Training, Unit};
-use crate::train::run_dir::RunDir;
-use crate::train::{Args, EvalColumns, finite, rounded};
+use crate::driver::{Training, Unit};
+use crate::run_dir::RunDir;
+use crate::{EvalColumns, Result, RunSpec, finite, rounded};
 
-/// A training config with the command line's overrides, and the world it names.
-pub(crate) fn resolve(
-    path: &Path,
-    iterations: Option<u64>,
-    seed: Option<u64>,
-) -> Result<(TrainConfig, crowdnav::EnvConfig)> {
-    let path = crate::train::in_workspace(path);
+/// The PPO training config `spec` names, with its overrides, and the world it names.
+pub fn resolve(spec: &RunSpec) -> Result<(TrainConfig, crowdnav::EnvConfig)> {
+    let (iterations, seed) = (spec.iterations, spec.seed);
+    let path = spec.resolve(&spec.config);
     let mut cfg = TrainConfig::from_toml_file(&path)?;
     if let Some(n) = iterations {
         cfg.iterations = n;
@@ -27,7 +23,7 @@ pub(crate) fn resolve(
         cfg.seed = s;
     }
     cfg.validate(&path)?;
-    let env = crate::train::env_config(&cfg.world.env_config, &path)?;
+    let env = crate::env_config(spec, &cfg.world.env_config, &path)?;
     Ok((cfg, env))
 }
 
@@ -97,21 +93,23 @@ pub(crate) struct PpoRun {
 }
 
 impl PpoRun {
-    /// A new run in `dir`, or the one it holds with `--resume`.
-    pub(crate) fn open(args: &Args, dir: &RunDir) -> Result<Self> {
-        let (cfg, env) = resolve(&args.config, args.iterations, args.seed)?;
-        let trainer = if args.resume {
+    /// A new run, or with `resume` the one in the run folder; the config is read before
+    /// the folder is made.
+    pub(crate) fn open(spec: &RunSpec) -> Result<(Self, RunDir)> {
+        let (cfg, env) = resolve(spec)?;
+        let dir = RunDir::open(spec)?;
+        let trainer = if spec.resume {
             let t = Trainer::resume(cfg, &env, &dir.ckpt)?;
             dir.resumed::<PpoRow>(t.iteration())?;
             t
         } else {
             let more = serde_json::json!({ "iterations": cfg.iterations });
-            let run = crate::train::run_json(args, cfg.seed, "ppo", &env, more);
+            let run = crate::run_json(spec, cfg.seed, "ppo", &env, more);
             dir.start::<PpoRow>(&cfg, run)?;
             Trainer::new(cfg, &env)?
         };
         let first = trainer.iteration();
-        Ok(Self { trainer, first })
+        Ok((Self { trainer, first }, dir))
     }
 }
 
@@ -164,6 +162,10 @@ impl Training for PpoRun {
     }
 
     fn draw_curve(&self, log: &Path, png: &Path) -> Result<()> {
-        crate::figures::curve::draw(log, png, &self.trainer.config().name)
+        Ok(groupnav_viz::curve::draw(
+            log,
+            png,
+            &self.trainer.config().name,
+        )?)
     }
 }

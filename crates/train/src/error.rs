@@ -1,0 +1,66 @@
+//! Why a training run could not start or go on.
+
+use std::path::PathBuf;
+
+/// A training run's error; every variant names the file or field it is about.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A bad training config (unreadable, unknown algorithm, a wrong field).
+    #[error("training config {path}: {message}")]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The run folder does not fit the request (a run already there, no checkpoint to
+    /// resume).
+    #[error("{path}: {why}")]
+    RunDir {
+        /// The folder.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {why}")]
+    File {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        why: String,
+    },
+    /// The trainer stopped (a NaN, a failing environment); the last checkpoint is kept.
+    #[error(
+        "training stopped; the last checkpoint in {out} is kept (resume with --resume): {source}"
+    )]
+    Stopped {
+        /// The run folder.
+        out: PathBuf,
+        /// Why.
+        source: Box<Error>,
+    },
+    /// PPO failed.
+    #[error(transparent)]
+    Ppo(#[from] ppo::Error),
+    /// SARL or SocialNCE failed.
+    #[error(transparent)]
+    Baselines(#[from] baselines::Error),
+    /// The environment config failed.
+    #[error(transparent)]
+    Env(#[from] crowdnav::Error),
+    /// The curve could not be drawn.
+    #[error(transparent)]
+    Figure(#[from] groupnav_viz::Error),
+}
+
+/// `Result` with [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// An error of the file at `path`.
+pub(crate) fn file(path: &std::path::Path, why: impl std::fmt::Display) -> Error {
+    Error::File {
+        path: path.to_path_buf(),
+        why: why.to_string(),
+    }
+}

@@ -1,0 +1,239 @@
+//! `groupnav-train`: the one training driver of groupnav. A training config names its
+//! `algorithm` (PPO, SARL or SocialNCE); [`train`] runs that trainer one unit of work at a
+//! time in a run folder (`config.toml`, `run.json`, `log.csv`, `checkpoint.safetensors`,
+//! `model.safetensors`, `curve.png`), checkpointing atomically and resuming bit-identically.
+//! `cargo xtask train` and the Python package's `groupnav.train` are thin shells over it.
+//!
+//! Layer 5 (beside `groupnav-benches`): it depends on the trainers (`ppo`, `baselines`),
+//! `eval`, `policy`, `crowdnav` and `groupnav-viz` (the curve).
+//!
+//! - [`RunSpec`]: what to train and where; [`Observer`]: progress and a stop request;
+//! - `driver.rs`: the loop over the `Training` trait, which `ppo.rs`, `sarl.rs`
+//!   and `snce.rs` implement, each with its `log.csv` row struct;
+//! - `run_dir.rs`: the run folder and its log.
+#![warn(missing_docs)]
+
+mod driver;
+mod error;
+mod ppo;
+mod run_dir;
+mod sarl;
+mod snce;
+
+use std::path::{Path, PathBuf};
+
+pub use error::{Error, Result};
+pub use ppo::resolve;
+
+/// One training run to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    /// The training config (relative paths, in it too, are read from `root`).
+    pub config: PathBuf,
+    /// Where relative paths are read from (the checkout's root).
+    pub root: PathBuf,
+    /// The run folder (default: `root/runs/<config file name>`).
+    pub out: Option<PathBuf>,
+    /// Replaces the config's length (PPO iterations, SARL RL episodes, SocialNCE epochs).
+    pub iterations: Option<u64>,
+    /// Replaces the config's master seed.
+    pub seed: Option<u64>,
+    /// Continue the run in `out` from its checkpoint.
+    pub resume: bool,
+    /// Stop after this many units of this invocation (the run stays resumable).
+    pub stop_after: Option<u64>,
+}
+
+impl RunSpec {
+    /// A fresh run of `config`, paths read from `root`.
+    pub fn new(config: impl Into<PathBuf>, root: impl Into<PathBuf>) -> Self {
+        Self {
+            config: config.into(),
+            root: root.into(),
+            out: None,
+            iterations: None,
+            seed: None,
+            resume: false,
+            stop_after: None,
+        }
+    }
+
+    /// `path`, relative to [`RunSpec::root`] unless absolute.
+    pub fn resolve(&self, path: &Path) -> PathBuf {
+        if path.is_absolute() {
+            path.to_path_buf()
+        } else {
+            self.root.join(path)
+        }
+    }
+}
+
+/// Watches a run: its progress, and whether to stop after the current unit.
+pub trait Observer {
+    /// The run starts with `done` of `total` units done.
+    fn start(&mut self, _done: u64, _total: u64) {}
+    /// A unit ended: `done` of `total`, and a one-line summary of it.
+    fn unit(&mut self, _done: u64, _total: u64, _message: &str) {}
+    /// Whether to stop now (checked after every unit; the run stays resumable).
+    fn should_stop(&mut self) -> bool {
+        false
+    }
+    /// The run stopped with an error.
+    fn abandon(&mut self) {}
+    /// The run ended (finished or stopped).
+    fn finish(&mut self) {}
+}
+
+/// An [`Observer`] that watches nothing.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Quiet;
+
+impl Observer for Quiet {}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// The run folder.
+    pub out: PathBuf,
+    /// Units done, of `total`.
+    pub done: u64,
+    /// Units in all.
+    pub total: u64,
+    /// Whether every unit is done.
+    pub finished: bool,
+    /// Seconds this invocation took.
+    pub wall_s: f64,
+}
+
+/// Trains what `spec.config` names, reporting to `observer`.
+pub fn train(spec: &RunSpec, observer: &mut dyn Observer) -> Result<Outcome> {
+    let algorithm = algorithm(&spec.resolve(&spec.config))?;
+    match algorithm.as_str() {
+        "ppo" => {
+            let (run, dir) = ppo::PpoRun::open(spec)?;
+            driver::drive(run, &dir, spec, observer)
+        }
+        "sarl" => {
+            let (run, dir) = sarl::SarlRun::open(spec)?;
+            driver::drive(run, &dir, spec, observer)
+        }
+        "socialnce" => {
+            let (run, dir) = snce::SnceRun::open(spec)?;
+            driver::drive(run, &dir, spec, observer)
+        }
+        other => Err(Error::Config {
+            path: spec.config.clone(),
+            message: format!("unknown algorithm {other:?} (ppo, sarl, socialnce)"),
+        }),
+    }
+}
+
+/// The `algorithm` a training config names (`ppo` when it names none).
+pub fn algorithm(path: &Path) -> Result<String> {
+    let bad = |message: String| Error::Config {
+        path: path.to_path_buf(),
+        message,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it ({e})")))?;
+    let value: toml::Table = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
+    match value.get("algorithm") {
+        None => Ok("ppo".into()),
+        Some(toml::Value::String(s)) => Ok(s.clone()),
+        Some(other) => Err(bad(format!(
+            "`algorithm` = {other} must be a string (ppo, sarl, socialnce)"
+        ))),
+    }
+}
+
+/// The environment config a training config names.
+fn env_config(
+    spec: &RunSpec,
+    env_config: &Path,
+    train_config: &Path,
+) -> Result<crowdnav::EnvConfig> {
+    crowdnav::EnvConfig::from_toml_file(&spec.resolve(env_config)).map_err(|e| Error::Config {
+        path: train_config.to_path_buf(),
+        message: format!("its environment config: {e}"),
+    })
+}
+
+/// The commit of the checkout at `root`, if it is one.
+pub fn git_commit(root: &Path) -> Option<String> {
+    let out = std::process::Command::new("git")
+        .args(["rev-parse", "HEAD"])
+        .current_dir(root)
+        .output()
+        .ok()?;
+    out.status
+        .success()
+        .then(|| String::from_utf8_lossy(&out.stdout).trim().to_owned())
+}
+
+/// What `run.json` says of a new run: its config file, seed, algorithm, commit and world,
+/// and `more`.
+fn run_json(
+    spec: &RunSpec,
+    seed: u64,
+    algorithm: &str,
+    env: &crowdnav::EnvConfig,
+    more: serde_json::Value,
+) -> serde_json::Value {
+    let mut run = serde_json::json!({
+        "config_file": spec.config.display().to_string(),
+        "seed": seed,
+        "algorithm": algorithm,
+        "git_commit": git_commit(&spec.root),
+        "env_config": env,
+    });
+    if let (Some(run), serde_json::Value::Object(more)) = (run.as_object_mut(), more) {
+        run.extend(more);
+    }
+    run
+}
+
+/// The three evaluation columns every log ends with: success rate, collision rate and
+/// group intersections per trial over the run's settings.
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub(crate) struct EvalColumns {
+    pub(crate) eval_success_rate: Option<f64>,
+    pub(crate) eval_collision_rate: Option<f64>,
+    pub(crate) eval_group_intersections_per_trial: Option<f64>,
+}
+
+impl EvalColumns {
+    /// The columns of an evaluation's per-setting rows of `trials` trials each.
+    pub(crate) fn of(rows: &[eval::ValidationRow], trials: u64) -> Self {
+        let n = (rows.len() as u64 * trials).max(1) as f64;
+        let sum = |f: fn(&eval::ValidationRow) -> f64| rows.iter().map(f).sum::<f64>() / n;
+        Self {
+            eval_success_rate: finite(sum(|r| r.1)),
+            eval_collision_rate: finite(sum(|r| r.2)),
+            eval_group_intersections_per_trial: finite(sum(|r| r.3)),
+        }
+    }
+
+    /// The progress message's words for it (empty when there was no evaluation).
+    pub(crate) fn message(&self) -> String {
+        match (
+            self.eval_success_rate,
+            self.eval_collision_rate,
+            self.eval_group_intersections_per_trial,
+        ) {
+            (Some(s), Some(c), Some(g)) => {
+                format!(" | eval success {s:.2} collision {c:.2} groups {g:.2}")
+            }
+            _ => String::new(),
+        }
+    }
+}
+
+/// `Some(x)` when x is finite: a log cell that is empty for NaN.
+pub(crate) fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+/// `x` rounded to `digits` decimals, for the timing columns.
+pub(crate) fn rounded(x: f64, digits: i32) -> f64 {
+    let k = 10f64.powi(digits);
+    (x * k).round() / k
+}
