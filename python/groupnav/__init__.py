@@ -3,7 +3,8 @@
 The paper's environment as a Gymnasium environment (``groupnav/GroupCrossing-v0``,
 registered on import), a vectorised environment stepped in Rust threads
 (:func:`make_vec`), the social force simulator behind PySocialForce's API
-(:mod:`groupnav.socialforce`) and the paper's evaluation (:func:`evaluate`).
+(:mod:`groupnav.socialforce`), the paper's evaluation (:func:`evaluate`) and its
+trainers (:func:`train`).
 See ``docs/python.md``.
 """
 
@@ -13,6 +14,7 @@ from ._groupnav import __version__
 from .env import GroupCrossingEnv
 from .evaluation import evaluate
 from .policy import Policy
+from .training import read_log, train
 from .vector import GroupCrossingVectorEnv, make_vec
 
 __all__ = [
@@ -22,6 +24,8 @@ __all__ = [
     "__version__",
     "evaluate",
     "make_vec",
+    "read_log",
+    "train",
 ]
 
 register(id="groupnav/GroupCrossing-v0", entry_point="groupnav.env:GroupCrossingEnv")

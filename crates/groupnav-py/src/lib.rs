@@ -2,7 +2,8 @@
 //! `docs/python.md`). Thin classes over the workspace crates: [`env::EnvCore`] (one
 //! environment), [`vec_env::VecCore`] (many, stepped in Rust threads with the GIL
 //! released), [`sf::SimCore`] (the social force simulator behind
-//! `groupnav.socialforce.Simulator`), [`policy::PolicyCore`] (a shipped model) and [`evaluate`] (`cargo xtask eval`'s evaluation).
+//! `groupnav.socialforce.Simulator`), [`policy::PolicyCore`] (a shipped model), [`evaluate`] (`cargo xtask eval`'s evaluation)
+//! and [`train`] (`cargo xtask train`'s driver).
 //! The Python layer (`python/groupnav/`) gives them Gymnasium's and PySocialForce's APIs.
 //!
 //! Every Rust error becomes a Python exception; a Rust panic becomes pyo3's
@@ -15,6 +16,7 @@ mod env;
 mod evaluate;
 mod policy;
 mod sf;
+mod train;
 mod vec_env;
 mod world;
 
@@ -31,5 +33,6 @@ fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::evaluate_named, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::metric_keys, m)?)?;
     m.add_class::<evaluate::TrialBatch>()?;
+    m.add_function(wrap_pyfunction!(train::train, m)?)?;
     Ok(())
 }

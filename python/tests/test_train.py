@@ -1,0 +1,76 @@
+"""groupnav.train: the same run folder as `cargo xtask train` (bit for bit), a stopped and
+resumed run ends the same, the log comes back, and bad input is a clear error."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+import groupnav
+from conftest import ROOT, xtask
+
+SMALL = (
+    'name = "small"\niterations = 3\n[ppo]\nn_envs = 4\nn_steps = 8\nminibatch_size = 16\n'
+    "epochs = 2\n[log]\neval_every = 2\neval_trials = 1\ncheckpoint_every = 1\n"
+)
+
+
+@pytest.fixture()
+def small(tmp_path: Path) -> Path:
+    path = tmp_path / "small.toml"
+    path.write_text(SMALL)
+    return path
+
+
+def _rows(log):
+    return log.to_dict("records") if hasattr(log, "to_dict") else log
+
+
+def test_train_equals_cargo_xtask_train(tmp_path: Path, small: Path) -> None:
+    log = _rows(groupnav.train(small, out=tmp_path / "py", root=ROOT, progress=False))
+    assert [r["iteration"] for r in log] == [1, 2, 3]
+    assert log[0]["eval_success_rate"] is None and log[2]["eval_success_rate"] is not None
+    for f in ("config.toml", "run.json", "log.csv", "checkpoint.safetensors",
+              "model.safetensors", "curve.png"):
+        assert (tmp_path / "py" / f).stat().st_size > 0, f
+    xtask("train", "--config", str(small), "--out", str(tmp_path / "rs"))
+    assert (tmp_path / "py" / "checkpoint.safetensors").read_bytes() == (
+        tmp_path / "rs" / "checkpoint.safetensors"
+    ).read_bytes()
+    # The model's weights too (its metadata names the config file it came from, the same).
+    policy_py = groupnav.Policy.load(tmp_path / "py" / "model.safetensors")
+    policy_rs = groupnav.Policy.load(tmp_path / "rs" / "model.safetensors")
+    import numpy as np
+
+    obs = np.zeros((1, 10, 14), dtype=np.float32)
+    obs[0, :3, -1] = 1.0
+    obs[0, :3, :13] = np.linspace(-1, 1, 39, dtype=np.float32).reshape(3, 13)
+    np.testing.assert_array_equal(policy_py.forward(obs)[0], policy_rs.forward(obs)[0])
+
+
+def test_a_stopped_run_resumes_to_the_same_end(tmp_path: Path, small: Path) -> None:
+    groupnav.train(small, out=tmp_path / "a", root=ROOT, progress=False)
+    part = _rows(groupnav.train(small, out=tmp_path / "b", root=ROOT, stop_after=1, progress=False))
+    assert len(part) == 1
+    full = _rows(groupnav.train(small, out=tmp_path / "b", root=ROOT, resume=True, progress=False))
+    assert len(full) == 3
+    assert (tmp_path / "a" / "checkpoint.safetensors").read_bytes() == (
+        tmp_path / "b" / "checkpoint.safetensors"
+    ).read_bytes()
+
+
+def test_bad_input_is_a_clear_error(tmp_path: Path, small: Path) -> None:
+    with pytest.raises(FileNotFoundError, match="nope.toml"):
+        groupnav.train(tmp_path / "nope.toml", root=ROOT)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[ppo]\nn_envs = 0\n")
+    with pytest.raises(ValueError, match="n_envs"):
+        groupnav.train(bad, out=tmp_path / "bad", root=ROOT, progress=False)
+    with pytest.raises(ValueError, match="no checkpoint"):
+        groupnav.train(small, out=tmp_path / "none", root=ROOT, resume=True, progress=False)
+    with pytest.raises(ValueError, match="iterations"):
+        groupnav.train(small, iterations=-1, root=ROOT)
+    groupnav.train(small, out=tmp_path / "done", root=ROOT, progress=False)
+    with pytest.raises(ValueError, match="already holds a run"):
+        groupnav.train(small, out=tmp_path / "done", root=ROOT, progress=False)
