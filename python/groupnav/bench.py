@@ -4,7 +4,10 @@
   Python) against ``gymnasium.vector.SyncVectorEnv`` over the single environment;
 - the single environment's ``step`` from Python (10 pedestrians);
 - ``groupnav.socialforce.Simulator.step`` against PySocialForce 1.1.2 (if installed) on the
-  same random scenes from 5 to 200 agents, the ratio for every size.
+  same random scenes from 5 to 200 agents, the ratio for every size, in both profiles: the
+  default ``pysocialforce`` (PySocialForce's formulas and numbers to the last bit, the C
+  library's ``atan2``/``hypot``/``exp`` per pair) and ``corrected`` (the formulas with the
+  package's defects fixed, vector math).
 
 Medians of repeated runs; run it on an otherwise idle machine.
 """
@@ -106,6 +109,15 @@ def bench_socialforce(sizes=(5, 10, 20, 50, 100, 200), steps: int = 20, repeats:
                 single.step_once()
 
         row["groupnav_step_once_us"] = 1e6 / _median_rate(one_by_one, steps, repeats)
+        corrected = gsf.Simulator(state, groups=groups, profile="corrected")
+
+        def corrected_one_by_one():
+            for _ in range(steps):
+                corrected.step_once()
+
+        row["groupnav_corrected_step_once_us"] = 1e6 / _median_rate(
+            corrected_one_by_one, steps, repeats
+        )
         if psf is not None:
             theirs = psf.Simulator(state.copy(), groups=groups)
             theirs.step(1)  # numba compiles here
@@ -113,6 +125,9 @@ def bench_socialforce(sizes=(5, 10, 20, 50, 100, 200), steps: int = 20, repeats:
                 lambda: theirs.step(steps), steps, max(2, repeats // 2)
             )
             row["ratio_step_once"] = row["pysocialforce_step_us"] / row["groupnav_step_once_us"]
+            row["ratio_corrected_step_once"] = (
+                row["pysocialforce_step_us"] / row["groupnav_corrected_step_once_us"]
+            )
         rows.append(row)
     return rows
 
@@ -137,9 +152,16 @@ def main(argv=None) -> None:
     )
     print(f"single env step from Python: {result['single']['step_us']:.1f} us")
     for row in result["socialforce"]:
-        line = f"socialforce {row['agents']:4d} agents: {row['groupnav_step_once_us']:9.1f} us/step"
+        line = (
+            f"socialforce {row['agents']:4d} agents: pysocialforce profile "
+            f"{row['groupnav_step_once_us']:8.1f} us/step, corrected "
+            f"{row['groupnav_corrected_step_once_us']:8.1f} us/step"
+        )
         if "pysocialforce_step_us" in row:
-            line += f", PySocialForce {row['pysocialforce_step_us']:9.1f} us ({row['ratio_step_once']:.0f}x)"
+            line += (
+                f"; PySocialForce {row['pysocialforce_step_us']:8.1f} us "
+                f"({row['ratio_step_once']:.0f}x, {row['ratio_corrected_step_once']:.0f}x)"
+            )
         print(line)
 
 

@@ -9,3 +9,4 @@ def test_every_bench_runs_and_reports_positive_rates():
     assert bench.bench_single(steps=20, repeats=1)["step_us"] > 0
     rows = bench.bench_socialforce(sizes=(5,), steps=2, repeats=1)
     assert rows[0]["agents"] == 5 and rows[0]["groupnav_step_once_us"] > 0
+    assert rows[0]["groupnav_corrected_step_once_us"] > 0
