@@ -37,14 +37,22 @@ def evaluate(
     world: str = "paper",
     config: str | None = None,
     name: str = "python",
+    trajectories: bool = False,
 ) -> dict[str, Any]:
     """Evaluates ``policy`` (see the module doc); returns ``{"seed", "trials", "policies",
-    "reference", "settings": [...]}`` as ``results.json`` has it."""
+    "reference", "settings": [...]}`` as ``results.json`` has it. With ``trajectories``,
+    also ``"trajectories"``: every trial (setting by setting, in trial order) as a dict,
+    the lines of ``cargo xtask eval --trajectories`` (``docs/trajectories.md``)."""
     settings = _settings(setting, humans)
     if trials < 1:
         raise ValueError(f"trials = {trials}: need at least one")
     if callable(policy):
-        reports = [_evaluate_callable(policy, g, n, trials, seed, world, config, name) for g, n in settings]
+        runs = [
+            _evaluate_callable(policy, g, n, trials, seed, world, config, name, trajectories)
+            for g, n in settings
+        ]
+        reports = [r for r, _ in runs]
+        lines = "".join(t for _, t in runs) if trajectories else None
         label, names = name, [name]
     else:
         text = os.fspath(policy)
@@ -54,22 +62,26 @@ def evaluate(
             if not os.path.exists(text):
                 raise FileNotFoundError(f"model file {text} does not exist")
             spec = f"learned={text}"
-        reports = json.loads(
-            evaluate_named([spec], settings, trials, seed, "group-aware", world=world,
-                           config=None if config is None else str(config))
+        text, lines = evaluate_named(
+            [spec], settings, trials, seed, "group-aware", world=world,
+            config=None if config is None else str(config), trajectories=trajectories,
         )
+        reports = json.loads(text)
         label = reports[0]["reference"] if reports else text
         names = [spec]
-    return {
+    result = {
         "seed": seed,
         "trials": trials,
         "policies": names,
         "reference": label,
         "settings": reports,
     }
+    if trajectories:
+        result["trajectories"] = [json.loads(line) for line in lines.splitlines()]
+    return result
 
 
-def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name) -> dict[str, Any]:
+def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name, trajectories):
     batch = TrialBatch(name, grouping, n, trials, seed, world=world,
                        config=None if config is None else str(config))
     rows = batch.rows
@@ -83,4 +95,4 @@ def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name) -
                 f"the policy returned {actions.dtype} of shape {actions.shape}; expected {k} action indices"
             )
         batch.step(np.ascontiguousarray(actions, dtype=np.int64))
-    return json.loads(batch.report())
+    return json.loads(batch.report()), batch.trajectories() if trajectories else ""

@@ -56,3 +56,24 @@ def test_bad_input(tmp_path):
         groupnav.evaluate("orca", setting="crowded", trials=1)
     with pytest.raises(TypeError, match="action indices"):
         groupnav.evaluate(lambda obs: np.zeros(len(obs)), setting="single", humans=5, trials=2)
+
+
+def test_trajectories_equal_xtask_eval_trajectories(tmp_path):
+    import json
+
+    from conftest import xtask
+
+    xtask("eval", "--policy", "learned=models/group_aware.safetensors", "--config",
+          "configs/paper.toml", "--trials", "3", "--seed", "5", "--setting", "single",
+          "--humans", "5", "--trajectories", "--out", str(tmp_path))
+    want = [json.loads(l) for l in (tmp_path / "trajectories.jsonl").read_text().splitlines()]
+    got = groupnav.evaluate(str(ROOT / "models/group_aware.safetensors"), setting="single",
+                            humans=5, trials=3, seed=5, trajectories=True)
+    assert got["trajectories"] == want
+    assert "trajectories" not in groupnav.evaluate("straight", setting="single", humans=5,
+                                                   trials=1, seed=5)
+    # A callable's trials come back too, one per trial, with the actions it chose.
+    report = groupnav.evaluate(lambda obs: np.zeros(len(obs), dtype=np.int64), setting="single",
+                               humans=5, trials=2, seed=5, trajectories=True)
+    assert len(report["trajectories"]) == 2
+    assert all(set(a for a in t["actions"]) == {0} for t in report["trajectories"])

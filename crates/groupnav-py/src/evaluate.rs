@@ -16,9 +16,10 @@ use crate::env::{ROW, check_shape};
 
 /// Evaluates named policies (`straight`, `orca`, `social-force`, `learned=PATH`) on the
 /// given settings (`(grouping, pedestrians)` pairs), the GIL released. Returns the JSON of
-/// `results.json`'s `settings` list.
+/// `results.json`'s `settings` list and, with `trajectories`, every trial as JSON lines
+/// (`trajectories.jsonl`'s, in the same order).
 #[pyfunction]
-#[pyo3(signature = (policies, settings, trials, seed, reference, world="paper", config=None))]
+#[pyo3(signature = (policies, settings, trials, seed, reference, world="paper", config=None, trajectories=false))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_named(
     py: Python<'_>,
@@ -29,7 +30,8 @@ pub(crate) fn evaluate_named(
     reference: &str,
     world: &str,
     config: Option<&str>,
-) -> PyResult<String> {
+    trajectories: bool,
+) -> PyResult<(String, Option<String>)> {
     if trials == 0 {
         return Err(PyValueError::new_err("trials = 0: need at least one"));
     }
@@ -39,7 +41,7 @@ pub(crate) fn evaluate_named(
         .iter()
         .map(|p| eval::agents::Choice::parse(p, &cfg).map_err(model_error))
         .collect::<PyResult<Vec<_>>>()?;
-    let (_, json, _) = py
+    let (_, json, all) = py
         .detach(|| {
             eval::evaluate(
                 &cfg,
@@ -48,12 +50,27 @@ pub(crate) fn evaluate_named(
                 trials,
                 seed,
                 reference,
-                false,
+                trajectories,
                 &|_| {},
             )
         })
         .map_err(model_error)?;
-    serde_json::to_string(&json).map_err(value_error)
+    let lines = if trajectories {
+        Some(json_lines(all.iter().flatten())?)
+    } else {
+        None
+    };
+    Ok((serde_json::to_string(&json).map_err(value_error)?, lines))
+}
+
+/// Trials as `trajectories.jsonl` has them: one JSON object per line.
+fn json_lines<'a>(trials: impl Iterator<Item = &'a eval::Trial>) -> PyResult<String> {
+    let mut out = String::new();
+    for t in trials {
+        out.push_str(&serde_json::to_string(t).map_err(value_error)?);
+        out.push('\n');
+    }
+    Ok(out)
 }
 
 /// The metric keys in `results.json`'s order.
@@ -198,21 +215,30 @@ impl TrialBatch {
 
     /// The setting's report (`results.json`'s entry) for this policy alone, as JSON.
     fn report(&self) -> PyResult<String> {
-        let trials: Vec<eval::Trial> = self
-            .done
+        let trials = self.trials()?;
+        let report =
+            eval::SettingReport::new(self.setting, &[(self.name.clone(), trials)], &self.name);
+        serde_json::to_string(&eval::agents::report_json(&report, &self.cfg)).map_err(value_error)
+    }
+
+    /// Every trial as JSON lines (`trajectories.jsonl`'s format).
+    fn trajectories(&self) -> PyResult<String> {
+        json_lines(self.trials()?.iter())
+    }
+}
+
+impl TrialBatch {
+    /// Every trial, once all have ended.
+    fn trials(&self) -> PyResult<Vec<eval::Trial>> {
+        self.done
             .iter()
             .map(|t| {
                 t.clone()
                     .ok_or_else(|| PyRuntimeError::new_err("trials still running"))
             })
-            .collect::<PyResult<_>>()?;
-        let report =
-            eval::SettingReport::new(self.setting, &[(self.name.clone(), trials)], &self.name);
-        serde_json::to_string(&eval::agents::report_json(&report, &self.cfg)).map_err(value_error)
+            .collect()
     }
-}
 
-impl TrialBatch {
     fn step_all(&mut self, py: Python<'_>, actions: &[Action]) -> PyResult<()> {
         let mut slots: Vec<(&mut Option<Running>, &mut Option<eval::Trial>)> = self
             .running
