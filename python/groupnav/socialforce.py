@@ -8,19 +8,135 @@
 
 ``profile="pysocialforce"`` (the default) computes what PySocialForce 1.1.2 computes,
 quirks included (``docs/socialforce.md``); ``profile="corrected"`` fixes them.
-Differences: ``config_file`` is a groupnav simulator config (``configs/socialforce.toml``'s
-format), not PySocialForce's TOML; the caller's state array is never modified in place.
+``config_file`` is a PySocialForce TOML file, read as the package reads it
+(:func:`pysocialforce_config`); ``config`` is a groupnav simulator config
+(``configs/socialforce.toml``'s format) instead. The caller's state array is never
+modified in place.
 """
 
 from __future__ import annotations
 
-from typing import Sequence
+import math
+import os
+import tempfile
+from typing import Any, Sequence
 
 import numpy as np
 
 from ._groupnav import SimCore
 
-__all__ = ["PedState", "Simulator"]
+# PySocialForce 1.1.2's built-in config (utils/config.py's DefaultConfig), section by section.
+_PSF_DEFAULT: dict[str, Any] = {
+    "title": "Social Force Default Config File",
+    "scene": {"enable_group": True, "agent_radius": 0.35, "step_width": 1.0,
+              "max_speed_multiplier": 1.3, "tau": 0.5, "resolution": 10},
+    "goal_attractive_force": {"factor": 1},
+    "ped_repulsive_force": {"factor": 1.5, "v0": 2.1, "sigma": 0.3, "fov_phi": 100.0,
+                            "fov_factor": 0.5},
+    "space_repulsive_force": {"factor": 1, "u0": 10, "r": 0.2},
+    "group_coherence_force": {"factor": 3.0},
+    "group_repulsive_force": {"factor": 1.0, "threshold": 0.55},
+    "group_gaze_force": {"factor": 4.0, "fov_phi": 90.0},
+    "desired_force": {"factor": 1.0, "relaxation_time": 0.5, "goal_threshold": 0.2},
+    "social_force": {"factor": 5.1, "lambda_importance": 2.0, "gamma": 0.35, "n": 2,
+                     "n_prime": 3},
+    "obstacle_force": {"factor": 10.0, "sigma": 0.2, "threshold": 3.0},
+    "along_wall_force": {},
+}
+
+
+def _load_toml(path: str) -> dict[str, Any]:
+    try:
+        import tomllib  # Python >= 3.11
+    except ImportError:  # pragma: no cover (older Pythons)
+        try:
+            import tomli as tomllib
+        except ImportError:
+            import toml  # PySocialForce's own dependency
+
+            return toml.load(path)
+    with open(path, "rb") as f:
+        return tomllib.load(f)
+
+
+def pysocialforce_config(path: str | os.PathLike) -> str:
+    """A PySocialForce 1.1.2 TOML file as a groupnav simulator config (TOML text), read as
+    the package reads it: the file's sections replace the built-in config's at the top
+    level only (a section given replaces the whole default section, and keys left out of
+    it fall back to the code's defaults); every lookup is ``value or default`` (so ``0``
+    gives the default); ``step_width``, ``agent_radius``, ``max_speed_multiplier`` and
+    ``resolution`` are read from the top level (``[scene]`` supplies only
+    ``enable_group``); each force reads the section named after its class
+    (``[group_coherence_force_alt]`` and ``[group_gaze_force_alt]`` for the group forces the
+    Simulator runs), a missing one giving factor 1."""
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise FileNotFoundError(f"config file {path} does not exist")
+    try:
+        user = _load_toml(path)
+    except Exception as e:  # a TOML syntax error, named with the file
+        raise ValueError(f"config file {path}: {e}") from e
+    cfg = {k: (dict(v) if isinstance(v, dict) else v) for k, v in _PSF_DEFAULT.items()}
+    cfg.update(user)
+
+    def section(name: str) -> dict[str, Any]:
+        sub = cfg.get(name)
+        return sub if isinstance(sub, dict) else {}
+
+    def get(table: dict[str, Any], key: str, default: Any) -> float:
+        value = table.get(key) or default
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"config file {path}: {key} = {value!r} is not a number") from None
+
+    desired, social, obstacle = section("desired_force"), section("social_force"), section("obstacle_force")
+    repulsive = section("group_repulsive_force")
+    out = {
+        "scene": {
+            "enable_group": bool(section("scene").get("enable_group") or False),
+            "agent_radius": get(cfg, "agent_radius", 0.35),
+            "step_width": get(cfg, "step_width", 0.4),
+            "max_speed_multiplier": get(cfg, "max_speed_multiplier", 1.3),
+            "resolution": get(cfg, "resolution", 10.0),
+        },
+        "desired_force": {
+            "factor": get(desired, "factor", 1.0),
+            "relaxation_time": get(desired, "relaxation_time", 0.5),
+            "goal_threshold": get(desired, "goal_threshold", 0.1),
+        },
+        "social_force": {
+            "factor": get(social, "factor", 1.0),
+            "lambda_importance": get(social, "lambda_importance", 2.0),
+            "gamma": get(social, "gamma", 0.35),
+            "n": get(social, "n", 2.0),
+            "n_prime": get(social, "n_prime", 3.0),
+        },
+        "obstacle_force": {
+            "factor": get(obstacle, "factor", 1.0),
+            "sigma": get(obstacle, "sigma", 0.2),
+            "threshold": get(obstacle, "threshold", 0.2),
+        },
+        "group_coherence_force": {"alt_factor": get(section("group_coherence_force_alt"), "factor", 1.0)},
+        "group_repulsive_force": {
+            "factor": get(repulsive, "factor", 1.0),
+            "threshold": get(repulsive, "threshold", 0.5),
+        },
+        "group_gaze_force": {"alt_factor": get(section("group_gaze_force_alt"), "factor", 1.0)},
+    }
+    lines = []
+    for name, table in out.items():
+        lines.append(f"[{name}]")
+        for key, value in table.items():
+            if isinstance(value, bool):
+                lines.append(f"{key} = {'true' if value else 'false'}")
+            elif math.isfinite(value):
+                lines.append(f"{key} = {value!r}")
+            else:
+                raise ValueError(f"config file {path}: {name}.{key} = {value} is not finite")
+    return "\n".join(lines) + "\n"
+
+__all__ = ["PedState", "Simulator", "pysocialforce_config"]
 
 
 class PedState:
@@ -102,8 +218,9 @@ class Simulator:
         state,
         groups: Sequence[Sequence[int]] | None = None,
         obstacles: Sequence[Sequence[float]] | None = None,
-        config_file: str | None = None,
+        config_file: str | os.PathLike | None = None,
         profile: str = "pysocialforce",
+        config: str | os.PathLike | None = None,
     ) -> None:
         state = np.asarray(state)
         if state.ndim != 2 or state.shape[1] < 6:
@@ -122,9 +239,17 @@ class Simulator:
                     f"obstacles[{k}] has {len(o)} values, expected 4: (startx, endx, starty, endy)"
                 )
             obs.append(o)
-        self._core = SimCore(
-            state, groups, obs, None if config_file is None else str(config_file), profile
-        )
+        if config_file is not None and config is not None:
+            raise ValueError("give config_file (PySocialForce's format) or config (groupnav's), not both")
+        if config_file is not None:
+            text = pysocialforce_config(config_file)
+            with tempfile.TemporaryDirectory() as tmp:
+                translated = os.path.join(tmp, "socialforce.toml")
+                with open(translated, "w") as f:
+                    f.write(text)
+                self._core = SimCore(state, groups, obs, translated, profile)
+        else:
+            self._core = SimCore(state, groups, obs, None if config is None else os.fspath(config), profile)
         self.peds = PedState(self._core, groups)
         self.profile = profile
 

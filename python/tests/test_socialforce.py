@@ -79,3 +79,54 @@ def test_the_callers_state_is_left_alone_and_bad_input_is_named():
         gsf.Simulator(state, profile="fastest")
     with pytest.raises(ValueError, match="non-finite|finite"):
         gsf.Simulator(np.array([[np.nan, 0, 0, 0, 1, 1]]))
+
+
+PSF_CONFIGS = {
+    # A partial [social_force] (its other keys fall back to the code's defaults), a time
+    # step at the top level, a zero (which becomes the default), the Alt sections.
+    "partial": 'step_width = 0.25\nmax_speed_multiplier = 1.5\n[social_force]\nfactor = 3.0\n'
+               '[desired_force]\ngoal_threshold = 0\n[group_coherence_force_alt]\nfactor = 2.5\n'
+               '[group_gaze_force_alt]\nfactor = 0.5\n[group_repulsive_force]\nthreshold = 0.8\n',
+    # [scene] given without enable_group: the group forces are off.
+    "no-groups": '[scene]\nagent_radius = 0.3\n[obstacle_force]\nfactor = 5.0\nthreshold = 1.0\n',
+    # [scene] step_width is ignored by the package (only the top level counts).
+    "scene-step": '[scene]\nenable_group = true\nstep_width = 1.0\n',
+}
+
+
+@pytest.mark.parametrize("name", sorted(PSF_CONFIGS))
+def test_a_pysocialforce_config_file_means_what_it_means_there(tmp_path, name):
+    path = tmp_path / "user.toml"
+    path.write_text(PSF_CONFIGS[name])
+    rng = np.random.default_rng(3)
+    n = 9
+    state = np.hstack([rng.uniform(-4, 4, (n, 2)), rng.uniform(-1, 1, (n, 2)), rng.uniform(-6, 6, (n, 2))])
+    groups = [[0, 1, 2], [3, 4], [5, 6, 7]]
+    obstacles = [(-5.0, 5.0, -3.0, -3.0)]
+    theirs = psf.Simulator(state.copy(), groups=groups, obstacles=obstacles, config_file=str(path))
+    ours = gsf.Simulator(state, groups=groups, obstacles=obstacles, config_file=path)
+    theirs.step(25)
+    ours.step(25)
+    a, b = ours.get_states()[0], theirs.get_states()[0]
+    np.testing.assert_allclose(a[:, :, :4], b[:, :, :4], atol=1e-9, rtol=0)
+    # Against the package's defaults: the file matters, except the one whose only change
+    # (a [scene] step_width) the package ignores.
+    plain = gsf.Simulator(state, groups=groups, obstacles=obstacles).step(25)
+    gap = np.abs(plain.get_states()[0][:, :, :2] - b[:, :, :2]).max()
+    assert gap < 1e-9 if name == "scene-step" else gap > 1e-3
+
+
+def test_config_file_errors_name_the_file(tmp_path):
+    state = np.zeros((2, 6))
+    state[1, 0] = 1.0
+    with pytest.raises(FileNotFoundError, match="nope.toml"):
+        gsf.Simulator(state, config_file=tmp_path / "nope.toml")
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[social_force\nfactor = 1\n")
+    with pytest.raises(ValueError, match="bad.toml"):
+        gsf.Simulator(state, config_file=bad)
+    bad.write_text('[social_force]\nfactor = "strong"\n')
+    with pytest.raises(ValueError, match="factor"):
+        gsf.Simulator(state, config_file=bad)
+    with pytest.raises(ValueError, match="not both"):
+        gsf.Simulator(state, config_file=bad, config=bad)

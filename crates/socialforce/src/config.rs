@@ -185,14 +185,20 @@ impl Default for ObstacleForceConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FactorConfig {
-    /// Multiplier of the force (default: 3.0; always 1.0 in the `pysocialforce` profile,
-    /// whose `GroupCoherenceForceAlt` never finds its section).
+    /// Multiplier of the force in the `corrected` profile (default: 3.0).
     pub factor: Real,
+    /// Multiplier in the `pysocialforce` profile (default: 1.0): the package's
+    /// `GroupCoherenceForceAlt` reads `[group_coherence_force_alt]`, a section its default
+    /// config lacks, so a user file that adds it is the only way to change it.
+    pub alt_factor: Real,
 }
 
 impl Default for FactorConfig {
     fn default() -> Self {
-        Self { factor: 3.0 }
+        Self {
+            factor: 3.0,
+            alt_factor: 1.0,
+        }
     }
 }
 
@@ -200,14 +206,19 @@ impl Default for FactorConfig {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GazeConfig {
-    /// Multiplier of the force (default: 4.0; always 1.0 in the `pysocialforce` profile,
-    /// whose `GroupGazeForceAlt` never finds its section).
+    /// Multiplier of the force in the `corrected` profile (default: 4.0).
     pub factor: Real,
+    /// Multiplier in the `pysocialforce` profile (default: 1.0): the package's
+    /// `GroupGazeForceAlt` reads `[group_gaze_force_alt]`, a section its default config lacks.
+    pub alt_factor: Real,
 }
 
 impl Default for GazeConfig {
     fn default() -> Self {
-        Self { factor: 4.0 }
+        Self {
+            factor: 4.0,
+            alt_factor: 1.0,
+        }
     }
 }
 
@@ -312,6 +323,14 @@ impl SocialForceConfig {
             self.group_repulsive_force.threshold,
         )?;
         finite("group_gaze_force.factor", self.group_gaze_force.factor)?;
+        finite(
+            "group_coherence_force.alt_factor",
+            self.group_coherence_force.alt_factor,
+        )?;
+        finite(
+            "group_gaze_force.alt_factor",
+            self.group_gaze_force.alt_factor,
+        )?;
         Ok(())
     }
 }

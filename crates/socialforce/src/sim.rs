@@ -203,8 +203,8 @@ impl Sim {
         let eff = match cfg.profile {
             Profile::PySocialForce => Effective {
                 stop_distance: 0.5,
-                coherence_factor: 1.0,
-                gaze_factor: 1.0,
+                coherence_factor: cfg.group_coherence_force.alt_factor,
+                gaze_factor: cfg.group_gaze_force.alt_factor,
                 social: CorrectedSocial::new(&cfg.social_force),
             },
             Profile::Corrected => Effective {
