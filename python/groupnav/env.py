@@ -142,12 +142,13 @@ class GroupCrossingEnv(gym.Env):
 
     def step(self, action):
         if self._discrete:
-            a = np.asarray(action)
-            if a.shape != () or not np.issubdtype(a.dtype, np.integer):
-                raise TypeError(
-                    f"action {action!r}: expected one integer in 0..{self.action_space.n - 1}"
-                )
-            reward, outcome = self._core.step(int(a))
+            if type(action) is not int and not isinstance(action, np.integer):
+                a = np.asarray(action)
+                if a.shape != () or not np.issubdtype(a.dtype, np.integer):
+                    raise TypeError(
+                        f"action {action!r}: expected one integer in 0..{self.action_space.n - 1}"
+                    )
+            reward, outcome = self._core.step(int(action))
         else:
             a = np.asarray(action, dtype=np.float64)
             if a.shape != (2,):
