@@ -74,3 +74,35 @@ def test_bad_input_is_a_clear_error(tmp_path: Path, small: Path) -> None:
     groupnav.train(small, out=tmp_path / "done", root=ROOT, progress=False)
     with pytest.raises(ValueError, match="already holds a run"):
         groupnav.train(small, out=tmp_path / "done", root=ROOT, progress=False)
+
+
+def test_ctrl_c_stops_after_the_unit_with_the_checkpoint_kept(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cfg = tmp_path / "long.toml"
+    cfg.write_text(SMALL.replace("iterations = 3", "iterations = 200").replace(
+        "eval_every = 2", "eval_every = 0"))
+    out = tmp_path / "run"
+    code = (f"import groupnav; log = groupnav.train({str(cfg)!r}, out={str(out)!r}, "
+            f"root={str(ROOT)!r}, progress=False); print('returned', len(log))")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    log = out / "log.csv"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if log.exists() and len(log.read_text().splitlines()) >= 3:
+            break
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    assert "interrupted at unit" in stderr, stderr
+    done = int(stdout.split()[-1])
+    assert 2 <= done < 200, stdout
+    assert len(log.read_text().splitlines()) == done + 1
+    # The checkpoint holds exactly the units the log does: the run resumes to its end.
+    rows = _rows(groupnav.train(cfg, out=out, root=ROOT, resume=True, progress=False))
+    assert [r["iteration"] for r in rows] == list(range(1, 201))

@@ -13,7 +13,8 @@ use socialforce::scenarios::circle_crossing;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
-    /// Which suite: `socialforce`, `crowdnav`, `train`, `sarl` or `snce`.
+    /// Which suite: `socialforce`, `crowdnav`, `train`, `sarl`, `snce` or `python` (the
+    /// Python package's `python -m groupnav.bench`, with `$PYTHON` or `python3`).
     suite: String,
     /// Print JSON instead of a table.
     #[arg(long)]
@@ -61,9 +62,10 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         "train" => return run_train(args),
         "sarl" => return run_sarl(args),
         "snce" => return crate::bench_snce::run(args.json),
+        "python" => return run_python(args),
         other => {
             bail!(
-                "unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl, snce)"
+                "unknown bench suite `{other}` (available: socialforce, crowdnav, train, sarl, snce, python)"
             )
         }
     }
@@ -322,6 +324,22 @@ fn time_pysocialforce(
         bail!("the PySocialForce timing script failed");
     }
     serde_json::from_slice(&out.stdout).context("the timing script printed invalid JSON")
+}
+
+/// `cargo xtask bench python [--json]`: the Python package's own benchmark
+/// (`python -m groupnav.bench`), run by `$PYTHON` (default `python3`), which must have the
+/// package installed (`pip install .`).
+fn run_python(args: &Args) -> Result<()> {
+    let python = std::env::var("PYTHON").unwrap_or_else(|_| "python3".to_owned());
+    let mut cmd = Command::new(&python);
+    cmd.args(["-m", "groupnav.bench"]);
+    if args.json {
+        cmd.arg("--json");
+    }
+    run_checked(
+        cmd.current_dir(crate::workspace_root()),
+        &format!("{python} -m groupnav.bench (install the package first: pip install .)"),
+    )
 }
 
 fn run_checked(cmd: &mut Command, what: &str) -> Result<()> {
