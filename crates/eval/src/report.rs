@@ -188,7 +188,7 @@ impl Columns {
     }
 
     /// The columns: header, metric, decimals.
-    pub(crate) fn list(self) -> Vec<(&'static str, Metric, usize)> {
+    pub fn list(self) -> Vec<(&'static str, Metric, usize)> {
         match self {
             Self::Paper => COLUMNS.to_vec(),
             Self::Francis => FRANCIS.to_vec(),

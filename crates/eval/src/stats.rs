@@ -23,6 +23,19 @@ pub fn std_dev(xs: &[Real]) -> Real {
     (finite.iter().map(|x| (x - m) * (x - m)).sum::<Real>() / (finite.len() - 1) as Real).sqrt()
 }
 
+/// The half-width of the two-sided `confidence` (e.g. 0.95) Student-t interval of the mean
+/// of the finite values of `xs`: `t(1 − (1 − confidence)/2, n − 1) · s / √n` (NaN for fewer
+/// than two values).
+pub fn t_half_width(xs: &[Real], confidence: Real) -> Real {
+    let n = xs.iter().filter(|x| x.is_finite()).count();
+    if n < 2 || !(0.0..1.0).contains(&confidence) {
+        return Real::NAN;
+    }
+    let dist = StudentsT::new(0.0, 1.0, (n - 1) as Real).expect("n − 1 ≥ 1");
+    let t = dist.inverse_cdf(1.0 - (1.0 - confidence) / 2.0);
+    t * std_dev(xs) / (n as Real).sqrt()
+}
+
 /// Result of a Welch t-test.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct TTest {
@@ -74,6 +87,16 @@ pub fn welch_t_test(a: &[Real], b: &[Real]) -> Result<TTest> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn t_interval_matches_the_table() {
+        // Five values with s = 1: t(0.975, 4) = 2.776 (any table), so 2.776 / √5.
+        let xs = [-1.0, -0.5, 0.0, 0.5, 1.0];
+        let s = std_dev(&xs);
+        let want = 2.776_445_105 * s / 5f64.sqrt();
+        assert!((t_half_width(&xs, 0.95) - want).abs() < 1e-8);
+        assert!(t_half_width(&[1.0], 0.95).is_nan());
+    }
 
     /// R's `t.test(extra ~ group, data = sleep)` (Student's sleep data, Welch by default):
     /// t = -1.8608, df = 17.776, p-value = 0.07939.

@@ -73,6 +73,24 @@ fn json_lines<'a>(trials: impl Iterator<Item = &'a eval::Trial>) -> PyResult<Str
     Ok(out)
 }
 
+/// Table I's columns: (header, metric key, whether it is a count (the table shows its total
+/// over the trials, else its mean), decimals).
+#[pyfunction]
+pub(crate) fn table_columns() -> Vec<(&'static str, &'static str, bool, usize)> {
+    eval::Columns::Paper
+        .list()
+        .into_iter()
+        .map(|(h, m, d)| (h, m.key(), m.is_count(), d))
+        .collect()
+}
+
+/// The half-width of the two-sided `confidence` Student-t interval of the mean of `values`
+/// (NaN for fewer than two).
+#[pyfunction]
+pub(crate) fn t_half_width(values: Vec<f64>, confidence: f64) -> f64 {
+    eval::stats::t_half_width(&values, confidence)
+}
+
 /// The metric keys in `results.json`'s order.
 #[pyfunction]
 pub(crate) fn metric_keys() -> Vec<&'static str> {

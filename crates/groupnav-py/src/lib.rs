@@ -34,5 +34,8 @@ fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::metric_keys, m)?)?;
     m.add_class::<evaluate::TrialBatch>()?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
+    m.add_function(wrap_pyfunction!(train::check_config, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::table_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::t_half_width, m)?)?;
     Ok(())
 }

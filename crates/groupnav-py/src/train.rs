@@ -93,3 +93,28 @@ pub(crate) fn train(
         outcome.wall_s,
     ))
 }
+
+/// Checks the training config at `config` (relative paths read from `root`) with the
+/// overrides given, without training: a bad field raises `ValueError` naming the file and
+/// field.
+#[pyfunction]
+#[pyo3(signature = (config, root, iterations=None, seed=None))]
+pub(crate) fn check_config(
+    config: PathBuf,
+    root: PathBuf,
+    iterations: Option<u64>,
+    seed: Option<u64>,
+) -> PyResult<()> {
+    let spec = RunSpec {
+        iterations,
+        seed,
+        ..RunSpec::new(config, root)
+    };
+    if !spec.resolve(&spec.config).exists() {
+        return Err(PyFileNotFoundError::new_err(format!(
+            "training config {} does not exist",
+            spec.resolve(&spec.config).display()
+        )));
+    }
+    groupnav_train::check(&spec).map_err(|e| PyValueError::new_err(e.to_string()))
+}

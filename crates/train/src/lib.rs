@@ -128,6 +128,20 @@ pub fn train(spec: &RunSpec, observer: &mut dyn Observer) -> Result<Outcome> {
     }
 }
 
+/// Checks the training config `spec` names (every field, the world it names, for
+/// SocialNCE its expert) without making a run folder.
+pub fn check(spec: &RunSpec) -> Result<()> {
+    match algorithm(&spec.resolve(&spec.config))?.as_str() {
+        "ppo" => ppo::resolve(spec).map(|_| ()),
+        "sarl" => sarl::resolve(spec).map(|_| ()),
+        "socialnce" => snce::check(spec),
+        other => Err(Error::Config {
+            path: spec.config.clone(),
+            message: format!("unknown algorithm {other:?} (ppo, sarl, socialnce)"),
+        }),
+    }
+}
+
 /// The `algorithm` a training config names (`ppo` when it names none).
 pub fn algorithm(path: &Path) -> Result<String> {
     let bad = |message: String| Error::Config {

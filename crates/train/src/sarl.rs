@@ -12,7 +12,7 @@ use crate::driver::{Training, Unit};
 use crate::run_dir::RunDir;
 use crate::{EvalColumns, Result, RunSpec, finite, rounded};
 
-fn resolve(spec: &RunSpec) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
+pub(crate) fn resolve(spec: &RunSpec) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
     let path = spec.resolve(&spec.config);
     let mut cfg = SarlConfig::from_toml_file(&path)?;
     if let Some(n) = spec.iterations {

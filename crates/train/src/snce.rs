@@ -12,7 +12,7 @@ use crate::driver::{Training, Unit};
 use crate::run_dir::RunDir;
 use crate::{Error, EvalColumns, Result, RunSpec, finite, rounded};
 
-fn resolve(spec: &RunSpec) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
+pub(crate) fn resolve(spec: &RunSpec) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
     let path = spec.resolve(&spec.config);
     let mut cfg = SnceConfig::from_toml_file(&path)?;
     if let Some(n) = spec.iterations {
@@ -24,6 +24,12 @@ fn resolve(spec: &RunSpec) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
     cfg.validate(&path)?;
     let env = crate::env_config(spec, &cfg.world.env_config, &path)?;
     Ok((cfg, env))
+}
+
+/// Checks the config and its expert.
+pub(crate) fn check(spec: &RunSpec) -> Result<()> {
+    let (cfg, _) = resolve(spec)?;
+    expert(spec, &cfg).map(|_| ())
 }
 
 /// The SARL expert the config names, with the rule it acts by.
