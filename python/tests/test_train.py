@@ -86,7 +86,11 @@ def test_ctrl_c_stops_after_the_unit_with_the_checkpoint_kept(tmp_path: Path) ->
     cfg.write_text(SMALL.replace("iterations = 3", "iterations = 200").replace(
         "eval_every = 2", "eval_every = 0"))
     out = tmp_path / "run"
-    code = (f"import groupnav; log = groupnav.train({str(cfg)!r}, out={str(out)!r}, "
+    # Python raises KeyboardInterrupt on SIGINT unless it started with SIGINT ignored (a
+    # background job of a non-interactive shell, as CI may be): install the handler a
+    # terminal session has.
+    code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            f"import groupnav; log = groupnav.train({str(cfg)!r}, out={str(out)!r}, "
             f"root={str(ROOT)!r}, progress=False); print('returned', len(log))")
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
@@ -99,7 +103,7 @@ def test_ctrl_c_stops_after_the_unit_with_the_checkpoint_kept(tmp_path: Path) ->
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
-    assert "interrupted at unit" in stderr, stderr
+    assert "interrupted at unit" in stderr, (stdout, stderr)
     done = int(stdout.split()[-1])
     assert 2 <= done < 200, stdout
     assert len(log.read_text().splitlines()) == done + 1
