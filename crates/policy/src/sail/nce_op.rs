@@ -13,6 +13,7 @@ use std::sync::Arc;
 use candle_core::{CpuStorage, CustomOp2, Layout as TensorLayout, Shape, Tensor};
 use rayon::prelude::*;
 
+use crate::layers::Linear;
 use crate::sail::SailConfig;
 use crate::sail::fused::SailLayers;
 use crate::storage::contiguous;
@@ -42,17 +43,15 @@ pub struct EventSamples {
     pub neg_mask: Vec<f32>,
 }
 
-/// Offsets of the event encoder's tensors in the flat parameter vector.
+/// The event encoder's layers in the flat parameter vector, named as their tensors are
+/// (`event.temporal`, `event.spatial`, `event.encoder.0`, `event.encoder.1`), and its
+/// widths.
 #[derive(Debug, Clone, Copy)]
 struct Offsets {
-    tw: usize,
-    tb: usize,
-    sw: usize,
-    sb: usize,
-    w1: usize,
-    b1: usize,
-    w2: usize,
-    b2: usize,
+    temporal: Linear,
+    spatial: Linear,
+    encoder_0: Linear,
+    encoder_1: Linear,
     e: usize,
     d: usize,
 }
@@ -61,14 +60,10 @@ impl Offsets {
     fn new(cfg: &SailConfig) -> Self {
         let ly = SailLayers::new(cfg);
         Self {
-            tw: ly.event_temporal.w,
-            tb: ly.event_temporal.b,
-            sw: ly.event_spatial.w,
-            sb: ly.event_spatial.b,
-            w1: ly.event_encoder[0].w,
-            b1: ly.event_encoder[0].b,
-            w2: ly.event_encoder[1].w,
-            b2: ly.event_encoder[1].b,
+            temporal: ly.event_temporal,
+            spatial: ly.event_spatial,
+            encoder_0: ly.event_encoder[0],
+            encoder_1: ly.event_encoder[1],
             e: cfg.event_hidden,
             d: cfg.head_dim,
         }
@@ -97,12 +92,15 @@ fn encode(o: &Offsets, p: &[f32], x: [f32; 2], t: f32) -> Key {
         [0f32; MAX_WIDTH],
     );
     for i in 0..e {
-        te[i] = (p[o.tw + i] * t + p[o.tb + i]).max(0.0);
-        se[i] = (p[o.sw + 2 * i] * x[0] + p[o.sw + 2 * i + 1] * x[1] + p[o.sb + i]).max(0.0);
+        te[i] = (p[o.temporal.w + i] * t + p[o.temporal.b + i]).max(0.0);
+        se[i] = (p[o.spatial.w + 2 * i] * x[0]
+            + p[o.spatial.w + 2 * i + 1] * x[1]
+            + p[o.spatial.b + i])
+            .max(0.0);
     }
     for i in 0..e {
-        let w = &p[o.w1 + i * 2 * e..o.w1 + (i + 1) * 2 * e];
-        let mut acc = p[o.b1 + i];
+        let w = &p[o.encoder_0.w + i * 2 * e..o.encoder_0.w + (i + 1) * 2 * e];
+        let mut acc = p[o.encoder_0.b + i];
         for j in 0..e {
             acc += w[j] * te[j] + w[e + j] * se[j];
         }
@@ -110,8 +108,8 @@ fn encode(o: &Offsets, p: &[f32], x: [f32; 2], t: f32) -> Key {
     }
     let mut sq = 0.0;
     for i in 0..d {
-        let w = &p[o.w2 + i * e..o.w2 + (i + 1) * e];
-        let mut acc = p[o.b2 + i];
+        let w = &p[o.encoder_1.w + i * e..o.encoder_1.w + (i + 1) * e];
+        let mut acc = p[o.encoder_1.b + i];
         for j in 0..e {
             acc += w[j] * z1[j];
         }
@@ -144,8 +142,8 @@ fn encode_back(o: &Offsets, p: &[f32], x: [f32; 2], t: f32, key: &Key, dk: &Row,
         } else {
             (dk[i] - key.k[i] * kd) / key.norm
         };
-        g[o.b2 + i] += dz2;
-        let row = o.w2 + i * e;
+        g[o.encoder_1.b + i] += dz2;
+        let row = o.encoder_1.w + i * e;
         for j in 0..e {
             g[row + j] += dz2 * key.z1[j];
             dz1[j] += p[row + j] * dz2;
@@ -157,8 +155,8 @@ fn encode_back(o: &Offsets, p: &[f32], x: [f32; 2], t: f32, key: &Key, dk: &Row,
             continue;
         }
         let gi = dz1[i];
-        g[o.b1 + i] += gi;
-        let row = o.w1 + i * 2 * e;
+        g[o.encoder_0.b + i] += gi;
+        let row = o.encoder_0.w + i * 2 * e;
         for j in 0..e {
             g[row + j] += gi * key.te[j];
             g[row + e + j] += gi * key.se[j];
@@ -168,13 +166,13 @@ fn encode_back(o: &Offsets, p: &[f32], x: [f32; 2], t: f32, key: &Key, dk: &Row,
     }
     for i in 0..e {
         if key.te[i] > 0.0 {
-            g[o.tw + i] += dte[i] * t;
-            g[o.tb + i] += dte[i];
+            g[o.temporal.w + i] += dte[i] * t;
+            g[o.temporal.b + i] += dte[i];
         }
         if key.se[i] > 0.0 {
-            g[o.sw + 2 * i] += dse[i] * x[0];
-            g[o.sw + 2 * i + 1] += dse[i] * x[1];
-            g[o.sb + i] += dse[i];
+            g[o.spatial.w + 2 * i] += dse[i] * x[0];
+            g[o.spatial.w + 2 * i + 1] += dse[i] * x[1];
+            g[o.spatial.b + i] += dse[i];
         }
     }
 }
