@@ -364,6 +364,7 @@ fn run_train(args: &Args) -> Result<()> {
         trainer.iterate()?;
     }
     let (mut sim, mut rollout, mut update) = (0.0, 0.0, 0.0);
+    let mut parts = ppo::UpdateParts::default();
     let mut per_iter = Vec::with_capacity(timed);
     let start = std::time::Instant::now();
     for _ in 0..timed {
@@ -373,6 +374,12 @@ fn run_train(args: &Args) -> Result<()> {
         sim += it.sim_s;
         rollout += it.rollout_s;
         update += it.update_s;
+        let p = it.update_parts;
+        parts.gather_s += p.gather_s;
+        parts.forward_s += p.forward_s;
+        parts.loss_s += p.loss_s;
+        parts.backward_s += p.backward_s;
+        parts.optimizer_s += p.optimizer_s;
     }
     let wall = start.elapsed().as_secs_f64();
     per_iter.sort_by(f64::total_cmp);
@@ -410,6 +417,13 @@ fn run_train(args: &Args) -> Result<()> {
             "rollout_network": rollout / timed as f64,
             "update": update / timed as f64,
         },
+        "update_split_s_per_iteration": {
+            "gather": parts.gather_s / timed as f64,
+            "forward": parts.forward_s / timed as f64,
+            "loss": parts.loss_s / timed as f64,
+            "backward": parts.backward_s / timed as f64,
+            "optimizer": parts.optimizer_s / timed as f64,
+        },
         "minutes_for_7000_iterations": 7000.0 * median / 60.0,
         "act_latency_batch1_10_pedestrians_us": act_us,
     });
@@ -417,12 +431,17 @@ fn run_train(args: &Args) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s; 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs",
+            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s (gather {:.3}, forward {:.3}, losses {:.3}, backward {:.3}, optimiser {:.3}); 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs",
             median,
             steps / median,
             sim / timed as f64,
             rollout / timed as f64,
             update / timed as f64,
+            parts.gather_s / timed as f64,
+            parts.forward_s / timed as f64,
+            parts.loss_s / timed as f64,
+            parts.backward_s / timed as f64,
+            parts.optimizer_s / timed as f64,
             7000.0 * median / 60.0,
             act_us
         );

@@ -10,7 +10,7 @@ use policy::AttentionNet;
 
 use crate::adam::Adam;
 use crate::config::{TrainConfig, parse_setting};
-use crate::rollout::{Episodes, Slot, Timings};
+use crate::rollout::{Episodes, Slot, Timings, UpdateParts};
 use crate::update::UpdateStats;
 use crate::{Error, Result};
 
@@ -53,6 +53,8 @@ pub struct IterationLog {
     pub rollout_s: f64,
     /// Seconds in the update.
     pub update_s: f64,
+    /// The update's seconds by part.
+    pub update_parts: UpdateParts,
 }
 
 impl IterationLog {
@@ -88,6 +90,7 @@ impl IterationLog {
             sim_s: time.sim,
             rollout_s: time.rollout,
             update_s: time.update,
+            update_parts: time.update_parts,
         }
     }
 }
@@ -246,7 +249,14 @@ impl Trainer {
         let frac = self.remaining();
         let lr = p.learning_rate * if p.anneal_lr { frac } else { 1.0 };
         let clip = p.clip * if p.anneal_clip { frac } else { 1.0 };
-        let stats = self.update(&rollout, &advantages, &returns, lr, clip)?;
+        let stats = self.update(
+            &rollout,
+            &advantages,
+            &returns,
+            lr,
+            clip,
+            &mut time.update_parts,
+        )?;
         time.update = start.elapsed().as_secs_f64();
 
         self.iteration += 1;

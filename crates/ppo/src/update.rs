@@ -2,10 +2,12 @@
 //! surrogate policy loss, a (clipped) value loss and an entropy bonus, back-propagated
 //! through the network's candle op, clipped to `max_grad_norm` and applied with Adam.
 
+use std::time::Instant;
+
 use candle_core::{Device, Tensor};
 use rand::seq::SliceRandom;
 
-use crate::rollout::Rollout;
+use crate::rollout::{Rollout, UpdateParts};
 use crate::trainer::Trainer;
 use crate::{Error, Result};
 
@@ -103,6 +105,7 @@ impl Trainer {
         returns: &[f32],
         lr: f64,
         clip: f64,
+        parts: &mut UpdateParts,
     ) -> Result<UpdateStats> {
         let p = self.cfg.ppo.clone();
         let mut order: Vec<usize> = (0..rollout.len()).collect();
@@ -111,11 +114,13 @@ impl Trainer {
         for _ in 0..p.epochs {
             order.shuffle(&mut shuffle);
             for idx in order.chunks(p.minibatch_size) {
+                let start = Instant::now();
                 let mut mb = Minibatch::gather(rollout, advantages, returns, idx);
                 if p.norm_adv {
                     mb.normalise_advantages();
                 }
-                sum.add(&self.minibatch(&mb, lr, clip)?);
+                parts.gather_s += start.elapsed().as_secs_f64();
+                sum.add(&self.minibatch(&mb, lr, clip, parts)?);
                 updates += 1;
             }
         }
@@ -123,7 +128,13 @@ impl Trainer {
     }
 
     /// One gradient step on one minibatch.
-    fn minibatch(&mut self, mb: &Minibatch, lr: f64, clip: f64) -> Result<UpdateStats> {
+    fn minibatch(
+        &mut self,
+        mb: &Minibatch,
+        lr: f64,
+        clip: f64,
+        parts: &mut UpdateParts,
+    ) -> Result<UpdateStats> {
         let p = &self.cfg.ppo;
         let net_cfg = &self.cfg.net;
         let (a, m) = (net_cfg.n_actions, mb.len);
@@ -132,9 +143,15 @@ impl Trainer {
         let non_finite = |what| Error::NonFinite { iteration, what };
 
         // Forward: logits, value, log-probabilities.
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut f64| {
+            *slot += clock.elapsed().as_secs_f64();
+            clock = Instant::now();
+        };
         let shape = (m, net_cfg.max_humans, net_cfg.input_width());
         let x = Tensor::from_vec(mb.obs.clone(), shape, &dev)?;
         let out = self.net.forward(&x)?;
+        lap(&mut parts.forward_s);
         let logits = out.narrow(1, 0, a)?;
         let value = out.narrow(1, a, 1)?.squeeze(1)?;
         let max = logits.max_keepdim(1)?.detach();
@@ -171,11 +188,13 @@ impl Trainer {
         if !loss.to_scalar::<f32>()?.is_finite() {
             return Err(non_finite("loss"));
         }
+        lap(&mut parts.loss_s);
         let grads = loss.backward()?;
         let mut g: Vec<f32> = grads
             .get(self.net.params())
             .ok_or(non_finite("gradient (none reached the parameters)"))?
             .to_vec1()?;
+        lap(&mut parts.backward_s);
         let norm = g
             .iter()
             .map(|x| (*x as f64) * (*x as f64))
@@ -194,6 +213,7 @@ impl Trainer {
             return Err(non_finite("parameter vector"));
         }
         self.net.set_flat(&flat)?;
+        lap(&mut parts.optimizer_s);
 
         // Diagnostics.
         let log_ratio: Vec<f32> = log_ratio.to_vec1()?;
