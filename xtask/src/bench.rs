@@ -366,6 +366,7 @@ fn run_train(args: &Args) -> Result<()> {
     let (mut sim, mut rollout, mut update) = (0.0, 0.0, 0.0);
     let mut parts = ppo::UpdateParts::default();
     let mut per_iter = Vec::with_capacity(timed);
+    policy::attention::profile::enable(true);
     let start = std::time::Instant::now();
     for _ in 0..timed {
         let t = std::time::Instant::now();
@@ -382,6 +383,11 @@ fn run_train(args: &Args) -> Result<()> {
         parts.optimizer_s += p.optimizer_s;
     }
     let wall = start.elapsed().as_secs_f64();
+    let layers: serde_json::Map<String, serde_json::Value> = policy::attention::profile::report()
+        .into_iter()
+        .map(|(name, s)| (name.to_owned(), (s / timed as f64).into()))
+        .collect();
+    policy::attention::profile::enable(false);
     per_iter.sort_by(f64::total_cmp);
     let median = per_iter[timed / 2];
     // Acting latency: one robot, 10 pedestrians, observation written and the argmax taken,
@@ -424,6 +430,7 @@ fn run_train(args: &Args) -> Result<()> {
             "backward": parts.backward_s / timed as f64,
             "optimizer": parts.optimizer_s / timed as f64,
         },
+        "fused_pass_thread_s_per_iteration": layers,
         "minutes_for_7000_iterations": 7000.0 * median / 60.0,
         "act_latency_batch1_10_pedestrians_us": act_us,
     });

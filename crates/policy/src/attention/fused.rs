@@ -14,6 +14,7 @@
 
 use crate::NetConfig;
 use crate::attention::Layout;
+use crate::attention::profile::Laps;
 use crate::layers::{chain, chain_back, dense, dense_back};
 use crate::matmul::{View, gemm};
 
@@ -59,6 +60,7 @@ pub(crate) fn forward(
         n,
         ..Activations::default()
     };
+    let mut laps = Laps::start();
     // Compact the real rows; the robot's own state comes from each sample's first row.
     for sample in 0..b {
         let start = fw.row_sample.len();
@@ -76,6 +78,7 @@ pub(crate) fn forward(
     }
     let rows = fw.row_sample.len();
     let d = cfg.embed();
+    laps.lap(0);
     chain(
         &fw.x,
         rows,
@@ -84,6 +87,7 @@ pub(crate) fn forward(
         false,
         &mut fw.embedding,
     );
+    laps.lap(1);
     let e = fw.embedding.last().expect("mlp1 has a layer");
     // Mean embedding per sample (zero for a sample without pedestrians).
     fw.mean = vec![0.0; b * d];
@@ -151,6 +155,7 @@ pub(crate) fn forward(
             fw.alpha[lo..hi].iter_mut().for_each(|a| *a /= sum);
         }
     }
+    laps.lap(2);
     // Interaction vectors and the crowd feature.
     chain(
         e,
@@ -175,6 +180,7 @@ pub(crate) fn forward(
                 .for_each(|(o, x)| *o += a * x);
         }
     }
+    laps.lap(3);
     chain(&fw.joint_in, b, &layout.joint, params, false, &mut fw.joint);
     let z = fw.joint.last().expect("mlp4 has a layer");
     let (mut logits, mut value) = (Vec::new(), Vec::new());
@@ -190,6 +196,7 @@ pub(crate) fn forward(
     for r in 0..rows {
         fw.out[fw.row_sample[r] * ow + a + 1 + fw.row_slot[r]] = fw.alpha[r];
     }
+    laps.lap(4);
     fw
 }
 
@@ -205,6 +212,7 @@ pub(crate) fn backward(
     let (b, a, ow) = (fw.b, cfg.n_actions, cfg.output_width());
     assert_eq!(fw.n, cfg.max_humans);
     assert_eq!(grad_out.len(), b * ow, "output gradient length");
+    let mut laps = Laps::start();
     let mut grads = vec![0f32; layout.size];
     let z = fw.joint.last().expect("mlp4 has a layer");
     let j = cfg.joint();
@@ -254,6 +262,7 @@ pub(crate) fn backward(
         &mut grads,
         true,
     );
+    laps.lap(5);
     // Crowd feature → attention weights and interaction vectors: crowd = Σ_r α_r·g_r with
     // α = softmax(score) over the sample's rows, so d_g_r = α_r·d_crowd and, with
     // dα_r = g_r·d_crowd, the softmax backward d_score_r = α_r·(dα_r − Σ_q α_q·dα_q).
@@ -280,6 +289,7 @@ pub(crate) fn backward(
             *ds = a * (*ds - weighted);
         }
     }
+    laps.lap(6);
     // MLP2 (interaction) on e: its chain backward gives the first part of d_e.
     let e = fw.embedding.last().expect("mlp1 has a layer");
     let mut de = chain_back(
@@ -293,6 +303,7 @@ pub(crate) fn backward(
         &mut grads,
         true,
     );
+    laps.lap(7);
     // MLP3 (attention), down to its split first layer: pre_r = W_e·e_r + W_m·mean_s + b,
     // so dW_e = Σ_r d_r·e_rᵀ, d_e_r += d_r·W_e, and the mean's half gets the per-sample sums
     // (d_mean_s = (Σ_r∈s d_r)·W_m, spread back as d_e_r += d_mean_s/count_s).
@@ -380,6 +391,7 @@ pub(crate) fn backward(
             }
         }
     }
+    laps.lap(8);
     // MLP1 (embedding) on the rows' features: nothing flows further back.
     chain_back(
         &fw.x,
@@ -392,6 +404,7 @@ pub(crate) fn backward(
         &mut grads,
         false,
     );
+    laps.lap(9);
     grads
 }
 

@@ -6,6 +6,7 @@
 //! - `net.rs`: [`AttentionNet`], the parameters and both forward passes;
 //! - `fused.rs`: the hand-written forward and backward pass on `gemm`;
 //! - `op.rs`: that pass as a candle `CustomOp2`, so candle's autograd trains through it;
+//! - `profile.rs`: opt-in timers of the fused pass by layer group (benchmarks);
 //! - `reference.rs`: the same network as candle-nn layers, one per line, which the fused
 //!   pass is tested against (values and gradients). Read it first to learn the network.
 //!
@@ -18,6 +19,7 @@ pub(crate) mod fused;
 mod layout;
 mod net;
 pub(crate) mod op;
+pub mod profile;
 mod reference;
 
 pub use config::NetConfig;
