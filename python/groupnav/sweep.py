@@ -46,6 +46,7 @@ import json
 import math
 import os
 import sys
+import tempfile
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -241,9 +242,7 @@ def load(path: str | os.PathLike, root: str | os.PathLike = ".") -> Sweep:
             for dotted, value in over.items():
                 _set(table, dotted, value)
             # Check the overridden config with the trainers' own parser (unknown fields and
-            # bad values are errors there), from a temporary file beside nothing.
-            import tempfile
-
+            # bad values are errors there), from a temporary file.
             with tempfile.TemporaryDirectory() as tmp:
                 probe = os.path.join(tmp, "train.toml")
                 with open(probe, "w") as f:

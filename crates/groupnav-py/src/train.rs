@@ -67,13 +67,7 @@ pub(crate) fn train(
         stop_after,
         ..RunSpec::new(config, root)
     };
-    let config = spec.resolve(&spec.config);
-    if !config.exists() {
-        return Err(PyFileNotFoundError::new_err(format!(
-            "training config {} does not exist",
-            config.display()
-        )));
-    }
+    require_config(&spec)?;
     let mut watch = Watch {
         progress,
         interrupted: false,
@@ -110,11 +104,19 @@ pub(crate) fn check_config(
         seed,
         ..RunSpec::new(config, root)
     };
-    if !spec.resolve(&spec.config).exists() {
-        return Err(PyFileNotFoundError::new_err(format!(
-            "training config {} does not exist",
-            spec.resolve(&spec.config).display()
-        )));
-    }
+    require_config(&spec)?;
     groupnav_train::check(&spec).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// `FileNotFoundError` when the config `spec` names is missing.
+fn require_config(spec: &RunSpec) -> PyResult<()> {
+    let path = spec.resolve(&spec.config);
+    if path.exists() {
+        Ok(())
+    } else {
+        Err(PyFileNotFoundError::new_err(format!(
+            "training config {} does not exist",
+            path.display()
+        )))
+    }
 }

@@ -21,5 +21,5 @@ mod update;
 
 pub use config::{LogConfig, PpoConfig, TrainConfig, WorldConfig, parse_setting};
 pub use error::{Error, Result};
-pub use rollout::UpdateParts;
 pub use trainer::{IterationLog, Trainer, setting_configs};
+pub use update::UpdateParts;

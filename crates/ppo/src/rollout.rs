@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use crate::Result;
 use crate::trainer::Trainer;
+use crate::update::UpdateParts;
 
 /// One environment and what is needed to rebuild it exactly: its episode and the actions
 /// taken so far in it.
@@ -94,21 +95,6 @@ pub(crate) struct Timings {
     /// The update's parts: gathering minibatches, the network's forward pass, the losses,
     /// the backward pass, clipping and Adam.
     pub(crate) update_parts: UpdateParts,
-}
-
-/// Where the update's time went, in seconds.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct UpdateParts {
-    /// Gathering and normalising the minibatches.
-    pub gather_s: f64,
-    /// The network's forward pass (the fused op).
-    pub forward_s: f64,
-    /// The losses on candle ops, from the network's output to the scalar loss.
-    pub loss_s: f64,
-    /// The backward pass (candle's autograd through the losses and the fused op).
-    pub backward_s: f64,
-    /// Gradient norm and clipping, Adam, writing the parameters back.
-    pub optimizer_s: f64,
 }
 
 /// `n_steps × n_envs` transitions, step-major.

@@ -10,8 +10,8 @@ use policy::AttentionNet;
 
 use crate::adam::Adam;
 use crate::config::{TrainConfig, parse_setting};
-use crate::rollout::{Episodes, Slot, Timings, UpdateParts};
-use crate::update::UpdateStats;
+use crate::rollout::{Episodes, Slot, Timings};
+use crate::update::{UpdateParts, UpdateStats};
 use crate::{Error, Result};
 
 /// What one iteration did.

@@ -7,9 +7,24 @@ use std::time::Instant;
 use candle_core::{Device, Tensor};
 use rand::seq::SliceRandom;
 
-use crate::rollout::{Rollout, UpdateParts};
+use crate::rollout::Rollout;
 use crate::trainer::Trainer;
 use crate::{Error, Result};
+
+/// Where the update's time went, in seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct UpdateParts {
+    /// Gathering and normalising the minibatches.
+    pub gather_s: f64,
+    /// The network's forward pass (the fused op).
+    pub forward_s: f64,
+    /// The losses on candle ops, from the network's output to the scalar loss.
+    pub loss_s: f64,
+    /// The backward pass (candle's autograd through the losses and the fused op).
+    pub backward_s: f64,
+    /// Gradient norm and clipping, Adam, writing the parameters back.
+    pub optimizer_s: f64,
+}
 
 /// What the minibatch updates of one iteration measured, averaged over them.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]

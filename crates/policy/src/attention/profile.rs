@@ -20,7 +20,7 @@ pub const SECTIONS: [&str; 10] = [
 ];
 
 static ENABLED: AtomicBool = AtomicBool::new(false);
-static NANOS: [AtomicU64; 10] = [const { AtomicU64::new(0) }; 10];
+static NANOS: [AtomicU64; SECTIONS.len()] = [const { AtomicU64::new(0) }; SECTIONS.len()];
 
 /// Starts (or stops) timing, clearing what was timed.
 pub fn enable(on: bool) {
