@@ -8,8 +8,10 @@
 
 pub(crate) mod desired;
 pub(crate) mod group;
+pub(crate) mod lanes;
 pub(crate) mod obstacle;
 pub(crate) mod social;
+pub(crate) mod social_lanes;
 
 use crate::{Real, Vec2};
 

@@ -5,6 +5,7 @@
 use wide::f64x4;
 
 use crate::config::SocialTermConfig;
+use crate::forces::social_lanes::{self, Run, Sorted};
 use crate::forces::{normalize, np_sign};
 use crate::{Real, Vec2};
 
@@ -229,15 +230,15 @@ fn exp_or_zero(x: f64x4) -> f64x4 {
 /// Precomputed constants of the corrected social force.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CorrectedSocial {
-    lambda: Real,
-    gamma: Real,
-    n: Real,
-    n_prime: Real,
-    factor: Real,
+    pub(crate) lambda: Real,
+    pub(crate) gamma: Real,
+    pub(crate) n: Real,
+    pub(crate) n_prime: Real,
+    pub(crate) factor: Real,
     /// A pair whose exponent exceeds this has |factor · f| < ε and is skipped.
-    max_exponent: Real,
+    pub(crate) max_exponent: Real,
     /// `min(n, n′)`, for the lower bound of the exponent.
-    n_min: Real,
+    pub(crate) n_min: Real,
     /// Pairs farther apart than this are ignored (infinite: none).
     pub(crate) cutoff: Real,
 }
@@ -267,167 +268,14 @@ impl CorrectedSocial {
         (self.gamma * (self.lambda * 2.0 * max_speed + 1.0) * self.max_exponent).min(self.cutoff)
     }
 
-    /// Force on i from j (factor applied), or `None` when it is provably below ε.
+    /// Force on i from j (factor applied), or `None` when it is provably below ε
+    /// ([`social_lanes::pair`]: the simulator's arithmetic, bit for bit).
     ///
     /// The angle is wrapped into (−π, π] by taking it as `atan2(ê × t̂, ê · t̂)`, which makes
     /// the force rotation invariant and antisymmetric: the force on j from i is the negative.
     #[inline]
     pub(crate) fn pair(&self, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Option<Vec2> {
-        self.prepare(pi, vi, pj, vj).map(|p| self.finish(&p))
-    }
-
-    /// The cheap half of [`CorrectedSocial::pair`]: geometry and the bound, no
-    /// transcendental function.
-    ///
-    /// The exponent is bounded below by `ℓ/B + (min(n, n′)·B·θ_min)²`, with `θ_min` a lower
-    /// bound of |θ| from its sine and cosine; a pair whose bound exceeds the limit is `None`.
-    #[inline]
-    fn prepare(&self, pi: Vec2, vi: Vec2, pj: Vec2, vj: Vec2) -> Option<Prepared> {
-        let d = pi - pj;
-        let u = vj - vi;
-        let dist_sq = d.length_squared();
-        if dist_sq > self.cutoff * self.cutoff {
-            return None;
-        }
-        // ℓ/B ≥ ℓ/(γ(λ|u| + 1)) and (λ|u| + 1)² ≤ 2(λ²|u|² + 1): a test without square roots.
-        let reach = self.gamma * self.max_exponent;
-        if dist_sq > 2.0 * reach * reach * (self.lambda * self.lambda * u.length_squared() + 1.0) {
-            return None;
-        }
-        let dist = dist_sq.sqrt();
-        let e = if dist > 0.0 {
-            d * dist.recip()
-        } else {
-            Vec2::ZERO
-        };
-        let w = self.lambda * u + e;
-        let length = w.length();
-        if length == 0.0 {
-            return None;
-        }
-        let t = w * length.recip();
-        let b = self.gamma * length;
-        let radial = dist / b;
-        let sin = e.perp_dot(t);
-        let cos = e.dot(t);
-        if !self.bound_passes(b, radial, sin, cos) {
-            return None;
-        }
-        Some(Prepared {
-            t,
-            b,
-            radial,
-            sin,
-            cos,
-        })
-    }
-
-    /// Whether the lower bound `ℓ/B + (min(n, n′)·B·θ_min)²` of the exponent stays within the
-    /// limit: |θ| ≥ |sin θ|, and past a right angle |θ| = π − asin|sin θ| ≥ π − (π/2)|sin θ|,
-    /// which drops separating pairs (θ near π).
-    #[inline]
-    fn bound_passes(&self, b: Real, radial: Real, sin: Real, cos: Real) -> bool {
-        let theta_min = if cos < 0.0 {
-            std::f64::consts::PI - std::f64::consts::FRAC_PI_2 * sin.abs()
-        } else {
-            sin.abs()
-        };
-        radial + square(self.n_min * b * theta_min) <= self.max_exponent
-    }
-
-    /// The expensive half: the angle and the two exponentials.
-    #[inline]
-    fn finish(&self, p: &Prepared) -> Vec2 {
-        self.finish4([p; 4])[0]
-    }
-
-    /// [`CorrectedSocial::finish`] for four pairs at once, with `wide`'s vector `atan2` and
-    /// `exp` (within 1 ulp of the C library, tested): a pair's force does not depend on
-    /// which lane or batch it is evaluated in.
-    ///
-    /// Why: glibc's scalar `atan2` and `exp` were over half of the corrected step; four lanes
-    /// at a time cut the step by 12 % at 10 agents and 24 % at 200 (`docs/perf.md`).
-    #[inline]
-    fn finish4(&self, p: [&Prepared; 4]) -> [Vec2; 4] {
-        let lane = |f: fn(&Prepared) -> Real| f64x4::from(p.map(f));
-        let theta = lane(|q| q.sin).atan2(lane(|q| q.cos));
-        let radial = lane(|q| q.radial);
-        let bt = lane(|q| q.b) * theta;
-        let nb = f64x4::splat(self.n_prime) * bt;
-        let k_v = (-radial - nb * nb).exp().to_array();
-        let nb = f64x4::splat(self.n) * bt;
-        let k_a = (-radial - nb * nb).exp().to_array();
-        let theta = theta.to_array();
-        [0, 1, 2, 3].map(|l| {
-            let k_a = -np_sign(theta[l]) * k_a[l];
-            self.factor * (k_v[l] * p[l].t + k_a * p[l].t.perp())
-        })
-    }
-}
-
-/// What [`CorrectedSocial::prepare`] hands to [`CorrectedSocial::finish`].
-#[derive(Debug, Clone, Copy, Default)]
-struct Prepared {
-    t: Vec2,
-    b: Real,
-    radial: Real,
-    sin: Real,
-    cos: Real,
-}
-
-/// Pairs that passed the bound, evaluated together once the buffer is full.
-///
-/// Why two passes: one pair is a long chain of square roots, divisions, `atan2` and `exp`.
-/// Doing the cheap geometry for many pairs first and the transcendental functions after
-/// lets the processor overlap independent pairs; the buffer lives on the stack, so the step
-/// still never allocates.
-#[derive(Debug, Clone)]
-struct Batch {
-    ids: Vec<(u32, u32)>,
-    pre: Vec<Prepared>,
-}
-
-/// Pairs per batch: enough to overlap many pairs, small enough to stay in L1.
-const BATCH: usize = 64;
-
-impl Default for Batch {
-    fn default() -> Self {
-        Self {
-            ids: Vec::with_capacity(BATCH),
-            pre: Vec::with_capacity(BATCH),
-        }
-    }
-}
-
-impl Batch {
-    #[inline]
-    fn push(
-        &mut self,
-        params: &CorrectedSocial,
-        i: usize,
-        j: usize,
-        p: Prepared,
-        out: &mut [Vec2],
-    ) {
-        self.ids.push((i as u32, j as u32));
-        self.pre.push(p);
-        if self.ids.len() == BATCH {
-            self.flush(params, out);
-        }
-    }
-
-    fn flush(&mut self, params: &CorrectedSocial, out: &mut [Vec2]) {
-        for (pre, ids) in self.pre.chunks(4).zip(self.ids.chunks(4)) {
-            // A short last chunk repeats its last pair in the unused lanes.
-            let lanes = [0, 1, 2, 3].map(|l| &pre[l.min(pre.len() - 1)]);
-            let forces = params.finish4(lanes);
-            for (f, &(i, j)) in forces.iter().zip(ids) {
-                out[i as usize] += *f;
-                out[j as usize] -= *f;
-            }
-        }
-        self.ids.clear();
-        self.pre.clear();
+        social_lanes::pair(self, pi, vi, pj, vj)
     }
 }
 
@@ -437,7 +285,16 @@ pub(crate) struct PairSearch {
     /// Agent indices in sweep order (x-sorted), or grid entries `(cell y, cell x, agent)`.
     order: Vec<usize>,
     cells: Vec<(i64, i64, usize)>,
-    batch: Batch,
+    sorted: Sorted,
+    runs: Vec<Run>,
+}
+
+impl PairSearch {
+    /// The search order and runs of the last step.
+    #[cfg(test)]
+    pub(crate) fn runs_for_tests(&self) -> (Sorted, Vec<Run>) {
+        (self.sorted.clone(), self.runs.clone())
+    }
 }
 
 /// The corrected social force on every agent.
@@ -447,6 +304,8 @@ pub(crate) struct PairSearch {
 /// agent exceeds the interaction range no later agent can matter.
 /// With one, agents are sorted into square cells of that size and each cell is paired with
 /// itself and its four forward neighbours.
+/// Either way an agent's candidates are a few contiguous runs of the search order, which
+/// [`social_lanes::apply_runs`] evaluates eight at a time.
 /// Both orders depend only on the state, so results are deterministic.
 pub(crate) fn social_corrected(
     params: &CorrectedSocial,
@@ -455,12 +314,13 @@ pub(crate) fn social_corrected(
     search: &mut PairSearch,
     out: &mut [Vec2],
 ) {
-    out.fill(Vec2::ZERO);
-    let batch = &mut search.batch;
-    let mut apply = |i: usize, j: usize| {
-        if let Some(p) = params.prepare(positions[i], velocities[i], positions[j], velocities[j]) {
-            batch.push(params, i, j, p, out);
-        }
+    let n = positions.len();
+    let runs = &mut search.runs;
+    runs.clear();
+    let run = |i: usize, from: usize, to: usize| Run {
+        i: i as u32,
+        from: from as u32,
+        to: to as u32,
     };
     if params.cutoff.is_finite() {
         let cell = params.cutoff;
@@ -473,12 +333,15 @@ pub(crate) fn social_corrected(
                 .map(|(i, p)| ((p.y / cell).floor() as i64, (p.x / cell).floor() as i64, i)),
         );
         cells.sort_unstable();
+        search
+            .sorted
+            .fill(cells.iter().map(|c| c.2), positions, velocities);
         let first_at = |cy: i64, cx: i64| cells.partition_point(|&(y, x, _)| (y, x) < (cy, cx));
-        for (k, &(cy, cx, i)) in cells.iter().enumerate() {
+        for (k, &(cy, cx, _)) in cells.iter().enumerate() {
             // Rest of the own cell and the cell to the right: contiguous in sorted order.
             let end = first_at(cy, cx.saturating_add(2));
-            for &(_, _, j) in &cells[k + 1..end] {
-                apply(i, j);
+            if k + 1 < end {
+                runs.push(run(k, k + 1, end));
             }
             // The three cells of the next row.
             let next = cy.saturating_add(1);
@@ -486,8 +349,8 @@ pub(crate) fn social_corrected(
                 first_at(next, cx.saturating_sub(1)),
                 first_at(next, cx.saturating_add(2)),
             );
-            for &(_, _, j) in &cells[from..to] {
-                apply(i, j);
+            if from < to {
+                runs.push(run(k, from, to));
             }
         }
     } else {
@@ -497,36 +360,26 @@ pub(crate) fn social_corrected(
             .fold(0.0, Real::max)
             .sqrt();
         let range = params.interaction_range(max_speed);
-        let (lo, hi) = positions
-            .iter()
-            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p.x), hi.max(p.x))
-            });
-        if hi - lo <= range {
-            // Every pair is within range along x: the sweep would visit them all anyway.
-            for i in 0..positions.len() {
-                for j in i + 1..positions.len() {
-                    apply(i, j);
-                }
-            }
-            batch.flush(params, out);
-            return;
-        }
         let order = &mut search.order;
         order.clear();
-        order.extend(0..positions.len());
+        order.extend(0..n);
         order.sort_unstable_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)));
+        search
+            .sorted
+            .fill(order.iter().copied(), positions, velocities);
+        let mut end = 0;
         for (k, &i) in order.iter().enumerate() {
-            let pi = positions[i];
-            for &j in &order[k + 1..] {
-                if positions[j].x - pi.x > range {
-                    break;
-                }
-                apply(i, j);
+            // The first agent out of range along x: it only moves forward.
+            end = end.max(k + 1);
+            while end < n && positions[order[end]].x - positions[i].x <= range {
+                end += 1;
+            }
+            if k + 1 < end {
+                runs.push(run(k, k + 1, end));
             }
         }
     }
-    batch.flush(params, out);
+    social_lanes::apply_runs(params, &mut search.sorted, runs, out);
 }
 
 #[inline]

@@ -1,0 +1,777 @@
+//! Eight `f64` lanes on three instruction sets (a plain array, AVX2, AVX-512), with the
+//! arithmetic, comparisons, `exp` and `atan2` the corrected social force needs.
+//!
+//! The math is written once over [`V`], generic in the instruction set [`Simd`], and
+//! compiled for each of them inside a `#[target_feature]` function chosen at run time
+//! ([`crate::forces::social_lanes`]). Only `+ − × ÷ √`, min/max, comparisons and bit
+//! operations are used, each correctly rounded and never fused, and the lanes never mix
+//! (sums across lanes go through [`V::sum`] in one fixed order), so every instruction set
+//! gives the same bits: results do not depend on the processor.
+//!
+//! `exp` and `atan2` are our own polynomials (Cody–Waite reduction and a degree-13 Taylor
+//! polynomial; octant reduction and a degree-11 fit of atan(z)/z on |z| ≤ tan(π/8)), within
+//! 3 ulp of the C library (tested).
+
+#![allow(unsafe_code)]
+
+use std::marker::PhantomData;
+
+use crate::Real;
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// Lanes per vector.
+pub(crate) const LANES: usize = 8;
+
+/// One instruction set: a register of eight `f64` (`R`) and a mask of eight lanes (`K`).
+///
+/// Every function is `#[inline(always)]` and meant to run inside a function compiled for
+/// the instruction set (the caller's obligation; see the `SAFETY` notes of the dispatch).
+pub(crate) trait Simd: Copy {
+    /// Lanes per register.
+    const N: usize;
+    type R: Copy;
+    type K: Copy;
+    fn splat(x: Real) -> Self::R;
+    /// Lanes `at..at + N` of `xs` (which must be that long).
+    fn load(xs: &[Real], at: usize) -> Self::R;
+    fn store(r: Self::R, xs: &mut [Real], at: usize);
+    fn add(a: Self::R, b: Self::R) -> Self::R;
+    fn sub(a: Self::R, b: Self::R) -> Self::R;
+    fn mul(a: Self::R, b: Self::R) -> Self::R;
+    fn div(a: Self::R, b: Self::R) -> Self::R;
+    fn sqrt(a: Self::R) -> Self::R;
+    /// `if a < b { a } else { b }` lane by lane.
+    fn min(a: Self::R, b: Self::R) -> Self::R;
+    /// `if a > b { a } else { b }` lane by lane.
+    fn max(a: Self::R, b: Self::R) -> Self::R;
+    fn lt(a: Self::R, b: Self::R) -> Self::K;
+    fn le(a: Self::R, b: Self::R) -> Self::K;
+    fn gt(a: Self::R, b: Self::R) -> Self::K;
+    fn ne(a: Self::R, b: Self::R) -> Self::K;
+    fn and(a: Self::K, b: Self::K) -> Self::K;
+    /// The mask as bits, lane 0 lowest.
+    fn bits(k: Self::K) -> u32;
+    /// `a` where `k`, else `b`.
+    fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R;
+    /// Lanes whose sign bit is set.
+    fn sign_negative(a: Self::R) -> Self::K;
+    /// `|a|` (sign bit cleared).
+    fn abs(a: Self::R) -> Self::R;
+    /// `a` with the sign bit of `b`.
+    fn copysign(a: Self::R, b: Self::R) -> Self::R;
+    /// The bits of `a` shifted left by 52, as `f64`: `2^(m − 1023)` for `a = 1.5·2⁵² + m`.
+    fn shl52(a: Self::R) -> Self::R;
+}
+
+/// Eight lanes of instruction set `S`, with operators.
+#[derive(Clone, Copy)]
+pub(crate) struct V<S: Simd>(pub(crate) S::R, PhantomData<S>);
+
+/// Eight lane conditions of instruction set `S`.
+#[derive(Clone, Copy)]
+pub(crate) struct M<S: Simd>(pub(crate) S::K, PhantomData<S>);
+
+macro_rules! op {
+    ($trait:ident, $fn:ident) => {
+        impl<S: Simd> $trait for V<S> {
+            type Output = V<S>;
+            #[inline(always)]
+            fn $fn(self, rhs: V<S>) -> V<S> {
+                V::new(S::$fn(self.0, rhs.0))
+            }
+        }
+    };
+}
+op!(Add, add);
+op!(Sub, sub);
+op!(Mul, mul);
+op!(Div, div);
+
+impl<S: Simd> Neg for V<S> {
+    type Output = V<S>;
+    #[inline(always)]
+    fn neg(self) -> V<S> {
+        V::new(S::sub(S::splat(-0.0), self.0))
+    }
+}
+
+impl<S: Simd> V<S> {
+    #[inline(always)]
+    pub(crate) fn new(r: S::R) -> Self {
+        Self(r, PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn splat(x: Real) -> Self {
+        Self::new(S::splat(x))
+    }
+    #[inline(always)]
+    pub(crate) fn load(xs: &[Real], at: usize) -> Self {
+        Self::new(S::load(xs, at))
+    }
+    #[inline(always)]
+    pub(crate) fn store(self, xs: &mut [Real], at: usize) {
+        S::store(self.0, xs, at)
+    }
+    #[inline(always)]
+    pub(crate) fn sqrt(self) -> Self {
+        Self::new(S::sqrt(self.0))
+    }
+    #[inline(always)]
+    pub(crate) fn abs(self) -> Self {
+        Self::new(S::abs(self.0))
+    }
+    #[inline(always)]
+    pub(crate) fn min(self, o: Self) -> Self {
+        Self::new(S::min(self.0, o.0))
+    }
+    #[inline(always)]
+    pub(crate) fn max(self, o: Self) -> Self {
+        Self::new(S::max(self.0, o.0))
+    }
+    #[inline(always)]
+    pub(crate) fn lt(self, o: Self) -> M<S> {
+        M(S::lt(self.0, o.0), PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn le(self, o: Self) -> M<S> {
+        M(S::le(self.0, o.0), PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn gt(self, o: Self) -> M<S> {
+        M(S::gt(self.0, o.0), PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn ne(self, o: Self) -> M<S> {
+        M(S::ne(self.0, o.0), PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn sign_negative(self) -> M<S> {
+        M(S::sign_negative(self.0), PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn copysign(self, sign: Self) -> Self {
+        Self::new(S::copysign(self.0, sign.0))
+    }
+    /// The lanes of an eight-lane vector.
+    #[inline(always)]
+    pub(crate) fn to_array(self) -> [Real; LANES] {
+        debug_assert_eq!(S::N, LANES);
+        let mut out = [0.0; LANES];
+        S::store(self.0, &mut out, 0);
+        out
+    }
+
+    /// The sum of the eight lanes, always as `((0+1)+(2+3))+((4+5)+(6+7))`.
+    #[inline(always)]
+    pub(crate) fn sum(self) -> Real {
+        let a = self.to_array();
+        ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+    }
+
+    /// `numpy.sign`: −1, 0 or 1 (0 for ±0).
+    #[inline(always)]
+    pub(crate) fn signum0(self) -> Self {
+        let zero = Self::splat(0.0);
+        let one = Self::splat(1.0);
+        self.gt(zero)
+            .select(one, self.lt(zero).select(Self::splat(-1.0), zero))
+    }
+
+    /// `eˣ` for `x ≤ 0`; lanes below −700 (results under 1e-304) give 0.
+    ///
+    /// `x = k·ln 2 + r` with `k` rounded to nearest and |r| ≤ ln 2 / 2 (ln 2 split in two
+    /// so that `k·ln2_hi` is exact), `eʳ` by its Taylor polynomial to degree 13 (truncation
+    /// below 5e-18), then `2ᵏ` put into the exponent bits.
+    #[inline(always)]
+    pub(crate) fn exp_nonpositive(self) -> Self {
+        const LOG2_E: Real = std::f64::consts::LOG2_E;
+        const LN2_HI: Real = Real::from_bits(0x3fe6_2e42_fee0_0000);
+        const LN2_LO: Real = 1.908_214_929_270_587_7e-10; // ln 2 − LN2_HI
+        // Adding 1.5·2⁵² rounds to an integer held in the low mantissa bits.
+        const ROUND: Real = 6_755_399_441_055_744.0;
+        // 1/13!, …, 1/2!, 1, 1.
+        const C: [Real; 14] = [
+            1.0 / 6_227_020_800.0,
+            1.0 / 479_001_600.0,
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5_040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ];
+        let s = Self::splat;
+        let tiny = self.lt(s(-700.0));
+        let x = self.max(s(-700.0)).min(s(0.0));
+        let k = (x * s(LOG2_E) + s(ROUND)) - s(ROUND);
+        let r = (x - k * s(LN2_HI)) - k * s(LN2_LO);
+        let mut p = s(C[0]);
+        for c in &C[1..] {
+            p = p * r + s(*c);
+        }
+        // 2ᵏ for k in [−1010, 0]: (k + 1023) into the exponent field, by the same rounding
+        // trick (the low mantissa bits of the sum are k + 1023).
+        let scale = Self::new(S::shl52((k + s(ROUND + 1023.0)).0));
+        tiny.select(s(0.0), p * scale)
+    }
+
+    /// `atan2(self, x)`: the angle of `(x, self)` in [−π, π], with the C library's signs of
+    /// zero (`atan2(±0, +0) = ±0`, `atan2(±0, −0) = ±π`).
+    ///
+    /// With `a = min(|x|, |y|)` and `b = max(|x|, |y|)`, atan(a/b) comes from one division:
+    /// `z = a/b` when `a ≤ tan(π/8)·b`, else `z = (a − b)/(a + b)` and π/4 is added; then
+    /// `atan z = z·P(z²)`; the octant is restored by `π/2 −`, `π −` and the sign of y, with
+    /// π's rounding error added last (the sums cancel near the octant edges).
+    #[inline(always)]
+    pub(crate) fn atan2(self, x: Self) -> Self {
+        const TAN_PI_8: Real = 0.414_213_562_373_095_05;
+        // atan(z)/z = P(z²) on z² ≤ tan²(π/8), highest power first (a Chebyshev fit,
+        // relative error 4.5e-16).
+        const P: [Real; 12] = [
+            0.004_279_241_075_559_763,
+            0.017_944_267_876_031_64,
+            -0.042_527_719_297_234_08,
+            0.056_744_542_530_025_61,
+            -0.066_394_010_590_388_46,
+            0.076_899_830_002_988_92,
+            -0.090_907_810_531_518_82,
+            0.111_111_067_027_612_7,
+            -0.142_857_141_971_104_13,
+            0.199_999_999_990_862_9,
+            -0.333_333_333_333_295_84,
+            1.0,
+        ];
+        const PI_LO: Real = 1.224_646_799_147_353_2e-16;
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+        let s = Self::splat;
+        let y = self;
+        let (ax, ay) = (x.abs(), y.abs());
+        let swap = ay.gt(ax);
+        let a = ax.min(ay);
+        let b = ax.max(ay);
+        let far = a.gt(s(TAN_PI_8) * b);
+        let num = far.select(a - b, a);
+        let den = far.select(a + b, b);
+        // den = 0 only for (±0, ±0): z = 0.
+        let z = den.ne(s(0.0)).select(num / den, s(0.0));
+        let z2 = z * z;
+        let mut p = s(P[0]);
+        for c in &P[1..] {
+            p = p * z2 + s(*c);
+        }
+        let base = far.select(s(FRAC_PI_4), s(0.0));
+        let base_lo = far.select(s(PI_LO / 4.0), s(0.0));
+        let mut angle = base + (z * p + base_lo);
+        angle = swap.select(s(FRAC_PI_2) + (s(PI_LO / 2.0) - angle), angle);
+        angle = x.sign_negative().select(s(PI) + (s(PI_LO) - angle), angle);
+        angle.copysign(y)
+    }
+}
+
+impl<S: Simd> M<S> {
+    /// `a` where the condition holds, else `b`.
+    #[inline(always)]
+    pub(crate) fn select(self, a: V<S>, b: V<S>) -> V<S> {
+        V::new(S::select(self.0, a.0, b.0))
+    }
+    #[inline(always)]
+    pub(crate) fn and(self, o: M<S>) -> M<S> {
+        M(S::and(self.0, o.0), PhantomData)
+    }
+    #[inline(always)]
+    pub(crate) fn bits(self) -> u32 {
+        S::bits(self.0)
+    }
+}
+
+/// The build's baseline: a plain array, one element at a time (LLVM vectorises what it
+/// can).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Portable;
+
+#[inline(always)]
+fn each(a: [Real; LANES], f: impl Fn(Real) -> Real) -> [Real; LANES] {
+    let mut out = a;
+    for x in &mut out {
+        *x = f(*x);
+    }
+    out
+}
+
+#[inline(always)]
+fn each2(a: [Real; LANES], b: [Real; LANES], f: impl Fn(Real, Real) -> Real) -> [Real; LANES] {
+    let mut out = [0.0; LANES];
+    for l in 0..LANES {
+        out[l] = f(a[l], b[l]);
+    }
+    out
+}
+
+#[inline(always)]
+fn test2(a: [Real; LANES], b: [Real; LANES], f: impl Fn(Real, Real) -> bool) -> u32 {
+    let mut out = 0;
+    for l in 0..LANES {
+        out |= (f(a[l], b[l]) as u32) << l;
+    }
+    out
+}
+
+const SIGN: u64 = 1 << 63;
+
+impl Simd for Portable {
+    const N: usize = LANES;
+    type R = [Real; LANES];
+    type K = u32;
+    #[inline(always)]
+    fn splat(x: Real) -> Self::R {
+        [x; LANES]
+    }
+    #[inline(always)]
+    fn load(xs: &[Real], at: usize) -> Self::R {
+        xs[at..at + LANES].try_into().expect("eight lanes")
+    }
+    #[inline(always)]
+    fn store(r: Self::R, xs: &mut [Real], at: usize) {
+        xs[at..at + LANES].copy_from_slice(&r);
+    }
+    #[inline(always)]
+    fn add(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| a + b)
+    }
+    #[inline(always)]
+    fn sub(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| a - b)
+    }
+    #[inline(always)]
+    fn mul(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| a * b)
+    }
+    #[inline(always)]
+    fn div(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| a / b)
+    }
+    #[inline(always)]
+    fn sqrt(a: Self::R) -> Self::R {
+        each(a, Real::sqrt)
+    }
+    #[inline(always)]
+    fn min(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| if a < b { a } else { b })
+    }
+    #[inline(always)]
+    fn max(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| if a > b { a } else { b })
+    }
+    #[inline(always)]
+    fn lt(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, |a, b| a < b)
+    }
+    #[inline(always)]
+    fn le(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, |a, b| a <= b)
+    }
+    #[inline(always)]
+    fn gt(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, |a, b| a > b)
+    }
+    #[inline(always)]
+    fn ne(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, |a, b| a != b)
+    }
+    #[inline(always)]
+    fn and(a: Self::K, b: Self::K) -> Self::K {
+        a & b
+    }
+    #[inline(always)]
+    fn bits(k: Self::K) -> u32 {
+        k
+    }
+    #[inline(always)]
+    fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
+        let mut out = b;
+        for l in 0..LANES {
+            if k & (1 << l) != 0 {
+                out[l] = a[l];
+            }
+        }
+        out
+    }
+    #[inline(always)]
+    fn sign_negative(a: Self::R) -> Self::K {
+        let mut out = 0;
+        for (l, x) in a.iter().enumerate() {
+            out |= ((x.to_bits() >> 63) as u32) << l;
+        }
+        out
+    }
+    #[inline(always)]
+    fn abs(a: Self::R) -> Self::R {
+        each(a, |x| Real::from_bits(x.to_bits() & !SIGN))
+    }
+    #[inline(always)]
+    fn copysign(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, |a, b| {
+            Real::from_bits((a.to_bits() & !SIGN) | (b.to_bits() & SIGN))
+        })
+    }
+    #[inline(always)]
+    fn shl52(a: Self::R) -> Self::R {
+        each(a, |x| Real::from_bits(x.to_bits() << 52))
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) use x86::{Avx2, Avx512};
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    //! The intrinsics behind [`Avx2`] and [`Avx512`]. SAFETY (every `unsafe` block): the
+    //! functions run only inside functions compiled with the instruction set, which the
+    //! dispatch enables after detecting it; loads and stores are bounds-checked first.
+
+    use super::{LANES, Simd};
+    use crate::Real;
+    use std::arch::x86_64::*;
+
+    /// AVX2: two 256-bit registers.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct Avx2;
+
+    /// AVX-512F and DQ: one 512-bit register and a mask register.
+    #[derive(Debug, Clone, Copy)]
+    pub(crate) struct Avx512;
+
+    macro_rules! two {
+        ($f:ident, $a:expr, $b:expr) => {
+            unsafe { [$f($a[0], $b[0]), $f($a[1], $b[1])] }
+        };
+    }
+
+    impl Simd for Avx2 {
+        const N: usize = LANES;
+        type R = [__m256d; 2];
+        type K = [__m256d; 2];
+        #[inline(always)]
+        fn splat(x: Real) -> Self::R {
+            unsafe { [_mm256_set1_pd(x); 2] }
+        }
+        #[inline(always)]
+        fn load(xs: &[Real], at: usize) -> Self::R {
+            let xs = &xs[at..at + LANES];
+            unsafe {
+                [
+                    _mm256_loadu_pd(xs.as_ptr()),
+                    _mm256_loadu_pd(xs.as_ptr().add(4)),
+                ]
+            }
+        }
+        #[inline(always)]
+        fn store(r: Self::R, xs: &mut [Real], at: usize) {
+            let xs = &mut xs[at..at + LANES];
+            unsafe {
+                _mm256_storeu_pd(xs.as_mut_ptr(), r[0]);
+                _mm256_storeu_pd(xs.as_mut_ptr().add(4), r[1]);
+            }
+        }
+        #[inline(always)]
+        fn add(a: Self::R, b: Self::R) -> Self::R {
+            two!(_mm256_add_pd, a, b)
+        }
+        #[inline(always)]
+        fn sub(a: Self::R, b: Self::R) -> Self::R {
+            two!(_mm256_sub_pd, a, b)
+        }
+        #[inline(always)]
+        fn mul(a: Self::R, b: Self::R) -> Self::R {
+            two!(_mm256_mul_pd, a, b)
+        }
+        #[inline(always)]
+        fn div(a: Self::R, b: Self::R) -> Self::R {
+            two!(_mm256_div_pd, a, b)
+        }
+        #[inline(always)]
+        fn sqrt(a: Self::R) -> Self::R {
+            unsafe { [_mm256_sqrt_pd(a[0]), _mm256_sqrt_pd(a[1])] }
+        }
+        #[inline(always)]
+        fn min(a: Self::R, b: Self::R) -> Self::R {
+            two!(_mm256_min_pd, a, b)
+        }
+        #[inline(always)]
+        fn max(a: Self::R, b: Self::R) -> Self::R {
+            two!(_mm256_max_pd, a, b)
+        }
+        #[inline(always)]
+        fn lt(a: Self::R, b: Self::R) -> Self::K {
+            unsafe {
+                [
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(a[0], b[0]),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(a[1], b[1]),
+                ]
+            }
+        }
+        #[inline(always)]
+        fn le(a: Self::R, b: Self::R) -> Self::K {
+            unsafe {
+                [
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(a[0], b[0]),
+                    _mm256_cmp_pd::<_CMP_LE_OQ>(a[1], b[1]),
+                ]
+            }
+        }
+        #[inline(always)]
+        fn gt(a: Self::R, b: Self::R) -> Self::K {
+            unsafe {
+                [
+                    _mm256_cmp_pd::<_CMP_GT_OQ>(a[0], b[0]),
+                    _mm256_cmp_pd::<_CMP_GT_OQ>(a[1], b[1]),
+                ]
+            }
+        }
+        #[inline(always)]
+        fn ne(a: Self::R, b: Self::R) -> Self::K {
+            unsafe {
+                [
+                    _mm256_cmp_pd::<_CMP_NEQ_UQ>(a[0], b[0]),
+                    _mm256_cmp_pd::<_CMP_NEQ_UQ>(a[1], b[1]),
+                ]
+            }
+        }
+        #[inline(always)]
+        fn and(a: Self::K, b: Self::K) -> Self::K {
+            two!(_mm256_and_pd, a, b)
+        }
+        #[inline(always)]
+        fn bits(k: Self::K) -> u32 {
+            unsafe { (_mm256_movemask_pd(k[0]) | (_mm256_movemask_pd(k[1]) << 4)) as u32 }
+        }
+        #[inline(always)]
+        fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
+            unsafe {
+                [
+                    _mm256_blendv_pd(b[0], a[0], k[0]),
+                    _mm256_blendv_pd(b[1], a[1], k[1]),
+                ]
+            }
+        }
+        #[inline(always)]
+        fn sign_negative(a: Self::R) -> Self::K {
+            unsafe {
+                let zero = _mm256_setzero_si256();
+                let neg = |x: __m256d| {
+                    _mm256_castsi256_pd(_mm256_cmpgt_epi64(zero, _mm256_castpd_si256(x)))
+                };
+                [neg(a[0]), neg(a[1])]
+            }
+        }
+        #[inline(always)]
+        fn abs(a: Self::R) -> Self::R {
+            unsafe {
+                let m = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+                [_mm256_and_pd(a[0], m), _mm256_and_pd(a[1], m)]
+            }
+        }
+        #[inline(always)]
+        fn copysign(a: Self::R, b: Self::R) -> Self::R {
+            unsafe {
+                let m = _mm256_castsi256_pd(_mm256_set1_epi64x(i64::MAX));
+                let one = |a: __m256d, b: __m256d| {
+                    _mm256_or_pd(_mm256_and_pd(a, m), _mm256_andnot_pd(m, b))
+                };
+                [one(a[0], b[0]), one(a[1], b[1])]
+            }
+        }
+        #[inline(always)]
+        fn shl52(a: Self::R) -> Self::R {
+            unsafe {
+                let one = |x: __m256d| {
+                    _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_castpd_si256(x)))
+                };
+                [one(a[0]), one(a[1])]
+            }
+        }
+    }
+
+    impl Simd for Avx512 {
+        const N: usize = LANES;
+        type R = __m512d;
+        type K = __mmask8;
+        #[inline(always)]
+        fn splat(x: Real) -> Self::R {
+            unsafe { _mm512_set1_pd(x) }
+        }
+        #[inline(always)]
+        fn load(xs: &[Real], at: usize) -> Self::R {
+            let xs = &xs[at..at + LANES];
+            unsafe { _mm512_loadu_pd(xs.as_ptr()) }
+        }
+        #[inline(always)]
+        fn store(r: Self::R, xs: &mut [Real], at: usize) {
+            let xs = &mut xs[at..at + LANES];
+            unsafe { _mm512_storeu_pd(xs.as_mut_ptr(), r) }
+        }
+        #[inline(always)]
+        fn add(a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_add_pd(a, b) }
+        }
+        #[inline(always)]
+        fn sub(a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_sub_pd(a, b) }
+        }
+        #[inline(always)]
+        fn mul(a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_mul_pd(a, b) }
+        }
+        #[inline(always)]
+        fn div(a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_div_pd(a, b) }
+        }
+        #[inline(always)]
+        fn sqrt(a: Self::R) -> Self::R {
+            unsafe { _mm512_sqrt_pd(a) }
+        }
+        #[inline(always)]
+        fn min(a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_min_pd(a, b) }
+        }
+        #[inline(always)]
+        fn max(a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_max_pd(a, b) }
+        }
+        #[inline(always)]
+        fn lt(a: Self::R, b: Self::R) -> Self::K {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_LT_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn le(a: Self::R, b: Self::R) -> Self::K {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_LE_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn gt(a: Self::R, b: Self::R) -> Self::K {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_GT_OQ>(a, b) }
+        }
+        #[inline(always)]
+        fn ne(a: Self::R, b: Self::R) -> Self::K {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(a, b) }
+        }
+        #[inline(always)]
+        fn and(a: Self::K, b: Self::K) -> Self::K {
+            a & b
+        }
+        #[inline(always)]
+        fn bits(k: Self::K) -> u32 {
+            k as u32
+        }
+        #[inline(always)]
+        fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
+            unsafe { _mm512_mask_blend_pd(k, b, a) }
+        }
+        #[inline(always)]
+        fn sign_negative(a: Self::R) -> Self::K {
+            unsafe { _mm512_cmplt_epi64_mask(_mm512_castpd_si512(a), _mm512_setzero_si512()) }
+        }
+        #[inline(always)]
+        fn abs(a: Self::R) -> Self::R {
+            unsafe {
+                _mm512_castsi512_pd(_mm512_and_si512(
+                    _mm512_castpd_si512(a),
+                    _mm512_set1_epi64(i64::MAX),
+                ))
+            }
+        }
+        #[inline(always)]
+        fn copysign(a: Self::R, b: Self::R) -> Self::R {
+            unsafe {
+                let m = _mm512_set1_epi64(i64::MAX);
+                _mm512_castsi512_pd(_mm512_or_si512(
+                    _mm512_and_si512(_mm512_castpd_si512(a), m),
+                    _mm512_andnot_si512(m, _mm512_castpd_si512(b)),
+                ))
+            }
+        }
+        #[inline(always)]
+        fn shl52(a: Self::R) -> Self::R {
+            unsafe { _mm512_castsi512_pd(_mm512_slli_epi64::<52>(_mm512_castpd_si512(a))) }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    type P = V<Portable>;
+
+    fn ulps(got: Real, want: Real) -> Real {
+        if got == want {
+            return 0.0;
+        }
+        (got - want).abs() / (want.abs().max(Real::MIN_POSITIVE) * Real::EPSILON)
+    }
+
+    #[test]
+    fn exp_is_within_a_few_ulp_of_libm() {
+        let mut worst: Real = 0.0;
+        for k in 0..200_000 {
+            let x = -700.0 * (k as Real / 200_000.0).powi(3);
+            let got = P::splat(x).exp_nonpositive().to_array()[0];
+            worst = worst.max(ulps(got, x.exp()));
+        }
+        eprintln!("exp: {worst:.2} ulp from libm");
+        assert!(worst <= 3.0, "exp: {worst} ulp");
+        let edge = P::load(
+            &[
+                0.0,
+                -0.0,
+                -1e-300,
+                -700.0,
+                -700.5,
+                -1e6,
+                Real::NEG_INFINITY,
+                -745.0,
+            ],
+            0,
+        )
+        .exp_nonpositive()
+        .to_array();
+        assert_eq!(&edge[..3], &[1.0, 1.0, 1.0]);
+        assert!(ulps(edge[3], (-700f64).exp()) <= 3.0);
+        assert_eq!(&edge[4..], &[0.0; 4]);
+    }
+
+    #[test]
+    fn atan2_is_within_a_few_ulp_of_libm_everywhere() {
+        let mut worst: Real = 0.0;
+        for k in 0..400_000 {
+            let theta =
+                -std::f64::consts::PI + std::f64::consts::TAU * (k as Real + 0.5) / 400_000.0;
+            let (s, c) = theta.sin_cos();
+            for scale in [1e-3, 1.0, 37.0] {
+                let got = P::splat(s * scale).atan2(P::splat(c * scale)).to_array()[0];
+                worst = worst.max(ulps(got, (s * scale).atan2(c * scale)));
+            }
+        }
+        eprintln!("atan2: {worst:.2} ulp from libm");
+        assert!(worst <= 3.0, "atan2: {worst} ulp");
+        // Axes and signed zeros as the C library gives them.
+        let ys = [0.0, -0.0, 0.0, -0.0, 1.0, -1.0, 0.0, -0.0];
+        let xs = [0.0, 0.0, -0.0, -0.0, 0.0, 0.0, 1.0, -1.0];
+        let got = P::load(&ys, 0).atan2(P::load(&xs, 0)).to_array();
+        for l in 0..LANES {
+            let want = ys[l].atan2(xs[l]);
+            assert_eq!(
+                got[l].to_bits(),
+                want.to_bits(),
+                "atan2({}, {})",
+                ys[l],
+                xs[l]
+            );
+        }
+    }
+}

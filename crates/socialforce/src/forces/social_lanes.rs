@@ -1,0 +1,388 @@
+//! The corrected social force's pair loop, eight pairs at a time.
+//!
+//! The agents are copied in search order (sorted by x, or by grid cell) into one array per
+//! coordinate, so that the candidates j of an agent i are a few contiguous runs of that
+//! order and load as whole vectors, without gathers. For eight candidates at once:
+//! [`geometry`] and the bounds of [`CorrectedSocial`]; if any lane passes, [`force`] (the
+//! angle, two exponentials and the force), kept where the lane passed and zero elsewhere;
+//! then the force is added to i's running sum and subtracted from the eight j's
+//! accumulators with one vector store each.
+//!
+//! The arithmetic is [`V`]'s and compiled three times (portable, AVX2, AVX-512), chosen at
+//! run time: every level gives the same bits (tested), so a result does not depend on the
+//! processor.
+//!
+//! Why: the pair loop is almost all of a step at crowd scale, and one pair is a chain of
+//! two square roots, three divisions, `atan2` and two `exp` (`docs/perf.md`).
+
+#![allow(unsafe_code)]
+
+use crate::forces::lanes::{LANES, M, Portable, Simd, V};
+use crate::forces::social::CorrectedSocial;
+use crate::{Real, Vec2};
+
+/// The agents in search order, one array per coordinate, padded by one vector of zeros;
+/// and the force accumulators, in the same order.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Sorted {
+    /// Original index of each entry.
+    pub(crate) index: Vec<u32>,
+    px: Vec<Real>,
+    py: Vec<Real>,
+    vx: Vec<Real>,
+    vy: Vec<Real>,
+    fx: Vec<Real>,
+    fy: Vec<Real>,
+}
+
+impl Sorted {
+    /// Fills the arrays with the agents in `order`.
+    pub(crate) fn fill(&mut self, order: impl Iterator<Item = usize>, p: &[Vec2], v: &[Vec2]) {
+        self.index.clear();
+        self.px.clear();
+        self.py.clear();
+        self.vx.clear();
+        self.vy.clear();
+        for i in order {
+            self.index.push(i as u32);
+            self.px.push(p[i].x);
+            self.py.push(p[i].y);
+            self.vx.push(v[i].x);
+            self.vy.push(v[i].y);
+        }
+        let padded = self.index.len() + LANES;
+        for xs in [&mut self.px, &mut self.py, &mut self.vx, &mut self.vy] {
+            xs.resize(padded, 0.0);
+        }
+    }
+}
+
+/// A run of candidates: entry `i` of [`Sorted`] against entries `from..to`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Run {
+    pub(crate) i: u32,
+    pub(crate) from: u32,
+    pub(crate) to: u32,
+}
+
+/// The instruction set the pair loop runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Level {
+    /// The build's baseline (SSE2 on x86-64).
+    Portable,
+    /// AVX2 (x86-64).
+    Avx2,
+    /// AVX-512F and DQ (x86-64).
+    Avx512,
+}
+
+impl Level {
+    /// The widest this processor has.
+    pub(crate) fn detect() -> Level {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq")
+            {
+                return Level::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return Level::Avx2;
+            }
+        }
+        Level::Portable
+    }
+
+    /// Every level this processor can run, narrowest first.
+    #[cfg(test)]
+    pub(crate) fn available() -> Vec<Level> {
+        let mut out = vec![Level::Portable];
+        if Level::detect() != Level::Portable {
+            out.push(Level::Avx2);
+        }
+        if Level::detect() == Level::Avx512 {
+            out.push(Level::Avx512);
+        }
+        out
+    }
+}
+
+/// Writes the corrected social force of every pair in `runs` into `out` (indexed by
+/// original agent), on the widest instruction set available.
+pub(crate) fn apply_runs(
+    params: &CorrectedSocial,
+    sorted: &mut Sorted,
+    runs: &[Run],
+    out: &mut [Vec2],
+) {
+    apply_runs_on(Level::detect(), params, sorted, runs, out);
+}
+
+/// [`apply_runs`] on a chosen instruction set (one the processor has).
+pub(crate) fn apply_runs_on(
+    level: Level,
+    params: &CorrectedSocial,
+    sorted: &mut Sorted,
+    runs: &[Run],
+    out: &mut [Vec2],
+) {
+    let padded = sorted.px.len();
+    sorted.fx.clear();
+    sorted.fx.resize(padded, 0.0);
+    sorted.fy.clear();
+    sorted.fy.resize(padded, 0.0);
+    match level {
+        Level::Portable => body::<Portable>(params, sorted, runs),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Level::detect` found the instruction set on this processor.
+        Level::Avx2 => unsafe { body_avx2(params, sorted, runs) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Level::Avx512 => unsafe { body_avx512(params, sorted, runs) },
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => body::<Portable>(params, sorted, runs),
+    }
+    for (k, &i) in sorted.index.iter().enumerate() {
+        out[i as usize] = Vec2::new(sorted.fx[k], sorted.fy[k]);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
+    body::<crate::forces::lanes::Avx2>(params, sorted, runs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
+    body::<crate::forces::lanes::Avx512>(params, sorted, runs)
+}
+
+/// Every run, eight candidates at a time (see the module's documentation).
+#[inline(always)]
+fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+    const IOTA: [Real; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+    let iota = V::<S>::load(&IOTA, 0);
+    let zero = V::<S>::splat(0.0);
+    for run in runs {
+        let i = run.i as usize;
+        let pi = [V::<S>::splat(s.px[i]), V::splat(s.py[i])];
+        let vi = [V::<S>::splat(s.vx[i]), V::splat(s.vy[i])];
+        let (mut sum_x, mut sum_y) = (zero, zero);
+        let mut j = run.from as usize;
+        let to = run.to as usize;
+        while j < to {
+            let pj = [V::load(&s.px, j), V::load(&s.py, j)];
+            let vj = [V::load(&s.vx, j), V::load(&s.vy, j)];
+            let g = geometry(params, pi, vi, pj, vj);
+            // Lanes past the run (they hold other agents or padding) do not count.
+            let pass = g.pass.and(iota.lt(V::splat((to - j) as Real)));
+            if pass.bits() != 0 {
+                let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+                let (fx, fy) = (pass.select(f[0], zero), pass.select(f[1], zero));
+                sum_x = sum_x + fx;
+                sum_y = sum_y + fy;
+                // Subtracting +0 leaves every value, −0 included, as it was.
+                (V::load(&s.fx, j) - fx).store(&mut s.fx, j);
+                (V::load(&s.fy, j) - fy).store(&mut s.fy, j);
+            }
+            j += LANES;
+        }
+        s.fx[i] += sum_x.sum();
+        s.fy[i] += sum_y.sum();
+    }
+}
+
+/// One vector of pairs' geometry: the cheap half (no transcendental function).
+#[derive(Clone, Copy)]
+pub(crate) struct Geometry<S: Simd> {
+    /// Lanes that pass every bound.
+    pub(crate) pass: M<S>,
+    pub(crate) tx: V<S>,
+    pub(crate) ty: V<S>,
+    pub(crate) b: V<S>,
+    pub(crate) radial: V<S>,
+    pub(crate) sin: V<S>,
+    pub(crate) cos: V<S>,
+}
+
+/// Geometry and the bounds of [`CorrectedSocial`] for agents i at `(pi, vi)` and j at
+/// `(pj, vj)`, lane by lane: the interaction direction t̂ = (λ(v_j − v_i) + ê)/|…| with
+/// ê = (p_i − p_j)/|p_i − p_j|, B = γ|λ(v_j − v_i) + ê|, ℓ/B, and sin and cos of the angle from
+/// ê to t̂. A lane passes when it is within the cut-off, its exponent's lower bound
+/// `ℓ/B + (min(n, n′)·B·θ_min)²` stays within the limit (first tested without square roots
+/// from ℓ/B ≥ ℓ/(γ(λ|u| + 1)) and (λ|u| + 1)² ≤ 2(λ²|u|² + 1)), and t̂ exists.
+#[inline(always)]
+pub(crate) fn geometry<S: Simd>(
+    params: &CorrectedSocial,
+    pi: [V<S>; 2],
+    vi: [V<S>; 2],
+    pj: [V<S>; 2],
+    vj: [V<S>; 2],
+) -> Geometry<S> {
+    let s = V::<S>::splat;
+    let (zero, one) = (s(0.0), s(1.0));
+    let lambda = s(params.lambda);
+    let reach = params.gamma * params.max_exponent;
+    let dx = pi[0] - pj[0];
+    let dy = pi[1] - pj[1];
+    let ux = vj[0] - vi[0];
+    let uy = vj[1] - vi[1];
+    let dist_sq = dx * dx + dy * dy;
+    let near = dist_sq.le(s(params.cutoff * params.cutoff));
+    let reachable =
+        dist_sq
+            .le(s(2.0 * reach * reach)
+                * (s(params.lambda * params.lambda) * (ux * ux + uy * uy) + one));
+    let dist = dist_sq.sqrt();
+    let inv = dist.gt(zero).select(one / dist, zero);
+    let (ex, ey) = (dx * inv, dy * inv);
+    let wx = lambda * ux + ex;
+    let wy = lambda * uy + ey;
+    let length = (wx * wx + wy * wy).sqrt();
+    let moving = length.ne(zero);
+    let inv_length = one / length;
+    let (tx, ty) = (wx * inv_length, wy * inv_length);
+    let b = s(params.gamma) * length;
+    let radial = dist * inv_length * s(1.0 / params.gamma);
+    let sin = ex * ty - ey * tx;
+    let cos = ex * tx + ey * ty;
+    // |θ| ≥ |sin θ|, and past a right angle |θ| = π − asin|sin θ| ≥ π − (π/2)|sin θ|, which
+    // drops separating pairs (θ near π).
+    let theta_min = cos.lt(zero).select(
+        s(std::f64::consts::PI) - s(std::f64::consts::FRAC_PI_2) * sin.abs(),
+        sin.abs(),
+    );
+    let bound = s(params.n_min) * b * theta_min;
+    let weak = (radial + bound * bound).le(s(params.max_exponent));
+    Geometry {
+        pass: near.and(reachable).and(moving).and(weak),
+        tx,
+        ty,
+        b,
+        radial,
+        sin,
+        cos,
+    }
+}
+
+/// The expensive half: θ = atan2(sin, cos) (wrapped into (−π, π], so the force is rotation
+/// invariant and antisymmetric), `K_v = exp(−ℓ/B − (n′Bθ)²)`, `K_a = −sign θ·exp(−ℓ/B − (nBθ)²)`
+/// and the force on i, `factor·(K_v·t̂ + K_a·left(t̂))`, as (x, y).
+#[inline(always)]
+pub(crate) fn force<S: Simd>(
+    params: &CorrectedSocial,
+    sin: V<S>,
+    cos: V<S>,
+    radial: V<S>,
+    b: V<S>,
+    t: [V<S>; 2],
+) -> [V<S>; 2] {
+    let s = V::<S>::splat;
+    let theta = sin.atan2(cos);
+    let bt = b * theta;
+    let nb = s(params.n_prime) * bt;
+    let k_v = (-radial - nb * nb).exp_nonpositive();
+    let nb = s(params.n) * bt;
+    let k_a = -theta.signum0() * (-radial - nb * nb).exp_nonpositive();
+    let factor = s(params.factor);
+    [
+        factor * (k_v * t[0] + k_a * -t[1]),
+        factor * (k_v * t[1] + k_a * t[0]),
+    ]
+}
+
+/// One pair's force on i (factor applied), or `None` when it is provably below ε: the same
+/// arithmetic as the simulator's, so the same bits.
+pub(crate) fn pair(
+    params: &CorrectedSocial,
+    pi: Vec2,
+    vi: Vec2,
+    pj: Vec2,
+    vj: Vec2,
+) -> Option<Vec2> {
+    let s = |v: Vec2| [V::<Portable>::splat(v.x), V::splat(v.y)];
+    let g = geometry(params, s(pi), s(vi), s(pj), s(vj));
+    if g.pass.bits() & 1 == 0 {
+        return None;
+    }
+    let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+    Some(Vec2::new(f[0].to_array()[0], f[1].to_array()[0]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::SocialTermConfig;
+    use crate::forces::social::{PairSearch, social_corrected};
+
+    /// A deterministic crowd: positions over ±`spread` m, velocities up to 1.5 m/s.
+    fn crowd(n: usize, spread: Real) -> (Vec<Vec2>, Vec<Vec2>) {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as Real / (1u64 << 53) as Real
+        };
+        let p = (0..n)
+            .map(|_| Vec2::new(spread * (2.0 * next() - 1.0), spread * (2.0 * next() - 1.0)))
+            .collect();
+        let v = (0..n)
+            .map(|_| Vec2::new(3.0 * next() - 1.5, 3.0 * next() - 1.5))
+            .collect();
+        (p, v)
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        for (n, spread, cutoff) in [
+            (3, 1.0, Real::INFINITY),
+            (37, 4.0, Real::INFINITY),
+            (300, 40.0, Real::INFINITY),
+            (300, 40.0, 3.0),
+        ] {
+            let (p, v) = crowd(n, spread);
+            let cfg = SocialTermConfig {
+                cutoff_distance: cutoff,
+                ..SocialTermConfig::default()
+            };
+            let params = CorrectedSocial::new(&cfg);
+            // The runs of the simulator's own search, replayed on every level.
+            let mut search = PairSearch::default();
+            let mut want = vec![Vec2::ZERO; n];
+            social_corrected(&params, &p, &v, &mut search, &mut want);
+            let (mut sorted, runs) = search.runs_for_tests();
+            for level in Level::available() {
+                let mut got = vec![Vec2::ZERO; n];
+                apply_runs_on(level, &params, &mut sorted, &runs, &mut got);
+                for (g, w) in got.iter().zip(&want) {
+                    assert_eq!(
+                        (g.x.to_bits(), g.y.to_bits()),
+                        (w.x.to_bits(), w.y.to_bits()),
+                        "{level:?}, n {n}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn one_pair_is_the_simulators_pair_bit_for_bit() {
+        let params = CorrectedSocial::new(&SocialTermConfig::default());
+        let (p, v) = crowd(40, 3.0);
+        for k in 0..p.len() - 1 {
+            let (pp, vv) = ([p[k], p[k + 1]], [v[k], v[k + 1]]);
+            let mut out = [Vec2::ZERO; 2];
+            social_corrected(&params, &pp, &vv, &mut PairSearch::default(), &mut out);
+            let f = params
+                .pair(pp[0], vv[0], pp[1], vv[1])
+                .unwrap_or(Vec2::ZERO);
+            assert_eq!(
+                (f.x.to_bits(), f.y.to_bits()),
+                (out[0].x.to_bits(), out[0].y.to_bits())
+            );
+            assert_eq!(out[0], -out[1]);
+        }
+    }
+}
