@@ -161,6 +161,14 @@ impl<S: Simd> V<S> {
         out
     }
 
+    /// Lane 0.
+    #[inline(always)]
+    pub(crate) fn first(self) -> Real {
+        let mut out = [0.0; LANES];
+        S::store(self.0, &mut out, 0);
+        out[0]
+    }
+
     /// The sum of the eight lanes, always as `((0+1)+(2+3))+((4+5)+(6+7))`.
     #[inline(always)]
     pub(crate) fn sum(self) -> Real {
@@ -423,6 +431,101 @@ impl Simd for Portable {
     #[inline(always)]
     fn shl52(a: Self::R) -> Self::R {
         each(a, |x| Real::from_bits(x.to_bits() << 52))
+    }
+}
+
+/// One lane in a plain `f64`: the same arithmetic as every lane of the others, for crowds
+/// too small to fill a vector.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Scalar;
+
+impl Simd for Scalar {
+    const N: usize = 1;
+    type R = Real;
+    type K = bool;
+    #[inline(always)]
+    fn splat(x: Real) -> Real {
+        x
+    }
+    #[inline(always)]
+    fn load(xs: &[Real], at: usize) -> Real {
+        xs[at]
+    }
+    #[inline(always)]
+    fn store(r: Real, xs: &mut [Real], at: usize) {
+        xs[at] = r;
+    }
+    #[inline(always)]
+    fn add(a: Real, b: Real) -> Real {
+        a + b
+    }
+    #[inline(always)]
+    fn sub(a: Real, b: Real) -> Real {
+        a - b
+    }
+    #[inline(always)]
+    fn mul(a: Real, b: Real) -> Real {
+        a * b
+    }
+    #[inline(always)]
+    fn div(a: Real, b: Real) -> Real {
+        a / b
+    }
+    #[inline(always)]
+    fn sqrt(a: Real) -> Real {
+        a.sqrt()
+    }
+    #[inline(always)]
+    fn min(a: Real, b: Real) -> Real {
+        if a < b { a } else { b }
+    }
+    #[inline(always)]
+    fn max(a: Real, b: Real) -> Real {
+        if a > b { a } else { b }
+    }
+    #[inline(always)]
+    fn lt(a: Real, b: Real) -> bool {
+        a < b
+    }
+    #[inline(always)]
+    fn le(a: Real, b: Real) -> bool {
+        a <= b
+    }
+    #[inline(always)]
+    fn gt(a: Real, b: Real) -> bool {
+        a > b
+    }
+    #[inline(always)]
+    fn ne(a: Real, b: Real) -> bool {
+        a != b
+    }
+    #[inline(always)]
+    fn and(a: bool, b: bool) -> bool {
+        a & b
+    }
+    #[inline(always)]
+    fn bits(k: bool) -> u32 {
+        k as u32
+    }
+    #[inline(always)]
+    fn select(k: bool, a: Real, b: Real) -> Real {
+        if k { a } else { b }
+    }
+    #[inline(always)]
+    fn sign_negative(a: Real) -> bool {
+        a.to_bits() >> 63 == 1
+    }
+    #[inline(always)]
+    fn abs(a: Real) -> Real {
+        Real::from_bits(a.to_bits() & !SIGN)
+    }
+    #[inline(always)]
+    fn copysign(a: Real, b: Real) -> Real {
+        Real::from_bits((a.to_bits() & !SIGN) | (b.to_bits() & SIGN))
+    }
+    #[inline(always)]
+    fn shl52(a: Real) -> Real {
+        Real::from_bits(a.to_bits() << 52)
     }
 }
 

@@ -360,10 +360,19 @@ pub(crate) fn social_corrected(
             .fold(0.0, Real::max)
             .sqrt();
         let range = params.interaction_range(max_speed);
+        let (lo, hi) = positions
+            .iter()
+            .fold((Real::INFINITY, Real::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p.x), hi.max(p.x))
+            });
         let order = &mut search.order;
         order.clear();
         order.extend(0..n);
-        order.sort_unstable_by(|&a, &b| positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b)));
+        if hi - lo > range {
+            order.sort_unstable_by(|&a, &b| {
+                positions[a].x.total_cmp(&positions[b].x).then(a.cmp(&b))
+            });
+        } // else every pair is within range along x: index order, no sort.
         search
             .sorted
             .fill(order.iter().copied(), positions, velocities);

@@ -17,7 +17,7 @@
 
 #![allow(unsafe_code)]
 
-use crate::forces::lanes::{LANES, M, Portable, Simd, V};
+use crate::forces::lanes::{LANES, M, Portable, Scalar, Simd, V};
 use crate::forces::social::CorrectedSocial;
 use crate::{Real, Vec2};
 
@@ -158,9 +158,64 @@ fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     body::<crate::forces::lanes::Avx512>(params, sorted, runs)
 }
 
+/// Crowds of at most this many agents go eight pairs at a time ([`body_small`]) rather than
+/// eight candidates of one agent: their runs are shorter than a vector. The choice depends
+/// on the crowd's size only, never on the processor.
+const SMALL: usize = 8;
+
+/// Every pair of every run laid out side by side, eight pairs per vector, each force applied
+/// to its two agents in pair order.
+#[inline(always)]
+fn body_small<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+    // At most 8·7/2 = 28 pairs: four vectors.
+    const CAP: usize = 4 * LANES;
+    let mut ids = [(0u32, 0u32); CAP];
+    let mut lanes = [[0.0 as Real; CAP]; 8];
+    let mut count = 0;
+    for run in runs {
+        for j in run.from..run.to {
+            let (i, j) = (run.i as usize, j as usize);
+            ids[count] = (i as u32, j as u32);
+            let values = [
+                s.px[i], s.py[i], s.vx[i], s.vy[i], s.px[j], s.py[j], s.vx[j], s.vy[j],
+            ];
+            for (lane, value) in lanes.iter_mut().zip(values) {
+                lane[count] = value;
+            }
+            count += 1;
+        }
+    }
+    let zero = V::<S>::splat(0.0);
+    let mut at = 0;
+    while at < count {
+        let l = |k: usize| V::<S>::load(&lanes[k], at);
+        let g = geometry(
+            params,
+            [l(0), l(1)],
+            [l(2), l(3)],
+            [l(4), l(5)],
+            [l(6), l(7)],
+        );
+        let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+        let (fx, fy) = (g.pass.select(f[0], zero), g.pass.select(f[1], zero));
+        let (fx, fy) = (fx.to_array(), fy.to_array());
+        for k in 0..(count - at).min(LANES) {
+            let (i, j) = (ids[at + k].0 as usize, ids[at + k].1 as usize);
+            s.fx[i] += fx[k];
+            s.fy[i] += fy[k];
+            s.fx[j] -= fx[k];
+            s.fy[j] -= fy[k];
+        }
+        at += LANES;
+    }
+}
+
 /// Every run, eight candidates at a time (see the module's documentation).
 #[inline(always)]
 fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+    if s.index.len() <= SMALL {
+        return body_small::<S>(params, s, runs);
+    }
     const IOTA: [Real; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
     let iota = V::<S>::load(&IOTA, 0);
     let zero = V::<S>::splat(0.0);
@@ -301,13 +356,13 @@ pub(crate) fn pair(
     pj: Vec2,
     vj: Vec2,
 ) -> Option<Vec2> {
-    let s = |v: Vec2| [V::<Portable>::splat(v.x), V::splat(v.y)];
+    let s = |v: Vec2| [V::<Scalar>::splat(v.x), V::splat(v.y)];
     let g = geometry(params, s(pi), s(vi), s(pj), s(vj));
     if g.pass.bits() & 1 == 0 {
         return None;
     }
     let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
-    Some(Vec2::new(f[0].to_array()[0], f[1].to_array()[0]))
+    Some(Vec2::new(f[0].first(), f[1].first()))
 }
 
 #[cfg(test)]
