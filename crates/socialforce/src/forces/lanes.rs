@@ -176,6 +176,37 @@ impl<S: Simd> V<S> {
         ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
     }
 
+    /// `Σ c[k]·selfᵏ` (lowest power first, at most 16 terms) by Estrin's scheme: pairs
+    /// `c[2i] + c[2i+1]·x`, then pairs of those with `x²`, with `x⁴`, …: about log₂(n)
+    /// dependent steps where Horner's rule takes n.
+    ///
+    /// Why: the pair loop was waiting on its polynomials' chains (every step depending on
+    /// the last), not on arithmetic throughput; the same width ran as fast on AVX2.
+    #[inline(always)]
+    pub(crate) fn poly(self, c: &[Real]) -> Self {
+        debug_assert!(!c.is_empty() && c.len() <= 16);
+        let mut terms = [Self::splat(0.0); 16];
+        for (t, c) in terms.iter_mut().zip(c) {
+            *t = Self::splat(*c);
+        }
+        let mut len = c.len();
+        let mut power = self;
+        while len > 1 {
+            let half = len / 2;
+            for i in 0..half {
+                terms[i] = terms[2 * i] + terms[2 * i + 1] * power;
+            }
+            if len % 2 == 1 {
+                terms[half] = terms[len - 1];
+            }
+            len = half + len % 2;
+            if len > 1 {
+                power = power * power;
+            }
+        }
+        terms[0]
+    }
+
     /// `numpy.sign`: −1, 0 or 1 (0 for ±0).
     #[inline(always)]
     pub(crate) fn signum0(self) -> Self {
@@ -197,32 +228,29 @@ impl<S: Simd> V<S> {
         const LN2_LO: Real = 1.908_214_929_270_587_7e-10; // ln 2 − LN2_HI
         // Adding 1.5·2⁵² rounds to an integer held in the low mantissa bits.
         const ROUND: Real = 6_755_399_441_055_744.0;
-        // 1/13!, …, 1/2!, 1, 1.
+        // 1, 1, 1/2!, …, 1/13!.
         const C: [Real; 14] = [
-            1.0 / 6_227_020_800.0,
-            1.0 / 479_001_600.0,
-            1.0 / 39_916_800.0,
-            1.0 / 3_628_800.0,
-            1.0 / 362_880.0,
-            1.0 / 40_320.0,
-            1.0 / 5_040.0,
-            1.0 / 720.0,
-            1.0 / 120.0,
-            1.0 / 24.0,
-            1.0 / 6.0,
+            1.0,
+            1.0,
             0.5,
-            1.0,
-            1.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5_040.0,
+            1.0 / 40_320.0,
+            1.0 / 362_880.0,
+            1.0 / 3_628_800.0,
+            1.0 / 39_916_800.0,
+            1.0 / 479_001_600.0,
+            1.0 / 6_227_020_800.0,
         ];
         let s = Self::splat;
         let tiny = self.lt(s(-700.0));
         let x = self.max(s(-700.0)).min(s(0.0));
         let k = (x * s(LOG2_E) + s(ROUND)) - s(ROUND);
         let r = (x - k * s(LN2_HI)) - k * s(LN2_LO);
-        let mut p = s(C[0]);
-        for c in &C[1..] {
-            p = p * r + s(*c);
-        }
+        let p = r.poly(&C);
         // 2ᵏ for k in [−1010, 0]: (k + 1023) into the exponent field, by the same rounding
         // trick (the low mantissa bits of the sum are k + 1023).
         let scale = Self::new(S::shl52((k + s(ROUND + 1023.0)).0));
@@ -239,21 +267,21 @@ impl<S: Simd> V<S> {
     #[inline(always)]
     pub(crate) fn atan2(self, x: Self) -> Self {
         const TAN_PI_8: Real = 0.414_213_562_373_095_05;
-        // atan(z)/z = P(z²) on z² ≤ tan²(π/8), highest power first (a Chebyshev fit,
+        // atan(z)/z = P(z²) on z² ≤ tan²(π/8), lowest power first (a Chebyshev fit,
         // relative error 4.5e-16).
         const P: [Real; 12] = [
-            0.004_279_241_075_559_763,
-            0.017_944_267_876_031_64,
-            -0.042_527_719_297_234_08,
-            0.056_744_542_530_025_61,
-            -0.066_394_010_590_388_46,
-            0.076_899_830_002_988_92,
-            -0.090_907_810_531_518_82,
-            0.111_111_067_027_612_7,
-            -0.142_857_141_971_104_13,
-            0.199_999_999_990_862_9,
-            -0.333_333_333_333_295_84,
             1.0,
+            -0.333_333_333_333_295_84,
+            0.199_999_999_990_862_9,
+            -0.142_857_141_971_104_13,
+            0.111_111_067_027_612_7,
+            -0.090_907_810_531_518_82,
+            0.076_899_830_002_988_92,
+            -0.066_394_010_590_388_46,
+            0.056_744_542_530_025_61,
+            -0.042_527_719_297_234_08,
+            0.017_944_267_876_031_64,
+            0.004_279_241_075_559_763,
         ];
         const PI_LO: Real = 1.224_646_799_147_353_2e-16;
         use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
@@ -269,10 +297,7 @@ impl<S: Simd> V<S> {
         // den = 0 only for (±0, ±0): z = 0.
         let z = den.ne(s(0.0)).select(num / den, s(0.0));
         let z2 = z * z;
-        let mut p = s(P[0]);
-        for c in &P[1..] {
-            p = p * z2 + s(*c);
-        }
+        let p = z2.poly(&P);
         let base = far.select(s(FRAC_PI_4), s(0.0));
         let base_lo = far.select(s(PI_LO / 4.0), s(0.0));
         let mut angle = base + (z * p + base_lo);

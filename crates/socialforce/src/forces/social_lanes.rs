@@ -77,8 +77,24 @@ pub(crate) enum Level {
 }
 
 impl Level {
-    /// The widest this processor has.
+    /// The widest this processor has, or the one `SOCIALFORCE_SIMD` names (`portable`,
+    /// `avx2`, `avx512`; a level the processor lacks falls back to the widest it has). Read
+    /// once. Every level gives the same results: the variable exists to time them.
     pub(crate) fn detect() -> Level {
+        static LEVEL: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
+        *LEVEL.get_or_init(|| {
+            let widest = Level::widest();
+            match std::env::var("SOCIALFORCE_SIMD").as_deref() {
+                Ok("portable") => Level::Portable,
+                Ok("avx2") if widest != Level::Portable => Level::Avx2,
+                Ok("avx512") if widest == Level::Avx512 => Level::Avx512,
+                _ => widest,
+            }
+        })
+    }
+
+    /// The widest this processor has.
+    fn widest() -> Level {
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq")
@@ -96,10 +112,10 @@ impl Level {
     #[cfg(test)]
     pub(crate) fn available() -> Vec<Level> {
         let mut out = vec![Level::Portable];
-        if Level::detect() != Level::Portable {
+        if Level::widest() != Level::Portable {
             out.push(Level::Avx2);
         }
-        if Level::detect() == Level::Avx512 {
+        if Level::widest() == Level::Avx512 {
             out.push(Level::Avx512);
         }
         out
