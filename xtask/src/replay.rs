@@ -53,8 +53,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         return write_crowd(n, args.walls, args.steps.unwrap_or(100), path);
     }
     let file = args.file.as_ref().context("a scenario file is needed")?;
-    let text = std::fs::read_to_string(file)
-        .with_context(|| format!("cannot read {}", file.display()))?;
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
     let scenario: ReplayScenario = serde_json::from_str(&text)
         .with_context(|| format!("{} is not a scenario in the golden format", file.display()))?;
     let profile = match args.profile {
@@ -118,4 +118,27 @@ fn write_crowd(n: usize, walls: bool, steps: usize, path: &std::path::Path) -> R
     std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
     eprintln!("wrote {} ({n} agents, {steps} steps)", path.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_written_crowd_replays_as_the_benchmarks_scene() {
+        let dir = std::env::temp_dir().join(format!("groupnav-crowd-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("crowd.json");
+        write_crowd(12, true, 7, &path).unwrap();
+        let scenario: ReplayScenario =
+            serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        assert_eq!(scenario.inputs.steps, 7);
+        let scene = socialforce::scenarios::circle_crossing(12, true);
+        assert_eq!(scenario.inputs.groups, scene.groups);
+        assert_eq!(scenario.inputs.obstacles.len(), 4);
+        let sim = scenario.build(Profile::Corrected).unwrap();
+        let want: Vec<_> = scene.agents.iter().map(|a| a.position).collect();
+        assert_eq!(sim.positions(), &want[..]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
