@@ -323,6 +323,116 @@ impl<S: Simd> M<S> {
     }
 }
 
+/// Two registers of `S` side by side (sixteen lanes), each operation issued for both halves
+/// back to back: two independent dependency chains for the processor to overlap.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Two<S>(PhantomData<S>);
+
+impl<S: Simd> Two<S> {
+    /// The low and high halves.
+    #[inline(always)]
+    pub(crate) fn halves(v: V<Two<S>>) -> [V<S>; 2] {
+        [V::new(v.0[0]), V::new(v.0[1])]
+    }
+}
+
+macro_rules! both {
+    ($f:ident, $($a:expr),+) => {
+        [S::$f($($a[0]),+), S::$f($($a[1]),+)]
+    };
+}
+
+impl<S: Simd> Simd for Two<S> {
+    const N: usize = 2 * S::N;
+    type R = [S::R; 2];
+    type K = [S::K; 2];
+    #[inline(always)]
+    fn splat(x: Real) -> Self::R {
+        [S::splat(x); 2]
+    }
+    #[inline(always)]
+    fn load(xs: &[Real], at: usize) -> Self::R {
+        [S::load(xs, at), S::load(xs, at + S::N)]
+    }
+    #[inline(always)]
+    fn store(r: Self::R, xs: &mut [Real], at: usize) {
+        S::store(r[0], xs, at);
+        S::store(r[1], xs, at + S::N);
+    }
+    #[inline(always)]
+    fn add(a: Self::R, b: Self::R) -> Self::R {
+        both!(add, a, b)
+    }
+    #[inline(always)]
+    fn sub(a: Self::R, b: Self::R) -> Self::R {
+        both!(sub, a, b)
+    }
+    #[inline(always)]
+    fn mul(a: Self::R, b: Self::R) -> Self::R {
+        both!(mul, a, b)
+    }
+    #[inline(always)]
+    fn div(a: Self::R, b: Self::R) -> Self::R {
+        both!(div, a, b)
+    }
+    #[inline(always)]
+    fn sqrt(a: Self::R) -> Self::R {
+        both!(sqrt, a)
+    }
+    #[inline(always)]
+    fn min(a: Self::R, b: Self::R) -> Self::R {
+        both!(min, a, b)
+    }
+    #[inline(always)]
+    fn max(a: Self::R, b: Self::R) -> Self::R {
+        both!(max, a, b)
+    }
+    #[inline(always)]
+    fn lt(a: Self::R, b: Self::R) -> Self::K {
+        both!(lt, a, b)
+    }
+    #[inline(always)]
+    fn le(a: Self::R, b: Self::R) -> Self::K {
+        both!(le, a, b)
+    }
+    #[inline(always)]
+    fn gt(a: Self::R, b: Self::R) -> Self::K {
+        both!(gt, a, b)
+    }
+    #[inline(always)]
+    fn ne(a: Self::R, b: Self::R) -> Self::K {
+        both!(ne, a, b)
+    }
+    #[inline(always)]
+    fn and(a: Self::K, b: Self::K) -> Self::K {
+        both!(and, a, b)
+    }
+    #[inline(always)]
+    fn bits(k: Self::K) -> u32 {
+        S::bits(k[0]) | (S::bits(k[1]) << S::N)
+    }
+    #[inline(always)]
+    fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
+        both!(select, k, a, b)
+    }
+    #[inline(always)]
+    fn sign_negative(a: Self::R) -> Self::K {
+        both!(sign_negative, a)
+    }
+    #[inline(always)]
+    fn abs(a: Self::R) -> Self::R {
+        both!(abs, a)
+    }
+    #[inline(always)]
+    fn copysign(a: Self::R, b: Self::R) -> Self::R {
+        both!(copysign, a, b)
+    }
+    #[inline(always)]
+    fn shl52(a: Self::R) -> Self::R {
+        both!(shl52, a)
+    }
+}
+
 /// The build's baseline: a plain array, one element at a time (LLVM vectorises what it
 /// can).
 #[derive(Debug, Clone, Copy)]

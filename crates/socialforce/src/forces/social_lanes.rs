@@ -17,7 +17,7 @@
 
 #![allow(unsafe_code)]
 
-use crate::forces::lanes::{LANES, M, Portable, Scalar, Simd, V};
+use crate::forces::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
 use crate::forces::social::CorrectedSocial;
 use crate::{Real, Vec2};
 
@@ -50,7 +50,7 @@ impl Sorted {
             self.vx.push(v[i].x);
             self.vy.push(v[i].y);
         }
-        let padded = self.index.len() + LANES;
+        let padded = self.index.len() + 4 * LANES;
         for xs in [&mut self.px, &mut self.py, &mut self.vx, &mut self.vy] {
             xs.resize(padded, 0.0);
         }
@@ -226,23 +226,67 @@ fn body_small<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     }
 }
 
-/// Every run, eight candidates at a time (see the module's documentation).
+/// Every run, thirty-two candidates at a time while more than 24 remain, then eight at a
+/// time (see the module's documentation). The 32 are four vectors issued side by side
+/// ([`Two`] of [`Two`]): four independent dependency chains for the processor to overlap,
+/// where one chain of square roots, divisions and polynomials left it waiting (1.3× at 200
+/// agents). Both give the same bits: the same arithmetic lane by lane and the same sums in
+/// the same order (adding a zero force changes nothing, as the sums start at +0 and never
+/// become −0).
 #[inline(always)]
 fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     if s.index.len() <= SMALL {
         return body_small::<S>(params, s, runs);
     }
-    const IOTA: [Real; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
+    const IOTA: [Real; 4 * LANES] = {
+        let mut out = [0.0; 4 * LANES];
+        let mut k = 0;
+        while k < 4 * LANES {
+            out[k] = k as Real;
+            k += 1;
+        }
+        out
+    };
+    let iota4 = V::<Two<Two<S>>>::load(&IOTA, 0);
     let iota = V::<S>::load(&IOTA, 0);
     let zero = V::<S>::splat(0.0);
     for run in runs {
         let i = run.i as usize;
-        let pi = [V::<S>::splat(s.px[i]), V::splat(s.py[i])];
-        let vi = [V::<S>::splat(s.vx[i]), V::splat(s.vy[i])];
         let (mut sum_x, mut sum_y) = (zero, zero);
         let mut j = run.from as usize;
         let to = run.to as usize;
+        while j + 3 * LANES < to {
+            let pi = [V::<Two<Two<S>>>::splat(s.px[i]), V::splat(s.py[i])];
+            let vi = [V::<Two<Two<S>>>::splat(s.vx[i]), V::splat(s.vy[i])];
+            let pj = [V::load(&s.px, j), V::load(&s.py, j)];
+            let vj = [V::load(&s.vx, j), V::load(&s.vy, j)];
+            let g = geometry(params, pi, vi, pj, vj);
+            let pass = g.pass.and(iota4.lt(V::splat((to - j) as Real)));
+            if pass.bits() != 0 {
+                let zero4 = V::<Two<Two<S>>>::splat(0.0);
+                let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+                let [fx01, fx23] = Two::halves(pass.select(f[0], zero4));
+                let [fy01, fy23] = Two::halves(pass.select(f[1], zero4));
+                let [fx0, fx1] = Two::halves(fx01);
+                let [fx2, fx3] = Two::halves(fx23);
+                let [fy0, fy1] = Two::halves(fy01);
+                let [fy2, fy3] = Two::halves(fy23);
+                sum_x = (((sum_x + fx0) + fx1) + fx2) + fx3;
+                sum_y = (((sum_y + fy0) + fy1) + fy2) + fy3;
+                for (k, (fx, fy)) in [(fx0, fy0), (fx1, fy1), (fx2, fy2), (fx3, fy3)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let at = j + k * LANES;
+                    (V::load(&s.fx, at) - fx).store(&mut s.fx, at);
+                    (V::load(&s.fy, at) - fy).store(&mut s.fy, at);
+                }
+            }
+            j += 4 * LANES;
+        }
         while j < to {
+            let pi = [V::<S>::splat(s.px[i]), V::splat(s.py[i])];
+            let vi = [V::<S>::splat(s.vx[i]), V::splat(s.vy[i])];
             let pj = [V::load(&s.px, j), V::load(&s.py, j)];
             let vj = [V::load(&s.vx, j), V::load(&s.vy, j)];
             let g = geometry(params, pi, vi, pj, vj);
