@@ -20,5 +20,5 @@ for c in $cases; do
     a+=("$(time_case "$after" "$c")")
   done
   mb=$(median "${b[@]}"); ma=$(median "${a[@]}")
-  printf '%-28s %10s %10s %7.2fx\n' "$c" "$mb" "$ma" "$(echo "$mb / $ma" | bc -l)"
+  printf '%-28s %10s %10s %7.2fx\n' "$c" "$mb" "$ma" "$(awk -v b="$mb" -v a="$ma" 'BEGIN {print b / a}')"
 done
