@@ -3,10 +3,12 @@
 //!
 //! The math is written once over [`V`], generic in the instruction set [`Simd`], and
 //! compiled for each of them inside a `#[target_feature]` function chosen at run time
-//! ([`crate::forces::social_lanes`]). Only `+ − × ÷ √`, min/max, comparisons and bit
-//! operations are used, each correctly rounded and never fused, and the lanes never mix
-//! (sums across lanes go through [`V::sum`] in one fixed order), so every instruction set
-//! gives the same bits: results do not depend on the processor.
+//! ([`crate::forces::social_lanes`]). Only `+ − × ÷ √`, fused multiply-add, min/max,
+//! comparisons and bit operations are used, each correctly rounded (the plain array's
+//! `mul_add` is the C library's `fma` where the processor has no FMA unit: the same result,
+//! slowly), and the lanes never mix (sums across lanes go through [`V::sum`] in one fixed
+//! order), so every instruction set gives the same bits: results do not depend on the
+//! processor.
 //!
 //! `exp` and `atan2` are our own polynomials (Cody–Waite reduction and a degree-13 Taylor
 //! polynomial; octant reduction and a degree-11 fit of atan(z)/z on |z| ≤ tan(π/8)), within
@@ -39,6 +41,9 @@ pub(crate) trait Simd: Copy {
     fn sub(a: Self::R, b: Self::R) -> Self::R;
     fn mul(a: Self::R, b: Self::R) -> Self::R;
     fn div(a: Self::R, b: Self::R) -> Self::R;
+    /// `a·b + c` rounded once (fused multiply-add; in software where the processor has
+    /// none, with the same result).
+    fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R;
     fn sqrt(a: Self::R) -> Self::R;
     /// `if a < b { a } else { b }` lane by lane.
     fn min(a: Self::R, b: Self::R) -> Self::R;
@@ -115,6 +120,11 @@ impl<S: Simd> V<S> {
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
         Self::new(S::sqrt(self.0))
+    }
+    /// `self·b + c`, rounded once.
+    #[inline(always)]
+    pub(crate) fn mul_add(self, b: Self, c: Self) -> Self {
+        Self::new(S::mul_add(self.0, b.0, c.0))
     }
     #[inline(always)]
     pub(crate) fn abs(self) -> Self {
@@ -194,7 +204,7 @@ impl<S: Simd> V<S> {
         while len > 1 {
             let half = len / 2;
             for i in 0..half {
-                terms[i] = terms[2 * i] + terms[2 * i + 1] * power;
+                terms[i] = terms[2 * i + 1].mul_add(power, terms[2 * i]);
             }
             if len % 2 == 1 {
                 terms[half] = terms[len - 1];
@@ -248,8 +258,8 @@ impl<S: Simd> V<S> {
         let s = Self::splat;
         let tiny = self.lt(s(-700.0));
         let x = self.max(s(-700.0)).min(s(0.0));
-        let k = (x * s(LOG2_E) + s(ROUND)) - s(ROUND);
-        let r = (x - k * s(LN2_HI)) - k * s(LN2_LO);
+        let k = x.mul_add(s(LOG2_E), s(ROUND)) - s(ROUND);
+        let r = k.mul_add(s(-LN2_LO), k.mul_add(s(-LN2_HI), x));
         let p = r.poly(&C);
         // 2ᵏ for k in [−1010, 0]: (k + 1023) into the exponent field, by the same rounding
         // trick (the low mantissa bits of the sum are k + 1023).
@@ -300,6 +310,7 @@ impl<S: Simd> V<S> {
         let p = z2.poly(&P);
         let base = far.select(s(FRAC_PI_4), s(0.0));
         let base_lo = far.select(s(PI_LO / 4.0), s(0.0));
+        // Not fused: at the π/8 edge the fused form is 3.2 ulp off, this one 2.6.
         let mut angle = base + (z * p + base_lo);
         angle = swap.select(s(FRAC_PI_2) + (s(PI_LO / 2.0) - angle), angle);
         angle = x.sign_negative().select(s(PI) + (s(PI_LO) - angle), angle);
@@ -374,6 +385,10 @@ impl<S: Simd> Simd for Two<S> {
     #[inline(always)]
     fn div(a: Self::R, b: Self::R) -> Self::R {
         both!(div, a, b)
+    }
+    #[inline(always)]
+    fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
+        both!(mul_add, a, b, c)
     }
     #[inline(always)]
     fn sqrt(a: Self::R) -> Self::R {
@@ -500,6 +515,14 @@ impl Simd for Portable {
         each2(a, b, |a, b| a / b)
     }
     #[inline(always)]
+    fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
+        let mut out = [0.0; LANES];
+        for l in 0..LANES {
+            out[l] = a[l].mul_add(b[l], c[l]);
+        }
+        out
+    }
+    #[inline(always)]
     fn sqrt(a: Self::R) -> Self::R {
         each(a, Real::sqrt)
     }
@@ -605,6 +628,10 @@ impl Simd for Scalar {
     #[inline(always)]
     fn div(a: Real, b: Real) -> Real {
         a / b
+    }
+    #[inline(always)]
+    fn mul_add(a: Real, b: Real, c: Real) -> Real {
+        a.mul_add(b, c)
     }
     #[inline(always)]
     fn sqrt(a: Real) -> Real {
@@ -732,6 +759,15 @@ mod x86 {
         #[inline(always)]
         fn div(a: Self::R, b: Self::R) -> Self::R {
             two!(_mm256_div_pd, a, b)
+        }
+        #[inline(always)]
+        fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
+            unsafe {
+                [
+                    _mm256_fmadd_pd(a[0], b[0], c[0]),
+                    _mm256_fmadd_pd(a[1], b[1], c[1]),
+                ]
+            }
         }
         #[inline(always)]
         fn sqrt(a: Self::R) -> Self::R {
@@ -869,6 +905,10 @@ mod x86 {
         #[inline(always)]
         fn div(a: Self::R, b: Self::R) -> Self::R {
             unsafe { _mm512_div_pd(a, b) }
+        }
+        #[inline(always)]
+        fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
+            unsafe { _mm512_fmadd_pd(a, b, c) }
         }
         #[inline(always)]
         fn sqrt(a: Self::R) -> Self::R {

@@ -70,7 +70,7 @@ pub(crate) struct Run {
 pub(crate) enum Level {
     /// The build's baseline (SSE2 on x86-64).
     Portable,
-    /// AVX2 (x86-64).
+    /// AVX2 and FMA (x86-64).
     Avx2,
     /// AVX-512F and DQ (x86-64).
     Avx512,
@@ -101,7 +101,7 @@ impl Level {
             {
                 return Level::Avx512;
             }
-            if std::is_x86_feature_detected!("avx2") {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 return Level::Avx2;
             }
         }
@@ -163,7 +163,7 @@ pub(crate) fn apply_runs_on(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     body::<crate::forces::lanes::Avx2>(params, sorted, runs)
 }
@@ -325,8 +325,8 @@ pub(crate) struct Geometry<S: Simd> {
 /// `(pj, vj)`, lane by lane: the interaction direction t̂ = (λ(v_j − v_i) + ê)/|…| with
 /// ê = (p_i − p_j)/|p_i − p_j|, B = γ|λ(v_j − v_i) + ê|, ℓ/B, and sin and cos of the angle from
 /// ê to t̂. A lane passes when it is within the cut-off, its exponent's lower bound
-/// `ℓ/B + (min(n, n′)·B·θ_min)²` stays within the limit (first tested without square roots
-/// from ℓ/B ≥ ℓ/(γ(λ|u| + 1)) and (λ|u| + 1)² ≤ 2(λ²|u|² + 1)), and t̂ exists.
+/// `ℓ/B + (min(n, n′)·B·θ_min)²` stays within the limit, and t̂ exists. (A test without
+/// square roots first would save nothing here: every lane computes them anyway.)
 #[inline(always)]
 pub(crate) fn geometry<S: Simd>(
     params: &CorrectedSocial,
@@ -338,30 +338,25 @@ pub(crate) fn geometry<S: Simd>(
     let s = V::<S>::splat;
     let (zero, one) = (s(0.0), s(1.0));
     let lambda = s(params.lambda);
-    let reach = params.gamma * params.max_exponent;
     let dx = pi[0] - pj[0];
     let dy = pi[1] - pj[1];
     let ux = vj[0] - vi[0];
     let uy = vj[1] - vi[1];
-    let dist_sq = dx * dx + dy * dy;
+    let dist_sq = dx.mul_add(dx, dy * dy);
     let near = dist_sq.le(s(params.cutoff * params.cutoff));
-    let reachable =
-        dist_sq
-            .le(s(2.0 * reach * reach)
-                * (s(params.lambda * params.lambda) * (ux * ux + uy * uy) + one));
     let dist = dist_sq.sqrt();
     let inv = dist.gt(zero).select(one / dist, zero);
     let (ex, ey) = (dx * inv, dy * inv);
-    let wx = lambda * ux + ex;
-    let wy = lambda * uy + ey;
-    let length = (wx * wx + wy * wy).sqrt();
+    let wx = lambda.mul_add(ux, ex);
+    let wy = lambda.mul_add(uy, ey);
+    let length = wx.mul_add(wx, wy * wy).sqrt();
     let moving = length.ne(zero);
     let inv_length = one / length;
     let (tx, ty) = (wx * inv_length, wy * inv_length);
     let b = s(params.gamma) * length;
     let radial = dist * inv_length * s(1.0 / params.gamma);
-    let sin = ex * ty - ey * tx;
-    let cos = ex * tx + ey * ty;
+    let sin = ex.mul_add(ty, -(ey * tx));
+    let cos = ex.mul_add(tx, ey * ty);
     // |θ| ≥ |sin θ|, and past a right angle |θ| = π − asin|sin θ| ≥ π − (π/2)|sin θ|, which
     // drops separating pairs (θ near π).
     let theta_min = cos.lt(zero).select(
@@ -369,9 +364,9 @@ pub(crate) fn geometry<S: Simd>(
         sin.abs(),
     );
     let bound = s(params.n_min) * b * theta_min;
-    let weak = (radial + bound * bound).le(s(params.max_exponent));
+    let weak = bound.mul_add(bound, radial).le(s(params.max_exponent));
     Geometry {
-        pass: near.and(reachable).and(moving).and(weak),
+        pass: near.and(moving).and(weak),
         tx,
         ty,
         b,
@@ -397,13 +392,13 @@ pub(crate) fn force<S: Simd>(
     let theta = sin.atan2(cos);
     let bt = b * theta;
     let nb = s(params.n_prime) * bt;
-    let k_v = (-radial - nb * nb).exp_nonpositive();
+    let k_v = (-nb).mul_add(nb, -radial).exp_nonpositive();
     let nb = s(params.n) * bt;
-    let k_a = -theta.signum0() * (-radial - nb * nb).exp_nonpositive();
+    let k_a = -theta.signum0() * (-nb).mul_add(nb, -radial).exp_nonpositive();
     let factor = s(params.factor);
     [
-        factor * (k_v * t[0] + k_a * -t[1]),
-        factor * (k_v * t[1] + k_a * t[0]),
+        factor * k_v.mul_add(t[0], k_a * -t[1]),
+        factor * k_v.mul_add(t[1], k_a * t[0]),
     ]
 }
 
