@@ -279,20 +279,7 @@ fn time_pysocialforce(
             continue;
         }
         let scene = circle_crossing(case.n_agents, case.walls);
-        let state: Vec<[f64; 6]> = scene
-            .agents
-            .iter()
-            .map(|a| {
-                [
-                    a.position.x,
-                    a.position.y,
-                    a.velocity.x,
-                    a.velocity.y,
-                    a.goal.x,
-                    a.goal.y,
-                ]
-            })
-            .collect();
+        let state: Vec<[f64; 6]> = scene.agents.iter().map(|a| a.to_pysocialforce()).collect();
         let obstacles: Vec<[f64; 4]> = scene
             .obstacles
             .iter()

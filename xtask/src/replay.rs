@@ -91,16 +91,7 @@ fn write_crowd(n: usize, walls: bool, steps: usize, path: &std::path::Path) -> R
         initial_state: scene
             .agents
             .iter()
-            .map(|a| {
-                vec![
-                    a.position.x,
-                    a.position.y,
-                    a.velocity.x,
-                    a.velocity.y,
-                    a.goal.x,
-                    a.goal.y,
-                ]
-            })
+            .map(|a| a.to_pysocialforce().to_vec())
             .collect(),
         groups: scene.groups,
         obstacles: scene

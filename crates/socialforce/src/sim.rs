@@ -29,6 +29,18 @@ pub struct Agent {
 }
 
 impl Agent {
+    /// The agent as a row of PySocialForce's state: `px, py, vx, vy, gx, gy`.
+    pub fn to_pysocialforce(&self) -> [Real; 6] {
+        [
+            self.position.x,
+            self.position.y,
+            self.velocity.x,
+            self.velocity.y,
+            self.goal.x,
+            self.goal.y,
+        ]
+    }
+
     /// An agent at `position` moving with `velocity` towards `goal`.
     pub fn new(position: Vec2, velocity: Vec2, goal: Vec2) -> Self {
         Self {

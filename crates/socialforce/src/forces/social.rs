@@ -397,7 +397,7 @@ fn square(x: Real) -> Real {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Every unordered pair, no search structure: what the grid and the sweep must equal.
@@ -415,7 +415,11 @@ mod tests {
     }
 
     fn scene(n: usize) -> (Vec<Vec2>, Vec<Vec2>) {
-        // A deterministic spread of positions over ±40 m and velocities up to 1.5 m/s.
+        crowd(n, 40.0)
+    }
+
+    /// A deterministic crowd: positions over ±`spread` m, velocities up to 1.5 m/s.
+    pub(crate) fn crowd(n: usize, spread: Real) -> (Vec<Vec2>, Vec<Vec2>) {
         let mut state = 0x2545_f491_4f6c_dd1d_u64;
         let mut next = move || {
             state ^= state << 13;
@@ -424,7 +428,7 @@ mod tests {
             (state >> 11) as Real / (1u64 << 53) as Real
         };
         let p = (0..n)
-            .map(|_| Vec2::new(80.0 * next() - 40.0, 80.0 * next() - 40.0))
+            .map(|_| Vec2::new(spread * (2.0 * next() - 1.0), spread * (2.0 * next() - 1.0)))
             .collect();
         let v = (0..n)
             .map(|_| Vec2::new(3.0 * next() - 1.5, 3.0 * next() - 1.5))

@@ -424,25 +424,8 @@ pub(crate) fn pair(
 mod tests {
     use super::*;
     use crate::config::SocialTermConfig;
+    use crate::forces::social::tests::crowd;
     use crate::forces::social::{PairSearch, social_corrected};
-
-    /// A deterministic crowd: positions over ±`spread` m, velocities up to 1.5 m/s.
-    fn crowd(n: usize, spread: Real) -> (Vec<Vec2>, Vec<Vec2>) {
-        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as Real / (1u64 << 53) as Real
-        };
-        let p = (0..n)
-            .map(|_| Vec2::new(spread * (2.0 * next() - 1.0), spread * (2.0 * next() - 1.0)))
-            .collect();
-        let v = (0..n)
-            .map(|_| Vec2::new(3.0 * next() - 1.5, 3.0 * next() - 1.5))
-            .collect();
-        (p, v)
-    }
 
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
