@@ -8,7 +8,7 @@
 //! then the force is added to i's running sum and subtracted from the eight j's
 //! accumulators with one vector store each.
 //!
-//! The arithmetic is [`V`]'s and compiled three times (portable, AVX2, AVX-512), chosen at
+//! The arithmetic is [`V`]'s and compiled three times (portable, AVX2 with FMA, AVX-512), chosen at
 //! run time: every level gives the same bits (tested), so a result does not depend on the
 //! processor.
 //!
@@ -21,7 +21,7 @@ use crate::forces::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
 use crate::forces::social::CorrectedSocial;
 use crate::{Real, Vec2};
 
-/// The agents in search order, one array per coordinate, padded by one vector of zeros;
+/// The agents in search order, one array per coordinate, padded by four vectors of zeros;
 /// and the force accumulators, in the same order.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Sorted {
@@ -226,6 +226,18 @@ fn body_small<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     }
 }
 
+/// Tests switch the four-wide loop off to check that it changes no bit.
+#[cfg(test)]
+static ONE_WIDE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[inline(always)]
+fn one_wide() -> bool {
+    #[cfg(test)]
+    return ONE_WIDE.load(std::sync::atomic::Ordering::Relaxed);
+    #[cfg(not(test))]
+    false
+}
+
 /// Every run, thirty-two candidates at a time while more than 24 remain, then eight at a
 /// time (see the module's documentation). The 32 are four vectors issued side by side
 /// ([`Two`] of [`Two`]): four independent dependency chains for the processor to overlap,
@@ -255,7 +267,7 @@ fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
         let (mut sum_x, mut sum_y) = (zero, zero);
         let mut j = run.from as usize;
         let to = run.to as usize;
-        while j + 3 * LANES < to {
+        while j + 3 * LANES < to && !one_wide() {
             let pi = [V::<Two<Two<S>>>::splat(s.px[i]), V::splat(s.py[i])];
             let vi = [V::<Two<Two<S>>>::splat(s.vx[i]), V::splat(s.vy[i])];
             let pj = [V::load(&s.px, j), V::load(&s.py, j)];
@@ -457,6 +469,27 @@ mod tests {
                     );
                 }
             }
+        }
+    }
+
+    #[test]
+    fn four_vectors_side_by_side_change_no_bit() {
+        let (p, v) = crowd(300, 6.0);
+        let params = CorrectedSocial::new(&SocialTermConfig::default());
+        let mut four = vec![Vec2::ZERO; p.len()];
+        social_corrected(&params, &p, &v, &mut PairSearch::default(), &mut four);
+        // Other tests running meanwhile take the one-wide loop too: by this test's claim,
+        // with the same results.
+        ONE_WIDE.store(true, std::sync::atomic::Ordering::Relaxed);
+        let mut one = vec![Vec2::ZERO; p.len()];
+        social_corrected(&params, &p, &v, &mut PairSearch::default(), &mut one);
+        ONE_WIDE.store(false, std::sync::atomic::Ordering::Relaxed);
+        assert!(four.iter().any(|f| f.length() > 0.0));
+        for (a, b) in four.iter().zip(&one) {
+            assert_eq!(
+                (a.x.to_bits(), a.y.to_bits()),
+                (b.x.to_bits(), b.y.to_bits())
+            );
         }
     }
 
