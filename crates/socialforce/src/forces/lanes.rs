@@ -66,6 +66,17 @@ pub(crate) trait Simd: Copy {
     fn copysign(a: Self::R, b: Self::R) -> Self::R;
     /// The bits of `a` shifted left by 52, as `f64`: `2^(m − 1023)` for `a = 1.5·2⁵² + m`.
     fn shl52(a: Self::R) -> Self::R;
+    /// `p·2ᵏ` for integral `k` in [−1010, 0] and `p` in [½, 2]: exact, as the result is
+    /// normal. By default `2ᵏ` is put into the exponent bits and multiplied; AVX-512 has
+    /// one instruction for it (`vscalefpd`), with the same result.
+    #[inline(always)]
+    fn ldexp(p: Self::R, k: Self::R) -> Self::R {
+        // Adding 1.5·2⁵² + 1023 leaves k + 1023 in the low mantissa bits.
+        Self::mul(
+            p,
+            Self::shl52(Self::add(k, Self::splat(6_755_399_441_055_744.0 + 1023.0))),
+        )
+    }
 }
 
 /// Eight lanes of instruction set `S`, with operators.
@@ -261,10 +272,7 @@ impl<S: Simd> V<S> {
         let k = x.mul_add(s(LOG2_E), s(ROUND)) - s(ROUND);
         let r = k.mul_add(s(-LN2_LO), k.mul_add(s(-LN2_HI), x));
         let p = r.poly(&C);
-        // 2ᵏ for k in [−1010, 0]: (k + 1023) into the exponent field, by the same rounding
-        // trick (the low mantissa bits of the sum are k + 1023).
-        let scale = Self::new(S::shl52((k + s(ROUND + 1023.0)).0));
-        tiny.select(s(0.0), p * scale)
+        tiny.select(s(0.0), Self::new(S::ldexp(p.0, k.0)))
     }
 
     /// `atan2(self, x)`: the angle of `(x, self)` in [−π, π], with the C library's signs of
@@ -445,6 +453,10 @@ impl<S: Simd> Simd for Two<S> {
     #[inline(always)]
     fn shl52(a: Self::R) -> Self::R {
         both!(shl52, a)
+    }
+    #[inline(always)]
+    fn ldexp(p: Self::R, k: Self::R) -> Self::R {
+        both!(ldexp, p, k)
     }
 }
 
@@ -976,6 +988,10 @@ mod x86 {
         #[inline(always)]
         fn shl52(a: Self::R) -> Self::R {
             unsafe { _mm512_castsi512_pd(_mm512_slli_epi64::<52>(_mm512_castpd_si512(a))) }
+        }
+        #[inline(always)]
+        fn ldexp(p: Self::R, k: Self::R) -> Self::R {
+            unsafe { _mm512_scalef_pd(p, k) }
         }
     }
 }

@@ -378,7 +378,11 @@ pub(crate) fn geometry<S: Simd>(
     let bound = s(params.n_min) * b * theta_min;
     let weak = bound.mul_add(bound, radial).le(s(params.max_exponent));
     Geometry {
-        pass: near.and(moving).and(weak),
+        pass: if params.cutoff.is_finite() {
+            near.and(moving).and(weak)
+        } else {
+            moving.and(weak)
+        },
         tx,
         ty,
         b,
