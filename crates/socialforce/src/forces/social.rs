@@ -443,7 +443,7 @@ pub(crate) mod tests {
         (got - want).abs() / (want.abs().max(Real::MIN_POSITIVE) * Real::EPSILON)
     }
 
-    /// The batch uses `wide`'s vector `exp` and `atan2`: within a few ulp of the C library
+    /// `vector_math` (pysocialforce profile) uses `wide`'s vector `exp` and `atan2`: within a few ulp of the C library
     /// over the arguments the force takes (exponents in [−40, 0], every angle).
     #[test]
     fn vector_kernels_match_libm() {
