@@ -460,152 +460,10 @@ impl<S: Simd> Simd for Two<S> {
     }
 }
 
-/// The build's baseline: a plain array, one element at a time (LLVM vectorises what it
-/// can).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Portable;
-
-#[inline(always)]
-fn each(a: [Real; LANES], f: impl Fn(Real) -> Real) -> [Real; LANES] {
-    let mut out = a;
-    for x in &mut out {
-        *x = f(*x);
-    }
-    out
-}
-
-#[inline(always)]
-fn each2(a: [Real; LANES], b: [Real; LANES], f: impl Fn(Real, Real) -> Real) -> [Real; LANES] {
-    let mut out = [0.0; LANES];
-    for l in 0..LANES {
-        out[l] = f(a[l], b[l]);
-    }
-    out
-}
-
-#[inline(always)]
-fn test2(a: [Real; LANES], b: [Real; LANES], f: impl Fn(Real, Real) -> bool) -> u32 {
-    let mut out = 0;
-    for l in 0..LANES {
-        out |= (f(a[l], b[l]) as u32) << l;
-    }
-    out
-}
-
 const SIGN: u64 = 1 << 63;
 
-impl Simd for Portable {
-    const N: usize = LANES;
-    type R = [Real; LANES];
-    type K = u32;
-    #[inline(always)]
-    fn splat(x: Real) -> Self::R {
-        [x; LANES]
-    }
-    #[inline(always)]
-    fn load(xs: &[Real], at: usize) -> Self::R {
-        xs[at..at + LANES].try_into().expect("eight lanes")
-    }
-    #[inline(always)]
-    fn store(r: Self::R, xs: &mut [Real], at: usize) {
-        xs[at..at + LANES].copy_from_slice(&r);
-    }
-    #[inline(always)]
-    fn add(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| a + b)
-    }
-    #[inline(always)]
-    fn sub(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| a - b)
-    }
-    #[inline(always)]
-    fn mul(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| a * b)
-    }
-    #[inline(always)]
-    fn div(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| a / b)
-    }
-    #[inline(always)]
-    fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
-        let mut out = [0.0; LANES];
-        for l in 0..LANES {
-            out[l] = a[l].mul_add(b[l], c[l]);
-        }
-        out
-    }
-    #[inline(always)]
-    fn sqrt(a: Self::R) -> Self::R {
-        each(a, Real::sqrt)
-    }
-    #[inline(always)]
-    fn min(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| if a < b { a } else { b })
-    }
-    #[inline(always)]
-    fn max(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| if a > b { a } else { b })
-    }
-    #[inline(always)]
-    fn lt(a: Self::R, b: Self::R) -> Self::K {
-        test2(a, b, |a, b| a < b)
-    }
-    #[inline(always)]
-    fn le(a: Self::R, b: Self::R) -> Self::K {
-        test2(a, b, |a, b| a <= b)
-    }
-    #[inline(always)]
-    fn gt(a: Self::R, b: Self::R) -> Self::K {
-        test2(a, b, |a, b| a > b)
-    }
-    #[inline(always)]
-    fn ne(a: Self::R, b: Self::R) -> Self::K {
-        test2(a, b, |a, b| a != b)
-    }
-    #[inline(always)]
-    fn and(a: Self::K, b: Self::K) -> Self::K {
-        a & b
-    }
-    #[inline(always)]
-    fn bits(k: Self::K) -> u32 {
-        k
-    }
-    #[inline(always)]
-    fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
-        let mut out = b;
-        for l in 0..LANES {
-            if k & (1 << l) != 0 {
-                out[l] = a[l];
-            }
-        }
-        out
-    }
-    #[inline(always)]
-    fn sign_negative(a: Self::R) -> Self::K {
-        let mut out = 0;
-        for (l, x) in a.iter().enumerate() {
-            out |= ((x.to_bits() >> 63) as u32) << l;
-        }
-        out
-    }
-    #[inline(always)]
-    fn abs(a: Self::R) -> Self::R {
-        each(a, |x| Real::from_bits(x.to_bits() & !SIGN))
-    }
-    #[inline(always)]
-    fn copysign(a: Self::R, b: Self::R) -> Self::R {
-        each2(a, b, |a, b| {
-            Real::from_bits((a.to_bits() & !SIGN) | (b.to_bits() & SIGN))
-        })
-    }
-    #[inline(always)]
-    fn shl52(a: Self::R) -> Self::R {
-        each(a, |x| Real::from_bits(x.to_bits() << 52))
-    }
-}
-
-/// One lane in a plain `f64`: the same arithmetic as every lane of the others, for crowds
-/// too small to fill a vector.
+/// One lane in a plain `f64`: the element-wise definition of every operation (the other
+/// instruction sets do the same lane by lane), and the arithmetic of a single pair.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Scalar;
 
@@ -700,6 +558,124 @@ impl Simd for Scalar {
     #[inline(always)]
     fn shl52(a: Real) -> Real {
         Real::from_bits(a.to_bits() << 52)
+    }
+}
+
+/// The build's baseline: a plain array, each lane by [`Scalar`]'s operation (LLVM
+/// vectorises what it can), so the two agree by construction.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Portable;
+
+#[inline(always)]
+fn each(a: [Real; LANES], f: impl Fn(Real) -> Real) -> [Real; LANES] {
+    a.map(f)
+}
+
+#[inline(always)]
+fn each2(a: [Real; LANES], b: [Real; LANES], f: impl Fn(Real, Real) -> Real) -> [Real; LANES] {
+    std::array::from_fn(|l| f(a[l], b[l]))
+}
+
+#[inline(always)]
+fn test2(a: [Real; LANES], b: [Real; LANES], f: impl Fn(Real, Real) -> bool) -> u32 {
+    let mut out = 0;
+    for l in 0..LANES {
+        out |= (f(a[l], b[l]) as u32) << l;
+    }
+    out
+}
+
+impl Simd for Portable {
+    const N: usize = LANES;
+    type R = [Real; LANES];
+    type K = u32;
+    #[inline(always)]
+    fn splat(x: Real) -> Self::R {
+        [x; LANES]
+    }
+    #[inline(always)]
+    fn load(xs: &[Real], at: usize) -> Self::R {
+        xs[at..at + LANES].try_into().expect("eight lanes")
+    }
+    #[inline(always)]
+    fn store(r: Self::R, xs: &mut [Real], at: usize) {
+        xs[at..at + LANES].copy_from_slice(&r);
+    }
+    #[inline(always)]
+    fn add(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::add)
+    }
+    #[inline(always)]
+    fn sub(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::sub)
+    }
+    #[inline(always)]
+    fn mul(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::mul)
+    }
+    #[inline(always)]
+    fn div(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::div)
+    }
+    #[inline(always)]
+    fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
+        std::array::from_fn(|l| Scalar::mul_add(a[l], b[l], c[l]))
+    }
+    #[inline(always)]
+    fn sqrt(a: Self::R) -> Self::R {
+        each(a, Scalar::sqrt)
+    }
+    #[inline(always)]
+    fn min(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::min)
+    }
+    #[inline(always)]
+    fn max(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::max)
+    }
+    #[inline(always)]
+    fn lt(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, Scalar::lt)
+    }
+    #[inline(always)]
+    fn le(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, Scalar::le)
+    }
+    #[inline(always)]
+    fn gt(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, Scalar::gt)
+    }
+    #[inline(always)]
+    fn ne(a: Self::R, b: Self::R) -> Self::K {
+        test2(a, b, Scalar::ne)
+    }
+    #[inline(always)]
+    fn and(a: Self::K, b: Self::K) -> Self::K {
+        a & b
+    }
+    #[inline(always)]
+    fn bits(k: Self::K) -> u32 {
+        k
+    }
+    #[inline(always)]
+    fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
+        std::array::from_fn(|l| Scalar::select(k & (1 << l) != 0, a[l], b[l]))
+    }
+    #[inline(always)]
+    fn sign_negative(a: Self::R) -> Self::K {
+        test2(a, a, |x, _| Scalar::sign_negative(x))
+    }
+    #[inline(always)]
+    fn abs(a: Self::R) -> Self::R {
+        each(a, Scalar::abs)
+    }
+    #[inline(always)]
+    fn copysign(a: Self::R, b: Self::R) -> Self::R {
+        each2(a, b, Scalar::copysign)
+    }
+    #[inline(always)]
+    fn shl52(a: Self::R) -> Self::R {
+        each(a, Scalar::shl52)
     }
 }
 
@@ -1000,14 +976,9 @@ mod x86 {
 mod tests {
     use super::*;
 
-    type P = V<Portable>;
+    use crate::forces::social::tests::ulps;
 
-    fn ulps(got: Real, want: Real) -> Real {
-        if got == want {
-            return 0.0;
-        }
-        (got - want).abs() / (want.abs().max(Real::MIN_POSITIVE) * Real::EPSILON)
-    }
+    type P = V<Portable>;
 
     #[test]
     fn exp_is_within_a_few_ulp_of_libm() {

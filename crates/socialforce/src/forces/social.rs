@@ -436,7 +436,8 @@ pub(crate) mod tests {
         (p, v)
     }
 
-    fn ulps(got: Real, want: Real) -> Real {
+    /// `|got − want|` in units of the last place of `want`.
+    pub(crate) fn ulps(got: Real, want: Real) -> Real {
         if got == want {
             return 0.0;
         }
