@@ -264,60 +264,71 @@ fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     let zero = V::<S>::splat(0.0);
     for run in runs {
         let i = run.i as usize;
-        let (mut sum_x, mut sum_y) = (zero, zero);
+        let mut sum = [zero, zero];
         let mut j = run.from as usize;
         let to = run.to as usize;
         while j + 3 * LANES < to && !one_wide() {
-            let pi = [V::<Two<Two<S>>>::splat(s.px[i]), V::splat(s.py[i])];
-            let vi = [V::<Two<Two<S>>>::splat(s.vx[i]), V::splat(s.vy[i])];
-            let pj = [V::load(&s.px, j), V::load(&s.py, j)];
-            let vj = [V::load(&s.vx, j), V::load(&s.vy, j)];
-            let g = geometry(params, pi, vi, pj, vj);
-            let pass = g.pass.and(iota4.lt(V::splat((to - j) as Real)));
-            if pass.bits() != 0 {
-                let zero4 = V::<Two<Two<S>>>::splat(0.0);
-                let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
-                let [fx01, fx23] = Two::halves(pass.select(f[0], zero4));
-                let [fy01, fy23] = Two::halves(pass.select(f[1], zero4));
-                let [fx0, fx1] = Two::halves(fx01);
-                let [fx2, fx3] = Two::halves(fx23);
-                let [fy0, fy1] = Two::halves(fy01);
-                let [fy2, fy3] = Two::halves(fy23);
-                sum_x = (((sum_x + fx0) + fx1) + fx2) + fx3;
-                sum_y = (((sum_y + fy0) + fy1) + fy2) + fy3;
-                for (k, (fx, fy)) in [(fx0, fy0), (fx1, fy1), (fx2, fy2), (fx3, fy3)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    let at = j + k * LANES;
-                    (V::load(&s.fx, at) - fx).store(&mut s.fx, at);
-                    (V::load(&s.fy, at) - fy).store(&mut s.fy, at);
+            if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota4) {
+                for (k, (fx, fy)) in quarters(fx).into_iter().zip(quarters(fy)).enumerate() {
+                    apply(s, j + k * LANES, [fx, fy], &mut sum);
                 }
             }
             j += 4 * LANES;
         }
         while j < to {
-            let pi = [V::<S>::splat(s.px[i]), V::splat(s.py[i])];
-            let vi = [V::<S>::splat(s.vx[i]), V::splat(s.vy[i])];
-            let pj = [V::load(&s.px, j), V::load(&s.py, j)];
-            let vj = [V::load(&s.vx, j), V::load(&s.vy, j)];
-            let g = geometry(params, pi, vi, pj, vj);
-            // Lanes past the run (they hold other agents or padding) do not count.
-            let pass = g.pass.and(iota.lt(V::splat((to - j) as Real)));
-            if pass.bits() != 0 {
-                let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
-                let (fx, fy) = (pass.select(f[0], zero), pass.select(f[1], zero));
-                sum_x = sum_x + fx;
-                sum_y = sum_y + fy;
-                // Subtracting +0 leaves every value, −0 included, as it was.
-                (V::load(&s.fx, j) - fx).store(&mut s.fx, j);
-                (V::load(&s.fy, j) - fy).store(&mut s.fy, j);
+            if let Some(f) = forces_at(params, s, i, j, to, iota) {
+                apply(s, j, f, &mut sum);
             }
             j += LANES;
         }
-        s.fx[i] += sum_x.sum();
-        s.fy[i] += sum_y.sum();
+        s.fx[i] += sum[0].sum();
+        s.fy[i] += sum[1].sum();
     }
+}
+
+/// The forces on entry `i` from the `W::N` candidates at `j..` (those of the run `..to`),
+/// zero where the bound fails or past the run; `None` when no lane passes.
+#[inline(always)]
+fn forces_at<W: Simd>(
+    params: &CorrectedSocial,
+    s: &Sorted,
+    i: usize,
+    j: usize,
+    to: usize,
+    iota: V<W>,
+) -> Option<[V<W>; 2]> {
+    let pi = [V::<W>::splat(s.px[i]), V::splat(s.py[i])];
+    let vi = [V::<W>::splat(s.vx[i]), V::splat(s.vy[i])];
+    let pj = [V::load(&s.px, j), V::load(&s.py, j)];
+    let vj = [V::load(&s.vx, j), V::load(&s.vy, j)];
+    let g = geometry(params, pi, vi, pj, vj);
+    // Lanes past the run (they hold other agents or padding) do not count.
+    let pass = g.pass.and(iota.lt(V::splat((to - j) as Real)));
+    if pass.bits() == 0 {
+        return None;
+    }
+    let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+    let zero = V::splat(0.0);
+    Some([pass.select(f[0], zero), pass.select(f[1], zero)])
+}
+
+/// The four eight-lane vectors of a [`Two`] of [`Two`], in lane order.
+#[inline(always)]
+fn quarters<S: Simd>(v: V<Two<Two<S>>>) -> [V<S>; 4] {
+    let [lo, hi] = Two::halves(v);
+    let ([a, b], [c, d]) = (Two::halves(lo), Two::halves(hi));
+    [a, b, c, d]
+}
+
+/// Eight forces on i from the candidates at `at..at + 8`: added to i's running sums,
+/// subtracted from the candidates' accumulators (subtracting +0 leaves every value, −0
+/// included, as it was).
+#[inline(always)]
+fn apply<S: Simd>(s: &mut Sorted, at: usize, f: [V<S>; 2], sum: &mut [V<S>; 2]) {
+    sum[0] = sum[0] + f[0];
+    sum[1] = sum[1] + f[1];
+    (V::load(&s.fx, at) - f[0]).store(&mut s.fx, at);
+    (V::load(&s.fy, at) - f[1]).store(&mut s.fy, at);
 }
 
 /// One vector of pairs' geometry: the cheap half (no transcendental function).
