@@ -362,12 +362,7 @@ fn run_train(args: &Args) -> Result<()> {
         sim += it.sim_s;
         rollout += it.rollout_s;
         update += it.update_s;
-        let p = it.update_parts;
-        parts.gather_s += p.gather_s;
-        parts.forward_s += p.forward_s;
-        parts.loss_s += p.loss_s;
-        parts.backward_s += p.backward_s;
-        parts.optimizer_s += p.optimizer_s;
+        parts += it.update_parts;
     }
     let wall = start.elapsed().as_secs_f64();
     let layers: serde_json::Map<String, serde_json::Value> = policy::attention::profile::report()

@@ -106,7 +106,7 @@ fn write_crowd(n: usize, walls: bool, steps: usize, path: &std::path::Path) -> R
         config: None,
     };
     let text = serde_json::to_string(&scenario).context("cannot serialise the scene")?;
-    std::fs::write(path, text).with_context(|| format!("cannot write {}", path.display()))?;
+    crate::eval_cmd::write_atomic(path, text.as_bytes())?;
     eprintln!("wrote {} ({n} agents, {steps} steps)", path.display());
     Ok(())
 }

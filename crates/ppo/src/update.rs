@@ -26,6 +26,16 @@ pub struct UpdateParts {
     pub optimizer_s: f64,
 }
 
+impl std::ops::AddAssign for UpdateParts {
+    fn add_assign(&mut self, o: Self) {
+        self.gather_s += o.gather_s;
+        self.forward_s += o.forward_s;
+        self.loss_s += o.loss_s;
+        self.backward_s += o.backward_s;
+        self.optimizer_s += o.optimizer_s;
+    }
+}
+
 /// What the minibatch updates of one iteration measured, averaged over them.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(crate) struct UpdateStats {
