@@ -241,7 +241,7 @@ impl<S: Simd> V<S> {
     ///
     /// `x = k·ln 2 + r` with `k` rounded to nearest and |r| ≤ ln 2 / 2 (ln 2 split in two
     /// so that `k·ln2_hi` is exact), `eʳ` by its Taylor polynomial to degree 13 (truncation
-    /// below 5e-18), then `2ᵏ` put into the exponent bits.
+    /// below 5e-18), then scaled by `2ᵏ` ([`Simd::ldexp`]).
     #[inline(always)]
     pub(crate) fn exp_nonpositive(self) -> Self {
         const LOG2_E: Real = std::f64::consts::LOG2_E;
