@@ -8,6 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Profile, SocialForceConfig};
 use crate::forces::group::{self, Groups};
 use crate::forces::social::{self, CorrectedSocial};
+use crate::forces::social_exact_lanes;
 use crate::forces::{desired, fast_norm, hypot, normalize_with, obstacle};
 use crate::{Error, Real, Result, Vec2};
 
@@ -145,6 +146,8 @@ pub struct Sim {
     search: social::PairSearch,
     /// Pair forces of the vector-math `pysocialforce` social force (n × n, else empty).
     pair_matrix: Vec<Vec2>,
+    /// The agents as arrays for the bit-exact social force's lanes.
+    exact: social_exact_lanes::Scratch,
     steps: u64,
 }
 
@@ -241,6 +244,7 @@ impl Sim {
             forces: Forces::zeros(n),
             goal_dir: vec![(Vec2::ZERO, 0.0); n],
             search: social::PairSearch::default(),
+            exact: social_exact_lanes::Scratch::default(),
             pair_matrix: if cfg.profile == Profile::PySocialForce && cfg.social_force.vector_math {
                 vec![Vec2::ZERO; n * n]
             } else {
@@ -336,10 +340,11 @@ impl Sim {
                     &mut f.social,
                 )
             }
-            Profile::PySocialForce => social::social_pysocialforce(
+            Profile::PySocialForce => social_exact_lanes::social_pysocialforce_lanes(
                 &self.positions,
                 &self.velocities,
                 &cfg.social_force,
+                &mut self.exact,
                 &mut f.social,
             ),
             Profile::Corrected => social::social_corrected(

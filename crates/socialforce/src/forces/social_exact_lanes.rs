@@ -1,0 +1,228 @@
+//! The bit-exact profile's social force ([`social::social_pysocialforce`]) eight partners at
+//! a time, with the same bits.
+//!
+//! For agent i and eight partners j at once: PySocialForce's pair formula
+//! ([`social::pair_pysocialforce`]) operation by operation (`+ − × ÷` unfused, in its
+//! order) with `hypot`, `atan2` and `exp` from [`exact_lanes`] (the C library's bits); the
+//! eight forces are then added to i's sum one by one in increasing j, as the package sums.
+//! Nothing is shared between (i, j) and (j, i): the package evaluates both, and their
+//! angles round differently.
+//!
+//! Why: the C library's three functions, one call per value, were 81 % of a step of the
+//! bit-exact profile at 200 agents (`docs/perf.md`). On a processor without AVX2 and FMA
+//! the scalar loop runs (fused multiply-adds in software would be slower than it).
+
+#![allow(unsafe_code)]
+
+use crate::forces::exact_lanes::{Tables, lanes_are_this_c_library};
+use crate::forces::lanes::{LANES, Simd, Two, V};
+use crate::forces::social;
+use crate::forces::social_lanes::Level;
+use crate::config::SocialTermConfig;
+use crate::{Real, Vec2};
+
+/// The agents one array per coordinate, padded to whole vectors, and their indices.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Scratch {
+    px: Vec<Real>,
+    py: Vec<Real>,
+    vx: Vec<Real>,
+    vy: Vec<Real>,
+    index: Vec<Real>,
+}
+
+impl Scratch {
+    fn fill(&mut self, p: &[Vec2], v: &[Vec2]) {
+        let padded = p.len().div_ceil(4 * LANES) * 4 * LANES;
+        let columns = [
+            (&mut self.px, p, 0),
+            (&mut self.py, p, 1),
+            (&mut self.vx, v, 0),
+            (&mut self.vy, v, 1),
+        ];
+        for (xs, from, axis) in columns {
+            xs.clear();
+            xs.extend(from.iter().map(|a| if axis == 0 { a.x } else { a.y }));
+            xs.resize(padded, 0.0);
+        }
+        self.index.clear();
+        self.index.extend((0..padded).map(|k| k as Real));
+    }
+}
+
+/// The social force on every agent, PySocialForce's bits, on the widest instruction set
+/// this processor has.
+pub(crate) fn social_pysocialforce_lanes(
+    positions: &[Vec2],
+    velocities: &[Vec2],
+    cfg: &SocialTermConfig,
+    scratch: &mut Scratch,
+    out: &mut [Vec2],
+) {
+    match Level::detect() {
+        level if level != Level::Portable && lanes_are_this_c_library(level) => {
+            social_pysocialforce_on(level, positions, velocities, cfg, scratch, out)
+        }
+        _ => social::social_pysocialforce(positions, velocities, cfg, out),
+    }
+}
+
+/// [`social_pysocialforce_lanes`] on a chosen instruction set (one this processor has;
+/// the portable one only for the tests).
+pub(crate) fn social_pysocialforce_on(
+    level: Level,
+    positions: &[Vec2],
+    velocities: &[Vec2],
+    cfg: &SocialTermConfig,
+    scratch: &mut Scratch,
+    out: &mut [Vec2],
+) {
+    scratch.fill(positions, velocities);
+    let n = positions.len();
+    let tables = Tables::get();
+    match level {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Level::detect` found the instruction set on this processor.
+        Level::Avx2 => unsafe { body_avx2(scratch, n, cfg, tables, out) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Level::Avx512 => unsafe { body_avx512(scratch, n, cfg, tables, out) },
+        _ => body::<crate::forces::lanes::Portable>(scratch, n, cfg, tables, out),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+    body::<crate::forces::lanes::Avx2>(s, n, cfg, t, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn body_avx512(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+    body::<Two<Two<crate::forces::lanes::Avx512>>>(s, n, cfg, t, out)
+}
+
+/// Every i against every block of eight j, the forces summed in increasing j.
+#[inline(always)]
+fn body<S: Simd>(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+    let (mut fx, mut fy) = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
+    let count = V::<S>::splat(n as Real);
+    for (i, f) in out.iter_mut().enumerate().take(n) {
+        let pi = (V::<S>::splat(s.px[i]), V::splat(s.py[i]));
+        let vi = (V::<S>::splat(s.vx[i]), V::splat(s.vy[i]));
+        let me = V::<S>::splat(i as Real);
+        let (mut ax, mut ay): (Real, Real) = (0.0, 0.0);
+        for block in (0..n).step_by(S::N) {
+            // Lanes that are i itself or padding get a harmless partner (their forces are
+            // not summed).
+            let idx = V::<S>::load(&s.index, block);
+            let real = idx.ne(me).and(idx.lt(count));
+            let pj = (
+                real.select(V::load(&s.px, block), pi.0 + V::splat(1.0)),
+                real.select(V::load(&s.py, block), pi.1 + V::splat(0.5)),
+            );
+            let vj = (
+                real.select(V::load(&s.vx, block), vi.0),
+                real.select(V::load(&s.vy, block), vi.1),
+            );
+            let (gx, gy) = pair(pi, vi, pj, vj, cfg, t);
+            gx.store(&mut fx, 0);
+            gy.store(&mut fy, 0);
+            for l in 0..S::N.min(n - block) {
+                if block + l != i {
+                    ax += fx[l];
+                    ay += fy[l];
+                }
+            }
+        }
+        *f = Vec2::new(ax * cfg.factor, ay * cfg.factor);
+    }
+}
+
+/// [`social::pair_pysocialforce`] for eight partners, operation by operation.
+#[inline(always)]
+fn pair<S: Simd>(
+    pi: (V<S>, V<S>),
+    vi: (V<S>, V<S>),
+    pj: (V<S>, V<S>),
+    vj: (V<S>, V<S>),
+    cfg: &SocialTermConfig,
+    t: &Tables,
+) -> (V<S>, V<S>) {
+    let s = V::<S>::splat;
+    let zero = s(0.0);
+    let (dx, dy) = (pi.0 - pj.0, pi.1 - pj.1);
+    let dist = dx.hypot_exact(dy);
+    let some = dist.ne(zero);
+    let (ex, ey) = (some.select(dx / dist, zero), some.select(dy / dist, zero));
+    let (ux, uy) = (-(vi.0 - vj.0), -(vi.1 - vj.1));
+    let lambda = s(cfg.lambda_importance);
+    let (wx, wy) = (lambda * ux + ex, lambda * uy + ey);
+    let length = wx.hypot_exact(wy);
+    let alive = length.ne(zero);
+    let (tx, ty) = (alive.select(wx / length, zero), alive.select(wy / length, zero));
+    let theta = ty.atan2_exact(tx, t) - ey.atan2_exact(ex, t);
+    let b = s(cfg.gamma) * length;
+    let near = (-dist) / b;
+    let turn_v = s(cfg.n_prime) * b * theta;
+    let turn_a = s(cfg.n) * b * theta;
+    let k_v = (near - turn_v * turn_v).exp_exact(t);
+    // −np.sign(θ), NaN for NaN.
+    let sign = theta.ne(theta).select(theta, theta.signum0());
+    let k_a = -sign * (near - turn_a * turn_a).exp_exact(t);
+    let gx = k_v * tx + k_a * (-ty);
+    let gy = k_v * ty + k_a * tx;
+    (alive.select(gx, zero), alive.select(gy, zero))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Crowds of several sizes, with agents on one line (zero differences), equal
+    /// velocities, walking straight at each other and a pair on one spot.
+    fn scenes() -> Vec<(Vec<Vec2>, Vec<Vec2>)> {
+        let mut next = crate::forces::exact_lanes::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut out = Vec::new();
+        for n in [1, 2, 3, 7, 8, 9, 16, 23, 40] {
+            let p: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(20.0 * next() - 10.0, 20.0 * next() - 10.0))
+                .collect();
+            let v: Vec<Vec2> = (0..n)
+                .map(|_| Vec2::new(2.0 * next() - 1.0, 2.0 * next() - 1.0))
+                .collect();
+            out.push((p, v));
+        }
+        // On a line, equal velocities, head-on, one spot shared.
+        let p: Vec<Vec2> = (0..10).map(|k| Vec2::new(k as Real, 0.0)).collect();
+        let mut v = vec![Vec2::new(0.5, 0.0); 10];
+        v[3] = Vec2::new(-0.5, 0.0);
+        out.push((p.clone(), v));
+        let mut p2 = p;
+        p2[4] = p2[5];
+        out.push((p2, vec![Vec2::new(0.0, 1.0); 10]));
+        out
+    }
+
+    #[test]
+    fn every_level_gives_the_scalar_loops_bits() {
+        let cfg = SocialTermConfig::default();
+        let mut scratch = Scratch::default();
+        for (p, v) in scenes() {
+            let mut want = vec![Vec2::ZERO; p.len()];
+            social::social_pysocialforce(&p, &v, &cfg, &mut want);
+            for level in Level::available() {
+                let mut got = vec![Vec2::ZERO; p.len()];
+                social_pysocialforce_on(level, &p, &v, &cfg, &mut scratch, &mut got);
+                for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+                    assert!(
+                        g.x.to_bits() == w.x.to_bits() && g.y.to_bits() == w.y.to_bits(),
+                        "{level:?}, {} agents, agent {k}: {g:?} vs {w:?}",
+                        p.len()
+                    );
+                }
+            }
+        }
+    }
+}
