@@ -89,18 +89,10 @@ fn moderate<S: Simd>(a: V<S>) -> u32 {
         .bits()
 }
 
-/// `table[idx]` lane by lane (`idx` holds small integers; out-of-range lanes read the last
-/// entry, and are lanes the caller recomputes).
+/// `table[idx]` lane by lane ([`Simd::gather`]).
 #[inline(always)]
 fn gather<S: Simd>(table: &[Real], idx: V<S>) -> V<S> {
-    let mut buf = [0.0; MAX_LANES];
-    S::store(idx.0, &mut buf, 0);
-    let last = table.len() - 1;
-    for o in &mut buf[..S::N] {
-        // `as` saturates (NaN → 0), `min` keeps it inside.
-        *o = table[(*o as usize).min(last)];
-    }
-    V::load(&buf, 0)
+    V::new(S::gather(table, idx.0))
 }
 
 /// The most lanes an instruction set here has ([`crate::forces::lanes::Two`] of eight).

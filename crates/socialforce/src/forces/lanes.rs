@@ -66,6 +66,21 @@ pub(crate) trait Simd: Copy {
     fn copysign(a: Self::R, b: Self::R) -> Self::R;
     /// The bits of `a` shifted left by 52, as `f64`: `2^(m − 1023)` for `a = 1.5·2⁵² + m`.
     fn shl52(a: Self::R) -> Self::R;
+    /// `table[i]` for each lane's `i`, an integral value below 2³¹; indices below 0 (and
+    /// NaN) read entry 0, those past the end the last entry. By default lane by lane through
+    /// memory; AVX2 and AVX-512 have gather instructions, with the same result (the tests of
+    /// `exact_lanes`, whose tables it reads, run on every instruction set).
+    #[inline(always)]
+    fn gather(table: &[Real], idx: Self::R) -> Self::R {
+        let mut buf = [0.0; 4 * LANES];
+        Self::store(idx, &mut buf, 0);
+        let last = table.len() - 1;
+        for o in &mut buf[..Self::N] {
+            // `as` saturates (NaN and negatives → 0).
+            *o = table[(*o as usize).min(last)];
+        }
+        Self::load(&buf, 0)
+    }
     /// `p·2ᵏ` for integral `k` in [−1010, 0] and `p` in [½, 2]: exact, as the result is
     /// normal. By default `2ᵏ` is put into the exponent bits and multiplied; AVX-512 has
     /// one instruction for it (`vscalefpd`), with the same result.
@@ -457,6 +472,10 @@ impl<S: Simd> Simd for Two<S> {
     #[inline(always)]
     fn ldexp(p: Self::R, k: Self::R) -> Self::R {
         both!(ldexp, p, k)
+    }
+    #[inline(always)]
+    fn gather(table: &[Real], idx: Self::R) -> Self::R {
+        [S::gather(table, idx[0]), S::gather(table, idx[1])]
     }
 }
 
@@ -858,6 +877,20 @@ mod x86 {
                 [one(a[0]), one(a[1])]
             }
         }
+        #[inline(always)]
+        fn gather(table: &[Real], idx: Self::R) -> Self::R {
+            assert!(!table.is_empty() && table.len() < 1 << 31);
+            // Clamped into the table (NaN converts to i32::MIN, then 0), so every address
+            // read is inside `table`.
+            unsafe {
+                let last = _mm_set1_epi32(table.len() as i32 - 1);
+                let one = |x: __m256d| {
+                    let i = _mm_max_epi32(_mm256_cvttpd_epi32(x), _mm_setzero_si128());
+                    _mm256_i32gather_pd::<8>(table.as_ptr(), _mm_min_epi32(i, last))
+                };
+                [one(idx[0]), one(idx[1])]
+            }
+        }
     }
 
     impl Simd for Avx512 {
@@ -968,6 +1001,18 @@ mod x86 {
         #[inline(always)]
         fn ldexp(p: Self::R, k: Self::R) -> Self::R {
             unsafe { _mm512_scalef_pd(p, k) }
+        }
+        #[inline(always)]
+        fn gather(table: &[Real], idx: Self::R) -> Self::R {
+            assert!(!table.is_empty() && table.len() < 1 << 31);
+            // Clamped into the table (NaN converts to i64::MIN, then 0), so every address
+            // read is inside `table`.
+            unsafe {
+                let i = _mm512_cvttpd_epi64(idx);
+                let i = _mm512_max_epi64(i, _mm512_setzero_si512());
+                let i = _mm512_min_epi64(i, _mm512_set1_epi64(table.len() as i64 - 1));
+                _mm512_i64gather_pd::<8>(i, table.as_ptr())
+            }
         }
     }
 }
