@@ -1,5 +1,5 @@
 //! `cargo xtask train [--config configs/train/NAME.toml] [--iterations N] [--seed S]
-//! [--out runs/NAME] [--resume] [--stop-after N]`: trains the policy a training config
+//! [--out runs/NAME] [--resume] [--stop-after N] [--fork-from CKPT]`: trains the policy a training config
 //! names (its `algorithm`: PPO, SARL or SocialNCE) through `groupnav-train`'s driver, with a
 //! progress bar. With no arguments it trains the shipped group-aware policy.
 
@@ -29,6 +29,11 @@ pub(crate) struct Args {
     /// Stop after this many iterations of this invocation (the run stays resumable).
     #[arg(long)]
     pub(crate) stop_after: Option<u64>,
+    /// A new PPO run from this checkpoint of another run (network, optimiser, iteration,
+    /// environments) under --config, which may change anything but the network and batch
+    /// shape: what one change does from the same state.
+    #[arg(long, conflicts_with = "resume")]
+    pub(crate) fork_from: Option<PathBuf>,
 }
 
 impl Args {
@@ -40,6 +45,7 @@ impl Args {
             seed: self.seed,
             resume: self.resume,
             stop_after: self.stop_after,
+            fork: self.fork_from.clone(),
             ..RunSpec::new(&self.config, crate::workspace_root())
         }
     }

@@ -70,6 +70,25 @@ where
     M: DeserializeOwned,
     C: Serialize + PartialEq,
 {
+    let (meta, tensors) = read_any_config(bytes, format)?;
+    let config = config_of(&meta);
+    if config != want {
+        let ours = serde_json::to_value(want).map_err(|e| e.to_string())?;
+        let theirs = serde_json::to_value(config).map_err(|e| e.to_string())?;
+        let diff = first_difference(&ours, &theirs, String::new()).unwrap_or_default();
+        return Err(format!(
+            "was written by a run with another config (first difference: {diff}); resume with the run's own config (runs/NAME/config.toml)"
+        ));
+    }
+    Ok((meta, tensors))
+}
+
+/// [`read`] without comparing configs (for a run forked from another's checkpoint, whose
+/// caller checks what must agree).
+pub fn read_any_config<'a, M>(bytes: &'a [u8], format: &str) -> Result<(M, Tensors<'a>), String>
+where
+    M: DeserializeOwned,
+{
     let (_, header) =
         SafeTensors::read_metadata(bytes).map_err(|e| format!("not a checkpoint ({e})"))?;
     let json = header
@@ -84,15 +103,6 @@ where
         return Err(format!("format `{got}`, this build reads `{format}`"));
     }
     let meta: M = serde_json::from_value(value).map_err(|e| format!("bad metadata: {e}"))?;
-    let config = config_of(&meta);
-    if config != want {
-        let ours = serde_json::to_value(want).map_err(|e| e.to_string())?;
-        let theirs = serde_json::to_value(config).map_err(|e| e.to_string())?;
-        let diff = first_difference(&ours, &theirs, String::new()).unwrap_or_default();
-        return Err(format!(
-            "was written by a run with another config (first difference: {diff}); resume with the run's own config (runs/NAME/config.toml)"
-        ));
-    }
     let tensors = SafeTensors::deserialize(bytes).map_err(|e| format!("corrupt ({e})"))?;
     Ok((meta, Tensors { tensors }))
 }

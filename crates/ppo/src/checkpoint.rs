@@ -93,6 +93,38 @@ impl Trainer {
     ) -> Result<Self> {
         let (meta, tensors) = checkpoint::read(bytes, FORMAT, |m: &Meta| &m.config, &cfg)
             .map_err(|w| bad(path, w))?;
+        Self::restore(cfg, base, meta, tensors, path)
+    }
+
+    /// A new run under `cfg` that starts from another run's checkpoint: its network, Adam
+    /// state, iteration counter and environments. `cfg` may differ from that run's config in
+    /// anything but the network and the number of environments: the way to see what one
+    /// change does from the same state (e.g. from just before a divergence). Not a resume:
+    /// nothing says the forked run equals any uninterrupted one.
+    pub fn fork(cfg: TrainConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| bad(path, e.to_string()))?;
+        let (meta, tensors) =
+            checkpoint::read_any_config::<Meta>(&bytes, FORMAT).map_err(|w| bad(path, w))?;
+        if meta.config.net != cfg.net {
+            return Err(bad(path, "holds another network ([net] differs)"));
+        }
+        if meta.config.ppo.n_envs != cfg.ppo.n_envs || meta.config.ppo.n_steps != cfg.ppo.n_steps {
+            return Err(bad(
+                path,
+                "was written with another batch shape (ppo.n_envs or ppo.n_steps differs)",
+            ));
+        }
+        Self::restore(cfg, base, meta, tensors, path)
+    }
+
+    /// The trainer `cfg` builds, with the state of a checkpoint's `meta` and `tensors`.
+    fn restore(
+        cfg: TrainConfig,
+        base: &crowdnav::EnvConfig,
+        meta: Meta,
+        tensors: checkpoint::Tensors<'_>,
+        path: &Path,
+    ) -> Result<Self> {
         let read = |name: &str| tensors.f32(name).map_err(|w| bad(path, w));
         let mut trainer = Trainer::new(cfg, base)?;
         let (params, m, v) = (read("params")?, read("adam.m")?, read("adam.v")?);

@@ -42,6 +42,11 @@ pub struct RunSpec {
     pub resume: bool,
     /// Stop after this many units of this invocation (the run stays resumable).
     pub stop_after: Option<u64>,
+    /// A new PPO run that starts from this checkpoint of another run (its network, optimiser
+    /// state, iteration and environments) under this config, which may differ from that
+    /// run's in anything but the network and the batch shape: what a change does from the
+    /// same state. Not with `resume` (a forked run resumes as any other).
+    pub fork: Option<PathBuf>,
 }
 
 impl RunSpec {
@@ -55,6 +60,7 @@ impl RunSpec {
             seed: None,
             resume: false,
             stop_after: None,
+            fork: None,
         }
     }
 
@@ -108,6 +114,12 @@ pub struct Outcome {
 /// Trains what `spec.config` names, reporting to `observer`.
 pub fn train(spec: &RunSpec, observer: &mut dyn Observer) -> Result<Outcome> {
     let algorithm = algorithm(&spec.resolve(&spec.config))?;
+    if spec.fork.is_some() && (algorithm != "ppo" || spec.resume) {
+        return Err(Error::Config {
+            path: spec.config.clone(),
+            message: "a fork starts a new PPO run (not SARL or SocialNCE, not with resume)".into(),
+        });
+    }
     match algorithm.as_str() {
         "ppo" => {
             let (run, dir) = ppo::PpoRun::open(spec)?;

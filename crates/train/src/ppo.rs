@@ -103,10 +103,16 @@ impl PpoRun {
             dir.resumed::<PpoRow>(t.iteration())?;
             t
         } else {
-            let more = serde_json::json!({ "iterations": cfg.iterations });
+            let mut more = serde_json::json!({ "iterations": cfg.iterations });
+            if let Some(from) = &spec.fork {
+                more["forked_from"] = serde_json::json!(spec.resolve(from).display().to_string());
+            }
             let run = crate::run_json(spec, cfg.seed, "ppo", &env, more);
             dir.start::<PpoRow>(&cfg, run)?;
-            Trainer::new(cfg, &env)?
+            match &spec.fork {
+                Some(from) => Trainer::fork(cfg, &env, &spec.resolve(from))?,
+                None => Trainer::new(cfg, &env)?,
+            }
         };
         let first = trainer.iteration();
         Ok((Self { trainer, first }, dir))

@@ -173,3 +173,70 @@ fn bad_requests_are_clear_errors() {
     assert!(err.contains("already holds a run"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_fork_under_its_own_config_equals_the_resume_and_refuses_another_network() {
+    let dir = scratch("fork");
+    let config = small_config(&dir);
+    let parent = dir.join("parent");
+    let stopped = RunSpec {
+        stop_after: Some(2),
+        ..spec(&config, &parent)
+    };
+    train(&stopped, &mut Quiet).unwrap();
+    let ckpt = parent.join("checkpoint.safetensors");
+    // Forked under the parent's own config, the run is the parent resumed.
+    let same = dir.join("same");
+    let outcome = train(
+        &RunSpec {
+            fork: Some(ckpt.clone()),
+            ..spec(&config, &same)
+        },
+        &mut Quiet,
+    )
+    .unwrap();
+    assert_eq!((outcome.done, outcome.total), (3, 3));
+    train(
+        &RunSpec {
+            resume: true,
+            ..spec(&config, &parent)
+        },
+        &mut Quiet,
+    )
+    .unwrap();
+    assert_eq!(
+        bytes(same.join("model.safetensors")),
+        bytes(parent.join("model.safetensors"))
+    );
+    // Another learning rate: a different last iteration from the same state.
+    let changed = dir.join("changed.toml");
+    let text = std::fs::read_to_string(&config).unwrap();
+    std::fs::write(&changed, text.replace("[ppo]\n", "[ppo]\nlearning_rate = 0.01\n")).unwrap();
+    let other = dir.join("other");
+    train(
+        &RunSpec {
+            fork: Some(ckpt.clone()),
+            ..spec(&changed, &other)
+        },
+        &mut Quiet,
+    )
+    .unwrap();
+    assert_ne!(
+        bytes(other.join("model.safetensors")),
+        bytes(same.join("model.safetensors"))
+    );
+    // Another network is refused, naming the checkpoint.
+    let wider = dir.join("wider.toml");
+    std::fs::write(&wider, format!("{text}[net]\nmlp1 = [64, 32]\n")).unwrap();
+    let err = train(
+        &RunSpec {
+            fork: Some(ckpt.clone()),
+            ..spec(&wider, &dir.join("wider"))
+        },
+        &mut Quiet,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("checkpoint.safetensors") && err.contains("[net]"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
