@@ -9,8 +9,10 @@
 //! angles round differently.
 //!
 //! Why: the C library's three functions, one call per value, were 81 % of a step of the
-//! bit-exact profile at 200 agents (`docs/perf.md`). On a processor without AVX2 and FMA
-//! the scalar loop runs (fused multiply-adds in software would be slower than it).
+//! bit-exact profile at 200 agents (`docs/perf.md`). The vectors are issued side by side
+//! (two of eight lanes on AVX2, four on AVX-512) for the processor to overlap their
+//! dependency chains. On a processor without AVX2 and FMA the scalar loop runs (fused
+//! multiply-adds in software would be slower than it).
 
 #![allow(unsafe_code)]
 
@@ -94,7 +96,7 @@ pub(crate) fn social_pysocialforce_on(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
-    body::<crate::forces::lanes::Avx2>(s, n, cfg, t, out)
+    body::<Two<crate::forces::lanes::Avx2>>(s, n, cfg, t, out)
 }
 
 #[cfg(target_arch = "x86_64")]
