@@ -132,7 +132,10 @@ mod tests {
         // π/4 = FRAC_PI_4 + 3.0616…e-17; √2 = SQRT_2 − 9.6672…e-17.
         let a = atan(1.0);
         assert_eq!(a.hi, std::f64::consts::FRAC_PI_4);
-        assert!((a.lo - 1.224_646_799_147_353_2e-16 / 4.0).abs() < 1e-31, "{a:?}");
+        assert!(
+            (a.lo - 1.224_646_799_147_353_2e-16 / 4.0).abs() < 1e-31,
+            "{a:?}"
+        );
         let r = Dd::from(2.0).sqrt();
         assert_eq!(r.hi, std::f64::consts::SQRT_2);
         assert!((r.lo + 9.667_293_313_452_913e-17).abs() < 1e-31, "{r:?}");
@@ -168,7 +171,10 @@ mod c_library {
     #[ignore]
     fn the_c_librarys_errors_stay_inside_the_lanes_margins() {
         let mut u = crate::forces::exact_lanes::uniform(1);
-        let pi = Dd { hi: std::f64::consts::PI, lo: 1.224_646_799_147_353_2e-16 };
+        let pi = Dd {
+            hi: std::f64::consts::PI,
+            lo: 1.224_646_799_147_353_2e-16,
+        };
         let half_pi = pi * Dd::from(0.5);
         let (mut worst, mut hist): (Real, _) = (0.0, [0usize; 12]);
         for k in 0..4_000_000 {
@@ -180,9 +186,15 @@ mod c_library {
             };
             let (ax, ay) = (x.abs(), y.abs());
             let mut r = atan_dd(Dd::from(ax.min(ay)) / Dd::from(ax.max(ay)));
-            if ay > ax { r = half_pi - r; }
-            if x < 0.0 { r = pi - r; }
-            if y < 0.0 { r = -r; }
+            if ay > ax {
+                r = half_pi - r;
+            }
+            if x < 0.0 {
+                r = pi - r;
+            }
+            if y < 0.0 {
+                r = -r;
+            }
             let g = y.atan2(x);
             let e = Real::from_bits(r.hi.to_bits() & 0x7ff0_0000_0000_0000) * Real::EPSILON;
             let err = ((Dd::from(g) - r).hi / e).abs();
@@ -192,6 +204,9 @@ mod c_library {
             }
         }
         eprintln!("worst atan2 error {worst:.4} ulp; beyond 0.5 by 0.01 steps {hist:?}");
-        assert!(worst < 0.5 + (1.0 - 1.0 / KEEP_ATAN2) / 2.0, "atan2 {worst}");
+        assert!(
+            worst < 0.5 + (1.0 - 1.0 / KEEP_ATAN2) / 2.0,
+            "atan2 {worst}"
+        );
     }
 }

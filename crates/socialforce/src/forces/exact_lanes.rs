@@ -38,8 +38,6 @@ pub(crate) const KEEP_EXP: Real = 1.0 + 1.0 / 16.0;
 /// here reach 0.521 ulp).
 pub(crate) const KEEP_ATAN2: Real = 1.0 + 1.0 / 8.0;
 
-
-
 /// Adding 1.5·2⁵² rounds a double below 2⁵¹ in magnitude to an integer.
 const ROUND: Real = 6_755_399_441_055_744.0;
 
@@ -436,7 +434,6 @@ pub(crate) fn arguments(f: Func, n: usize) -> (Vec<Real>, Vec<Real>) {
     (a, b)
 }
 
-
 /// Whether the lanes give this C library's bits: each function on 4096 arguments of
 /// [`arguments`] on `level`, against the C library. Checked once per level; where it fails
 /// (a C library whose `hypot` is not glibc's, or whose `exp` or `atan2` errs by more than
@@ -480,19 +477,14 @@ mod tests {
 
     fn check(f: Func, n: usize) -> Vec<Real> {
         let (a, b) = arguments(f, n);
-        let want: Vec<Real> = a
-            .iter()
-            .zip(&b)
-            .map(|(&x, &y)| f.libm(x, y))
-            .collect();
+        let want: Vec<Real> = a.iter().zip(&b).map(|(&x, &y)| f.libm(x, y)).collect();
         let mut shares = Vec::new();
         for level in Level::available() {
             let mut got = vec![0.0; n];
             let redone = eval_on(level, f, &a, &b, &mut got);
             for k in 0..n {
                 assert!(
-                    got[k].to_bits() == want[k].to_bits()
-                        || (got[k].is_nan() && want[k].is_nan()),
+                    got[k].to_bits() == want[k].to_bits() || (got[k].is_nan() && want[k].is_nan()),
                     "{level:?} {f:?}({}, {}) = {} where the C library gives {}",
                     a[k],
                     b[k],

@@ -16,11 +16,13 @@
 
 #![allow(unsafe_code)]
 
+use crate::config::SocialTermConfig;
 use crate::forces::exact_lanes::{Tables, lanes_are_this_c_library};
+#[cfg(target_arch = "x86_64")]
+use crate::forces::lanes::{Avx2, Avx512};
 use crate::forces::lanes::{LANES, Simd, Two, V};
 use crate::forces::social;
 use crate::forces::social_lanes::Level;
-use crate::config::SocialTermConfig;
 use crate::{Real, Vec2};
 
 /// The agents one array per coordinate, padded to whole vectors, and their indices.
@@ -93,16 +95,43 @@ pub(crate) fn social_pysocialforce_on(
     }
 }
 
+/// Vectors side by side in optimised builds; one at a time in debug builds, whose
+/// unoptimised frames (a stack slot per temporary) would near 2 MB otherwise. The same bits
+/// either way (the arithmetic is lane by lane; tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
-    body::<Two<crate::forces::lanes::Avx2>>(s, n, cfg, t, out)
+    if cfg!(debug_assertions) {
+        body::<Avx2>(s, n, cfg, t, out)
+    } else {
+        body::<Two<Avx2>>(s, n, cfg, t, out)
+    }
 }
 
+/// See [`body_avx2`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
 fn body_avx512(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
-    body::<Two<Two<crate::forces::lanes::Avx512>>>(s, n, cfg, t, out)
+    if cfg!(debug_assertions) {
+        body::<Avx512>(s, n, cfg, t, out)
+    } else {
+        body::<Two<Two<Avx512>>>(s, n, cfg, t, out)
+    }
+}
+
+/// The optimised builds' loops, for the tests of debug builds (on a thread with a large
+/// stack).
+#[cfg(all(test, target_arch = "x86_64"))]
+#[target_feature(enable = "avx2,fma")]
+fn body_avx2_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+    body::<Two<Avx2>>(s, n, cfg, t, out)
+}
+
+/// See [`body_avx2_wide`].
+#[cfg(all(test, target_arch = "x86_64"))]
+#[target_feature(enable = "avx512f,avx512dq")]
+fn body_avx512_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+    body::<Two<Two<Avx512>>>(s, n, cfg, t, out)
 }
 
 /// Every i against every block of eight j, the forces summed in increasing j.
@@ -163,7 +192,10 @@ fn pair<S: Simd>(
     let (wx, wy) = (lambda * ux + ex, lambda * uy + ey);
     let length = wx.hypot_exact(wy);
     let alive = length.ne(zero);
-    let (tx, ty) = (alive.select(wx / length, zero), alive.select(wy / length, zero));
+    let (tx, ty) = (
+        alive.select(wx / length, zero),
+        alive.select(wy / length, zero),
+    );
     let theta = ty.atan2_exact(tx, t) - ey.atan2_exact(ex, t);
     let b = s(cfg.gamma) * length;
     let near = (-dist) / b;
@@ -204,7 +236,73 @@ mod tests {
         let mut p2 = p;
         p2[4] = p2[5];
         out.push((p2, vec![Vec2::new(0.0, 1.0); 10]));
+        // Signed zeros: agents on the y axis at x = ±0, some at rest, some with −0 speeds
+        // (x − x is +0 either way round; −0 − +0 is −0).
+        let p3: Vec<Vec2> = (0..12)
+            .map(|k| Vec2::new(if k % 2 == 0 { 0.0 } else { -0.0 }, k as Real * 0.7))
+            .collect();
+        let v3: Vec<Vec2> = (0..12)
+            .map(|k| match k % 3 {
+                0 => Vec2::new(0.0, 0.0),
+                1 => Vec2::new(-0.0, -0.0),
+                _ => Vec2::new(0.0, 1.0),
+            })
+            .collect();
+        out.push((p3, v3));
+        // 70 agents: rows wider than one vector of 32, and the narrow tail.
+        let (p4, v4): (Vec<Vec2>, Vec<Vec2>) = (0..70)
+            .map(|k| {
+                let a = k as Real * 0.37;
+                (
+                    Vec2::new(6.0 * a.cos(), 6.0 * a.sin()),
+                    Vec2::new(-a.cos(), -a.sin()),
+                )
+            })
+            .unzip();
+        out.push((p4, v4));
         out
+    }
+
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn vectors_side_by_side_give_the_scalar_loops_bits() {
+        // Debug builds' frames for vectors side by side are large.
+        std::thread::Builder::new()
+            .stack_size(64 << 20)
+            .spawn(|| {
+                let cfg = SocialTermConfig::default();
+                let mut scratch = Scratch::default();
+                for level in Level::available() {
+                    for (p, v) in scenes() {
+                        let mut want = vec![Vec2::ZERO; p.len()];
+                        social::social_pysocialforce(&p, &v, &cfg, &mut want);
+                        let mut got = vec![Vec2::ZERO; p.len()];
+                        scratch.fill(&p, &v);
+                        let (n, t) = (p.len(), Tables::get());
+                        match level {
+                            // SAFETY: the level is available on this processor.
+                            Level::Avx2 => unsafe {
+                                body_avx2_wide(&scratch, n, &cfg, t, &mut got)
+                            },
+                            // SAFETY: as above.
+                            Level::Avx512 => unsafe {
+                                body_avx512_wide(&scratch, n, &cfg, t, &mut got)
+                            },
+                            Level::Portable => continue,
+                        }
+                        for (g, w) in got.iter().zip(&want) {
+                            assert_eq!(
+                                (g.x.to_bits(), g.y.to_bits()),
+                                (w.x.to_bits(), w.y.to_bits()),
+                                "{level:?}, {n} agents"
+                            );
+                        }
+                    }
+                }
+            })
+            .expect("a test thread")
+            .join()
+            .expect("no failure");
     }
 
     #[test]
