@@ -28,7 +28,7 @@ use std::sync::OnceLock;
 
 use crate::Real;
 use crate::forces::double_double as dd;
-use crate::forces::lanes::{LANES, Simd, V};
+use crate::forces::lanes::{INV_FACTORIALS, LANES, Simd, V};
 
 /// `exp` lanes with `|lo|·KEEP_EXP` beyond half an ulp go to the C library: kept lanes are
 /// ≥ 0.029 ulp from a midpoint (glibc documents 0.511 ulp).
@@ -176,14 +176,6 @@ impl<S: Simd> V<S> {
     fn exp_parts(self, t: &Tables) -> (Self, u32) {
         const LN2_32_HI: Real = std::f64::consts::LN_2 / 32.0;
         const LN2_32_LO: Real = 2.319_046_813_846_299_6e-17 / 32.0;
-        const C: [Real; 6] = [
-            0.5,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5_040.0,
-        ];
         let s = Self::splat;
         let x = self;
         let inside = x.gt(s(-700.0)).and(x.le(s(0.0)));
@@ -194,7 +186,7 @@ impl<S: Simd> V<S> {
         let (p, pe) = two_prod(k, s(LN2_32_HI));
         let c = k.mul_add(s(LN2_32_LO), pe);
         let (rh, rl) = two_sum(x - p, -c);
-        let tail = (rh * rh) * rh.poly(&C);
+        let tail = (rh * rh) * rh.poly(&INV_FACTORIALS[2..8]);
         let q = rh.mul_add(rl, rl) + tail;
         // k = 32·e + j, 0 ≤ j < 32.
         let e = (k.mul_add(s(1.0 / 32.0), s(-15.5 / 32.0)) + s(ROUND)) - s(ROUND);

@@ -24,6 +24,24 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 /// Lanes per vector.
 pub(crate) const LANES: usize = 8;
 
+/// 1/k! for k = 0..14: Taylor coefficients of eˣ.
+pub(crate) const INV_FACTORIALS: [Real; 14] = [
+    1.0,
+    1.0,
+    0.5,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 6_227_020_800.0,
+];
+
 /// One instruction set: a register of eight `f64` (`R`) and a mask of eight lanes (`K`).
 ///
 /// Every function is `#[inline(always)]` and meant to run inside a function compiled for
@@ -264,29 +282,13 @@ impl<S: Simd> V<S> {
         const LN2_LO: Real = 1.908_214_929_270_587_7e-10; // ln 2 − LN2_HI
         // Adding 1.5·2⁵² rounds to an integer held in the low mantissa bits.
         const ROUND: Real = 6_755_399_441_055_744.0;
-        // 1, 1, 1/2!, …, 1/13!.
-        const C: [Real; 14] = [
-            1.0,
-            1.0,
-            0.5,
-            1.0 / 6.0,
-            1.0 / 24.0,
-            1.0 / 120.0,
-            1.0 / 720.0,
-            1.0 / 5_040.0,
-            1.0 / 40_320.0,
-            1.0 / 362_880.0,
-            1.0 / 3_628_800.0,
-            1.0 / 39_916_800.0,
-            1.0 / 479_001_600.0,
-            1.0 / 6_227_020_800.0,
-        ];
+
         let s = Self::splat;
         let tiny = self.lt(s(-700.0));
         let x = self.max(s(-700.0)).min(s(0.0));
         let k = x.mul_add(s(LOG2_E), s(ROUND)) - s(ROUND);
         let r = k.mul_add(s(-LN2_LO), k.mul_add(s(-LN2_HI), x));
-        let p = r.poly(&C);
+        let p = r.poly(&INV_FACTORIALS);
         tiny.select(s(0.0), Self::new(S::ldexp(p.0, k.0)))
     }
 
