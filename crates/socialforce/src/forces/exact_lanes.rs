@@ -1,26 +1,29 @@
 //! The C library's `exp`, `atan2` and `hypot` to the last bit, eight lanes at a time.
 //!
 //! The bit-exact profile must give the bits the C library gives (PySocialForce's numpy calls
-//! it), and the C library is one call per value: four fifths of that profile's step. Here
-//! each function is evaluated in double-double arithmetic ([`V`]'s `+ − × ÷ √` and fused
-//! multiply-add, every step exact or with an error below 2⁻⁹⁰ relative), giving `hi + lo`
-//! with `|lo| ≤ ½ ulp(hi)` and a total error below 1/1000 ulp of the result. `hi` is then the
-//! correctly rounded value unless the exact value is close to the midpoint between two
-//! doubles, and so is the C library's result wherever its own error is below
-//! 0.5 + (distance to the midpoint) ulp.
+//! it), and the C library is one call per value: four fifths of that profile's step.
 //!
-//! A lane is kept only when `hi + lo·KEEP` still rounds to `hi`, i.e. when its exact value
-//! is far enough from a midpoint (the test is one fused multiply-add and uses the right
-//! spacing below a power of two): at least 0.055 ulp for `exp` and `atan2`, 0.1 ulp for
-//! `hypot`. Every other lane, and every lane outside the domains below, is recomputed by
-//! the C library itself. So the results equal the C library's wherever its error is below
-//! 0.555 ulp (`exp`, `atan2`) or 0.6 ulp (`hypot`): glibc documents 0.511 ulp for `exp`,
-//! and its largest errors measured here are 0.521 ulp for `atan2` and 0.571 for `hypot`
-//! (`double_double`'s test of the C library). About 11 % of the `exp` and `atan2` lanes and
-//! 20 % of the `hypot` lanes go to the C library.
+//! `exp` and `atan2` are evaluated in double-double arithmetic ([`V`]'s `+ − × ÷ √` and
+//! fused multiply-add, every step exact or with an error below 2⁻⁹⁰ relative), giving
+//! `hi + lo` with `|lo| ≤ ½ ulp(hi)` and a total error below 1/1000 ulp of the result. `hi`
+//! is then the correctly rounded value unless the exact value is close to the midpoint
+//! between two doubles, and so is the C library's result wherever its own error is below
+//! 0.5 + (distance to the midpoint) ulp. A lane is kept only when `hi + lo·KEEP` still
+//! rounds to `hi`, i.e. when its exact value is far enough from a midpoint (the test is one
+//! fused multiply-add and uses the right spacing below a power of two): at least 0.029 ulp
+//! for `exp` (glibc documents 0.511 ulp) and 0.055 ulp for `atan2` (glibc's largest error
+//! measured on 4·10⁶ arguments is 0.521 ulp: `double_double`'s test of the C library).
+//! Every other lane is recomputed by the C library itself: about 6 % of the `exp` and 12 %
+//! of the `atan2` lanes.
 //!
-//! Domains evaluated in lanes: `exp(x)` for −700 < x ≤ 0; `atan2(y, x)` and `hypot(x, y)`
-//! for |x|, |y| in (2⁻⁴⁵⁰, 2⁴⁵⁰) (so never for a zero, infinity or NaN).
+//! `hypot` is not correctly rounded in glibc (0.79 ulp documented), so glibc's algorithm is
+//! replicated instead ([`V::hypot_exact`]).
+//!
+//! [`lanes_are_this_c_library`] checks all three against the C library at first use.
+//!
+//! Domains evaluated in lanes (every other argument goes to the C library): `exp(x)` for
+//! −700 < x ≤ 0; `atan2(y, x)` and `hypot(x, y)` for |x|, |y| in (2⁻⁴⁵⁰, 2⁴⁵⁰) (so never for
+//! a zero, infinity or NaN).
 
 #![allow(unsafe_code)]
 
