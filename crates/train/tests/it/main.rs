@@ -211,7 +211,11 @@ fn a_fork_under_its_own_config_equals_the_resume_and_refuses_another_network() {
     // Another learning rate: a different last iteration from the same state.
     let changed = dir.join("changed.toml");
     let text = std::fs::read_to_string(&config).unwrap();
-    std::fs::write(&changed, text.replace("[ppo]\n", "[ppo]\nlearning_rate = 0.01\n")).unwrap();
+    std::fs::write(
+        &changed,
+        text.replace("[ppo]\n", "[ppo]\nlearning_rate = 0.01\n"),
+    )
+    .unwrap();
     let other = dir.join("other");
     train(
         &RunSpec {
@@ -237,6 +241,9 @@ fn a_fork_under_its_own_config_equals_the_resume_and_refuses_another_network() {
     )
     .unwrap_err()
     .to_string();
-    assert!(err.contains("checkpoint.safetensors") && err.contains("[net]"), "{err}");
+    assert!(
+        err.contains("checkpoint.safetensors") && err.contains("[net]"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
