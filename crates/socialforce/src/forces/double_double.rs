@@ -163,12 +163,11 @@ mod c_library {
     use super::*;
     use crate::forces::exact_lanes::KEEP_ATAN2;
 
-    /// The C library's `atan2` against double-double values on 4·10⁶ arguments (unit
-    /// vectors at every angle, and points in the unit square): its errors stay inside what
-    /// `exact_lanes` assumes, `0.5 + (1 − 1/KEEP_ATAN2)/2` ulp. By hand, in release
-    /// (`cargo test --release -p socialforce c_librarys_errors -- --ignored --nocapture`).
+    /// The C library's `atan2` against double-double values on 10⁵ arguments (unit vectors
+    /// at every angle, and points in the unit square; 4·10⁶ for `docs/socialforce.md` with
+    /// `SOCIALFORCE_CHECK_ARGUMENTS`): its errors stay inside what `exact_lanes` assumes,
+    /// `0.5 + (1 − 1/KEEP_ATAN2)/2` ulp.
     #[test]
-    #[ignore]
     fn the_c_librarys_errors_stay_inside_the_lanes_margins() {
         let mut u = crate::forces::exact_lanes::uniform(1);
         let pi = Dd {
@@ -177,7 +176,7 @@ mod c_library {
         };
         let half_pi = pi * Dd::from(0.5);
         let (mut worst, mut hist): (Real, _) = (0.0, [0usize; 12]);
-        for k in 0..4_000_000 {
+        for k in 0..crate::forces::exact_lanes::tests::arguments_per_check(100_000) {
             let (y, x) = if k % 2 == 0 {
                 let a = std::f64::consts::TAU * u();
                 (a.sin(), a.cos())

@@ -341,12 +341,7 @@ pub(crate) fn eval_on(
                 Func::Hypot => x.hypot_parts(y),
             };
             redone += bad.count_ones() as usize;
-            let value = match f {
-                Func::Exp => redo(value, bad, [x], |[x]| x.exp()),
-                Func::Atan2 => redo(value, bad, [x, y], |[y, x]| y.atan2(x)),
-                Func::Hypot => redo(value, bad, [x, y], |[x, y]| x.hypot(y)),
-            };
-            value.store(out, at);
+            redo(value, bad, [x, y], |[a, b]| f.libm(a, b)).store(out, at);
         }
         redone
     }
@@ -466,9 +461,18 @@ impl Func {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::forces::social_lanes::Level;
+
+    /// Arguments per check: `default`, or `SOCIALFORCE_CHECK_ARGUMENTS` (e.g. 10⁷ in a
+    /// release build, as done for `docs/socialforce.md`).
+    pub(crate) fn arguments_per_check(default: usize) -> usize {
+        std::env::var("SOCIALFORCE_CHECK_ARGUMENTS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(default)
+    }
 
     fn check(f: Func, n: usize) -> Vec<Real> {
         let (a, b) = arguments(f, n);
@@ -494,30 +498,19 @@ mod tests {
 
     #[test]
     fn exp_is_the_c_librarys_to_the_bit() {
-        let shares = check(Func::Exp, 1 << 16);
+        let shares = check(Func::Exp, arguments_per_check(1 << 16));
         assert!(shares.iter().all(|&s| s < 0.15), "{shares:?}");
     }
 
     #[test]
     fn atan2_is_the_c_librarys_to_the_bit() {
-        let shares = check(Func::Atan2, 1 << 16);
+        let shares = check(Func::Atan2, arguments_per_check(1 << 16));
         assert!(shares.iter().all(|&s| s < 0.15), "{shares:?}");
     }
 
     #[test]
     fn hypot_is_the_c_librarys_to_the_bit() {
-        let shares = check(Func::Hypot, 1 << 16);
+        let shares = check(Func::Hypot, arguments_per_check(1 << 16));
         assert!(shares.iter().all(|&s| s < 0.15), "{shares:?}");
-    }
-
-    /// Ten million arguments of each function (run by hand in release: `cargo test
-    /// --release -p socialforce ten_million -- --ignored --nocapture`).
-    #[test]
-    #[ignore]
-    fn ten_million_arguments_each() {
-        for f in [Func::Exp, Func::Atan2, Func::Hypot] {
-            let shares = check(f, 10_000_000);
-            eprintln!("{f:?}: share sent to the C library per level {shares:?}");
-        }
     }
 }

@@ -49,8 +49,11 @@ impl Scratch {
             xs.extend(from.iter().map(|a| if axis == 0 { a.x } else { a.y }));
             xs.resize(padded, 0.0);
         }
-        self.index.clear();
-        self.index.extend((0..padded).map(|k| k as Real));
+        // The lane indices depend on the padded length only.
+        if self.index.len() != padded {
+            self.index.clear();
+            self.index.extend((0..padded).map(|k| k as Real));
+        }
     }
 }
 
