@@ -42,6 +42,10 @@ pub(crate) const INV_FACTORIALS: [Real; 14] = [
     1.0 / 6_227_020_800.0,
 ];
 
+/// The constant of [`Simd::rsqrt_seed`] (Lomont's for `f64`; the guess's relative error is
+/// below 3.5 % for every positive normal argument).
+pub(crate) const RSQRT_MAGIC: u64 = 0x5fe6_eb50_c7b5_37a9;
+
 /// One instruction set: a register of eight `f64` (`R`) and a mask of eight lanes (`K`).
 ///
 /// Every function is `#[inline(always)]` and meant to run inside a function compiled for
@@ -84,6 +88,10 @@ pub(crate) trait Simd: Copy {
     fn copysign(a: Self::R, b: Self::R) -> Self::R;
     /// The bits of `a` shifted left by 52, as `f64`: `2^(m − 1023)` for `a = 1.5·2⁵² + m`.
     fn shl52(a: Self::R) -> Self::R;
+    /// The first guess of `1/√a` for [`V::rsqrt`]: the bits `RSQRT_MAGIC − (bits(a) >> 1)`
+    /// (integer arithmetic, so the same on every instruction set), within 3.5 % of `1/√a`
+    /// for a positive normal `a`.
+    fn rsqrt_seed(a: Self::R) -> Self::R;
     /// `table[i]` for each lane's `i`, an integral value below 2³¹; indices below 0 (and
     /// NaN) read entry 0, those past the end the last entry. By default lane by lane through
     /// memory; AVX2 and AVX-512 have gather instructions, with the same result (the tests of
@@ -164,6 +172,20 @@ impl<S: Simd> V<S> {
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
         Self::new(S::sqrt(self.0))
+    }
+    /// `1/√self` for a positive normal `self`, within 2 ulp: [`Simd::rsqrt_seed`]'s guess
+    /// and four Newton steps `y ← y·(3/2 − (a/2)·y²)` (relative error 3.5 % → 1.8·10⁻³ →
+    /// 4.6·10⁻⁶ → 3·10⁻¹¹ → rounding). Multiplications and fused multiply-adds only, where
+    /// `√` and `÷` would queue on the one divider (`docs/perf.md`).
+    #[inline(always)]
+    pub(crate) fn rsqrt(self) -> Self {
+        let s = Self::splat;
+        let half = self * s(0.5);
+        let mut y = Self::new(S::rsqrt_seed(self.0));
+        for _ in 0..4 {
+            y = y * (-(half * y)).mul_add(y, s(1.5));
+        }
+        y
     }
     /// `self·b + c`, rounded once.
     #[inline(always)]
@@ -472,6 +494,10 @@ impl<S: Simd> Simd for Two<S> {
         both!(shl52, a)
     }
     #[inline(always)]
+    fn rsqrt_seed(a: Self::R) -> Self::R {
+        both!(rsqrt_seed, a)
+    }
+    #[inline(always)]
     fn ldexp(p: Self::R, k: Self::R) -> Self::R {
         both!(ldexp, p, k)
     }
@@ -579,6 +605,10 @@ impl Simd for Scalar {
     #[inline(always)]
     fn shl52(a: Real) -> Real {
         Real::from_bits(a.to_bits() << 52)
+    }
+    #[inline(always)]
+    fn rsqrt_seed(a: Real) -> Real {
+        Real::from_bits(RSQRT_MAGIC.wrapping_sub(a.to_bits() >> 1))
     }
 }
 
@@ -697,6 +727,10 @@ impl Simd for Portable {
     #[inline(always)]
     fn shl52(a: Self::R) -> Self::R {
         each(a, Scalar::shl52)
+    }
+    #[inline(always)]
+    fn rsqrt_seed(a: Self::R) -> Self::R {
+        each(a, Scalar::rsqrt_seed)
     }
 }
 
@@ -880,6 +914,17 @@ mod x86 {
             }
         }
         #[inline(always)]
+        fn rsqrt_seed(a: Self::R) -> Self::R {
+            unsafe {
+                let magic = _mm256_set1_epi64x(super::RSQRT_MAGIC as i64);
+                let one = |x: __m256d| {
+                    let half = _mm256_srli_epi64::<1>(_mm256_castpd_si256(x));
+                    _mm256_castsi256_pd(_mm256_sub_epi64(magic, half))
+                };
+                [one(a[0]), one(a[1])]
+            }
+        }
+        #[inline(always)]
         fn gather(table: &[Real], idx: Self::R) -> Self::R {
             assert!(!table.is_empty() && table.len() < 1 << 31);
             // Clamped into the table (NaN converts to i32::MIN, then 0), so every address
@@ -1001,6 +1046,16 @@ mod x86 {
             unsafe { _mm512_castsi512_pd(_mm512_slli_epi64::<52>(_mm512_castpd_si512(a))) }
         }
         #[inline(always)]
+        fn rsqrt_seed(a: Self::R) -> Self::R {
+            unsafe {
+                let half = _mm512_srli_epi64::<1>(_mm512_castpd_si512(a));
+                _mm512_castsi512_pd(_mm512_sub_epi64(
+                    _mm512_set1_epi64(super::RSQRT_MAGIC as i64),
+                    half,
+                ))
+            }
+        }
+        #[inline(always)]
         fn ldexp(p: Self::R, k: Self::R) -> Self::R {
             unsafe { _mm512_scalef_pd(p, k) }
         }
@@ -1026,6 +1081,22 @@ mod tests {
     use crate::forces::social::tests::ulps;
 
     type P = V<Portable>;
+
+    #[test]
+    fn rsqrt_is_within_two_ulp_from_tiny_to_huge() {
+        // 1/√x by √ and ÷ is itself within an ulp of the exact value.
+        let mut worst: Real = 0.0;
+        for k in 0..400_000 {
+            let x = (-690.0 + 1380.0 * (k as Real + 0.37) / 400_000.0).exp();
+            let got = P::splat(x).rsqrt().to_array()[0];
+            worst = worst.max(ulps(got, 1.0 / x.sqrt()));
+        }
+        for x in [1e-300, Real::MIN_POSITIVE * 2.0, 0.25, 1.0, 2.0, 4.0, 1e300] {
+            worst = worst.max(ulps(P::splat(x).rsqrt().to_array()[0], 1.0 / x.sqrt()));
+        }
+        eprintln!("rsqrt: {worst:.2} ulp from 1/sqrt");
+        assert!(worst <= 2.0, "rsqrt: {worst} ulp");
+    }
 
     #[test]
     fn exp_is_within_a_few_ulp_of_libm() {

@@ -331,6 +331,9 @@ fn apply<S: Simd>(s: &mut Sorted, at: usize, f: [V<S>; 2], sum: &mut [V<S>; 2]) 
     (V::load(&s.fy, at) - f[1]).store(&mut s.fy, at);
 }
 
+/// Squared lengths at or below this count as zero (their `1/√` would need a subnormal).
+const TINY: Real = 1e-300;
+
 /// One vector of pairs' geometry: the cheap half (no transcendental function).
 #[derive(Clone, Copy)]
 pub(crate) struct Geometry<S: Simd> {
@@ -359,7 +362,7 @@ pub(crate) fn geometry<S: Simd>(
     vj: [V<S>; 2],
 ) -> Geometry<S> {
     let s = V::<S>::splat;
-    let (zero, one) = (s(0.0), s(1.0));
+    let zero = s(0.0);
     let lambda = s(params.lambda);
     let dx = pi[0] - pj[0];
     let dy = pi[1] - pj[1];
@@ -367,14 +370,18 @@ pub(crate) fn geometry<S: Simd>(
     let uy = vj[1] - vi[1];
     let dist_sq = dx.mul_add(dx, dy * dy);
     let near = dist_sq.le(s(params.cutoff * params.cutoff));
-    let dist = dist_sq.sqrt();
-    let inv = dist.gt(zero).select(one / dist, zero);
+    // Agents closer than 10⁻¹⁵⁰ m count as on one spot (ê = 0), below which 1/√ would
+    // need a subnormal argument.
+    let apart = dist_sq.gt(s(TINY));
+    let inv = apart.select(dist_sq.rsqrt(), zero);
+    let dist = dist_sq * inv;
     let (ex, ey) = (dx * inv, dy * inv);
     let wx = lambda.mul_add(ux, ex);
     let wy = lambda.mul_add(uy, ey);
-    let length = wx.mul_add(wx, wy * wy).sqrt();
-    let moving = length.ne(zero);
-    let inv_length = one / length;
+    let length_sq = wx.mul_add(wx, wy * wy);
+    let moving = length_sq.gt(s(TINY));
+    let inv_length = length_sq.rsqrt();
+    let length = length_sq * inv_length;
     let (tx, ty) = (wx * inv_length, wy * inv_length);
     let b = s(params.gamma) * length;
     let radial = dist * inv_length * s(1.0 / params.gamma);
