@@ -41,7 +41,7 @@ enum Command {
     Train(train::Args),
     /// Evaluate policies on the paper's settings and write Table I.
     Eval(eval_cmd::Args),
-    /// Table I: the five shipped models in the four settings of the paper's world, beside the paper's numbers.
+    /// Table I: the six shipped models (the paper's four, groupnav's recipe, the control) in the four settings of the paper's world, beside the paper's numbers.
     Table1(table1::Args),
     /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
     Render(figures::render::Args),

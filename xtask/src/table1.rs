@@ -1,6 +1,7 @@
 //! `cargo xtask table1 [--trials 250] [--seed 0] [--out DIR]`: the paper's comparison in one
 //! command. Evaluates the shipped group-aware policy, SARL, SocialNCE without and with the
-//! contrastive loss and the group-unaware control on the same scenes of the four settings
+//! contrastive loss, groupnav's own recipe (issue #17; no paper numbers) and the
+//! group-unaware control on the same scenes of the four settings
 //! in the paper's world, and writes Table I (Markdown, LaTeX, CSV, JSON) with two-tailed
 //! Welch t-tests against the group-aware policy, the paper's numbers beside ours, and the
 //! Fig. 4 pair (SARL and group-aware on one scene, with the distance and speed series).
@@ -15,12 +16,14 @@ use eval::{Setting, Trial, run_trial};
 
 use crate::eval_cmd::{check_writable, evaluate, git_commit, unique_names, write_atomic};
 
-/// The five rows, in the paper's order (its four, then the control it lacks).
-const MODELS: [&str; 5] = [
+/// The six rows: the paper's four in its order, then groupnav's recipe and the control,
+/// which the paper lacks.
+const MODELS: [&str; 6] = [
     "models/group_aware.safetensors",
     "models/sarl.safetensors",
     "models/socialnce_nocl.safetensors",
     "models/socialnce.safetensors",
+    "models/groupnav.safetensors",
     "models/group_unaware.safetensors",
 ];
 
@@ -38,7 +41,7 @@ pub(crate) struct Args {
     /// Environment config (default: the paper's world).
     #[arg(long, default_value = "configs/paper.toml")]
     config: PathBuf,
-    /// Model files, one row each (default: the five shipped models).
+    /// Model files, one row each (default: the six shipped models of Table I).
     #[arg(long = "model")]
     models: Vec<PathBuf>,
     /// Setting of the Fig. 4 pair.

@@ -43,6 +43,22 @@ fn shipped_configs_parse_and_the_default_is_group_aware() {
 }
 
 #[test]
+fn the_groupnav_recipe_departs_from_the_paper_in_its_two_ablation_rows_only() {
+    // docs/results.md's ablation table has one row per departure: value clipping and 3x
+    // the iterations. The paper's configs keep the paper's PPO (no value clipping).
+    let recipe = TrainConfig::from_toml_file(&root().join("configs/train/groupnav.toml")).unwrap();
+    assert_eq!(recipe.name, "groupnav");
+    assert!(recipe.ppo.clip_value_loss);
+    assert_eq!(recipe.iterations, 3 * TrainConfig::default().iterations);
+    assert!(!TrainConfig::default().ppo.clip_value_loss);
+    let mut paper = recipe.clone();
+    paper.name = "group-aware".into();
+    paper.iterations = 7000;
+    paper.ppo.clip_value_loss = false;
+    assert_eq!(paper, TrainConfig::default());
+}
+
+#[test]
 fn every_shipped_training_config_parses() {
     let mut n = 0;
     for entry in std::fs::read_dir(root().join("configs/train")).unwrap() {
@@ -199,25 +215,28 @@ fn shipped_models_are_what_their_configs_train() {
     // Each file in models/ names its model, fits the paper's world, and records the very
     // training config that `cargo xtask train --config ...` runs (so it can be retrained).
     let cases = [
-        ("group_aware", "group_aware", 1, "group-aware"),
-        ("group_unaware", "group_unaware", 1, "group-unaware"),
-        ("group_aware_seed2", "group_aware", 2, "group-aware"),
-        ("group_aware_seed3", "group_aware", 3, "group-aware"),
-        ("group_aware_10", "group_aware_10", 1, "group-aware"),
+        ("group_aware", "group_aware", 1, "group-aware", 7000),
+        ("group_unaware", "group_unaware", 1, "group-unaware", 7000),
+        ("group_aware_seed2", "group_aware", 2, "group-aware", 7000),
+        ("group_aware_seed3", "group_aware", 3, "group-aware", 7000),
+        ("group_aware_10", "group_aware_10", 1, "group-aware", 7000),
         (
             "group_aware_10_disc",
             "group_aware_10_disc",
             1,
             "group-aware",
+            7000,
         ),
         (
             "group_aware_single10",
             "group_aware_single10",
             1,
             "group-aware",
+            7000,
         ),
+        ("groupnav", "groupnav", 1, "groupnav", 21000),
     ];
-    for (file, config, seed, name) in cases {
+    for (file, config, seed, name, iterations) in cases {
         let path = root().join(format!("models/{file}.safetensors"));
         let (net, info) = policy::file::load(&path).unwrap();
         assert_eq!(info.name, name, "{file}");
@@ -227,7 +246,7 @@ fn shipped_models_are_what_their_configs_train() {
         want.seed = seed;
         let got: TrainConfig = serde_json::from_value(info.extra["train_config"].clone()).unwrap();
         assert_eq!(got, want, "{file}");
-        assert_eq!(info.extra["iteration"], 7000, "{file}");
+        assert_eq!(info.extra["iteration"], iterations, "{file}");
         assert!(ppo::setting_configs(&got, &EnvConfig::paper()).is_ok());
         assert_eq!(net.config(), &want.net);
     }
