@@ -147,7 +147,7 @@ pub(crate) fn apply_runs_on(
     sorted.fy.clear();
     sorted.fy.resize(padded, 0.0);
     match level {
-        Level::Portable => body::<Portable>(params, sorted, runs),
+        Level::Portable => body::<Portable, true>(params, sorted, runs),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Level::detect` found the instruction set on this processor.
         Level::Avx2 => unsafe { body_avx2(params, sorted, runs) },
@@ -155,7 +155,7 @@ pub(crate) fn apply_runs_on(
         // SAFETY: as above.
         Level::Avx512 => unsafe { body_avx512(params, sorted, runs) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => body::<Portable>(params, sorted, runs),
+        _ => body::<Portable, true>(params, sorted, runs),
     }
     for (k, &i) in sorted.index.iter().enumerate() {
         out[i as usize] = Vec2::new(sorted.fx[k], sorted.fy[k]);
@@ -165,13 +165,13 @@ pub(crate) fn apply_runs_on(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::forces::lanes::Avx2>(params, sorted, runs)
+    body::<crate::forces::lanes::Avx2, false>(params, sorted, runs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
 fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::forces::lanes::Avx512>(params, sorted, runs)
+    body::<crate::forces::lanes::Avx512, true>(params, sorted, runs)
 }
 
 /// Crowds of at most this many agents go eight pairs at a time ([`body_small`]) rather than
@@ -238,15 +238,17 @@ fn one_wide() -> bool {
     false
 }
 
-/// Every run, thirty-two candidates at a time while more than 24 remain, then eight at a
-/// time (see the module's documentation). The 32 are four vectors issued side by side
-/// ([`Two`] of [`Two`]): four independent dependency chains for the processor to overlap,
-/// where one chain of square roots, divisions and polynomials left it waiting (1.3× at 200
-/// agents). Both give the same bits: the same arithmetic lane by lane and the same sums in
-/// the same order (adding a zero force changes nothing, as the sums start at +0 and never
-/// become −0).
+/// Every run, thirty-two candidates at a time while more than 24 remain (`FOUR`; sixteen
+/// while more than 8 remain otherwise), then eight at a time (see the module's
+/// documentation). The 32 are four vectors issued side by side ([`Two`] of [`Two`]): four
+/// independent dependency chains for the processor to overlap, where one chain of square
+/// roots, divisions and polynomials left it waiting (1.3× at 200 agents). AVX-512 takes four
+/// (two: 0.88× at 200 agents), AVX2, whose vectors are two registers each, two (four spill:
+/// two are 1.27× faster at 200 agents). Every width gives the same bits: the same arithmetic
+/// lane by lane and the same sums in the same order (adding a zero force changes nothing,
+/// as the sums start at +0 and never become −0).
 #[inline(always)]
-fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+fn body<S: Simd, const FOUR: bool>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     if s.index.len() <= SMALL {
         return body_small::<S>(params, s, runs);
     }
@@ -260,6 +262,7 @@ fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
         out
     };
     let iota4 = V::<Two<Two<S>>>::load(&IOTA, 0);
+    let iota2 = V::<Two<S>>::load(&IOTA, 0);
     let iota = V::<S>::load(&IOTA, 0);
     let zero = V::<S>::splat(0.0);
     for run in runs {
@@ -267,13 +270,25 @@ fn body<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
         let mut sum = [zero, zero];
         let mut j = run.from as usize;
         let to = run.to as usize;
-        while j + 3 * LANES < to && !one_wide() {
-            if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota4) {
-                for (k, (fx, fy)) in quarters(fx).into_iter().zip(quarters(fy)).enumerate() {
-                    apply(s, j + k * LANES, [fx, fy], &mut sum);
+        if FOUR {
+            while j + 3 * LANES < to && !one_wide() {
+                if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota4) {
+                    for (k, (fx, fy)) in quarters(fx).into_iter().zip(quarters(fy)).enumerate() {
+                        apply(s, j + k * LANES, [fx, fy], &mut sum);
+                    }
                 }
+                j += 4 * LANES;
             }
-            j += 4 * LANES;
+        } else {
+            while j + LANES < to && !one_wide() {
+                if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota2) {
+                    let (fx, fy) = (Two::halves(fx), Two::halves(fy));
+                    for k in 0..2 {
+                        apply(s, j + k * LANES, [fx[k], fy[k]], &mut sum);
+                    }
+                }
+                j += 2 * LANES;
+            }
         }
         while j < to {
             if let Some(f) = forces_at(params, s, i, j, to, iota) {
