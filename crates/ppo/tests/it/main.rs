@@ -235,6 +235,8 @@ fn shipped_models_are_what_their_configs_train() {
             7000,
         ),
         ("groupnav", "groupnav", 1, "groupnav", 21000),
+        ("groupnav_seed2", "groupnav", 2, "groupnav", 21000),
+        ("groupnav_seed3", "groupnav", 3, "groupnav", 21000),
     ];
     for (file, config, seed, name, iterations) in cases {
         let path = root().join(format!("models/{file}.safetensors"));
