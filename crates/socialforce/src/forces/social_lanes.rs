@@ -271,24 +271,9 @@ fn body<S: Simd, const FOUR: bool>(params: &CorrectedSocial, s: &mut Sorted, run
         let mut j = run.from as usize;
         let to = run.to as usize;
         if FOUR {
-            while j + 3 * LANES < to && !one_wide() {
-                if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota4) {
-                    for (k, (fx, fy)) in quarters(fx).into_iter().zip(quarters(fy)).enumerate() {
-                        apply(s, j + k * LANES, [fx, fy], &mut sum);
-                    }
-                }
-                j += 4 * LANES;
-            }
+            j = side_by_side(params, s, i, j, to, iota4, &mut sum);
         } else {
-            while j + LANES < to && !one_wide() {
-                if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota2) {
-                    let (fx, fy) = (Two::halves(fx), Two::halves(fy));
-                    for k in 0..2 {
-                        apply(s, j + k * LANES, [fx[k], fy[k]], &mut sum);
-                    }
-                }
-                j += 2 * LANES;
-            }
+            j = side_by_side(params, s, i, j, to, iota2, &mut sum);
         }
         while j < to {
             if let Some(f) = forces_at(params, s, i, j, to, iota) {
@@ -327,12 +312,51 @@ fn forces_at<W: Simd>(
     Some([pass.select(f[0], zero), pass.select(f[1], zero)])
 }
 
-/// The four eight-lane vectors of a [`Two`] of [`Two`], in lane order.
+/// Several eight-lane vectors issued side by side, split back into them.
+trait SideBySide<S: Simd>: Simd {
+    /// How many.
+    const K: usize;
+    /// The `k`-th, in lane order.
+    fn part(v: V<Self>, k: usize) -> V<S>;
+}
+
+impl<S: Simd> SideBySide<S> for Two<S> {
+    const K: usize = 2;
+    #[inline(always)]
+    fn part(v: V<Self>, k: usize) -> V<S> {
+        Two::halves(v)[k]
+    }
+}
+
+impl<S: Simd> SideBySide<S> for Two<Two<S>> {
+    const K: usize = 4;
+    #[inline(always)]
+    fn part(v: V<Self>, k: usize) -> V<S> {
+        Two::halves(Two::halves(v)[k / 2])[k % 2]
+    }
+}
+
+/// Entry `i`'s candidates from `j` on, `W::K` vectors at a time while more than
+/// `W::K − 1` vectors' worth remain in the run `..to`; returns where it stopped.
 #[inline(always)]
-fn quarters<S: Simd>(v: V<Two<Two<S>>>) -> [V<S>; 4] {
-    let [lo, hi] = Two::halves(v);
-    let ([a, b], [c, d]) = (Two::halves(lo), Two::halves(hi));
-    [a, b, c, d]
+fn side_by_side<S: Simd, W: SideBySide<S>>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    i: usize,
+    mut j: usize,
+    to: usize,
+    iota: V<W>,
+    sum: &mut [V<S>; 2],
+) -> usize {
+    while j + (W::K - 1) * LANES < to && !one_wide() {
+        if let Some([fx, fy]) = forces_at(params, s, i, j, to, iota) {
+            for k in 0..W::K {
+                apply(s, j + k * LANES, [W::part(fx, k), W::part(fy, k)], sum);
+            }
+        }
+        j += W::K * LANES;
+    }
+    j
 }
 
 /// Eight forces on i from the candidates at `at..at + 8`: added to i's running sums,
