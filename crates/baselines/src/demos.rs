@@ -122,7 +122,7 @@ pub fn collect(
             let mut rewards = Vec::new();
             loop {
                 let (robot, humans) = sail_state(&env);
-                let v = env.action_space().velocity(actor.best_action(&env))?;
+                let v = actor.best_velocity(&env);
                 let jitter = Vec2::new(
                     rng.random_range(-noise..=noise),
                     rng.random_range(-noise..=noise),

@@ -179,6 +179,15 @@ impl SarlTrainer {
         self.il_collected && self.il_epochs >= self.cfg.il.epochs
     }
 
+    /// The rule its model acts by ([`SarlConfig::lookahead_rule`]), with the training
+    /// world's action space recorded: the model acts over the candidates it learned over in
+    /// any world.
+    pub fn rule(&self) -> eval::LookaheadRule {
+        let mut rule = self.cfg.lookahead_rule();
+        rule.actions = Some(self.settings[0].actions.clone());
+        rule
+    }
+
     fn gamma_bar(&self) -> f64 {
         step_discount(self.cfg.rl.gamma, &self.settings[0])
     }
@@ -301,7 +310,7 @@ impl SarlTrainer {
         let mut actor = ValueLookahead::new(
             Arc::new(self.net.clone()),
             Arc::new(self.flat.clone()),
-            self.cfg.lookahead_rule(),
+            self.rule(),
         );
         let mut rng = crowdnav::seed::stream_rng(self.cfg.seed, "sarl-explore", e);
         let n_actions = env.action_space().len();
@@ -384,7 +393,7 @@ impl SarlTrainer {
     pub fn evaluate(&self) -> Result<Vec<eval::ValidationRow>> {
         let net = Arc::new(self.net.clone());
         let flat = Arc::new(self.flat.clone());
-        let rule = self.cfg.lookahead_rule();
+        let rule = self.rule();
         Ok(eval::validate(
             &self.settings,
             self.cfg.log.eval_seed,
@@ -398,7 +407,7 @@ impl SarlTrainer {
     /// propagation, the bootstrapping and its training reward) and what trained it.
     pub fn model_extra(&self) -> serde_json::Value {
         serde_json::json!({
-            "acting": self.cfg.lookahead_rule().to_metadata(),
+            "acting": self.rule().to_metadata(),
             "train_config": self.cfg,
             "imitation_epochs": self.il_epochs,
             "episode": self.rl_episodes,

@@ -23,6 +23,11 @@ pub struct SarlWorld {
     /// The reward, replacing the env config's (default: [`authors_reward`], the authors'
     /// CrowdNav fork's circle-crossing reward without its group term).
     pub reward: RewardConfig,
+    /// SARL's own action space, replacing the env config's (default: none, the env
+    /// config's). Its model file records the one it trained with and acts with it in any
+    /// world (CrowdNav's `cadrl.build_action_space`: exponential speeds).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actions: Option<crowdnav::ActionConfig>,
 }
 
 /// CrowdNav's reward in the terms of the paper's Eq. (1): success 1, collision 0.25,
@@ -57,6 +62,7 @@ impl Default for SarlWorld {
                 .map(String::from)
                 .to_vec(),
             reward: authors_reward(),
+            actions: None,
         }
     }
 }
@@ -278,19 +284,26 @@ impl SarlConfig {
         Ok(())
     }
 
-    /// The rule its model acts by: the lookahead mode, `rl.gamma` and the training reward.
+    /// The rule its model acts by: the lookahead mode, `rl.gamma`, the training reward and
+    /// `world.actions` (the trainer records the training world's action space in its place
+    /// when that is unset, [`crate::SarlTrainer::rule`]).
     pub fn lookahead_rule(&self) -> eval::LookaheadRule {
         eval::LookaheadRule {
             gamma: self.rl.gamma,
             mode: self.lookahead,
             reward: self.world.reward.clone(),
+            actions: self.world.actions.clone(),
         }
     }
 
-    /// The environment config of each setting: `base` with this config's reward and the
-    /// network's row count.
+    /// The environment config of each setting: `base` with this config's reward, action
+    /// space and the network's row count.
     pub fn setting_configs(&self, base: &crowdnav::EnvConfig) -> Result<Vec<crowdnav::EnvConfig>> {
-        setting_configs(&self.world.settings, &self.world.reward, &self.net, base)
+        let mut base = base.clone();
+        if let Some(a) = &self.world.actions {
+            base.actions = a.clone();
+        }
+        setting_configs(&self.world.settings, &self.world.reward, &self.net, &base)
     }
 }
 

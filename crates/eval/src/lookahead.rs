@@ -6,11 +6,17 @@
 //! How it acts is a [`LookaheadRule`] that the model file records: the discount, the
 //! propagation (CrowdNav's `query_env`), which candidates are bootstrapped, and the reward
 //! the values were learned under. It never reads the reward of the world it is evaluated
-//! in, so a SARL model acts the same in every world (`docs/learned-baselines.md`).
+//! in, so a SARL model acts the same in every world (`docs/learned-baselines.md`). Nor,
+//! where the rule records one, that world's action space: the candidates are then the
+//! model's own (CrowdNav's policies own theirs, `cadrl.build_action_space`), and it acts by
+//! velocity.
 
 use std::sync::Arc;
 
-use crowdnav::{Action, Env, JOINT_STATE_LEN, Lookahead, Propagation, RewardConfig, Vec2};
+use crowdnav::{
+    Action, ActionConfig, ActionSpace, Env, JOINT_STATE_LEN, Lookahead, Propagation, RewardConfig,
+    Vec2,
+};
 use policy::{AttentionNet, NetConfig};
 use serde::{Deserialize, Serialize};
 
@@ -72,6 +78,11 @@ pub struct LookaheadRule {
     /// The reward the values were learned under (the training world's); candidates are
     /// scored with it (see [`Score`]).
     pub reward: RewardConfig,
+    /// The candidate actions the values were learned over (the training world's), built
+    /// for the evaluated robot's preferred speed; `None` (files written before it was
+    /// recorded): the evaluated world's action space.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub actions: Option<ActionConfig>,
 }
 
 impl LookaheadRule {
@@ -119,8 +130,19 @@ impl LookaheadRule {
                 parse("reward", v)?
             }
         };
+        let actions = match field("actions") {
+            Some(v) => Some(parse::<ActionConfig>("actions", v)?),
+            None => None,
+        };
         if !(gamma > 0.0 && gamma <= 1.0) {
             return Err(format!("acting.gamma = {gamma}: must be in (0, 1]"));
+        }
+        if let Some(a) = &actions
+            && (a.speed_samples == 0 || a.rotation_samples == 0)
+        {
+            return Err(format!(
+                "acting.actions = {a:?}: needs at least one speed and one heading"
+            ));
         }
         Ok(Self {
             gamma,
@@ -130,6 +152,7 @@ impl LookaheadRule {
                 score,
             },
             reward,
+            actions,
         })
     }
 
@@ -158,6 +181,10 @@ pub struct ValueLookahead {
     flat: Arc<Vec<f32>>,
     rule: LookaheadRule,
     look: Lookahead,
+    /// The rule's own action space and the preferred speed it was built for.
+    own: Option<(f64, ActionSpace)>,
+    /// The candidates' velocities at the last step.
+    candidates: Vec<Vec2>,
     rows: Vec<f32>,
     mask: Vec<f32>,
     input: Vec<f32>,
@@ -177,6 +204,8 @@ impl ValueLookahead {
             flat,
             rule,
             look: Lookahead::default(),
+            own: None,
+            candidates: Vec::new(),
             rows: Vec::new(),
             mask: Vec::new(),
             input: Vec::new(),
@@ -190,10 +219,55 @@ impl ValueLookahead {
         &self.rule
     }
 
+    /// The index of the largest of [`ValueLookahead::values`] (the lowest among equal ones).
+    pub fn values_argmax(&self) -> usize {
+        let mut best = 0;
+        for (k, v) in self.values.iter().enumerate() {
+            if *v > self.values[best] {
+                best = k;
+            }
+        }
+        best
+    }
+
+    /// The velocity of candidate `index` at the last step (stop if out of range).
+    pub fn candidate(&self, index: usize) -> Vec2 {
+        self.candidates.get(index).copied().unwrap_or(Vec2::ZERO)
+    }
+
+    /// The best action's velocity (see [`ValueLookahead::best_action`]).
+    pub fn best_velocity(&mut self, env: &Env) -> Vec2 {
+        let k = self.best_action(env);
+        self.candidate(k)
+    }
+
+    /// Fills the candidates' velocities: the rule's own action space if it records one,
+    /// else the environment's.
+    fn fill_candidates(&mut self, env: &Env) {
+        self.candidates.clear();
+        let space = match &self.rule.actions {
+            None => env.action_space(),
+            Some(cfg) => {
+                let v_pref = env.config().robot.v_pref;
+                if !matches!(&self.own, Some((v, _)) if *v == v_pref) {
+                    self.own = Some((v_pref, ActionSpace::new(cfg, v_pref)));
+                }
+                match &self.own {
+                    Some((_, space)) => space,
+                    None => env.action_space(),
+                }
+            }
+        };
+        self.candidates
+            .extend((0..space.len()).map(|k| space.velocity(k).unwrap_or(Vec2::ZERO)));
+    }
+
     /// Fills [`ValueLookahead::values`] for the environment's current state and returns
-    /// the best action (the lowest index among equal values). A lookahead that fails
-    /// leaves the robot standing.
+    /// the best candidate's index (the lowest among equal values) in the rule's action
+    /// space (the environment's if the rule records none). A lookahead that fails leaves
+    /// the robot standing.
     pub fn best_action(&mut self, env: &Env) -> usize {
+        self.fill_candidates(env);
         if env
             .lookahead_by(self.rule.mode.propagation, &mut self.look)
             .is_err()
@@ -201,8 +275,7 @@ impl ValueLookahead {
             return 0;
         }
         let cfg = self.net.config();
-        let space = env.action_space();
-        let (a, m) = (space.len(), cfg.max_humans);
+        let (a, m) = (self.candidates.len(), cfg.max_humans);
         let w = m * cfg.input_width();
         self.rows.resize(m * JOINT_STATE_LEN, 0.0);
         self.mask.resize(m, 0.0);
@@ -210,8 +283,8 @@ impl ValueLookahead {
         let gamma_bar = step_discount(self.rule.gamma, env.config());
         self.values.clear();
         let mut done = Vec::with_capacity(a);
-        for (k, out) in self.input.chunks_exact_mut(w).enumerate() {
-            let v = space.velocity(k).unwrap_or(Vec2::ZERO);
+        for (out, v) in self.input.chunks_exact_mut(w).zip(&self.candidates) {
+            let v = *v;
             let (reward, outcome) = match self.rule.mode.score {
                 Score::Crowdnav => self.look.judge_crowdnav(env, v, &self.rule.reward),
                 Score::TrainingReward => {
@@ -231,12 +304,7 @@ impl ValueLookahead {
                 *value += gamma_bar * *next as f64;
             }
         }
-        let mut best = 0;
-        for (k, v) in self.values.iter().enumerate() {
-            if *v > self.values[best] {
-                best = k;
-            }
-        }
+        let best = self.values_argmax();
         self.attention.clear();
         self.attention
             .extend_from_slice(&out.attention[best * m..(best + 1) * m]);
@@ -246,7 +314,11 @@ impl ValueLookahead {
 
 impl Policy for ValueLookahead {
     fn act(&mut self, env: &Env) -> Action {
-        Action::Discrete(self.best_action(env))
+        let k = self.best_action(env);
+        match self.rule.actions {
+            None => Action::Discrete(k),
+            Some(_) => Action::Velocity(self.candidate(k)),
+        }
     }
 
     fn attention(&self) -> Option<&[f32]> {
@@ -308,6 +380,7 @@ mod tests {
                 score: Score::TrainingReward,
             },
             reward: env.config().reward.clone(),
+            actions: None,
         };
         let mut policy = ValueLookahead::new(net, flat, rule);
         let best = policy.best_action(&env);
@@ -376,6 +449,7 @@ mod tests {
                     score: Score::TrainingReward,
                 },
                 reward: env.config().reward.clone(),
+                actions: None,
             };
             let arrives = |a: usize| {
                 let mut copy = env.clone();
@@ -392,6 +466,69 @@ mod tests {
             let best = old.best_action(&env);
             assert!(!arrives(best), "{propagation:?}: action {best} arrives");
         }
+    }
+
+    #[test]
+    fn a_model_acts_with_its_own_action_space_in_any_world() {
+        // A rule recording CrowdNav's exponential speeds, evaluated in the paper's world
+        // (linear speeds from 0.2 m/s) and in a world with the exponential speeds: the same
+        // candidates, values and chosen velocity in both, and it acts by that velocity.
+        let net = Arc::new(AttentionNet::new(NetConfig::default(), 3).unwrap());
+        let flat = Arc::new(net.flat().unwrap());
+        let exponential = ActionConfig {
+            spacing: crowdnav::SpeedSpacing::Exponential,
+            ..ActionConfig::default()
+        };
+        let mut linear_world = EnvConfig::paper();
+        linear_world.humans.n_humans = 5;
+        let mut own_world = linear_world.clone();
+        own_world.actions = exponential.clone();
+        let rule = LookaheadRule {
+            gamma: 0.9,
+            mode: LookaheadMode::default(),
+            reward: linear_world.reward.clone(),
+            actions: Some(exponential.clone()),
+        };
+        let space = ActionSpace::new(&exponential, linear_world.robot.v_pref);
+        let mut slowest_differs = false;
+        for episode in 0..3 {
+            let mut a = Env::new(linear_world.clone(), 5).unwrap();
+            let mut b = Env::new(own_world.clone(), 5).unwrap();
+            a.reset(episode).unwrap();
+            b.reset(episode).unwrap();
+            let mut pa = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
+            let mut pb = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
+            for _ in 0..12 {
+                let (va, vb) = (pa.act(&a), pb.act(&b));
+                assert_eq!(va, vb);
+                assert_eq!(pa.values, pb.values);
+                assert_eq!(pa.candidates.len(), space.len());
+                for (k, v) in pa.candidates.iter().enumerate() {
+                    assert_eq!(*v, space.velocity(k).unwrap());
+                }
+                let Action::Velocity(v) = va else {
+                    panic!("acts by velocity, got {va:?}")
+                };
+                assert_eq!(v, pa.candidate(pa.values_argmax()));
+                // The world's own space differs from the model's (the test has teeth).
+                slowest_differs |=
+                    a.action_space().velocity(1).unwrap() != space.velocity(1).unwrap();
+                if a.step(va).unwrap().outcome.is_some() | b.step(vb).unwrap().outcome.is_some() {
+                    break;
+                }
+            }
+        }
+        assert!(slowest_differs);
+        // The rule survives the model file's metadata.
+        let meta = serde_json::json!({ "acting": rule.to_metadata() });
+        assert_eq!(LookaheadRule::from_metadata(&meta).unwrap(), rule);
+        let mut old = meta.clone();
+        old["acting"].as_object_mut().unwrap().remove("actions");
+        assert_eq!(LookaheadRule::from_metadata(&old).unwrap().actions, None);
+        let mut bad = meta;
+        bad["acting"]["actions"]["speed_samples"] = 0.into();
+        let err = LookaheadRule::from_metadata(&bad).unwrap_err();
+        assert!(err.contains("acting.actions"), "{err}");
     }
 
     #[test]
@@ -417,6 +554,7 @@ mod tests {
                     score: Score::TrainingReward,
                 },
                 reward: plain.reward.clone(),
+                actions: None,
             };
             for episode in 0..2 {
                 let mut a = Env::new(grouped.clone(), 11).unwrap();

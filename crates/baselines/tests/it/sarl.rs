@@ -133,3 +133,41 @@ fn the_shipped_sarl_model_is_what_its_config_trains() {
     assert_eq!(net.config(), &want.net);
     assert!(want.setting_configs(&EnvConfig::paper()).is_ok());
 }
+
+#[test]
+fn sarl_trains_and_acts_over_its_own_action_space() {
+    // `[world.actions]` replaces the world's action space in training, and the model file
+    // records it (unset, the training world's is recorded), so the model acts over the
+    // candidates it learned over wherever it is evaluated.
+    let base = short_world();
+    let trainer = SarlTrainer::new(tiny(), &base).unwrap();
+    assert_eq!(trainer.rule().actions, Some(base.actions.clone()));
+    let mut cfg = tiny();
+    let exponential = crowdnav::ActionConfig {
+        spacing: crowdnav::SpeedSpacing::Exponential,
+        ..crowdnav::ActionConfig::default()
+    };
+    cfg.world.actions = Some(exponential.clone());
+    let text = toml::to_string(&cfg).unwrap();
+    assert_eq!(
+        SarlConfig::from_toml_str(&text, Path::new("x.toml")).unwrap(),
+        cfg
+    );
+    let mut trainer = SarlTrainer::new(cfg.clone(), &base).unwrap();
+    for s in cfg.setting_configs(&base).unwrap() {
+        assert_eq!(s.actions, exponential);
+    }
+    let rule = trainer.rule();
+    assert_eq!(rule.actions, Some(exponential));
+    let meta = trainer.model_extra();
+    assert_eq!(eval::LookaheadRule::from_metadata(&meta).unwrap(), rule);
+    while !trainer.imitation_done() {
+        trainer.advance().unwrap();
+    }
+    assert!(matches!(trainer.advance().unwrap(), Progress::Episode(_)));
+    let bad = "[world.actions]\nspacing = \"cubic\"\n";
+    let err = SarlConfig::from_toml_str(bad, Path::new("w.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("w.toml") && err.contains("spacing"), "{err}");
+}
