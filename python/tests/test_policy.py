@@ -106,7 +106,11 @@ def test_trajectories_carry_actions_and_outputs(tmp_path):
         if t["policy"] == "group-aware":
             assert [int(np.argmax(l)) for l in t["logits"]] == t["actions"]
         elif t["policy"] == "sarl":
-            assert [int(np.argmax(v)) for v in t["action_values"]] == t["actions"]
+            # Its values are over its own candidates; where those are not the world's (the
+            # fork's exponential speeds in the paper's world) it acts by velocity.
+            assert all(len(v) == 81 for v in t["action_values"])
+            if set(t["actions"]) != {None}:
+                assert [int(np.argmax(v)) for v in t["action_values"]] == t["actions"]
         else:
             assert set(t["actions"]) == {None} and "logits" not in t
         seen.add(t["policy"])

@@ -8,8 +8,8 @@
 //! the values were learned under. It never reads the reward of the world it is evaluated
 //! in, so a SARL model acts the same in every world (`docs/learned-baselines.md`). Nor,
 //! where the rule records one, that world's action space: the candidates are then the
-//! model's own (CrowdNav's policies own theirs, `cadrl.build_action_space`), and it acts by
-//! velocity.
+//! model's own (CrowdNav's policies own theirs, `cadrl.build_action_space`), and where they
+//! differ from the world's it acts by velocity.
 
 use std::sync::Arc;
 
@@ -315,9 +315,9 @@ impl ValueLookahead {
 impl Policy for ValueLookahead {
     fn act(&mut self, env: &Env) -> Action {
         let k = self.best_action(env);
-        match self.rule.actions {
-            None => Action::Discrete(k),
-            Some(_) => Action::Velocity(self.candidate(k)),
+        match &self.rule.actions {
+            Some(own) if own != &env.config().actions => Action::Velocity(self.candidate(k)),
+            _ => Action::Discrete(k),
         }
     }
 
@@ -472,7 +472,9 @@ mod tests {
     fn a_model_acts_with_its_own_action_space_in_any_world() {
         // A rule recording CrowdNav's exponential speeds, evaluated in the paper's world
         // (linear speeds from 0.2 m/s) and in a world with the exponential speeds: the same
-        // candidates, values and chosen velocity in both, and it acts by that velocity.
+        // candidates, values and chosen velocity in both: by velocity in the paper's world,
+        // by index in its own (the clipped velocity may differ in its last bit, so the test
+        // compares positions only where a step at exactly that velocity is taken).
         let net = Arc::new(AttentionNet::new(NetConfig::default(), 3).unwrap());
         let flat = Arc::new(net.flat().unwrap());
         let exponential = ActionConfig {
@@ -500,7 +502,11 @@ mod tests {
             let mut pb = ValueLookahead::new(net.clone(), flat.clone(), rule.clone());
             for _ in 0..12 {
                 let (va, vb) = (pa.act(&a), pb.act(&b));
-                assert_eq!(va, vb);
+                // By velocity in the other world, by index where the spaces agree.
+                let Action::Discrete(kb) = vb else {
+                    panic!("acts by index in its own world, got {vb:?}")
+                };
+                assert_eq!(va, Action::Velocity(b.action_space().velocity(kb).unwrap()));
                 assert_eq!(pa.values, pb.values);
                 assert_eq!(pa.candidates.len(), space.len());
                 for (k, v) in pa.candidates.iter().enumerate() {
@@ -513,7 +519,9 @@ mod tests {
                 // The world's own space differs from the model's (the test has teeth).
                 slowest_differs |=
                     a.action_space().velocity(1).unwrap() != space.velocity(1).unwrap();
-                if a.step(va).unwrap().outcome.is_some() | b.step(vb).unwrap().outcome.is_some() {
+                let (sa, sb) = (a.step(va).unwrap(), b.step(vb).unwrap());
+                assert!((a.robot().position - b.robot().position).length() < 1e-9);
+                if sa.outcome.is_some() | sb.outcome.is_some() {
                     break;
                 }
             }
