@@ -27,7 +27,8 @@ mod value_fit;
 pub use error::{Error, Result};
 pub use sarl::{EpisodeLog, Progress, SarlTrainer};
 pub use sarl_config::{
-    IlConfig, RlConfig, SarlConfig, SarlLog, SarlWorld, authors_reward, crowdnav_reward,
+    IlConfig, RlConfig, SarlConfig, SarlLog, SarlWorld, authors_reward, crowdnav_actions,
+    crowdnav_reward,
 };
 pub use snce::{EpochLog, SnceProgress, SnceTrainer};
-pub use snce_config::{BcConfig, ContrastConfig, DataConfig, SnceConfig, SnceLog};
+pub use snce_config::{BcConfig, ContrastConfig, DataConfig, SnceConfig, SnceLog, SnceWorld};

@@ -17,14 +17,14 @@ pub struct SarlWorld {
     /// Environment config file, relative to the workspace root (default:
     /// `configs/paper.toml`).
     pub env_config: PathBuf,
-    /// Settings episodes cycle through (episode e runs setting e mod len; default: the
-    /// paper's four).
+    /// Settings episodes cycle through (episode e runs setting e mod len; default:
+    /// `stochastic/5`, the fork's training scenes, `env_0.config`).
     pub settings: Vec<String>,
     /// The reward, replacing the env config's (default: [`authors_reward`], the authors'
     /// CrowdNav fork's circle-crossing reward without its group term).
     pub reward: RewardConfig,
-    /// SARL's own action space, replacing the env config's (default: none, the env
-    /// config's). Its model file records the one it trained with and acts with it in any
+    /// SARL's own action space, replacing the env config's (default: [`crowdnav_actions`];
+    /// none: the env config's). Its model file records the one it trained with and acts with it in any
     /// world (CrowdNav's `cadrl.build_action_space`: exponential speeds).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub actions: Option<crowdnav::ActionConfig>,
@@ -54,15 +54,22 @@ pub fn authors_reward() -> RewardConfig {
     }
 }
 
+/// CrowdNav's action space (`cadrl.build_action_space`, the fork's `policy_0.config`): stop
+/// plus 16 headings × 5 exponentially spaced speeds, (e^(k/5) − 1)/(e − 1)·v_pref.
+pub fn crowdnav_actions() -> crowdnav::ActionConfig {
+    crowdnav::ActionConfig {
+        spacing: crowdnav::SpeedSpacing::Exponential,
+        ..crowdnav::ActionConfig::default()
+    }
+}
+
 impl Default for SarlWorld {
     fn default() -> Self {
         Self {
             env_config: PathBuf::from("configs/paper.toml"),
-            settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
-                .map(String::from)
-                .to_vec(),
+            settings: vec!["stochastic/5".into()],
             reward: authors_reward(),
-            actions: None,
+            actions: Some(crowdnav_actions()),
         }
     }
 }

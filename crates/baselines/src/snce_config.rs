@@ -5,11 +5,12 @@
 
 use std::path::{Path, PathBuf};
 
+use crowdnav::RewardConfig;
 use policy::sail::SailConfig;
 use serde::{Deserialize, Serialize};
 
 use crate::Result;
-use crate::sarl_config::{SarlWorld, invalid};
+use crate::sarl_config::{authors_reward, invalid};
 
 /// The demonstrations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -133,6 +134,33 @@ impl Default for SnceLog {
     }
 }
 
+/// Where the demonstrations run: the expert acts in these settings (over its own action
+/// space, as its model file records) and the reward gives the frames' values.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SnceWorld {
+    /// Environment config file, relative to the workspace root (default:
+    /// `configs/paper.toml`).
+    pub env_config: PathBuf,
+    /// Settings episodes cycle through (episode e runs setting e mod len; default: the
+    /// paper's four).
+    pub settings: Vec<String>,
+    /// The reward, replacing the env config's (default: [`authors_reward`], SARL's).
+    pub reward: RewardConfig,
+}
+
+impl Default for SnceWorld {
+    fn default() -> Self {
+        Self {
+            env_config: PathBuf::from("configs/paper.toml"),
+            settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
+                .map(String::from)
+                .to_vec(),
+            reward: authors_reward(),
+        }
+    }
+}
+
 /// A whole SocialNCE run (default: `configs/train/socialnce.toml`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -144,7 +172,7 @@ pub struct SnceConfig {
     /// Master seed (default: 1).
     pub seed: u64,
     /// Where the demonstrations run (the reward gives the frames' values).
-    pub world: SarlWorld,
+    pub world: SnceWorld,
     /// Demonstrations.
     pub data: DataConfig,
     /// Behaviour cloning.
@@ -163,7 +191,7 @@ impl Default for SnceConfig {
             algorithm: "socialnce".into(),
             name: "socialnce".into(),
             seed: 1,
-            world: SarlWorld::default(),
+            world: SnceWorld::default(),
             data: DataConfig::default(),
             bc: BcConfig::default(),
             contrast: ContrastConfig::default(),

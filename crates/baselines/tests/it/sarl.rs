@@ -15,6 +15,10 @@ fn tiny() -> SarlConfig {
     cfg.rl.batch_size = 16;
     cfg.rl.target_update = 2;
     cfg.log.eval_trials = 1;
+    // All four settings, so that every kind of scene is exercised.
+    cfg.world.settings = ["single/5", "single/10", "stochastic/5", "stochastic/10"]
+        .map(String::from)
+        .to_vec();
     cfg
 }
 
@@ -126,6 +130,12 @@ fn the_shipped_sarl_model_is_what_its_config_trains() {
     assert_eq!(info.extra["acting"]["kind"], "value-lookahead");
     assert_eq!(info.extra["acting"]["gamma"], 0.9);
     let want = SarlConfig::from_toml_file(&root.join("configs/train/sarl.toml")).unwrap();
+    // It acts by the rule its config trains with: the fork's propagation and action space,
+    // CrowdNav's bootstrapping, its own training reward.
+    assert_eq!(
+        eval::LookaheadRule::from_metadata(&info.extra).unwrap(),
+        want.lookahead_rule()
+    );
     let got: SarlConfig = serde_json::from_value(info.extra["train_config"].clone()).unwrap();
     assert_eq!(got, want);
     assert_eq!(info.extra["episode"], 10000);
@@ -140,14 +150,15 @@ fn sarl_trains_and_acts_over_its_own_action_space() {
     // records it (unset, the training world's is recorded), so the model acts over the
     // candidates it learned over wherever it is evaluated.
     let base = short_world();
-    let trainer = SarlTrainer::new(tiny(), &base).unwrap();
+    let mut unset = tiny();
+    unset.world.actions = None;
+    let trainer = SarlTrainer::new(unset, &base).unwrap();
     assert_eq!(trainer.rule().actions, Some(base.actions.clone()));
-    let mut cfg = tiny();
-    let exponential = crowdnav::ActionConfig {
-        spacing: crowdnav::SpeedSpacing::Exponential,
-        ..crowdnav::ActionConfig::default()
-    };
-    cfg.world.actions = Some(exponential.clone());
+    let cfg = tiny();
+    let exponential = baselines::crowdnav_actions();
+    assert_eq!(exponential.spacing, crowdnav::SpeedSpacing::Exponential);
+    assert_ne!(exponential, base.actions);
+    assert_eq!(cfg.world.actions, Some(exponential.clone()));
     let text = toml::to_string(&cfg).unwrap();
     assert_eq!(
         SarlConfig::from_toml_str(&text, Path::new("x.toml")).unwrap(),
