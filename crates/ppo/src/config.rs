@@ -91,6 +91,11 @@ pub struct WorldConfig {
     /// (default: none, the env config's; `docs/results.md` trains with the authors' 0.3).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub group_distance: Option<f64>,
+    /// The collision penalty of the reward (its magnitude), replacing the env config's
+    /// `reward.collision` when given (default: none, the env config's: Eq. (1)'s 0.25).
+    /// Training only: the evaluation's metrics do not read the reward.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub collision_reward: Option<f64>,
     /// Settings the environments cycle through, e.g. `stochastic/10` (default: the paper's
     /// four; environment k runs setting k mod 4).
     pub settings: Vec<String>,
@@ -102,6 +107,7 @@ impl Default for WorldConfig {
             env_config: PathBuf::from("configs/paper.toml"),
             group_reward: 0.25,
             group_distance: None,
+            collision_reward: None,
             settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
                 .map(String::from)
                 .to_vec(),
@@ -251,6 +257,14 @@ impl TrainConfig {
             && !(d.is_finite() && d > 0.0)
         {
             return bad("world.group_distance", "must be finite and > 0".into());
+        }
+        if let Some(c) = self.world.collision_reward
+            && !(c.is_finite() && c >= 0.0)
+        {
+            return bad(
+                "world.collision_reward",
+                format!("= {c} must be finite and >= 0"),
+            );
         }
         if self.world.settings.is_empty() {
             return bad("world.settings", "needs at least one setting".into());

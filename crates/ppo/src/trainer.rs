@@ -124,6 +124,9 @@ pub fn setting_configs(cfg: &TrainConfig, base: &EnvConfig) -> Result<Vec<EnvCon
     if let Some(d) = cfg.world.group_distance {
         base.reward.d_group = d;
     }
+    if let Some(c) = cfg.world.collision_reward {
+        base.reward.collision = c;
+    }
     base.humans.max_humans = cfg.net.max_humans;
     cfg.world
         .settings

@@ -97,6 +97,10 @@ fn bad_configs_name_the_file_and_field() {
     check("[ppo]\nlerning_rate = 1e-4\n", "lerning_rate");
     check("[world]\nsettings = [\"crowded/5\"]\n", "world.settings");
     check("[world]\ngroup_distance = -0.3\n", "world.group_distance");
+    check(
+        "[world]\ncollision_reward = nan\n",
+        "world.collision_reward",
+    );
     check("iterations = 0\n", "iterations");
     check("[net]\nmlp1 = []\n", "mlp1");
 }
@@ -267,4 +271,22 @@ fn the_run_sets_c_group_and_d_group_in_every_setting() {
     }
     let shipped = ppo::setting_configs(&TrainConfig::default(), &base).unwrap();
     assert!(shipped.iter().all(|s| s.reward.d_group == 0.6));
+}
+
+#[test]
+fn the_run_sets_the_collision_penalty_in_every_setting() {
+    let base = EnvConfig::paper();
+    assert_eq!(base.reward.collision, 0.25, "Eq. (1)'s collision penalty");
+    let cfg = TrainConfig::from_toml_str(
+        "[world]\ncollision_reward = 1.0\n",
+        Path::new("configs/train/x.toml"),
+    )
+    .unwrap();
+    let settings = ppo::setting_configs(&cfg, &base).unwrap();
+    assert_eq!(settings.len(), 4);
+    for s in &settings {
+        assert_eq!((s.reward.collision, s.reward.group), (1.0, 0.25));
+    }
+    let shipped = ppo::setting_configs(&TrainConfig::default(), &base).unwrap();
+    assert!(shipped.iter().all(|s| s.reward.collision == 0.25));
 }
