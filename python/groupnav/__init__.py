@@ -28,4 +28,8 @@ __all__ = [
     "train",
 ]
 
-register(id="groupnav/GroupCrossing-v0", entry_point="groupnav.env:GroupCrossingEnv")
+register(
+    id="groupnav/GroupCrossing-v0",
+    entry_point="groupnav.env:GroupCrossingEnv",
+    vector_entry_point="groupnav.vector:GroupCrossingVectorEnv",
+)

@@ -17,6 +17,16 @@ Episodes: ``reset(seed=s)`` starts the scene seed ``s`` at episode 0 and every l
 ``reset()`` the next episode, so the i-th episode after ``reset(seed=s)`` is trial i of
 ``cargo xtask eval --seed s``; ``options={"episode": i}`` jumps to trial i. A collision
 or success terminates; the time limit truncates.
+
+Info: ``trial`` (the episode's index under its seed), ``seed``, ``time``, ``outcome``
+(``None`` or the outcome's name: ``success``, ``collision``, ``timeout``,
+``non_finite``, ``invalid_action``), the reward's terms and, once the episode is over,
+``metrics`` (``cargo xtask eval``'s per-trial metrics). The key ``episode`` is left to
+Gymnasium's ``RecordEpisodeStatistics`` and Stable-Baselines3's ``Monitor``.
+
+An environment pickles as its constructor's arguments and its place in its seed's
+episodes (``AsyncVectorEnv``, ``SubprocVecEnv``): the copy must be ``reset()`` before it
+steps.
 """
 
 from __future__ import annotations
@@ -33,6 +43,23 @@ ROW = JOINT_STATE_LEN + 1
 #: Bound of every observation value (m, m/s, rad): far beyond any world's extent.
 BOUND = 1.0e3
 _SETTINGS = ("single", "stochastic", "none")
+
+
+def _count(name: str, value: Any) -> int:
+    """A count argument as an int, or a ``ValueError`` that names it."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{name} = {value!r}: expected an integer >= 0")
+    return int(value)
+
+
+def _config_path(config: Any) -> str:
+    """A config file's path (``os.PathLike`` or ``str``), or a ``TypeError`` naming it."""
+    import os
+
+    try:
+        return os.fspath(config)
+    except TypeError:
+        raise TypeError(f"config = {config!r}: expected a path to a TOML file") from None
 
 
 class GroupCrossingEnv(gym.Env):
@@ -60,12 +87,16 @@ class GroupCrossingEnv(gym.Env):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
+        self._kwargs = dict(
+            setting=setting, humans=humans, world=world, config=config, actions=actions,
+            observation=observation, max_humans=max_humans, render_mode=render_mode,
+        )
         self._core = EnvCore(
             world=world,
-            config=None if config is None else str(config),
+            config=None if config is None else _config_path(config),
             setting=setting,
-            humans=int(humans),
-            max_humans=max_humans,
+            humans=_count("humans", humans),
+            max_humans=None if max_humans is None else _count("max_humans", max_humans),
         )
         self._observation = observation
         self._discrete = actions == "discrete"
@@ -89,6 +120,20 @@ class GroupCrossingEnv(gym.Env):
         self._scene_seed: int | None = None
         self._episode = -1
         self._started = False
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {
+            "kwargs": self._kwargs,
+            "scene_seed": self._scene_seed,
+            "episode": self._episode,
+            "np_random": self._np_random,
+        }
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["kwargs"])
+        self._scene_seed = state["scene_seed"]
+        self._episode = state["episode"]
+        self._np_random = state["np_random"]
 
     @property
     def setting(self) -> str:

@@ -9,9 +9,17 @@ returns the new episode's first observation with reward 0 and no termination.
 ``SyncVectorEnv`` does for the single environment; each autoreset moves it to its next
 episode. So it returns exactly what ``SyncVectorEnv`` over ``GroupCrossingEnv`` returns.
 
-``infos["outcome"]`` holds, for the environments whose episode ended at this step, the
-outcome's code (1 success, 2 collision, 3 timeout, 4 non-finite, 5 invalid action;
-``infos["_outcome"]`` is the mask).
+``infos`` carries, for the environments whose episode ended at this step, what the single
+environment's info says at that point, in ``SyncVectorEnv``'s layout (an array per key,
+``infos["_key"]`` its mask): ``outcome`` (the outcome's name, as the single environment
+gives it), ``trial``, ``seed``, ``time`` and ``metrics`` (the trial's metrics, a dict of
+arrays; ``metrics=False`` skips recording them, for speed). The key ``episode`` is left to
+Gymnasium's ``RecordEpisodeStatistics``.
+
+``gymnasium.make_vec("groupnav/GroupCrossing-v0", num_envs=N)`` builds this class (the
+registration's ``vector_entry_point``); ``vectorization_mode="sync"`` or ``"async"``
+builds Gymnasium's own vector of :class:`~groupnav.env.GroupCrossingEnv` instead. The
+vector pickles as its arguments (its copy must be reset).
 """
 
 from __future__ import annotations
@@ -26,7 +34,8 @@ from gymnasium.vector.utils import batch_space
 from ._groupnav import JOINT_STATE_LEN, VecCore
 
 ROW = JOINT_STATE_LEN + 1
-OUTCOMES = ("none", "success", "collision", "timeout", "non_finite", "invalid_action")
+#: The outcome names by the core's codes (0: the episode goes on).
+OUTCOMES = (None, "success", "collision", "timeout", "non_finite", "invalid_action")
 
 
 class GroupCrossingVectorEnv(VectorEnv):
@@ -44,18 +53,27 @@ class GroupCrossingVectorEnv(VectorEnv):
         actions: str = "discrete",
         max_humans: int | None = None,
         copy: bool = True,
+        metrics: bool = True,
     ) -> None:
+        from .env import GroupCrossingEnv, _config_path, _count
+
         if actions not in ("discrete", "continuous"):
             raise ValueError(f"actions = {actions!r}: expected 'discrete' or 'continuous'")
+        self._kwargs = dict(
+            num_envs=num_envs, setting=setting, humans=humans, world=world, config=config,
+            actions=actions, max_humans=max_humans, copy=copy, metrics=metrics,
+        )
+        if _count("num_envs", num_envs) < 1:
+            raise ValueError(f"num_envs = {num_envs!r}: need at least one environment")
         self._core = VecCore(
             int(num_envs),
             world=world,
-            config=None if config is None else str(config),
+            config=None if config is None else _config_path(config),
             setting=setting,
-            humans=int(humans),
-            max_humans=max_humans,
+            humans=_count("humans", humans),
+            max_humans=None if max_humans is None else _count("max_humans", max_humans),
+            metrics=bool(metrics),
         )
-        from .env import GroupCrossingEnv
 
         template = GroupCrossingEnv(
             setting=setting, humans=humans, world=world, config=config, actions=actions,
@@ -114,14 +132,24 @@ class GroupCrossingVectorEnv(VectorEnv):
             self._core.step_velocity(
                 a, self._obs, self._rewards, self._terminated, self._truncated, self._outcomes
             )
-        ended = self._outcomes > 0
-        infos = {"outcome": self._outcomes.copy(), "_outcome": ended} if ended.any() else {}
+        infos: dict[str, Any] = {}
+        for k in np.flatnonzero(self._outcomes > 0):
+            info = self._core.ended_info(int(k))
+            if info is not None:
+                infos = self._add_info(infos, info, int(k))
         if self._copy:
             return (
                 self._obs.copy(), self._rewards.copy(), self._terminated.copy(),
                 self._truncated.copy(), infos,
             )
         return self._obs, self._rewards, self._terminated, self._truncated, infos
+
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {"kwargs": self._kwargs}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(**state["kwargs"])
 
 
 def make_vec(num_envs: int = 64, **kwargs: Any) -> GroupCrossingVectorEnv:

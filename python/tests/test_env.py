@@ -72,7 +72,8 @@ def test_reset_walks_through_the_episodes_of_a_seed():
     again, _ = env.reset(seed=11, options={"episode": 1})
     np.testing.assert_array_equal(second, again)
     assert not np.array_equal(first, second)
-    assert env.reset(seed=11)[1]["episode"] == 0
+    assert env.reset(seed=11)[1]["trial"] == 0
+    assert "episode" not in env.reset()[1]  # left to RecordEpisodeStatistics and SB3's Monitor
 
 
 def test_episode_end_reports_the_trial_metrics_and_refuses_more_steps():

@@ -12,7 +12,6 @@ use std::time::Instant;
 
 use crowdnav::{Action, Env, EnvConfig, Outcome};
 use eval::ValueLookahead;
-use eval::learned::write_input;
 use eval::lookahead::step_discount;
 use policy::AttentionNet;
 use rand::RngExt;
@@ -442,7 +441,11 @@ fn run_episode(
     loop {
         let at = trace.inputs.len();
         trace.inputs.resize(at + width, 0.0);
-        write_input(env, net, &mut scratch, &mut trace.inputs[at..]);
+        crowdnav::InputLayout::rotated_rows(net.max_humans).write(
+            env,
+            &mut scratch,
+            &mut trace.inputs[at..],
+        );
         let step = env.step(act(env))?;
         trace.rewards.push(step.reward);
         if let Some(outcome) = step.outcome {

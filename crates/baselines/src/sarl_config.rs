@@ -333,7 +333,8 @@ pub(crate) fn setting_configs(
             })?;
             let c = setting.config(&base);
             c.validate()?;
-            eval::learned::check_fits(net, &c).map_err(|why| Error::Config {
+            crowdnav::InputLayout::rotated_rows(net.max_humans)
+                .check_fits(net.row_features, net.n_actions, &c).map_err(|why| Error::Config {
                 path: "net".into(),
                 message: why,
             })?;

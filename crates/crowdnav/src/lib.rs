@@ -24,6 +24,7 @@ mod config;
 pub mod dynamics;
 mod env;
 mod error;
+pub mod input;
 mod lookahead;
 mod obs;
 pub mod policies;
@@ -41,6 +42,7 @@ pub use config::{
 pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Outcome, Step};
 pub use error::{Error, Result};
+pub use input::{InputKind, InputLayout};
 pub use lookahead::{Lookahead, Propagation};
 pub use obs::{
     HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotFrame, RobotState, SELF_STATE_LEN,
@@ -49,4 +51,4 @@ pub use obs::{
 pub use record::StepRecord;
 pub use reward::RewardTerms;
 pub use scenario::{Scene, sample_group_sizes, sample_scene};
-pub use vec_env::VecEnv;
+pub use vec_env::{Autoreset, Transition, VecEnv};

@@ -121,6 +121,18 @@ impl Choice {
                 });
             }
             let (net, info) = policy::file::load(path).map_err(|e| model_error(path, e))?;
+            if crowdnav::InputLayout::parse(&info.observation, net.config().max_humans)
+                != Some(crate::learned::layout(net.config()))
+            {
+                return Err(model_error(
+                    path,
+                    format!(
+                        "the model reads the input `{}`, which this evaluation cannot build (it builds `{}`)",
+                        info.observation,
+                        crowdnav::InputLayout::ROTATED_ROWS_V1
+                    ),
+                ));
+            }
             if let Err(why) = crate::learned::check_fits(net.config(), env) {
                 return Err(model_error(path, why));
             }

@@ -13,7 +13,7 @@ use pyo3::types::PyDict;
 use crate::convert::{discrete_actions, outcome_name, terms_dict, value_error};
 
 /// Width of one observation row: the 13 rotated joint-state features, then the mask.
-pub(crate) const ROW: usize = eval::learned::OBSERVATION_ROW;
+pub(crate) const ROW: usize = crowdnav::input::ROTATED_ROW;
 
 /// Checks that `shape` is `want`, naming the array.
 pub(crate) fn check_shape(name: &str, shape: &[usize], want: &[usize]) -> PyResult<()> {
@@ -23,6 +23,17 @@ pub(crate) fn check_shape(name: &str, shape: &[usize], want: &[usize]) -> PyResu
         )));
     }
     Ok(())
+}
+
+/// A finished trial's metrics as a dict under `cargo xtask eval`'s keys (without `eval/`);
+/// an undefined metric (time to goal without success) is None, as JSON's null.
+pub(crate) fn metrics_dict<'py>(py: Python<'py>, trial: &eval::Trial) -> PyResult<Bound<'py, PyDict>> {
+    let m = PyDict::new(py);
+    for (metric, value) in eval::trial_metrics(trial) {
+        let value = (!value.is_nan()).then_some(value);
+        m.set_item(metric.key().trim_start_matches("eval/"), value)?;
+    }
+    Ok(m)
 }
 
 /// One environment of one setting.
@@ -47,10 +58,12 @@ impl EnvCore {
         world: &str,
         config: Option<&str>,
         setting: Option<&str>,
-        humans: Option<usize>,
-        max_humans: Option<usize>,
+        humans: Option<i64>,
+        max_humans: Option<i64>,
         seed: u64,
     ) -> PyResult<Self> {
+        let humans = crate::world::count("humans", humans)?;
+        let max_humans = crate::world::count("max_humans", max_humans)?;
         let base = crate::world::base(world, config)?;
         let (cfg, setting) = crate::world::setting_config(&base, setting, humans, max_humans)?;
         let mut env = Env::new(cfg.clone(), seed).map_err(value_error)?;
@@ -96,7 +109,7 @@ impl EnvCore {
     fn observe(&mut self, mut out: PyReadwriteArray2<'_, f32>) -> PyResult<()> {
         check_shape("out", out.shape(), &[self.rows(), ROW])?;
         let slice = out.as_slice_mut().map_err(value_error)?;
-        eval::learned::write_observation(&self.env, &mut self.scratch, slice);
+        crowdnav::InputLayout::of_env(self.env.config()).write(&self.env, &mut self.scratch, slice);
         Ok(())
     }
 
@@ -126,7 +139,7 @@ impl EnvCore {
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("time", self.env.time())?;
-        d.set_item("episode", self.env.episode())?;
+        d.set_item("trial", self.env.episode())?;
         d.set_item("seed", self.seed)?;
         d.set_item("outcome", self.env.outcome().map(outcome_name))?;
         if let Some(step) = &self.last {
@@ -144,13 +157,7 @@ impl EnvCore {
         }
         if let (Some(outcome), Some(trial)) = (self.env.outcome(), &self.trial) {
             let trial = trial.clone().finish(outcome);
-            let m = PyDict::new(py);
-            // An undefined metric (time to goal without success) is None, as JSON's null.
-            for (metric, value) in eval::trial_metrics(&trial) {
-                let value = (!value.is_nan()).then_some(value);
-                m.set_item(metric.key().trim_start_matches("eval/"), value)?;
-            }
-            d.set_item("metrics", m)?;
+            d.set_item("metrics", metrics_dict(py, &trial)?)?;
         }
         Ok(d)
     }

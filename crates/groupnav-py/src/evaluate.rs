@@ -152,16 +152,24 @@ impl TrialBatch {
     fn new(
         name: &str,
         grouping: &str,
-        humans: usize,
-        trials: u64,
-        seed: u64,
+        humans: i64,
+        trials: i64,
+        seed: i64,
         world: &str,
         config: Option<&str>,
-        max_humans: Option<usize>,
+        max_humans: Option<i64>,
     ) -> PyResult<Self> {
-        if trials == 0 {
-            return Err(PyValueError::new_err("trials = 0: need at least one"));
+        if trials < 1 {
+            return Err(PyValueError::new_err(format!(
+                "trials = {trials}: need at least one"
+            )));
         }
+        if seed < 0 {
+            return Err(PyValueError::new_err(format!("seed = {seed}: must be >= 0")));
+        }
+        let (trials, seed) = (trials as u64, seed as u64);
+        let humans = crate::world::count("humans", Some(humans))?.unwrap_or(0);
+        let max_humans = crate::world::count("max_humans", max_humans)?;
         let base = crate::world::base(world, config)?;
         let (cfg, setting) =
             crate::world::setting_config(&base, Some(grouping), Some(humans), max_humans)?;
@@ -212,7 +220,7 @@ impl TrialBatch {
             .flatten()
             .zip(out.chunks_exact_mut(width))
         {
-            eval::learned::write_observation(&r.env, &mut r.scratch, o);
+            crowdnav::InputLayout::of_env(r.env.config()).write(&r.env, &mut r.scratch, o);
         }
         Ok(())
     }

@@ -165,7 +165,7 @@ impl PolicyCore {
         let env = self.observed_env(robot, goal, pedestrians)?;
         let (net, flat) = self.attention_net("value()")?;
         let mut input = vec![0f32; net.config().max_humans * net.config().input_width()];
-        eval::learned::write_input(&env, net.config(), &mut Vec::new(), &mut input);
+        eval::learned::layout(net.config()).write(&env, &mut Vec::new(), &mut input);
         Ok(net.forward_with(flat, &input, 1).values[0] as f64)
     }
 }
@@ -251,5 +251,15 @@ fn forward_batch(
     let b = obs.shape()[0];
     check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
     let input = obs.as_slice().map_err(value_error)?;
+    if let Some(at) = input.iter().position(|x| !x.is_finite()) {
+        let (w, rows) = (ROW, net.config().max_humans);
+        return Err(PyValueError::new_err(format!(
+            "obs[{}, {}, {}] = {}: observations must be finite",
+            at / (w * rows),
+            (at / w) % rows,
+            at % w,
+            input[at]
+        )));
+    }
     Ok((b, py.detach(|| net.forward_with(flat, input, b))))
 }

@@ -8,68 +8,106 @@
 //! `gymnasium.vector.SyncVectorEnv` over the single environment does after
 //! `reset(seed=s)` (environment k is seeded `s + k`).
 
-use crowdnav::{Action, Env, EnvConfig, Outcome, Vec2};
+use crowdnav::{Action, Autoreset, Env, EnvConfig, InputLayout, Outcome, Transition, VecEnv, Vec2};
+use eval::TrialRecorder;
 use numpy::PyUntypedArrayMethods;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray3};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use rayon::prelude::*;
+use pyo3::types::PyDict;
 
-use crate::convert::{discrete_actions, ends, outcome_code, value_error};
+use crate::convert::{discrete_actions, ends, outcome_code, outcome_name, value_error};
 use crate::env::{ROW, check_shape};
 
-struct Slot {
-    env: Env,
-    episode: u64,
-    needs_reset: bool,
-    scratch: Vec<f32>,
+/// What the vector's hook keeps per environment: its trial so far and its last step.
+#[derive(Default)]
+struct Track {
+    trial: Option<TrialRecorder>,
+    reward: f64,
+    outcome: Option<Outcome>,
+    /// The finished trial of the episode that ended at the last step.
+    finished: Option<eval::Trial>,
+}
+
+impl Track {
+    fn record(&mut self, t: Transition<'_>, setting: &str, metrics: bool) {
+        self.finished = None;
+        match t.step {
+            None => {
+                self.trial = metrics.then(|| TrialRecorder::start(t.env, setting, "python"));
+                (self.reward, self.outcome) = (0.0, None);
+            }
+            Some(step) => {
+                if let Some(trial) = &mut self.trial {
+                    trial.push(t.env, t.action, None);
+                }
+                (self.reward, self.outcome) = (step.reward, step.outcome);
+                if let Some(outcome) = step.outcome {
+                    self.finished = self.trial.take().map(|r| r.finish(outcome));
+                }
+            }
+        }
+    }
 }
 
 /// The outputs of one vector step, as slices of the caller's arrays.
 struct Out<'a> {
-    obs: &'a mut [f32],
     rewards: &'a mut [f64],
     terminated: &'a mut [bool],
     truncated: &'a mut [bool],
     outcomes: &'a mut [i8],
 }
 
-/// N environments of one setting.
+/// N environments of one setting over `crowdnav::VecEnv` (NEXT_STEP autoreset).
 #[pyclass(module = "groupnav._groupnav")]
 pub struct VecCore {
     cfg: EnvConfig,
-    slots: Vec<Slot>,
+    setting: String,
+    venv: VecEnv,
+    tracks: Vec<Track>,
+    seeds: Vec<u64>,
+    metrics: bool,
+    reset_done: bool,
 }
 
 #[pymethods]
 impl VecCore {
     /// `n_envs` environments of the setting (`EnvCore`'s arguments); call `reset` first.
+    /// With `metrics`, every environment records its trial, and an ended episode's
+    /// `info()` holds the trial's metrics (as the single environment's does).
     #[new]
-    #[pyo3(signature = (n_envs, world="paper", config=None, setting=None, humans=None, max_humans=None))]
+    #[pyo3(signature = (n_envs, world="paper", config=None, setting=None, humans=None, max_humans=None, metrics=true))]
     fn new(
-        n_envs: usize,
+        n_envs: i64,
         world: &str,
         config: Option<&str>,
         setting: Option<&str>,
-        humans: Option<usize>,
-        max_humans: Option<usize>,
+        humans: Option<i64>,
+        max_humans: Option<i64>,
+        metrics: bool,
     ) -> PyResult<Self> {
-        if n_envs == 0 {
-            return Err(PyValueError::new_err("num_envs = 0: need at least one"));
+        if n_envs < 1 {
+            return Err(PyValueError::new_err(format!(
+                "num_envs = {n_envs}: need at least one environment"
+            )));
         }
+        let humans = crate::world::count("humans", humans)?;
+        let max_humans = crate::world::count("max_humans", max_humans)?;
         let base = crate::world::base(world, config)?;
-        let (cfg, _) = crate::world::setting_config(&base, setting, humans, max_humans)?;
-        let slots = (0..n_envs)
-            .map(|k| {
-                Ok(Slot {
-                    env: Env::new(cfg.clone(), k as u64).map_err(value_error)?,
-                    episode: 0,
-                    needs_reset: false,
-                    scratch: Vec::new(),
-                })
-            })
+        let (cfg, setting) = crate::world::setting_config(&base, setting, humans, max_humans)?;
+        let envs = (0..n_envs as u64)
+            .map(|k| Env::new(cfg.clone(), k).map_err(value_error))
             .collect::<PyResult<Vec<_>>>()?;
-        Ok(Self { cfg, slots })
+        let n = envs.len();
+        Ok(Self {
+            cfg,
+            setting: setting.name(),
+            venv: VecEnv::from_envs(envs, 1, Autoreset::NextStep),
+            tracks: (0..n).map(|_| Track::default()).collect(),
+            seeds: (0..n as u64).collect(),
+            metrics,
+            reset_done: false,
+        })
     }
 
     /// Resets environment k to episode 0 of scene seed `seeds[k]` and writes every first
@@ -80,7 +118,7 @@ impl VecCore {
         seeds: Vec<u64>,
         mut obs: PyReadwriteArray3<'_, f32>,
     ) -> PyResult<()> {
-        let n = self.slots.len();
+        let n = self.venv.len();
         if seeds.len() != n {
             return Err(PyValueError::new_err(format!(
                 "{} seeds for {n} environments",
@@ -89,23 +127,30 @@ impl VecCore {
         }
         check_shape("obs", obs.shape(), &[n, self.rows(), ROW])?;
         let obs = obs.as_slice_mut().map_err(value_error)?;
-        let cfg = &self.cfg;
-        let width = self.rows() * ROW;
-        py.detach(|| {
-            self.slots
-                .par_iter_mut()
-                .zip(obs.par_chunks_mut(width))
-                .zip(seeds)
-                .try_for_each(|((slot, o), seed)| -> crowdnav::Result<()> {
-                    slot.env = Env::new(cfg.clone(), seed)?;
-                    slot.env.reset(0)?;
-                    slot.episode = 0;
-                    slot.needs_reset = false;
-                    eval::learned::write_observation(&slot.env, &mut slot.scratch, o);
-                    Ok(())
-                })
+        let (cfg, layout) = (&self.cfg, InputLayout::of_env(&self.cfg));
+        let (setting, metrics) = (self.setting.as_str(), self.metrics);
+        let venv = &mut self.venv;
+        let tracks = &mut self.tracks;
+        py.detach(|| -> crowdnav::Result<()> {
+            venv.replace_all(|k| {
+                let mut env = Env::new(cfg.clone(), seeds[k])?;
+                env.reset(0)?;
+                env.set_recording(metrics);
+                Ok(env)
+            })?;
+            for (track, env) in tracks.iter_mut().zip(venv.envs()) {
+                *track = Track {
+                    trial: metrics.then(|| TrialRecorder::start(env, setting, "python")),
+                    ..Track::default()
+                };
+            }
+            venv.write_inputs(&layout, obs);
+            Ok(())
         })
-        .map_err(value_error)
+        .map_err(value_error)?;
+        self.seeds = seeds;
+        self.reset_done = true;
+        Ok(())
     }
 
     /// Steps every environment with its discrete action (NEXT_STEP autoreset, see the
@@ -121,10 +166,11 @@ impl VecCore {
         truncated: PyReadwriteArray1<'_, bool>,
         outcomes: PyReadwriteArray1<'_, i8>,
     ) -> PyResult<()> {
-        let n = self.slots.len();
+        let n = self.venv.len();
         check_shape("actions", actions.shape(), &[n])?;
         let actions = actions.as_slice().map_err(value_error)?;
-        let actions = discrete_actions(actions, self.slots[0].env.action_space().len())?;
+        let n_actions = self.venv.envs()[0].action_space().len();
+        let actions = discrete_actions(actions, n_actions)?;
         self.step_all(py, &actions, obs, rewards, terminated, truncated, outcomes)
     }
 
@@ -141,7 +187,7 @@ impl VecCore {
         truncated: PyReadwriteArray1<'_, bool>,
         outcomes: PyReadwriteArray1<'_, i8>,
     ) -> PyResult<()> {
-        let n = self.slots.len();
+        let n = self.venv.len();
         check_shape("actions", actions.shape(), &[n, 2])?;
         let v = actions.as_slice().map_err(value_error)?;
         let actions: Vec<Action> = v
@@ -151,10 +197,34 @@ impl VecCore {
         self.step_all(py, &actions, obs, rewards, terminated, truncated, outcomes)
     }
 
+    /// The info of environment k's last step where its episode ended then (`None`
+    /// otherwise): what the single environment's `info()` says at an episode's end (the
+    /// outcome's name, trial, seed, time and, with `metrics`, the trial's metrics).
+    fn ended_info<'py>(&self, py: Python<'py>, k: usize) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let (Some(track), Some(env)) = (self.tracks.get(k), self.venv.envs().get(k)) else {
+            return Err(PyValueError::new_err(format!(
+                "environment {k}: there are {}",
+                self.venv.len()
+            )));
+        };
+        let Some(outcome) = track.outcome else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("outcome", outcome_name(outcome))?;
+        d.set_item("trial", env.episode())?;
+        d.set_item("seed", self.seeds[k])?;
+        d.set_item("time", env.time())?;
+        if let Some(trial) = &track.finished {
+            d.set_item("metrics", crate::env::metrics_dict(py, trial)?)?;
+        }
+        Ok(Some(d))
+    }
+
     /// Environments.
     #[getter]
     fn num_envs(&self) -> usize {
-        self.slots.len()
+        self.venv.len()
     }
 
     /// Observation rows per environment.
@@ -165,7 +235,7 @@ impl VecCore {
 
     /// The episode each environment is in.
     fn episodes(&self) -> Vec<u64> {
-        self.slots.iter().map(|s| s.episode).collect()
+        self.venv.envs().iter().map(|e| e.episode()).collect()
     }
 }
 
@@ -181,7 +251,10 @@ impl VecCore {
         mut truncated: PyReadwriteArray1<'_, bool>,
         mut outcomes: PyReadwriteArray1<'_, i8>,
     ) -> PyResult<()> {
-        let n = self.slots.len();
+        if !self.reset_done {
+            return Err(PyRuntimeError::new_err("call reset() before step()"));
+        }
+        let n = self.venv.len();
         let rows = self.rows();
         check_shape("obs", obs.shape(), &[n, rows, ROW])?;
         for (name, shape) in [
@@ -192,44 +265,27 @@ impl VecCore {
         ] {
             check_shape(name, &shape, &[n])?;
         }
+        let obs = obs.as_slice_mut().map_err(value_error)?;
         let out = Out {
-            obs: obs.as_slice_mut().map_err(value_error)?,
             rewards: rewards.as_slice_mut().map_err(value_error)?,
             terminated: terminated.as_slice_mut().map_err(value_error)?,
             truncated: truncated.as_slice_mut().map_err(value_error)?,
             outcomes: outcomes.as_slice_mut().map_err(value_error)?,
         };
-        let width = rows * ROW;
-        py.detach(|| {
-            self.slots
-                .par_iter_mut()
-                .zip(actions.par_iter())
-                .zip(out.obs.par_chunks_mut(width))
-                .zip(out.rewards.par_iter_mut())
-                .zip(out.terminated.par_iter_mut())
-                .zip(out.truncated.par_iter_mut())
-                .zip(out.outcomes.par_iter_mut())
-                .try_for_each(
-                    |((((((slot, action), o), r), term), trunc), code)| -> crowdnav::Result<()> {
-                        let outcome: Option<Outcome> = if slot.needs_reset {
-                            slot.episode += 1;
-                            slot.env.reset(slot.episode)?;
-                            slot.needs_reset = false;
-                            *r = 0.0;
-                            None
-                        } else {
-                            let step = slot.env.step(*action)?;
-                            *r = step.reward;
-                            slot.needs_reset = step.outcome.is_some();
-                            step.outcome
-                        };
-                        (*term, *trunc) = ends(outcome);
-                        *code = outcome_code(outcome);
-                        eval::learned::write_observation(&slot.env, &mut slot.scratch, o);
-                        Ok(())
-                    },
-                )
+        let layout = InputLayout::of_env(&self.cfg);
+        let (setting, metrics) = (self.setting.as_str(), self.metrics);
+        let (venv, tracks) = (&mut self.venv, &mut self.tracks);
+        py.detach(|| -> crowdnav::Result<()> {
+            venv.step_with(actions, tracks, |t, track| track.record(t, setting, metrics))?;
+            venv.write_inputs(&layout, obs);
+            Ok(())
         })
-        .map_err(value_error)
+        .map_err(value_error)?;
+        for (k, track) in self.tracks.iter().enumerate() {
+            out.rewards[k] = track.reward;
+            (out.terminated[k], out.truncated[k]) = ends(track.outcome);
+            out.outcomes[k] = outcome_code(track.outcome);
+        }
+        Ok(())
     }
 }

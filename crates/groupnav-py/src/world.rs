@@ -28,6 +28,18 @@ pub(crate) fn base(world: &str, config: Option<&str>) -> PyResult<EnvConfig> {
     }
 }
 
+/// A count argument from Python (`humans`, `max_humans`): `None` stays `None`; a negative
+/// value is a `ValueError` that names the argument (never pyo3's bare `OverflowError`).
+pub(crate) fn count(name: &str, value: Option<i64>) -> PyResult<Option<usize>> {
+    match value {
+        Some(v) if v < 0 => Err(PyValueError::new_err(format!(
+            "{name} = {v}: must be a count >= 0"
+        ))),
+        Some(v) => Ok(Some(v as usize)),
+        None => Ok(None),
+    }
+}
+
 /// Parses a grouping name.
 pub(crate) fn grouping(name: &str) -> PyResult<Grouping> {
     match name {

@@ -23,9 +23,29 @@ pub struct ModelInfo {
     pub name: String,
     /// The network it holds.
     pub net: NetConfig,
+    /// The input layout the network reads (`crowdnav::InputLayout`'s name, e.g.
+    /// `rotated-rows/1`): a model is refused where its input cannot be built. Files that
+    /// name none read as [`DEFAULT_OBSERVATION`], which is not written, so the paper's
+    /// models keep their bytes.
+    #[serde(
+        default = "default_observation",
+        skip_serializing_if = "is_default_observation"
+    )]
+    pub observation: String,
     /// Anything else (the training config, seed, commit, iteration).
     #[serde(default)]
     pub extra: serde_json::Value,
+}
+
+/// The input layout of files that name none: the paper's rotated rows.
+pub const DEFAULT_OBSERVATION: &str = "rotated-rows/1";
+
+fn default_observation() -> String {
+    DEFAULT_OBSERVATION.to_owned()
+}
+
+fn is_default_observation(o: &str) -> bool {
+    o == DEFAULT_OBSERVATION
 }
 
 /// `values` as little-endian bytes (safetensors' F32 layout).
@@ -138,6 +158,7 @@ pub fn to_bytes(net: &AttentionNet, name: &str, extra: serde_json::Value) -> Res
         format: FORMAT.to_owned(),
         name: name.to_owned(),
         net: net.config().clone(),
+        observation: default_observation(),
         extra,
     };
     model_bytes(&net.flat()?, &net.layout().params, &info, Path::new(name))

@@ -5,13 +5,13 @@
 
 use std::path::Path;
 
-use crowdnav::{Action, Env};
+use crowdnav::{Action, Autoreset, Env, VecEnv};
 use policy::checkpoint;
 use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
 use crate::adam::Adam;
-use crate::rollout::Slot;
+use crate::rollout::Track;
 use crate::trainer::Trainer;
 use crate::{Error, Result, TrainConfig};
 
@@ -50,11 +50,13 @@ impl Trainer {
             env_steps: self.env_steps,
             adam_t: self.adam.t,
             envs: self
-                .slots
+                .venv
+                .envs()
                 .iter()
-                .map(|s| EnvState {
-                    episode: s.env.episode(),
-                    actions: s.actions.clone(),
+                .zip(&self.tracks)
+                .map(|(env, track)| EnvState {
+                    episode: env.episode(),
+                    actions: track.actions.clone(),
                 })
                 .collect(),
         };
@@ -138,13 +140,13 @@ impl Trainer {
         if params.iter().chain(&m).chain(&v).any(|x| !x.is_finite()) {
             return Err(bad(path, "holds non-finite values"));
         }
-        if meta.envs.len() != trainer.slots.len() {
+        let n = trainer.venv.len();
+        if meta.envs.len() != n {
             return Err(bad(
                 path,
                 format!(
-                    "holds {} environments, the config has {}",
+                    "holds {} environments, the config has {n}",
                     meta.envs.len(),
-                    trainer.slots.len()
                 ),
             ));
         }
@@ -157,7 +159,8 @@ impl Trainer {
         };
         trainer.iteration = meta.iteration;
         trainer.env_steps = meta.env_steps;
-        for (k, (slot, state)) in trainer.slots.iter_mut().zip(&meta.envs).enumerate() {
+        let mut envs = Vec::with_capacity(n);
+        for (k, (track, state)) in trainer.tracks.iter_mut().zip(&meta.envs).enumerate() {
             let mut env = Env::new(trainer.env_cfgs[k].clone(), trainer.scene_seed)?;
             env.reset(state.episode)?;
             let mut ret = 0.0;
@@ -171,8 +174,10 @@ impl Trainer {
                     ));
                 }
             }
-            *slot = Slot::new(env, state.actions.clone(), ret);
+            envs.push(env);
+            *track = Track::new(state.actions.clone(), ret);
         }
+        trainer.venv = VecEnv::from_envs(envs, n as u64, Autoreset::SameStep);
         Ok(trainer)
     }
 }

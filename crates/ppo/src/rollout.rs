@@ -4,39 +4,46 @@
 
 use std::time::Instant;
 
-use crowdnav::{Action, Env, Outcome};
-use rayon::prelude::*;
+use crowdnav::{Action, InputLayout, Outcome, Transition};
 
 use crate::Result;
 use crate::trainer::Trainer;
 use crate::update::UpdateParts;
 
-/// One environment and what is needed to rebuild it exactly: its episode and the actions
-/// taken so far in it.
-#[derive(Debug, Clone)]
-pub(crate) struct Slot {
-    pub(crate) env: Env,
+/// What the trainer keeps per environment beside it, to rebuild it exactly: the actions
+/// taken so far in its episode, and the episode's return so far.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Track {
     pub(crate) actions: Vec<u8>,
     /// The return of the episode so far.
-    ret: f64,
+    pub(crate) ret: f64,
+    /// What the last step gave the rollout.
+    last: EnvStep,
 }
 
-impl Slot {
-    pub(crate) fn new(env: Env, actions: Vec<u8>, ret: f64) -> Self {
-        Self { env, actions, ret }
+impl Track {
+    pub(crate) fn new(actions: Vec<u8>, ret: f64) -> Self {
+        Self {
+            actions,
+            ret,
+            last: EnvStep::default(),
+        }
     }
 
-    /// Steps the environment with `act`; starts the next episode (`n_envs` further on) when
-    /// this one ends.
-    fn step(&mut self, act: u32, n_envs: u64, net: &policy::NetConfig) -> Result<EnvStep> {
-        let step = self.env.step(Action::Discrete(act as usize))?;
+    /// Records a step (the vector's hook, before an ended episode's environment is reset).
+    fn record(&mut self, t: Transition<'_>, layout: &InputLayout) {
+        let step = t.step.expect("the rollout's vector resets in the same step");
         self.ret += step.reward;
+        let act = match t.action {
+            Action::Discrete(a) => a as u8,
+            Action::Velocity(_) => unreachable!("the rollout acts by index"),
+        };
         let mut ended = None;
         match step.outcome {
             Some(outcome) => {
                 let final_input = (outcome == Outcome::Timeout).then(|| {
-                    let mut o = vec![0f32; net.max_humans * net.input_width()];
-                    eval::learned::write_input(&self.env, net, &mut Vec::new(), &mut o);
+                    let mut o = vec![0f32; layout.len()];
+                    layout.write(t.env, &mut Vec::new(), &mut o);
                     o
                 });
                 ended = Some(Ended {
@@ -46,19 +53,18 @@ impl Slot {
                 });
                 self.ret = 0.0;
                 self.actions.clear();
-                let next = self.env.episode() + n_envs;
-                self.env.reset(next)?;
             }
-            None => self.actions.push(act as u8),
+            None => self.actions.push(act),
         }
-        Ok(EnvStep {
+        self.last = EnvStep {
             reward: step.reward as f32,
             ended,
-        })
+        };
     }
 }
 
 /// What one environment step gave the rollout.
+#[derive(Debug, Clone, Default)]
 struct EnvStep {
     reward: f32,
     /// Set when the episode ended at this step.
@@ -66,6 +72,7 @@ struct EnvStep {
 }
 
 /// An episode that ended.
+#[derive(Debug, Clone)]
 struct Ended {
     outcome: Outcome,
     episode_return: f64,
@@ -142,25 +149,17 @@ impl Rollout {
 }
 
 impl Trainer {
-    /// Writes every environment's network input into `out`.
-    fn write_inputs(&self, out: &mut [f32]) {
-        let w = self.cfg.net.max_humans * self.cfg.net.input_width();
-        out.par_chunks_mut(w)
-            .zip(self.slots.par_iter())
-            .for_each_init(Vec::new, |scratch, (o, slot)| {
-                eval::learned::write_input(&slot.env, &self.cfg.net, scratch, o);
-            });
+    /// The input layout of the trained network.
+    pub(crate) fn layout(&self) -> InputLayout {
+        InputLayout::rotated_rows(self.cfg.net.max_humans)
     }
 
     /// Runs `n_steps` steps of every environment, sampling actions from the policy with
     /// parameters `flat`.
     pub(crate) fn collect_rollout(&mut self, flat: &[f32], time: &mut Timings) -> Result<Rollout> {
         let (n, steps) = (self.cfg.ppo.n_envs, self.cfg.ppo.n_steps);
-        let net_cfg = self.cfg.net.clone();
-        let (w, a) = (
-            net_cfg.max_humans * net_cfg.input_width(),
-            net_cfg.n_actions,
-        );
+        let layout = self.layout();
+        let (w, a) = (layout.len(), self.cfg.net.n_actions);
         let gamma = self.cfg.ppo.gamma as f32;
         let mut r = Rollout {
             n_envs: n,
@@ -181,7 +180,7 @@ impl Trainer {
             // Act.
             let start = Instant::now();
             let obs_t = &mut r.obs[t * n * w..(t + 1) * n * w];
-            self.write_inputs(obs_t);
+            self.venv.write_inputs(&layout, obs_t);
             let out = self.net.forward_with(flat, obs_t, n);
             for k in 0..n {
                 let (act, lp) = policy::act::sample(&out.logits[k * a..(k + 1) * a], &mut rng);
@@ -193,18 +192,21 @@ impl Trainer {
 
             // Step every environment.
             let start = Instant::now();
-            let results = self
-                .slots
-                .par_iter_mut()
-                .zip(r.actions[now.clone()].par_iter())
-                .map(|(slot, &act)| slot.step(act, n as u64, &net_cfg))
-                .collect::<Result<Vec<EnvStep>>>()?;
+            let actions: Vec<Action> = r.actions[now]
+                .iter()
+                .map(|&act| Action::Discrete(act as usize))
+                .collect();
+            self.venv
+                .step_with(&actions, &mut self.tracks, |t, track| {
+                    track.record(t, &layout)
+                })?;
             time.sim += start.elapsed().as_secs_f64();
 
             // Record, and bootstrap the episodes that ran out of time.
             let start = Instant::now();
             let mut truncated = Vec::new();
-            for (k, step) in results.into_iter().enumerate() {
+            for (k, track) in self.tracks.iter_mut().enumerate() {
+                let step = std::mem::take(&mut track.last);
                 r.rewards[t * n + k] = step.reward;
                 r.dones[t * n + k] = step.ended.is_some();
                 let Some(ended) = step.ended else { continue };
@@ -233,7 +235,7 @@ impl Trainer {
         // The values after the window.
         let start = Instant::now();
         let mut last = vec![0f32; n * w];
-        self.write_inputs(&mut last);
+        self.venv.write_inputs(&layout, &mut last);
         r.last_values = self.net.forward_with(flat, &last, n).values;
         time.rollout += start.elapsed().as_secs_f64();
         Ok(r)

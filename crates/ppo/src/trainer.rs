@@ -5,12 +5,12 @@
 use std::path::Path;
 use std::time::Instant;
 
-use crowdnav::{Env, EnvConfig};
+use crowdnav::{Autoreset, Env, EnvConfig, VecEnv};
 use policy::AttentionNet;
 
 use crate::adam::Adam;
 use crate::config::{TrainConfig, parse_setting};
-use crate::rollout::{Episodes, Slot, Timings};
+use crate::rollout::{Episodes, Timings, Track};
 use crate::update::{UpdateParts, UpdateStats};
 use crate::{Error, Result};
 
@@ -100,7 +100,10 @@ pub struct Trainer {
     pub(crate) cfg: TrainConfig,
     pub(crate) env_cfgs: Vec<EnvConfig>,
     pub(crate) scene_seed: u64,
-    pub(crate) slots: Vec<Slot>,
+    /// The training environments (environment k runs setting k mod the settings' count).
+    pub(crate) venv: VecEnv,
+    /// Per environment, what rebuilds it (its episode's actions) and its return so far.
+    pub(crate) tracks: Vec<Track>,
     /// The network, and the one place its parameters live.
     pub(crate) net: AttentionNet,
     pub(crate) adam: Adam,
@@ -147,7 +150,8 @@ pub fn setting_configs(cfg: &TrainConfig, base: &EnvConfig) -> Result<Vec<EnvCon
                 });
             }
             c.validate()?;
-            eval::learned::check_fits(&cfg.net, &c).map_err(|why| Error::Config {
+            crowdnav::InputLayout::rotated_rows(cfg.net.max_humans)
+                .check_fits(cfg.net.row_features, cfg.net.n_actions, &c).map_err(|why| Error::Config {
                 path: "net".into(),
                 message: why,
             })?;
@@ -166,15 +170,17 @@ impl Trainer {
             .collect();
         // Training scenes come from their own stream: never the evaluation's scenes.
         let scene_seed = crowdnav::seed::sub_seed(cfg.seed, "train-scenes", 0);
-        let slots = env_cfgs
+        let envs = env_cfgs
             .iter()
             .enumerate()
             .map(|(k, c)| {
                 let mut env = Env::new(c.clone(), scene_seed)?;
                 env.reset(k as u64)?;
-                Ok(Slot::new(env, Vec::new(), 0.0))
+                Ok(env)
             })
             .collect::<Result<Vec<_>>>()?;
+        let venv = VecEnv::from_envs(envs, n as u64, Autoreset::SameStep);
+        let tracks = vec![Track::default(); n];
         let net = AttentionNet::new(
             cfg.net.clone(),
             crowdnav::seed::sub_seed(cfg.seed, "weights", 0),
@@ -189,7 +195,8 @@ impl Trainer {
             cfg,
             env_cfgs,
             scene_seed,
-            slots,
+            venv,
+            tracks,
             net,
             adam,
             iteration: 0,
