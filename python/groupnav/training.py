@@ -3,9 +3,10 @@ SocialNCE: the config's ``algorithm``) with the GIL released and leaves the same
 as ``cargo xtask train`` (``config.toml``, ``run.json``, ``log.csv``,
 ``checkpoint.safetensors``, ``model.safetensors``, ``curve.png``).
 
-Relative paths (the config, ``out``, and the paths inside the config such as
-``world.env_config``) are read from ``root``, the current directory unless given: run it
-from the checkout's root, as ``cargo xtask train`` runs there. Ctrl-C stops the run after
+The config and ``out`` are read relative to ``root`` (the current directory unless given);
+a path inside the config (``world.env_config``, ``data.expert``) relative to the config
+file's folder or the nearest folder above it where it exists, so a checkout's config runs
+from any directory. Ctrl-C stops the run after
 the current unit of work with its checkpoint kept; ``resume=True`` continues it, bit-identical
 to a run that was never interrupted.
 """
@@ -47,14 +48,14 @@ def train(
     stop_after: int | None = None,
     root: str | os.PathLike | None = None,
     progress: bool = True,
-) -> Any:
+) -> list[dict[str, Any]]:
     """Trains ``config`` into ``out`` (default ``root/runs/<config name>``).
 
     ``iterations`` replaces the config's length (PPO iterations, SARL reinforcement
     episodes, SocialNCE epochs) and ``seed`` its master seed, as the command line's flags
     do; ``stop_after`` stops after that many units of this call (resumable). Returns the
-    run's log, one entry per unit of work: a pandas ``DataFrame`` if pandas is installed,
-    else a list of dicts. Raises ``FileNotFoundError`` for a missing config,
+    run's log, one dict per unit of work (:func:`read_log`; ``pandas.DataFrame(log)``
+    makes a table of it). Raises ``FileNotFoundError`` for a missing config,
     ``ValueError`` for a bad config or run folder (naming the file and field) and
     ``RuntimeError`` if the trainer stops (a non-finite loss; the last checkpoint is kept).
     """
@@ -78,9 +79,4 @@ def train(
             f"{out_dir} is kept (resume=True continues it)",
             stacklevel=2,
         )
-    log = read_log(os.path.join(out_dir, "log.csv"))
-    try:
-        import pandas as pd  # noqa: PLC0415 (optional)
-    except ImportError:
-        return log
-    return pd.DataFrame(log)
+    return read_log(os.path.join(out_dir, "log.csv"))

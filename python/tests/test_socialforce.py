@@ -130,3 +130,42 @@ def test_config_file_errors_name_the_file(tmp_path):
         gsf.Simulator(state, config_file=bad)
     with pytest.raises(ValueError, match="not both"):
         gsf.Simulator(state, config_file=bad, config=bad)
+
+
+def _crossing():
+    state = np.array([[0.0, 0.0, 0.5, 0.0, 8.0, 0.0], [0.5, 0.5, 0.5, 0.0, 8.0, 0.5],
+                      [8.0, 0.2, -0.5, 0.0, 0.0, 0.2]])
+    return state, [[0, 1], [2]], np.array([[3.0, 5.0, 2.0, 2.0], [3.0, 5.0, -2.0, -2.0]])
+
+
+def test_obstacles_in_every_form_the_package_takes():
+    state, groups, walls = _crossing()
+    theirs = psf.Simulator(state.copy(), groups=groups, obstacles=walls).step(20)
+    for form in (walls, walls.tolist(), [tuple(w) for w in walls]):
+        ours = gsf.Simulator(state.copy(), groups=groups, obstacles=form).step(20)
+        np.testing.assert_allclose(ours.get_states()[0], theirs.get_states()[0], atol=1e-9)
+    for empty in (None, [], np.zeros((0, 4))):
+        assert gsf.Simulator(state.copy(), groups=groups, obstacles=empty).get_obstacles() == []
+    with pytest.raises(ValueError, match=r"obstacles\[1\] has 3 values"):
+        gsf.Simulator(state.copy(), obstacles=[[0, 1, 0, 1], [0, 1, 0]])
+    with pytest.raises(ValueError, match=r"obstacles\[0\]\[2\] = nan"):
+        gsf.Simulator(state.copy(), obstacles=np.array([[0, 1, np.nan, 1.0]]))
+
+
+def test_scene_visualizer_draws_what_the_packages_draws(tmp_path):
+    pytest.importorskip("matplotlib")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    state, groups, walls = _crossing()
+    for name, mod in (("ours", gsf), ("theirs", psf)):
+        sim = mod.Simulator(state.copy(), groups=groups, obstacles=walls).step(10)
+        with mod.plot.SceneVisualizer(sim, str(tmp_path / name)) as sv:
+            fig = sv.plot()
+        assert (tmp_path / f"{name}.png").stat().st_size > 0
+        # The same artists: one path per pedestrian and one line per obstacle.
+        assert len(fig.axes[0].lines) == 3 + 2
+        sim = mod.Simulator(state.copy(), groups=groups, obstacles=walls).step(5)
+        with mod.plot.SceneVisualizer(sim, str(tmp_path / f"{name}_anim"), writer="pillow") as sv:
+            sv.animate()
+        assert (tmp_path / f"{name}_anim.gif").stat().st_size > 0

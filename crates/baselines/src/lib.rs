@@ -10,25 +10,18 @@
 //! from a stream named by its purpose and counter, so checkpoints resume exactly.
 #![warn(missing_docs)]
 
-pub mod demos;
 mod error;
-pub mod memory;
-pub mod plateau;
 mod sarl;
-mod sarl_checkpoint;
-mod sarl_config;
-pub mod sgd;
 mod snce;
-mod snce_checkpoint;
-mod snce_config;
 mod toml_file;
-mod value_fit;
 
 pub use error::{Error, Result};
+pub use sarl::{memory, sgd};
+pub use snce::{demos, plateau};
 pub use sarl::{EpisodeLog, Progress, SarlTrainer};
-pub use sarl_config::{
+pub use sarl::config::{
     IlConfig, RlConfig, SarlConfig, SarlLog, SarlWorld, authors_reward, crowdnav_actions,
     crowdnav_reward,
 };
 pub use snce::{EpochLog, SnceProgress, SnceTrainer};
-pub use snce_config::{BcConfig, ContrastConfig, DataConfig, SnceConfig, SnceLog, SnceWorld};
+pub use snce::config::{BcConfig, ContrastConfig, DataConfig, SnceConfig, SnceLog, SnceWorld};

@@ -26,6 +26,7 @@
 mod config;
 mod error;
 mod forces;
+mod numerics;
 mod replay;
 pub mod scenarios;
 mod sim;

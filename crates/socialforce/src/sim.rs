@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Profile, SocialForceConfig};
 use crate::forces::group::{self, Groups};
 use crate::forces::social::{self, CorrectedSocial};
-use crate::forces::social_exact_lanes;
+use crate::numerics::social_exact_lanes;
 use crate::forces::{desired, fast_norm, hypot, normalize_with, obstacle};
 use crate::{Error, Real, Result, Vec2};
 

@@ -72,6 +72,25 @@ impl RunSpec {
             self.root.join(path)
         }
     }
+
+    /// A path written inside the training config (`world.env_config`, `data.expert`):
+    /// absolute as it is; else relative to the config file's folder or the nearest folder
+    /// above it where it exists (so `configs/paper.toml` in `configs/train/x.toml` is found
+    /// from any working directory, as in a checkout or an installed package); else
+    /// relative to [`RunSpec::root`], which the error then names.
+    pub fn resolve_in_config(&self, path: &Path) -> PathBuf {
+        if path.is_absolute() {
+            return path.to_path_buf();
+        }
+        let config = self.resolve(&self.config);
+        let config = config.canonicalize().unwrap_or(config);
+        config
+            .ancestors()
+            .skip(1)
+            .map(|dir| dir.join(path))
+            .find(|p| p.exists())
+            .unwrap_or_else(|| self.resolve(path))
+    }
 }
 
 /// Watches a run: its progress, and whether to stop after the current unit.
@@ -177,7 +196,7 @@ fn env_config(
     env_config: &Path,
     train_config: &Path,
 ) -> Result<crowdnav::EnvConfig> {
-    crowdnav::EnvConfig::from_toml_file(&spec.resolve(env_config)).map_err(|e| Error::Config {
+    crowdnav::EnvConfig::from_toml_file(&spec.resolve_in_config(env_config)).map_err(|e| Error::Config {
         path: train_config.to_path_buf(),
         message: format!("its environment config: {e}"),
     })

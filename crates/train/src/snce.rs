@@ -34,7 +34,7 @@ pub(crate) fn check(spec: &RunSpec) -> Result<()> {
 
 /// The SARL expert the config names, with the rule it acts by.
 fn expert(spec: &RunSpec, cfg: &SnceConfig) -> Result<(policy::AttentionNet, eval::LookaheadRule)> {
-    let path = spec.resolve(&cfg.data.expert);
+    let path = spec.resolve_in_config(&cfg.data.expert);
     let bad = |message: String| Error::Config {
         path: spec.config.clone(),
         message,

@@ -7,14 +7,9 @@
 //! the profile.
 
 pub(crate) mod desired;
-pub(crate) mod double_double;
-pub(crate) mod exact_lanes;
 pub(crate) mod group;
-pub(crate) mod lanes;
 pub(crate) mod obstacle;
 pub(crate) mod social;
-pub(crate) mod social_exact_lanes;
-pub(crate) mod social_lanes;
 
 use crate::{Real, Vec2};
 

@@ -5,7 +5,7 @@
 use wide::f64x4;
 
 use crate::config::SocialTermConfig;
-use crate::forces::social_lanes::{self, Run, Sorted};
+use crate::numerics::social_lanes::{self, Run, Sorted};
 use crate::forces::{normalize, np_sign};
 use crate::{Real, Vec2};
 

@@ -247,3 +247,29 @@ fn a_fork_under_its_own_config_equals_the_resume_and_refuses_another_network() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn paths_inside_a_config_are_found_from_any_root() {
+    // The shipped configs name `configs/paper.toml` and `models/sarl.safetensors`: found
+    // from the config file's folders upward, whatever the root (the working directory).
+    let elsewhere = scratch("elsewhere");
+    for name in ["group_aware", "sarl", "socialnce"] {
+        let config = root().join(format!("configs/train/{name}.toml"));
+        let spec = RunSpec::new(&config, &elsewhere);
+        groupnav_train::check(&spec).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            spec.resolve_in_config(Path::new("configs/paper.toml"))
+                .canonicalize()
+                .unwrap(),
+            root().join("configs/paper.toml").canonicalize().unwrap()
+        );
+    }
+    // A path found nowhere is read from the root, which the error names.
+    let bad = elsewhere.join("bad.toml");
+    std::fs::write(&bad, "[world]\nenv_config = \"nowhere/world.toml\"\n").unwrap();
+    let err = groupnav_train::check(&RunSpec::new(&bad, &elsewhere))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("bad.toml") && err.contains("nowhere"), "{err}");
+    let _ = std::fs::remove_dir_all(&elsewhere);
+}

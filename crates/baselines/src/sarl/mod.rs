@@ -7,6 +7,12 @@
 //! (`crowdnav::seed::stream_rng`), so the state between two units of work is only the
 //! parameters, the optimiser, the memory and the counters: checkpoints resume exactly.
 
+pub(crate) mod checkpoint;
+pub(crate) mod config;
+pub mod memory;
+pub mod sgd;
+mod value_fit;
+
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -17,10 +23,10 @@ use policy::AttentionNet;
 use rand::RngExt;
 use rayon::prelude::*;
 
-use crate::memory::Memory;
-use crate::sarl_config::SarlConfig;
-use crate::sgd::Sgd;
-use crate::value_fit::value_step;
+use crate::sarl::memory::Memory;
+use crate::sarl::config::SarlConfig;
+use crate::sarl::sgd::Sgd;
+use crate::sarl::value_fit::value_step;
 use crate::{Error, Result};
 
 /// What one unit of training did.

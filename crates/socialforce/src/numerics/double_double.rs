@@ -1,5 +1,5 @@
 //! Scalar double-double arithmetic (a value as `hi + lo`, about 106 bits): what the tables
-//! of [`crate::forces::exact_lanes`] are computed with, once, at first use.
+//! of [`crate::numerics::exact_lanes`] are computed with, once, at first use.
 //!
 //! Each operation's relative error is a few 2⁻¹⁰⁴; the products' errors come from fused
 //! multiply-adds (the C library's `fma` where the processor has none: the same result).
@@ -161,7 +161,7 @@ mod tests {
 #[cfg(test)]
 mod c_library {
     use super::*;
-    use crate::forces::exact_lanes::KEEP_ATAN2;
+    use crate::numerics::exact_lanes::KEEP_ATAN2;
 
     /// The C library's `atan2` against double-double values on 10⁵ arguments (unit vectors
     /// at every angle, and points in the unit square; 4·10⁶ for `docs/socialforce.md` with
@@ -169,14 +169,14 @@ mod c_library {
     /// `0.5 + (1 − 1/KEEP_ATAN2)/2` ulp.
     #[test]
     fn the_c_librarys_errors_stay_inside_the_lanes_margins() {
-        let mut u = crate::forces::exact_lanes::uniform(1);
+        let mut u = crate::numerics::exact_lanes::uniform(1);
         let pi = Dd {
             hi: std::f64::consts::PI,
             lo: 1.224_646_799_147_353_2e-16,
         };
         let half_pi = pi * Dd::from(0.5);
         let (mut worst, mut hist): (Real, _) = (0.0, [0usize; 12]);
-        for k in 0..crate::forces::exact_lanes::tests::arguments_per_check(100_000) {
+        for k in 0..crate::numerics::exact_lanes::tests::arguments_per_check(100_000) {
             let (y, x) = if k % 2 == 0 {
                 let a = std::f64::consts::TAU * u();
                 (a.sin(), a.cos())

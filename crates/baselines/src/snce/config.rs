@@ -10,7 +10,7 @@ use policy::sail::SailConfig;
 use serde::{Deserialize, Serialize};
 
 use crate::Result;
-use crate::sarl_config::{authors_reward, invalid};
+use crate::sarl::config::{authors_reward, invalid};
 
 /// The demonstrations.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

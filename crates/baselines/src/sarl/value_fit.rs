@@ -4,7 +4,7 @@
 use candle_core::{Device, Tensor};
 use policy::AttentionNet;
 
-use crate::sgd::Sgd;
+use crate::sarl::sgd::Sgd;
 use crate::{Error, Result};
 
 /// Fits `net` (whose parameters are `flat`) one step towards `targets` on `inputs` (`m`

@@ -17,7 +17,7 @@
 
 #![allow(unsafe_code)]
 
-use crate::forces::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
+use crate::numerics::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
 use crate::forces::social::CorrectedSocial;
 use crate::{Real, Vec2};
 
@@ -165,13 +165,13 @@ pub(crate) fn apply_runs_on(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::forces::lanes::Avx2, false>(params, sorted, runs)
+    body::<crate::numerics::lanes::Avx2, false>(params, sorted, runs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
 fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::forces::lanes::Avx512, true>(params, sorted, runs)
+    body::<crate::numerics::lanes::Avx512, true>(params, sorted, runs)
 }
 
 /// Crowds of at most this many agents go eight pairs at a time ([`body_small`]) rather than

@@ -30,8 +30,8 @@
 use std::sync::OnceLock;
 
 use crate::Real;
-use crate::forces::double_double as dd;
-use crate::forces::lanes::{INV_FACTORIALS, LANES, Simd, V};
+use crate::numerics::double_double as dd;
+use crate::numerics::lanes::{INV_FACTORIALS, LANES, Simd, V};
 
 /// `exp` lanes with `|lo|·KEEP_EXP` beyond half an ulp go to the C library: kept lanes are
 /// ≥ 0.029 ulp from a midpoint (glibc documents 0.511 ulp).
@@ -96,7 +96,7 @@ fn gather<S: Simd>(table: &[Real], idx: V<S>) -> V<S> {
     V::new(S::gather(table, idx.0))
 }
 
-/// The most lanes an instruction set here has ([`crate::forces::lanes::Two`] of eight).
+/// The most lanes an instruction set here has ([`crate::numerics::lanes::Two`] of eight).
 const MAX_LANES: usize = 4 * LANES;
 
 /// Replaces the lanes in `redo` of `value` by `f` of the lanes of `args`.
@@ -322,13 +322,13 @@ pub(crate) enum Func {
 /// `f(a[k], b[k])` into `out[k]` on a chosen instruction set (lengths a multiple of eight);
 /// returns how many lanes went to the C library.
 pub(crate) fn eval_on(
-    level: crate::forces::social_lanes::Level,
+    level: crate::numerics::social_lanes::Level,
     f: Func,
     a: &[Real],
     b: &[Real],
     out: &mut [Real],
 ) -> usize {
-    use crate::forces::social_lanes::Level;
+    use crate::numerics::social_lanes::Level;
     #[inline(always)]
     fn run<S: Simd>(f: Func, a: &[Real], b: &[Real], out: &mut [Real]) -> usize {
         let t = Tables::get();
@@ -348,12 +348,12 @@ pub(crate) fn eval_on(
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn avx2(f: Func, a: &[Real], b: &[Real], out: &mut [Real]) -> usize {
-        run::<crate::forces::lanes::Avx2>(f, a, b, out)
+        run::<crate::numerics::lanes::Avx2>(f, a, b, out)
     }
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512dq")]
     fn avx512(f: Func, a: &[Real], b: &[Real], out: &mut [Real]) -> usize {
-        run::<crate::forces::lanes::Avx512>(f, a, b, out)
+        run::<crate::numerics::lanes::Avx512>(f, a, b, out)
     }
     match level {
         #[cfg(target_arch = "x86_64")]
@@ -362,7 +362,7 @@ pub(crate) fn eval_on(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         Level::Avx512 => unsafe { avx512(f, a, b, out) },
-        _ => run::<crate::forces::lanes::Portable>(f, a, b, out),
+        _ => run::<crate::numerics::lanes::Portable>(f, a, b, out),
     }
 }
 
@@ -428,8 +428,8 @@ pub(crate) fn arguments(f: Func, n: usize) -> (Vec<Real>, Vec<Real>) {
 /// [`arguments`] on `level`, against the C library. Checked once per level; where it fails
 /// (a C library whose `hypot` is not glibc's, or whose `exp` or `atan2` errs by more than
 /// the margins allow), the bit-exact profile runs its scalar loop.
-pub(crate) fn lanes_are_this_c_library(level: crate::forces::social_lanes::Level) -> bool {
-    use crate::forces::social_lanes::Level;
+pub(crate) fn lanes_are_this_c_library(level: crate::numerics::social_lanes::Level) -> bool {
+    use crate::numerics::social_lanes::Level;
     static CHECKED: [OnceLock<bool>; 3] = [OnceLock::new(), OnceLock::new(), OnceLock::new()];
     let slot = match level {
         Level::Portable => 0,
@@ -463,7 +463,7 @@ impl Func {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::forces::social_lanes::Level;
+    use crate::numerics::social_lanes::Level;
 
     /// Arguments per check: `default`, or `SOCIALFORCE_CHECK_ARGUMENTS` (e.g. 10⁷ in a
     /// release build, as done for `docs/socialforce.md`).

@@ -17,12 +17,12 @@
 #![allow(unsafe_code)]
 
 use crate::config::SocialTermConfig;
-use crate::forces::exact_lanes::{Tables, lanes_are_this_c_library};
+use crate::numerics::exact_lanes::{Tables, lanes_are_this_c_library};
 #[cfg(target_arch = "x86_64")]
-use crate::forces::lanes::{Avx2, Avx512};
-use crate::forces::lanes::{LANES, Simd, Two, V};
+use crate::numerics::lanes::{Avx2, Avx512};
+use crate::numerics::lanes::{LANES, Simd, Two, V};
 use crate::forces::social;
-use crate::forces::social_lanes::Level;
+use crate::numerics::social_lanes::Level;
 use crate::{Real, Vec2};
 
 /// The agents one array per coordinate, padded to whole vectors, and their indices.
@@ -94,7 +94,7 @@ pub(crate) fn social_pysocialforce_on(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         Level::Avx512 => unsafe { body_avx512(scratch, n, cfg, tables, out) },
-        _ => body::<crate::forces::lanes::Portable>(scratch, n, cfg, tables, out),
+        _ => body::<crate::numerics::lanes::Portable>(scratch, n, cfg, tables, out),
     }
 }
 
@@ -220,7 +220,7 @@ mod tests {
     /// Crowds of several sizes, with agents on one line (zero differences), equal
     /// velocities, walking straight at each other and a pair on one spot.
     fn scenes() -> Vec<(Vec<Vec2>, Vec<Vec2>)> {
-        let mut next = crate::forces::exact_lanes::uniform(0x9e37_79b9_7f4a_7c15);
+        let mut next = crate::numerics::exact_lanes::uniform(0x9e37_79b9_7f4a_7c15);
         let mut out = Vec::new();
         for n in [1, 2, 3, 7, 8, 9, 16, 23, 40] {
             let p: Vec<Vec2> = (0..n)

@@ -4,6 +4,11 @@
 //! over the horizon are the positives, each pedestrian's future positions shifted by eight
 //! offsets of `min_separation` the negatives, all relative to the robot's current position.
 
+pub(crate) mod checkpoint;
+pub(crate) mod config;
+pub mod demos;
+pub mod plateau;
+
 use std::sync::Arc;
 
 use crowdnav::EnvConfig;
@@ -13,10 +18,10 @@ use policy::sail::fused::{Events, Frames};
 use policy::sail::{EventSamples, SailNet, sail_input};
 use rand::RngExt;
 
-use crate::demos::{Demos, collect};
-use crate::plateau::{Plateau, PlateauParams};
-use crate::sarl_config::setting_configs;
-use crate::snce_config::SnceConfig;
+use crate::snce::demos::{Demos, collect};
+use crate::snce::plateau::{Plateau, PlateauParams};
+use crate::sarl::config::setting_configs;
+use crate::snce::config::SnceConfig;
 use crate::{Error, Result};
 
 /// The eight offsets around a pedestrian (the authors' `agent_zone`, unit length, diagonals

@@ -8,8 +8,8 @@ use policy::checkpoint;
 use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
-use crate::demos::Demos;
-use crate::plateau::Plateau;
+use crate::snce::demos::Demos;
+use crate::snce::plateau::Plateau;
 use crate::snce::SnceTrainer;
 use crate::{Error, Result, SnceConfig};
 

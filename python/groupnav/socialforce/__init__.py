@@ -8,6 +8,8 @@
 
 ``profile="pysocialforce"`` (the default) computes what PySocialForce 1.1.2 computes,
 quirks included (``docs/socialforce.md``); ``profile="corrected"`` fixes them.
+``groupnav.socialforce.plot.SceneVisualizer`` draws a simulation as PySocialForce's
+``pysocialforce.plot.SceneVisualizer`` does (matplotlib, optional).
 ``config_file`` is a PySocialForce TOML file, read as the package reads it
 (:func:`pysocialforce_config`); ``config`` is a groupnav simulator config
 (``configs/socialforce.toml``'s format) instead. The caller's state array is never
@@ -23,7 +25,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from ._groupnav import SimCore
+from .._groupnav import SimCore
 
 # PySocialForce 1.1.2's built-in config (utils/config.py's DefaultConfig), section by section.
 _PSF_DEFAULT: dict[str, Any] = {
@@ -210,6 +212,32 @@ class PedState:
         return self.ped_states, self.group_states
 
 
+def _obstacles(obstacles: Any) -> list[tuple[float, float, float, float]]:
+    """Obstacles in every form PySocialForce takes them: ``None``, a list of
+    ``(startx, endx, starty, endy)`` sequences, or an array of shape ``(k, 4)``."""
+    if obstacles is None:
+        return []
+    try:
+        rows = np.asarray(obstacles, dtype=np.float64)
+    except (TypeError, ValueError):
+        rows = None
+    if rows is not None and rows.size == 0:
+        return []
+    if rows is None or rows.ndim != 2 or rows.shape[1] != 4:
+        for k, o in enumerate(obstacles):
+            n = len(o) if hasattr(o, "__len__") else 1
+            if n != 4:
+                raise ValueError(
+                    f"obstacles[{k}] has {n} values, expected 4: (startx, endx, starty, endy)"
+                )
+        raise ValueError(f"obstacles: expected (k, 4) numbers, got {obstacles!r}")
+    bad = np.argwhere(~np.isfinite(rows))
+    if len(bad):
+        k, j = bad[0]
+        raise ValueError(f"obstacles[{k}][{j}] = {rows[k, j]}: must be finite")
+    return [tuple(float(x) for x in r) for r in rows]  # type: ignore[misc]
+
+
 class Simulator:
     """A social force simulation with PySocialForce 1.1.2's public methods and shapes."""
 
@@ -231,14 +259,7 @@ class Simulator:
             raise TypeError(f"state has dtype {state.dtype}, expected float64")
         state = np.ascontiguousarray(state[:, :7], dtype=np.float64)
         groups = [] if groups is None else [[int(i) for i in g] for g in groups]
-        obs = []
-        for k, o in enumerate(obstacles or []):
-            o = tuple(float(x) for x in o)
-            if len(o) != 4:
-                raise ValueError(
-                    f"obstacles[{k}] has {len(o)} values, expected 4: (startx, endx, starty, endy)"
-                )
-            obs.append(o)
+        obs = _obstacles(obstacles)
         if config_file is not None and config is not None:
             raise ValueError("give config_file (PySocialForce's format) or config (groupnav's), not both")
         if config_file is not None:
@@ -279,3 +300,6 @@ class Simulator:
     def get_obstacles(self) -> list[np.ndarray]:
         """Each obstacle's sample points, ``(m, 2)``."""
         return self._core.obstacle_points()
+
+
+from . import plot  # noqa: E402  (PySocialForce's `psf.plot`; needs the names above)

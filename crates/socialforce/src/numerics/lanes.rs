@@ -3,7 +3,7 @@
 //!
 //! The math is written once over [`V`], generic in the instruction set [`Simd`], and
 //! compiled for each of them inside a `#[target_feature]` function chosen at run time
-//! ([`crate::forces::social_lanes`]). Only `+ − × ÷ √`, fused multiply-add, min/max,
+//! ([`crate::numerics::social_lanes`]). Only `+ − × ÷ √`, fused multiply-add, min/max,
 //! comparisons and bit operations are used, each correctly rounded (the plain array's
 //! `mul_add` is the C library's `fma` where the processor has no FMA unit: the same result,
 //! slowly), and the lanes never mix (sums across lanes go through [`V::sum`] in one fixed
