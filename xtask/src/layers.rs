@@ -2,7 +2,8 @@
 //!
 //! A crate may depend (normally, at build time, or as a dev-dependency) only on workspace
 //! crates of a strictly lower layer; every member must be in [`LAYERS`] and in the table of
-//! `docs/ARCHITECTURE.md` with the same layer; and no candle crate may be reachable from the
+//! `docs/ARCHITECTURE.md` with the same layer; each crate sits at its true layer (one above
+//! its highest workspace dependency, L0 without any); and no candle crate may be reachable from the
 //! simulation crates.
 
 use std::collections::BTreeMap;
@@ -22,7 +23,7 @@ pub(crate) const LAYERS: &[(&str, u32)] = &[
     ("ppo", 4),
     ("baselines", 4),
     ("groupnav-viz", 4),
-    ("groupnav-benches", 5),
+    ("groupnav-benches", 3),
     ("groupnav-train", 5),
     ("xtask", 6),
     ("groupnav-py", 6),
@@ -102,6 +103,7 @@ pub(crate) fn check(root: &Path) -> Result<()> {
             ));
             continue;
         };
+        let mut highest: Option<u32> = None;
         for dep in package["dependencies"].as_array().into_iter().flatten() {
             let dep_name = dep["name"].as_str().unwrap_or("?");
             if !names.contains(&dep_name) {
@@ -109,11 +111,19 @@ pub(crate) fn check(root: &Path) -> Result<()> {
             }
             let kind = dep["kind"].as_str().unwrap_or("normal");
             let dep_rank = rank.get(dep_name).copied().unwrap_or(u32::MAX);
+            highest = highest.max(Some(dep_rank));
             if dep_rank >= own {
                 problems.push(format!(
                     "{name} (L{own}) has a {kind} dependency on {dep_name} (L{dep_rank}): only lower layers are allowed"
                 ));
             }
+        }
+        // Each crate sits at its true layer: one above its highest dependency (L0 without).
+        let true_layer = highest.map_or(0, |h| h.saturating_add(1));
+        if own != true_layer {
+            problems.push(format!(
+                "{name} is labelled L{own}, but its highest workspace dependency puts it at L{true_layer}"
+            ));
         }
     }
     problems.extend(candle_violations(root)?);

@@ -48,6 +48,18 @@ fn code_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
         .map(|(n, l)| (n + 1, l))
 }
 
+/// The only library folders and files that may hold `unsafe` code (SIMD intrinsics, their
+/// run-time dispatch, the bounds-checked `gemm` front), as `docs/ARCHITECTURE.md` says.
+const UNSAFE_HOMES: &[&str] = &["crates/socialforce/src/numerics/", "crates/policy/src/matmul.rs"];
+
+/// Whether a code line uses `unsafe` (a block, fn, impl or attribute), not in a string.
+fn uses_unsafe(line: &str) -> bool {
+    let code = line.split("//").next().unwrap_or("");
+    ["unsafe {", "unsafe fn", "unsafe impl", "allow(unsafe_code)"]
+        .iter()
+        .any(|k| code.contains(k))
+}
+
 /// Runs the checks; the error lists every offending file and line.
 pub(crate) fn check(root: &Path) -> Result<()> {
     let mut files = Vec::new();
@@ -67,6 +79,13 @@ pub(crate) fn check(root: &Path) -> Result<()> {
         let rel_str = rel.to_string_lossy().replace('\\', "/");
         if rel_str.starts_with("crates/") && rel_str.contains("/src/") {
             for (n, line) in code_lines(&text) {
+                if uses_unsafe(line) && !UNSAFE_HOMES.iter().any(|h| rel_str.starts_with(h)) {
+                    problems.push(format!(
+                        "{}:{}: `unsafe` outside {UNSAFE_HOMES:?}",
+                        rel.display(),
+                        n
+                    ));
+                }
                 if line.contains(".unwrap()") {
                     problems.push(format!(
                         "{}:{}: `unwrap()` in library code, use `expect(\"why\")` or `?`",
@@ -109,6 +128,14 @@ mod tests {
     #[test]
     fn sources_are_tidy() {
         check(&crate::workspace_root()).unwrap();
+    }
+
+    #[test]
+    fn unsafe_detection() {
+        assert!(uses_unsafe("    unsafe { core::arch::x86_64::_mm256_add_pd(a, b) }"));
+        assert!(uses_unsafe("#![allow(unsafe_code)]"));
+        assert!(!uses_unsafe("// SAFETY: no unsafe { here }"));
+        assert!(!uses_unsafe("let safe = 1;"));
     }
 
     #[test]
