@@ -50,7 +50,10 @@ fn code_lines(text: &str) -> impl Iterator<Item = (usize, &str)> {
 
 /// The only library folders and files that may hold `unsafe` code (SIMD intrinsics, their
 /// run-time dispatch, the bounds-checked `gemm` front), as `docs/ARCHITECTURE.md` says.
-const UNSAFE_HOMES: &[&str] = &["crates/socialforce/src/numerics/", "crates/policy/src/matmul.rs"];
+const UNSAFE_HOMES: &[&str] = &[
+    "crates/socialforce/src/numerics/",
+    "crates/policy/src/matmul.rs",
+];
 
 /// Whether a code line uses `unsafe` (a block, fn, impl or attribute), not in a string.
 fn uses_unsafe(line: &str) -> bool {
@@ -132,7 +135,9 @@ mod tests {
 
     #[test]
     fn unsafe_detection() {
-        assert!(uses_unsafe("    unsafe { core::arch::x86_64::_mm256_add_pd(a, b) }"));
+        assert!(uses_unsafe(
+            "    unsafe { core::arch::x86_64::_mm256_add_pd(a, b) }"
+        ));
         assert!(uses_unsafe("#![allow(unsafe_code)]"));
         assert!(!uses_unsafe("// SAFETY: no unsafe { here }"));
         assert!(!uses_unsafe("let safe = 1;"));

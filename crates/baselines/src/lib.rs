@@ -16,12 +16,12 @@ mod snce;
 mod toml_file;
 
 pub use error::{Error, Result};
-pub use sarl::{memory, sgd};
-pub use snce::{demos, plateau};
-pub use sarl::{EpisodeLog, Progress, SarlTrainer};
 pub use sarl::config::{
     IlConfig, RlConfig, SarlConfig, SarlLog, SarlWorld, authors_reward, crowdnav_actions,
     crowdnav_reward,
 };
-pub use snce::{EpochLog, SnceProgress, SnceTrainer};
+pub use sarl::{EpisodeLog, Progress, SarlTrainer};
+pub use sarl::{memory, sgd};
 pub use snce::config::{BcConfig, ContrastConfig, DataConfig, SnceConfig, SnceLog, SnceWorld};
+pub use snce::{EpochLog, SnceProgress, SnceTrainer};
+pub use snce::{demos, plateau};

@@ -219,207 +219,313 @@ pub fn trial_metrics(trial: &Trial) -> Vec<(Metric, Real)> {
 
 /// One metric of one trial.
 pub fn metric(trial: &Trial, m: Metric) -> Real {
-    let steps = &trial.steps;
-    let n_steps = steps.len().max(1) as Real;
-    let gap = |d: Real| d - trial.robot_radius - trial.human_radius;
+    compute(m)(trial)
+}
+
+/// The function that computes a metric: one per metric, below.
+fn compute(m: Metric) -> fn(&Trial) -> Real {
     match m {
-        Metric::Success => (trial.outcome == Outcome::Success) as u8 as Real,
-        Metric::Collision => (trial.outcome == Outcome::Collision) as u8 as Real,
-        Metric::Timeout => (trial.outcome == Outcome::Timeout) as u8 as Real,
-        Metric::TimeToGoal => {
-            if trial.outcome == Outcome::Success {
-                trial.duration()
-            } else {
-                Real::NAN
-            }
-        }
-        Metric::RobotVelocity => {
-            steps
-                .iter()
-                .map(|s| s.robot_velocity.length())
-                .sum::<Real>()
-                / n_steps
-        }
-        Metric::PedestrianVelocity => mean_over(
-            steps
-                .iter()
-                .flat_map(|s| s.human_velocities.iter().map(|v| v.length())),
-        ),
-        Metric::PedestrianAngle => mean_over(steps.iter().flat_map(|s| {
-            s.human_velocities
-                .iter()
-                .zip(&s.human_positions)
-                .zip(&trial.human_goals)
-                .filter_map(|((v, p), g)| {
-                    let to_goal = *g - *p;
-                    let (speed, dist) = (v.length(), to_goal.length());
-                    if speed < 1e-6 || dist < trial.human_stop_distance {
-                        return None;
-                    }
-                    Some(
-                        (v.dot(to_goal) / (speed * dist))
-                            .clamp(-1.0, 1.0)
-                            .acos()
-                            .to_degrees(),
-                    )
-                })
-        })),
-        Metric::GroupIntersections => {
-            let n_groups = steps.first().map_or(0, |s| s.group_entries.len());
-            (0..n_groups)
-                .filter(|&g| steps.iter().any(|s| s.group_entries[g]))
-                .count() as Real
-        }
-        Metric::IndividualDiscomfort => steps
-            .iter()
-            .map(|s| s.human_distances.iter().filter(|d| gap(**d) < 0.2).count())
-            .sum::<usize>() as Real,
-        Metric::PedestrianSocialForce => mean_over(steps.iter().flat_map(|s| {
-            s.social_from_humans
-                .iter()
-                .zip(&s.social_from_robot)
-                .map(|(a, b)| (*a + *b).length())
-        })),
-        Metric::RobotSocialForce => {
-            steps
-                .iter()
-                .map(|s| s.robot_social_force.length())
-                .sum::<Real>()
-                / n_steps
-        }
-        Metric::Groups => trial.groups.len() as Real,
-        Metric::DiscomfortFrequency => {
-            steps
-                .iter()
-                .filter(|s| s.human_distances.iter().any(|d| gap(*d) < 0.2))
-                .count() as Real
-                / n_steps
-        }
-        Metric::MinSeparation => steps
-            .iter()
-            .flat_map(|s| s.human_distances.iter().map(|d| gap(*d)))
-            .fold(Real::INFINITY, Real::min),
-        Metric::PathLength => {
-            let mut prev = trial.robot_start;
-            let mut total = 0.0;
-            for s in steps {
-                total += (s.robot_position - prev).length();
-                prev = s.robot_position;
-            }
-            total
-        }
-        Metric::Jerk => mean_over(jerks(trial).iter().map(|j| j.length())),
-        Metric::Spl => {
-            let l = straight_line(trial);
-            let p = metric(trial, Metric::PathLength);
-            if trial.outcome != Outcome::Success {
-                0.0
-            } else if l <= 0.0 {
-                1.0
-            } else {
-                l / p.max(l)
-            }
-        }
-        Metric::PathLengthRatio => {
-            let l = straight_line(trial);
-            if trial.outcome == Outcome::Success && l > 0.0 {
-                metric(trial, Metric::PathLength) / l
-            } else {
-                Real::NAN
-            }
-        }
-        Metric::PathIrregularity => {
-            let p = metric(trial, Metric::PathLength);
-            if p > 0.0 {
-                metric(trial, Metric::HeadingChange) / p
-            } else {
-                Real::NAN
-            }
-        }
-        Metric::TimeNotMoving => {
-            steps
-                .iter()
-                .filter(|s| s.robot_velocity.length() < NOT_MOVING)
-                .count() as Real
-                * trial.time_step
-        }
-        Metric::FailureToProgress => {
-            let w = (PROGRESS_WINDOW / trial.time_step).round() as usize;
-            let d: Vec<Real> = std::iter::once(trial.robot_start)
-                .chain(steps.iter().map(|s| s.robot_position))
-                .map(|p| (trial.robot_goal - p).length())
-                .collect();
-            (d.len() > w && d.windows(w + 1).any(|x| x[0] - x[w] < MIN_PROGRESS)) as u8 as Real
-        }
-        Metric::AccelerationMean => mean_over(accelerations(trial).iter().map(|a| a.length())),
-        Metric::AccelerationMax => max_over(accelerations(trial).iter().map(|a| a.length())),
-        Metric::JerkMax => max_over(jerks(trial).iter().map(|j| j.length())),
-        Metric::HeadingChange => {
-            let headings: Vec<Real> = steps
-                .iter()
-                .filter(|s| s.robot_velocity.length() >= 1e-6)
-                .map(|s| s.robot_velocity.y.atan2(s.robot_velocity.x))
-                .collect();
-            headings
-                .windows(2)
-                .map(|w| wrap_angle(w[1] - w[0]).abs())
-                .sum()
-        }
-        Metric::MinTimeToCollision => {
-            let reach = trial.robot_radius + trial.human_radius;
-            let start = trial
-                .human_starts
-                .iter()
-                .zip(&trial.human_start_velocities)
-                .map(|(p, v)| {
-                    time_to_collision(
-                        *p - trial.robot_start,
-                        *v - trial.robot_start_velocity,
-                        reach,
-                    )
-                });
-            let later = steps.iter().flat_map(|s| {
-                s.human_positions
-                    .iter()
-                    .zip(&s.human_velocities)
-                    .map(move |(p, v)| {
-                        time_to_collision(*p - s.robot_position, *v - s.robot_velocity, reach)
-                    })
-            });
-            let t = start.chain(later).fold(Real::INFINITY, Real::min);
-            if t.is_finite() { t } else { Real::NAN }
-        }
-        Metric::MinDistance => steps
-            .iter()
-            .flat_map(|s| s.human_distances.iter().copied())
-            .fold(Real::INFINITY, Real::min),
-        Metric::IntimateSpace => share_within(trial, INTIMATE),
-        Metric::PersonalSpace => share_within(trial, PERSONAL),
-        Metric::SocialSpace => share_within(trial, SOCIAL),
-        Metric::PersonalSpaceCompliance => 1.0 - share_within(trial, COMPLIANCE),
-        Metric::GroupSpaceShare => {
-            steps
-                .iter()
-                .filter(|s| s.group_entries.iter().any(|e| *e))
-                .count() as Real
-                / n_steps
-        }
-        Metric::GroupSpaceLongest => {
-            let (mut run, mut longest) = (0usize, 0usize);
-            for s in steps {
-                run = if s.group_entries.iter().any(|e| *e) {
-                    run + 1
-                } else {
-                    0
-                };
-                longest = longest.max(run);
-            }
-            longest as Real * trial.time_step
-        }
+        Metric::Success => success,
+        Metric::Collision => collision,
+        Metric::Timeout => timeout,
+        Metric::TimeToGoal => time_to_goal,
+        Metric::RobotVelocity => robot_velocity,
+        Metric::PedestrianVelocity => pedestrian_velocity,
+        Metric::PedestrianAngle => pedestrian_angle,
+        Metric::GroupIntersections => group_intersections,
+        Metric::IndividualDiscomfort => individual_discomfort,
+        Metric::PedestrianSocialForce => pedestrian_social_force,
+        Metric::RobotSocialForce => robot_social_force,
+        Metric::Groups => groups,
+        Metric::DiscomfortFrequency => discomfort_frequency,
+        Metric::MinSeparation => min_separation,
+        Metric::PathLength => path_length,
+        Metric::Jerk => jerk,
+        Metric::Spl => spl,
+        Metric::PathLengthRatio => path_length_ratio,
+        Metric::PathIrregularity => path_irregularity,
+        Metric::TimeNotMoving => time_not_moving,
+        Metric::FailureToProgress => failure_to_progress,
+        Metric::AccelerationMean => |t| mean_over(accelerations(t).iter().map(|a| a.length())),
+        Metric::AccelerationMax => |t| max_over(accelerations(t).iter().map(|a| a.length())),
+        Metric::JerkMax => |t| max_over(jerks(t).iter().map(|j| j.length())),
+        Metric::HeadingChange => heading_change,
+        Metric::MinTimeToCollision => min_time_to_collision,
+        Metric::MinDistance => min_distance,
+        Metric::IntimateSpace => |t| share_within(t, INTIMATE),
+        Metric::PersonalSpace => |t| share_within(t, PERSONAL),
+        Metric::SocialSpace => |t| share_within(t, SOCIAL),
+        Metric::PersonalSpaceCompliance => |t| 1.0 - share_within(t, COMPLIANCE),
+        Metric::GroupSpaceShare => group_space_share,
+        Metric::GroupSpaceLongest => group_space_longest,
         // The environment's collisions are all with pedestrians: it has no walls yet.
-        Metric::CollisionPedestrian => (trial.outcome == Outcome::Collision) as u8 as Real,
-        Metric::CollisionWall => 0.0,
+        Metric::CollisionPedestrian => collision,
+        Metric::CollisionWall => |_| 0.0,
     }
+}
+
+fn is(trial: &Trial, outcome: Outcome) -> Real {
+    (trial.outcome == outcome) as u8 as Real
+}
+
+fn success(t: &Trial) -> Real {
+    is(t, Outcome::Success)
+}
+
+fn collision(t: &Trial) -> Real {
+    is(t, Outcome::Collision)
+}
+
+fn timeout(t: &Trial) -> Real {
+    is(t, Outcome::Timeout)
+}
+
+/// The number of steps, at least 1 (the denominator of every per-step mean and share).
+fn n_steps(trial: &Trial) -> Real {
+    trial.steps.len().max(1) as Real
+}
+
+/// A pedestrian's boundary gap to the robot from their centres' distance.
+fn gap(trial: &Trial, d: Real) -> Real {
+    d - trial.robot_radius - trial.human_radius
+}
+
+fn time_to_goal(trial: &Trial) -> Real {
+    if trial.outcome == Outcome::Success {
+        trial.duration()
+    } else {
+        Real::NAN
+    }
+}
+
+fn robot_velocity(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .map(|s| s.robot_velocity.length())
+        .sum::<Real>()
+        / n_steps(trial)
+}
+
+fn pedestrian_velocity(trial: &Trial) -> Real {
+    mean_over(
+        trial
+            .steps
+            .iter()
+            .flat_map(|s| s.human_velocities.iter().map(|v| v.length())),
+    )
+}
+
+fn pedestrian_angle(trial: &Trial) -> Real {
+    mean_over(trial.steps.iter().flat_map(|s| {
+        s.human_velocities
+            .iter()
+            .zip(&s.human_positions)
+            .zip(&trial.human_goals)
+            .filter_map(|((v, p), g)| {
+                let to_goal = *g - *p;
+                let (speed, dist) = (v.length(), to_goal.length());
+                if speed < 1e-6 || dist < trial.human_stop_distance {
+                    return None;
+                }
+                Some(
+                    (v.dot(to_goal) / (speed * dist))
+                        .clamp(-1.0, 1.0)
+                        .acos()
+                        .to_degrees(),
+                )
+            })
+    }))
+}
+
+fn group_intersections(trial: &Trial) -> Real {
+    let steps = &trial.steps;
+    let n_groups = steps.first().map_or(0, |s| s.group_entries.len());
+    (0..n_groups)
+        .filter(|&g| steps.iter().any(|s| s.group_entries[g]))
+        .count() as Real
+}
+
+fn individual_discomfort(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .map(|s| {
+            s.human_distances
+                .iter()
+                .filter(|d| gap(trial, **d) < 0.2)
+                .count()
+        })
+        .sum::<usize>() as Real
+}
+
+fn pedestrian_social_force(trial: &Trial) -> Real {
+    mean_over(trial.steps.iter().flat_map(|s| {
+        s.social_from_humans
+            .iter()
+            .zip(&s.social_from_robot)
+            .map(|(a, b)| (*a + *b).length())
+    }))
+}
+
+fn robot_social_force(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .map(|s| s.robot_social_force.length())
+        .sum::<Real>()
+        / n_steps(trial)
+}
+
+fn groups(trial: &Trial) -> Real {
+    trial.groups.len() as Real
+}
+
+fn discomfort_frequency(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .filter(|s| s.human_distances.iter().any(|d| gap(trial, *d) < 0.2))
+        .count() as Real
+        / n_steps(trial)
+}
+
+fn min_separation(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .flat_map(|s| s.human_distances.iter().map(|d| gap(trial, *d)))
+        .fold(Real::INFINITY, Real::min)
+}
+
+fn path_length(trial: &Trial) -> Real {
+    let mut prev = trial.robot_start;
+    let mut total = 0.0;
+    for s in &trial.steps {
+        total += (s.robot_position - prev).length();
+        prev = s.robot_position;
+    }
+    total
+}
+
+fn jerk(trial: &Trial) -> Real {
+    mean_over(jerks(trial).iter().map(|j| j.length()))
+}
+
+fn spl(trial: &Trial) -> Real {
+    let l = straight_line(trial);
+    let p = path_length(trial);
+    if trial.outcome != Outcome::Success {
+        0.0
+    } else if l <= 0.0 {
+        1.0
+    } else {
+        l / p.max(l)
+    }
+}
+
+fn path_length_ratio(trial: &Trial) -> Real {
+    let l = straight_line(trial);
+    if trial.outcome == Outcome::Success && l > 0.0 {
+        path_length(trial) / l
+    } else {
+        Real::NAN
+    }
+}
+
+fn path_irregularity(trial: &Trial) -> Real {
+    let p = path_length(trial);
+    if p > 0.0 {
+        heading_change(trial) / p
+    } else {
+        Real::NAN
+    }
+}
+
+fn time_not_moving(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .filter(|s| s.robot_velocity.length() < NOT_MOVING)
+        .count() as Real
+        * trial.time_step
+}
+
+fn failure_to_progress(trial: &Trial) -> Real {
+    let w = (PROGRESS_WINDOW / trial.time_step).round() as usize;
+    let d: Vec<Real> = std::iter::once(trial.robot_start)
+        .chain(trial.steps.iter().map(|s| s.robot_position))
+        .map(|p| (trial.robot_goal - p).length())
+        .collect();
+    (d.len() > w && d.windows(w + 1).any(|x| x[0] - x[w] < MIN_PROGRESS)) as u8 as Real
+}
+
+fn heading_change(trial: &Trial) -> Real {
+    let headings: Vec<Real> = trial
+        .steps
+        .iter()
+        .filter(|s| s.robot_velocity.length() >= 1e-6)
+        .map(|s| s.robot_velocity.y.atan2(s.robot_velocity.x))
+        .collect();
+    headings
+        .windows(2)
+        .map(|w| wrap_angle(w[1] - w[0]).abs())
+        .sum()
+}
+
+fn min_time_to_collision(trial: &Trial) -> Real {
+    let reach = trial.robot_radius + trial.human_radius;
+    let start = trial
+        .human_starts
+        .iter()
+        .zip(&trial.human_start_velocities)
+        .map(|(p, v)| {
+            time_to_collision(
+                *p - trial.robot_start,
+                *v - trial.robot_start_velocity,
+                reach,
+            )
+        });
+    let later = trial.steps.iter().flat_map(|s| {
+        s.human_positions
+            .iter()
+            .zip(&s.human_velocities)
+            .map(move |(p, v)| {
+                time_to_collision(*p - s.robot_position, *v - s.robot_velocity, reach)
+            })
+    });
+    let t = start.chain(later).fold(Real::INFINITY, Real::min);
+    if t.is_finite() { t } else { Real::NAN }
+}
+
+fn min_distance(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .flat_map(|s| s.human_distances.iter().copied())
+        .fold(Real::INFINITY, Real::min)
+}
+
+fn group_space_share(trial: &Trial) -> Real {
+    trial
+        .steps
+        .iter()
+        .filter(|s| s.group_entries.iter().any(|e| *e))
+        .count() as Real
+        / n_steps(trial)
+}
+
+fn group_space_longest(trial: &Trial) -> Real {
+    let (mut run, mut longest) = (0usize, 0usize);
+    for s in &trial.steps {
+        run = if s.group_entries.iter().any(|e| *e) {
+            run + 1
+        } else {
+            0
+        };
+        longest = longest.max(run);
+    }
+    longest as Real * trial.time_step
 }
 
 /// Below this speed the robot is not moving (m/s; Francis et al.'s "time not moving").

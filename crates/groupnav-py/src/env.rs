@@ -27,7 +27,10 @@ pub(crate) fn check_shape(name: &str, shape: &[usize], want: &[usize]) -> PyResu
 
 /// A finished trial's metrics as a dict under `cargo xtask eval`'s keys (without `eval/`);
 /// an undefined metric (time to goal without success) is None, as JSON's null.
-pub(crate) fn metrics_dict<'py>(py: Python<'py>, trial: &eval::Trial) -> PyResult<Bound<'py, PyDict>> {
+pub(crate) fn metrics_dict<'py>(
+    py: Python<'py>,
+    trial: &eval::Trial,
+) -> PyResult<Bound<'py, PyDict>> {
     let m = PyDict::new(py);
     for (metric, value) in eval::trial_metrics(trial) {
         let value = (!value.is_nan()).then_some(value);

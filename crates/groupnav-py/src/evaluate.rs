@@ -165,7 +165,9 @@ impl TrialBatch {
             )));
         }
         if seed < 0 {
-            return Err(PyValueError::new_err(format!("seed = {seed}: must be >= 0")));
+            return Err(PyValueError::new_err(format!(
+                "seed = {seed}: must be >= 0"
+            )));
         }
         let (trials, seed) = (trials as u64, seed as u64);
         let humans = crate::world::count("humans", Some(humans))?.unwrap_or(0);

@@ -8,7 +8,7 @@
 //! `gymnasium.vector.SyncVectorEnv` over the single environment does after
 //! `reset(seed=s)` (environment k is seeded `s + k`).
 
-use crowdnav::{Action, Autoreset, Env, EnvConfig, InputLayout, Outcome, Transition, VecEnv, Vec2};
+use crowdnav::{Action, Autoreset, Env, EnvConfig, InputLayout, Outcome, Transition, Vec2, VecEnv};
 use eval::TrialRecorder;
 use numpy::PyUntypedArrayMethods;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray1, PyReadwriteArray3};
@@ -276,7 +276,9 @@ impl VecCore {
         let (setting, metrics) = (self.setting.as_str(), self.metrics);
         let (venv, tracks) = (&mut self.venv, &mut self.tracks);
         py.detach(|| -> crowdnav::Result<()> {
-            venv.step_with(actions, tracks, |t, track| track.record(t, setting, metrics))?;
+            venv.step_with(actions, tracks, |t, track| {
+                track.record(t, setting, metrics)
+            })?;
             venv.write_inputs(&layout, obs);
             Ok(())
         })

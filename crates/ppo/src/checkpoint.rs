@@ -144,10 +144,7 @@ impl Trainer {
         if meta.envs.len() != n {
             return Err(bad(
                 path,
-                format!(
-                    "holds {} environments, the config has {n}",
-                    meta.envs.len(),
-                ),
+                format!("holds {} environments, the config has {n}", meta.envs.len(),),
             ));
         }
         trainer.net.set_flat(&params)?;

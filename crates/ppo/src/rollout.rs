@@ -32,7 +32,9 @@ impl Track {
 
     /// Records a step (the vector's hook, before an ended episode's environment is reset).
     fn record(&mut self, t: Transition<'_>, layout: &InputLayout) {
-        let step = t.step.expect("the rollout's vector resets in the same step");
+        let step = t
+            .step
+            .expect("the rollout's vector resets in the same step");
         self.ret += step.reward;
         let act = match t.action {
             Action::Discrete(a) => a as u8,

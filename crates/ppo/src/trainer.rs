@@ -151,10 +151,11 @@ pub fn setting_configs(cfg: &TrainConfig, base: &EnvConfig) -> Result<Vec<EnvCon
             }
             c.validate()?;
             crowdnav::InputLayout::rotated_rows(cfg.net.max_humans)
-                .check_fits(cfg.net.row_features, cfg.net.n_actions, &c).map_err(|why| Error::Config {
-                path: "net".into(),
-                message: why,
-            })?;
+                .check_fits(cfg.net.row_features, cfg.net.n_actions, &c)
+                .map_err(|why| Error::Config {
+                    path: "net".into(),
+                    message: why,
+                })?;
             Ok(c)
         })
         .collect()

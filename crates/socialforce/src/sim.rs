@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Profile, SocialForceConfig};
 use crate::forces::group::{self, Groups};
 use crate::forces::social::{self, CorrectedSocial};
-use crate::numerics::social_exact_lanes;
 use crate::forces::{desired, fast_norm, hypot, normalize_with, obstacle};
+use crate::numerics::social_exact_lanes;
 use crate::{Error, Real, Result, Vec2};
 
 /// One agent's initial state.

@@ -196,9 +196,11 @@ fn env_config(
     env_config: &Path,
     train_config: &Path,
 ) -> Result<crowdnav::EnvConfig> {
-    crowdnav::EnvConfig::from_toml_file(&spec.resolve_in_config(env_config)).map_err(|e| Error::Config {
-        path: train_config.to_path_buf(),
-        message: format!("its environment config: {e}"),
+    crowdnav::EnvConfig::from_toml_file(&spec.resolve_in_config(env_config)).map_err(|e| {
+        Error::Config {
+            path: train_config.to_path_buf(),
+            message: format!("its environment config: {e}"),
+        }
     })
 }
 

@@ -334,10 +334,11 @@ pub(crate) fn setting_configs(
             let c = setting.config(&base);
             c.validate()?;
             crowdnav::InputLayout::rotated_rows(net.max_humans)
-                .check_fits(net.row_features, net.n_actions, &c).map_err(|why| Error::Config {
-                path: "net".into(),
-                message: why,
-            })?;
+                .check_fits(net.row_features, net.n_actions, &c)
+                .map_err(|why| Error::Config {
+                    path: "net".into(),
+                    message: why,
+                })?;
             Ok(c)
         })
         .collect()

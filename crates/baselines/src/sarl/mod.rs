@@ -23,8 +23,8 @@ use policy::AttentionNet;
 use rand::RngExt;
 use rayon::prelude::*;
 
-use crate::sarl::memory::Memory;
 use crate::sarl::config::SarlConfig;
+use crate::sarl::memory::Memory;
 use crate::sarl::sgd::Sgd;
 use crate::sarl::value_fit::value_step;
 use crate::{Error, Result};

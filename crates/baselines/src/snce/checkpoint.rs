@@ -8,9 +8,9 @@ use policy::checkpoint;
 use policy::file::write_atomic;
 use serde::{Deserialize, Serialize};
 
+use crate::snce::SnceTrainer;
 use crate::snce::demos::Demos;
 use crate::snce::plateau::Plateau;
-use crate::snce::SnceTrainer;
 use crate::{Error, Result, SnceConfig};
 
 const FORMAT: &str = "groupnav-socialnce-checkpoint/1";

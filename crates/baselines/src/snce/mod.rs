@@ -18,10 +18,10 @@ use policy::sail::fused::{Events, Frames};
 use policy::sail::{EventSamples, SailNet, sail_input};
 use rand::RngExt;
 
-use crate::snce::demos::{Demos, collect};
-use crate::snce::plateau::{Plateau, PlateauParams};
 use crate::sarl::config::setting_configs;
 use crate::snce::config::SnceConfig;
+use crate::snce::demos::{Demos, collect};
+use crate::snce::plateau::{Plateau, PlateauParams};
 use crate::{Error, Result};
 
 /// The eight offsets around a pedestrian (the authors' `agent_zone`, unit length, diagonals

@@ -5,8 +5,8 @@
 use wide::f64x4;
 
 use crate::config::SocialTermConfig;
-use crate::numerics::social_lanes::{self, Run, Sorted};
 use crate::forces::{normalize, np_sign};
+use crate::numerics::social_lanes::{self, Run, Sorted};
 use crate::{Real, Vec2};
 
 /// Force on agent i from agent j, PySocialForce's way, without the factor.

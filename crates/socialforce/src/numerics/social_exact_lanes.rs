@@ -17,11 +17,11 @@
 #![allow(unsafe_code)]
 
 use crate::config::SocialTermConfig;
+use crate::forces::social;
 use crate::numerics::exact_lanes::{Tables, lanes_are_this_c_library};
 #[cfg(target_arch = "x86_64")]
 use crate::numerics::lanes::{Avx2, Avx512};
 use crate::numerics::lanes::{LANES, Simd, Two, V};
-use crate::forces::social;
 use crate::numerics::social_lanes::Level;
 use crate::{Real, Vec2};
 

@@ -17,8 +17,8 @@
 
 #![allow(unsafe_code)]
 
-use crate::numerics::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
 use crate::forces::social::CorrectedSocial;
+use crate::numerics::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
 use crate::{Real, Vec2};
 
 /// The agents in search order, one array per coordinate, padded by four vectors of zeros;
