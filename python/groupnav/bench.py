@@ -19,6 +19,7 @@ import json
 import logging
 import statistics
 import time
+from typing import Any
 
 import numpy as np
 
@@ -32,7 +33,7 @@ def _median_rate(fn, items: int, repeats: int) -> float:
     return statistics.median(rates)
 
 
-def bench_vector(num_envs: int = 64, steps: int = 200, repeats: int = 5) -> dict:
+def bench_vector(num_envs: int = 64, steps: int = 200, repeats: int = 5) -> dict[str, Any]:
     from gymnasium.vector import SyncVectorEnv
 
     import groupnav
@@ -62,7 +63,7 @@ def bench_vector(num_envs: int = 64, steps: int = 200, repeats: int = 5) -> dict
     }
 
 
-def bench_single(steps: int = 2000, repeats: int = 5) -> dict:
+def bench_single(steps: int = 2000, repeats: int = 5) -> dict[str, Any]:
     import groupnav
 
     env = groupnav.GroupCrossingEnv(setting="stochastic", humans=10)
@@ -136,7 +137,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args(argv)
-    result = {
+    result: dict[str, Any] = {
         "vector": bench_vector(),
         "single": bench_single(),
         "socialforce": bench_socialforce(),

@@ -129,7 +129,7 @@ def pose_log(model: str | os.PathLike, setting: str = "single", humans: int = 10
     policy = Policy.load(model)
     env = GroupCrossingEnv(setting=setting, humans=humans, actions="continuous")
     env.reset(seed=seed, options={"episode": episode})
-    core = env.unwrapped._core
+    core = env._core
     log, commands = [], []
     t = 0.0
     while True:

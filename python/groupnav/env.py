@@ -130,7 +130,7 @@ class GroupCrossingEnv(gym.Env):
         }
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(**state["kwargs"])
+        GroupCrossingEnv.__init__(self, **state["kwargs"])
         self._scene_seed = state["scene_seed"]
         self._episode = state["episode"]
         self._np_random = state["np_random"]
@@ -139,6 +139,17 @@ class GroupCrossingEnv(gym.Env):
     def setting(self) -> str:
         """The setting's name, e.g. ``stochastic/10``."""
         return self._core.setting
+
+    def world_state(self) -> tuple[tuple[float, float, float, float], tuple[float, float], np.ndarray]:
+        """The world-frame state as a tracker would give it (float64): the robot's
+        ``(px, py, vx, vy)``, its goal ``(gx, gy)`` and the pedestrians' ``(n, 4)``
+        ``[px, py, vx, vy]``: :meth:`groupnav.Policy.command`'s arguments."""
+        return self._core.world_state()
+
+    @property
+    def done(self) -> bool:
+        """Whether the current episode has ended (``reset()`` starts the next)."""
+        return self._core.done
 
     def action_velocities(self) -> np.ndarray:
         """The discrete actions' velocities, ``(81, 2)`` in m/s (world frame)."""

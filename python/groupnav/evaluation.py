@@ -20,11 +20,18 @@ from ._groupnav import JOINT_STATE_LEN, TrialBatch, evaluate_named
 _BUILT_IN = ("straight", "orca", "social-force")
 
 
-def _settings(setting: str | Sequence[str], humans: int | Sequence[int]) -> list[tuple[str, int]]:
+def _settings(
+    setting: str | Sequence[str], humans: int | Sequence[int] | str
+) -> list[tuple[str, int]]:
     groupings = ["single", "stochastic"] if setting == "all" else (
         [setting] if isinstance(setting, str) else list(setting)
     )
-    counts = [5, 10] if humans == "all" else ([humans] if isinstance(humans, int) else list(humans))
+    if isinstance(humans, str):
+        if humans != "all":
+            raise ValueError(f"humans = {humans!r}: expected a count, counts or 'all'")
+        counts: list[int] = [5, 10]
+    else:
+        counts = [humans] if isinstance(humans, int) else list(humans)
     return [(g, int(n)) for g in groupings for n in counts]
 
 
@@ -77,7 +84,7 @@ def evaluate(
         "settings": reports,
     }
     if trajectories:
-        result["trajectories"] = [json.loads(line) for line in lines.splitlines()]
+        result["trajectories"] = [json.loads(line) for line in (lines or "").splitlines()]
     return result
 
 

@@ -95,7 +95,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         self._reset_done = False
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=seed)  # type: ignore[arg-type]  # a list of seeds, as SyncVectorEnv takes
         if options:
             raise ValueError(f"unknown reset options {sorted(options)}")
         if seed is None:
@@ -149,7 +149,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         return {"kwargs": self._kwargs}
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__init__(**state["kwargs"])
+        GroupCrossingVectorEnv.__init__(self, **state["kwargs"])
 
 
 def make_vec(num_envs: int = 64, **kwargs: Any) -> GroupCrossingVectorEnv:

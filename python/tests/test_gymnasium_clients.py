@@ -62,7 +62,7 @@ def test_vector_infos_carry_the_single_envs_outcome_and_metrics():
             for key, values in b["metrics"].items():
                 if key.startswith("_"):
                     continue
-                assert a["metrics"][key][k] == values[k], key
+                np.testing.assert_equal(a["metrics"][key][k], values[k], err_msg=key)
         assert "episode" not in a
 
 
@@ -90,7 +90,9 @@ def test_record_episode_statistics_and_flatten_observation_work_unchanged():
 
 
 def _make(**kwargs):
-    return lambda: gym.make(ID, **kwargs)
+    # "module:id" makes Gymnasium import groupnav (which registers the id) in a fresh
+    # subprocess, as the "spawn" and "forkserver" start methods need.
+    return lambda: gym.make(f"groupnav:{ID}", **kwargs)
 
 
 def test_async_vector_env_in_subprocesses_equals_the_rust_vector_env():
@@ -149,7 +151,7 @@ def test_stable_baselines3_ppo_trains_through_subproc_vec_env(tmp_path):
         warnings.simplefilter("error")
         check_env(groupnav.GroupCrossingEnv(setting="single", humans=5))
     venv = make_vec_env(
-        ID, n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, env_kwargs=dict(humans=5),
+        f"groupnav:{ID}", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, env_kwargs=dict(humans=5),
         monitor_dir=str(tmp_path),
     )
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=256, n_epochs=1, seed=0, verbose=0)

@@ -26,7 +26,7 @@ def replay(tmp_path, model: str, continuous: bool, trials: int = 2):
     for i, trial in enumerate(recorded):
         env.reset(seed=4, options={"episode": i})
         for step in trial["steps"]:
-            robot, goal, peds = env.unwrapped._core.world_state()
+            robot, goal, peds = env.world_state()
             v = np.array(policy.command(robot, goal, peds))
             if continuous:
                 np.testing.assert_allclose(v, step["robot_velocity"], atol=1e-9)
@@ -34,7 +34,7 @@ def replay(tmp_path, model: str, continuous: bool, trials: int = 2):
             else:
                 np.testing.assert_array_equal(v, step["robot_velocity"])
                 env.step(int(np.argmin(np.linalg.norm(table - v, axis=1))))
-        assert env.unwrapped._core.done
+        assert env.done
     return policy
 
 

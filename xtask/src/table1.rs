@@ -69,22 +69,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     } else {
         args.models.clone()
     };
-    let policies = models
-        .iter()
-        .map(|m| {
-            if !m.exists() {
-                bail!(
-                    "model file {} is missing (train it: see docs/training.md and docs/baselines.md)",
-                    m.display()
-                );
-            }
-            Ok(eval::agents::Choice::parse(
-                &format!("learned={}", m.display()),
-                &cfg,
-            )?)
-        })
-        .collect::<Result<Vec<_>>>()?;
-    unique_names(&policies)?;
+    let policies = load_models(&models, &cfg)?;
     let figure = Setting::parse(&args.figure_setting)
         .map_err(|why| anyhow::anyhow!("--figure-setting {why}"))?;
     std::fs::create_dir_all(&args.out)
@@ -116,66 +101,13 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &args.out.join("results.json"),
         serde_json::to_string_pretty(&results)?.as_bytes(),
     )?;
-    let columns =
-        eval::Columns::parse(&args.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))?;
-    let md = eval::markdown_with(&reports, columns);
-    let beside = eval::paper::markdown_beside_paper(&reports);
-    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
-    write_atomic(
-        &args.out.join("table.tex"),
-        eval::latex_with(&reports, columns).as_bytes(),
-    )?;
-    write_atomic(
-        &args.out.join("table.csv"),
-        eval::csv_with(&reports, columns).as_bytes(),
-    )?;
-    write_atomic(&args.out.join("table_vs_paper.md"), beside.as_bytes())?;
-    write_atomic(
-        &args.out.join("table_vs_paper.csv"),
-        eval::paper::csv_beside_paper(&reports).as_bytes(),
-    )?;
-
-    // Fig. 4: the first trial of the figure's setting where SARL succeeds through a group
-    // and the group-aware policy succeeds around every group (else the first both succeed).
-    let name = |k: usize| policies[k].name();
-    let ga = (0..policies.len()).find(|k| name(*k) == "group-aware");
-    let sarl = (0..policies.len()).find(|k| name(*k) == "sarl");
+    let beside = write_tables(args, &reports)?;
     let s = settings.iter().position(|x| *x == figure);
-    let mut figure_note = String::from("no Fig. 4 pair (it needs group-aware and sarl rows)");
-    if let (Some(ga), Some(sarl), Some(s)) = (ga, sarl, s) {
-        let n = policies.len();
-        let (tg, ts) = (&trials[s * n + ga], &trials[s * n + sarl]);
-        let ok = |t: &Trial| t.outcome == crowdnav::Outcome::Success;
-        let groups = |t: &Trial| metric(t, Metric::GroupIntersections);
-        let pick = (0..tg.len())
-            .find(|&i| ok(&tg[i]) && ok(&ts[i]) && groups(&tg[i]) == 0.0 && groups(&ts[i]) > 0.0)
-            .or_else(|| (0..tg.len()).find(|&i| ok(&tg[i]) && ok(&ts[i])));
-        if let Some(i) = pick {
-            let c = figure.config(&cfg);
-            let mut pair = Vec::new();
-            for k in [sarl, ga] {
-                let mut agent = policies[k].make();
-                pair.push(run_trial(
-                    &c,
-                    &figure.name(),
-                    args.seed,
-                    i as u64,
-                    name(k),
-                    &mut agent,
-                )?);
-            }
-            let path = args.out.join("fig4.png");
-            crate::figures::plot::register_font();
-            crate::figures::render::draw_trials(&pair, &path)?;
-            figure_note = format!(
-                "fig4.png: {} trial {i} (seed {}), SARL {} group intersection(s), group-aware {}",
-                figure.name(),
-                args.seed,
-                groups(&ts[i]),
-                groups(&tg[i])
-            );
-        }
+    let figure_note = match s {
+        Some(s) => fig4(args, &cfg, &policies, figure, &trials[s * policies.len()..])?,
+        None => None,
     }
+    .unwrap_or_else(|| String::from("no Fig. 4 pair (it needs group-aware and sarl rows)"));
     println!("{beside}");
     eprintln!("{figure_note}");
     eprintln!(
@@ -184,4 +116,100 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         start.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// The policies of the model files, one row each (names unique).
+fn load_models(models: &[PathBuf], cfg: &EnvConfig) -> Result<Vec<eval::agents::Choice>> {
+    let policies = models
+        .iter()
+        .map(|m| {
+            if !m.exists() {
+                bail!(
+                    "model file {} is missing (train it: see docs/training.md and docs/baselines.md)",
+                    m.display()
+                );
+            }
+            Ok(eval::agents::Choice::parse(
+                &format!("learned={}", m.display()),
+                cfg,
+            )?)
+        })
+        .collect::<Result<Vec<_>>>()?;
+    unique_names(&policies)?;
+    Ok(policies)
+}
+
+/// Writes the table in every format and the comparison with the paper; returns the latter
+/// (Markdown) for the terminal.
+fn write_tables(args: &Args, reports: &[eval::SettingReport]) -> Result<String> {
+    let columns =
+        eval::Columns::parse(&args.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))?;
+    let md = eval::markdown_with(reports, columns);
+    let beside = eval::paper::markdown_beside_paper(reports);
+    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
+    write_atomic(
+        &args.out.join("table.tex"),
+        eval::latex_with(reports, columns).as_bytes(),
+    )?;
+    write_atomic(
+        &args.out.join("table.csv"),
+        eval::csv_with(reports, columns).as_bytes(),
+    )?;
+    write_atomic(&args.out.join("table_vs_paper.md"), beside.as_bytes())?;
+    write_atomic(
+        &args.out.join("table_vs_paper.csv"),
+        eval::paper::csv_beside_paper(reports).as_bytes(),
+    )?;
+    Ok(beside)
+}
+
+/// Fig. 4: the first trial of the figure's setting where SARL succeeds through a group and
+/// the group-aware policy succeeds around every group (else the first both succeed), drawn
+/// to `fig4.png`; `trials` are the setting's, one list per policy. Its note, or `None`
+/// without a group-aware and a SARL row or a trial both succeed in.
+fn fig4(
+    args: &Args,
+    cfg: &EnvConfig,
+    policies: &[eval::agents::Choice],
+    figure: Setting,
+    trials: &[Vec<Trial>],
+) -> Result<Option<String>> {
+    let name = |k: usize| policies[k].name();
+    let ga = (0..policies.len()).find(|k| name(*k) == "group-aware");
+    let sarl = (0..policies.len()).find(|k| name(*k) == "sarl");
+    let (Some(ga), Some(sarl)) = (ga, sarl) else {
+        return Ok(None);
+    };
+    let (tg, ts) = (&trials[ga], &trials[sarl]);
+    let ok = |t: &Trial| t.outcome == crowdnav::Outcome::Success;
+    let groups = |t: &Trial| metric(t, Metric::GroupIntersections);
+    let pick = (0..tg.len())
+        .find(|&i| ok(&tg[i]) && ok(&ts[i]) && groups(&tg[i]) == 0.0 && groups(&ts[i]) > 0.0)
+        .or_else(|| (0..tg.len()).find(|&i| ok(&tg[i]) && ok(&ts[i])));
+    let Some(i) = pick else {
+        return Ok(None);
+    };
+    let c = figure.config(cfg);
+    let mut pair = Vec::new();
+    for k in [sarl, ga] {
+        let mut agent = policies[k].make();
+        pair.push(run_trial(
+            &c,
+            &figure.name(),
+            args.seed,
+            i as u64,
+            name(k),
+            &mut agent,
+        )?);
+    }
+    let path = args.out.join("fig4.png");
+    crate::figures::plot::register_font();
+    crate::figures::render::draw_trials(&pair, &path)?;
+    Ok(Some(format!(
+        "fig4.png: {} trial {i} (seed {}), SARL {} group intersection(s), group-aware {}",
+        figure.name(),
+        args.seed,
+        groups(&ts[i]),
+        groups(&tg[i])
+    )))
 }

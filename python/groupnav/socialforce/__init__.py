@@ -52,7 +52,7 @@ def _load_toml(path: str) -> dict[str, Any]:
         import tomllib  # Python >= 3.11
     except ImportError:  # pragma: no cover (older Pythons)
         try:
-            import tomli as tomllib
+            import tomli as tomllib  # type: ignore[no-redef]
         except ImportError:
             import toml  # PySocialForce's own dependency
 
@@ -244,7 +244,7 @@ class Simulator:
     def __init__(
         self,
         state,
-        groups: Sequence[Sequence[int]] | None = None,
+        groups: Sequence[Sequence[int]] | None = None,  # as PySocialForce takes them
         obstacles: Sequence[Sequence[float]] | None = None,
         config_file: str | os.PathLike | None = None,
         profile: str = "pysocialforce",
@@ -258,7 +258,7 @@ class Simulator:
         if not np.issubdtype(state.dtype, np.number):
             raise TypeError(f"state has dtype {state.dtype}, expected float64")
         state = np.ascontiguousarray(state[:, :7], dtype=np.float64)
-        groups = [] if groups is None else [[int(i) for i in g] for g in groups]
+        members: list[list[int]] = [] if groups is None else [[int(i) for i in g] for g in groups]
         obs = _obstacles(obstacles)
         if config_file is not None and config is not None:
             raise ValueError("give config_file (PySocialForce's format) or config (groupnav's), not both")
@@ -268,10 +268,10 @@ class Simulator:
                 translated = os.path.join(tmp, "socialforce.toml")
                 with open(translated, "w") as f:
                     f.write(text)
-                self._core = SimCore(state, groups, obs, translated, profile)
+                self._core = SimCore(state, members, obs, translated, profile)
         else:
-            self._core = SimCore(state, groups, obs, None if config is None else os.fspath(config), profile)
-        self.peds = PedState(self._core, groups)
+            self._core = SimCore(state, members, obs, None if config is None else os.fspath(config), profile)
+        self.peds = PedState(self._core, members)
         self.profile = profile
 
     def step_once(self) -> None:

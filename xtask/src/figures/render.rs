@@ -161,70 +161,98 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
     );
     let mut chart = world_chart(area, &title, ext, 22)?;
     let per_second = (1.0 / t.time_step).round() as usize;
-    let hull_every = 2 * per_second;
     for (g, members) in t.groups.iter().enumerate() {
-        let colour = group_colour(g);
-        for &m in members {
-            // Pedestrians of the paper's world walk on out of the crossing: draw each path
-            // while it is inside the chart.
-            let inside = |s: &&crowdnav::StepRecord| {
-                let p = s.human_positions[m];
-                p.x.abs().max(p.y.abs()) <= ext
-            };
-            let path: Vec<(f64, f64)> = t
-                .steps
-                .iter()
-                .take_while(inside)
-                .map(|s| (s.human_positions[m].x, s.human_positions[m].y))
-                .collect();
+        draw_group(&mut chart, t, g, members, ext, per_second)?;
+    }
+    draw_robot(&mut chart, t, per_second)
+}
+
+/// The chart of one trial (world coordinates in metres).
+type WorldChart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+
+/// Group g's members: their paths while inside the chart, dots every second (sized by
+/// attention when the trial has it), their goals, and the group's hull every 2 s.
+fn draw_group(
+    chart: &mut WorldChart<'_, '_>,
+    t: &Trial,
+    g: usize,
+    members: &[usize],
+    ext: f64,
+    per_second: usize,
+) -> DrawResult<()> {
+    let hull_every = 2 * per_second;
+    let colour = group_colour(g);
+    for &m in members {
+        // Pedestrians of the paper's world walk on out of the crossing: draw each path
+        // while it is inside the chart.
+        let inside = |s: &&crowdnav::StepRecord| {
+            let p = s.human_positions[m];
+            p.x.abs().max(p.y.abs()) <= ext
+        };
+        let path: Vec<(f64, f64)> = t
+            .steps
+            .iter()
+            .take_while(inside)
+            .map(|s| (s.human_positions[m].x, s.human_positions[m].y))
+            .collect();
+        chart
+            .draw_series(LineSeries::new(path, colour.stroke_width(2)))
+            .map_err(e)?;
+        // Dots every second; with attention, their size is the pedestrian's weight.
+        let sized = !t.attention.is_empty();
+        chart
+            .draw_series(
+                t.steps
+                    .iter()
+                    .take_while(inside)
+                    .enumerate()
+                    .step_by(per_second)
+                    .map(|(k, s)| {
+                        let r = if sized {
+                            2 + (7.0 * attention_share(t, k, m)).round() as i32
+                        } else {
+                            3
+                        };
+                        Circle::new(
+                            (s.human_positions[m].x, s.human_positions[m].y),
+                            r,
+                            colour.filled(),
+                        )
+                    }),
+            )
+            .map_err(e)?;
+        let goal = t.human_goals[m];
+        if goal.x.abs().max(goal.y.abs()) <= ext {
             chart
-                .draw_series(LineSeries::new(path, colour.stroke_width(2)))
+                .draw_series([Cross::new((goal.x, goal.y), 6, colour.stroke_width(2))])
                 .map_err(e)?;
-            // Dots every second; with attention, their size is the pedestrian's weight.
-            let sized = !t.attention.is_empty();
-            chart
-                .draw_series(
-                    t.steps
-                        .iter()
-                        .take_while(inside)
-                        .enumerate()
-                        .step_by(per_second)
-                        .map(|(k, s)| {
-                            let r = if sized {
-                                2 + (7.0 * attention_share(t, k, m)).round() as i32
-                            } else {
-                                3
-                            };
-                            Circle::new(
-                                (s.human_positions[m].x, s.human_positions[m].y),
-                                r,
-                                colour.filled(),
-                            )
-                        }),
-                )
-                .map_err(e)?;
-            let goal = t.human_goals[m];
-            if goal.x.abs().max(goal.y.abs()) <= ext {
-                chart
-                    .draw_series([Cross::new((goal.x, goal.y), 6, colour.stroke_width(2))])
-                    .map_err(e)?;
-            }
-        }
-        if members.len() >= 2 {
-            let all_inside = |s: &&crowdnav::StepRecord| {
-                members.iter().all(|&m| {
-                    let p = s.human_positions[m];
-                    p.x.abs().max(p.y.abs()) <= ext
-                })
-            };
-            for s in t.steps.iter().step_by(hull_every).filter(all_inside) {
-                let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
-                chart
-                    .draw_series(LineSeries::new(ring, colour.mix(0.5).stroke_width(1)))
-                    .map_err(e)?;
-            }
         }
     }
+    if members.len() >= 2 {
+        let all_inside = |s: &&crowdnav::StepRecord| {
+            members.iter().all(|&m| {
+                let p = s.human_positions[m];
+                p.x.abs().max(p.y.abs()) <= ext
+            })
+        };
+        for s in t.steps.iter().step_by(hull_every).filter(all_inside) {
+            let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
+            chart
+                .draw_series(LineSeries::new(ring, colour.mix(0.5).stroke_width(1)))
+                .map_err(e)?;
+        }
+    }
+    Ok(())
+}
+
+/// The robot's path, its position every second labelled with the time, its goal, and
+/// the legend.
+fn draw_robot<'a, 'b: 'a>(
+    chart: &mut WorldChart<'a, 'b>,
+    t: &Trial,
+    per_second: usize,
+) -> DrawResult<()> {
     let robot = BLACK;
     let path: Vec<(f64, f64)> = std::iter::once(t.robot_start)
         .chain(t.steps.iter().map(|s| s.robot_position))
@@ -259,6 +287,7 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
         .map_err(e)?;
     Ok(())
 }
+
 
 /// A quantity over time for each trial (the paper's Fig. 4, right).
 fn time_series(
