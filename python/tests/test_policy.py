@@ -124,3 +124,13 @@ def test_value_is_the_value_head():
     robot, goal, peds = env.unwrapped._core.world_state()
     _, values, _ = policy.forward(obs)
     assert policy.value(robot, goal, peds) == pytest.approx(float(values[0]), abs=1e-6)
+
+
+def test_a_non_finite_observation_is_refused_by_name():
+    policy = groupnav.Policy.load(ROOT / "models/group_aware.safetensors")
+    obs = np.zeros((2, 10, 14), dtype=np.float32)
+    obs[1, 3, 5] = np.nan
+    for call in (policy.act, policy.forward):
+        with pytest.raises(ValueError, match=r"obs\[1, 3, 5\] = NaN"):
+            call(obs)
+    assert policy.act(obs[:1]).shape == (1,)

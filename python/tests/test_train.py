@@ -24,7 +24,17 @@ def small(tmp_path: Path) -> Path:
 
 
 def _rows(log):
-    return log.to_dict("records") if hasattr(log, "to_dict") else log
+    assert isinstance(log, list) and all(isinstance(r, dict) for r in log)  # one return type
+    return log
+
+
+def test_a_checkout_config_trains_from_any_directory(tmp_path: Path, monkeypatch) -> None:
+    # The shipped config names `configs/paper.toml`: found from the config file upward,
+    # not from the working directory (here a temporary folder outside the checkout).
+    monkeypatch.chdir(tmp_path)
+    log = _rows(groupnav.train(ROOT / "configs/train/group_aware.toml", out="run",
+                               iterations=1, stop_after=1, progress=False))
+    assert len(log) == 1 and (tmp_path / "run" / "checkpoint.safetensors").exists()
 
 
 def test_train_equals_cargo_xtask_train(tmp_path: Path, small: Path) -> None:
