@@ -459,10 +459,8 @@ fn matrix_flops_per_s() -> Result<f64> {
 /// epoch; projects the full run and compares it with its arithmetic floor (FLOPs of every
 /// forward and backward pass over the machine's matrix speed).
 fn run_sarl(args: &Args) -> Result<()> {
-    let root = crate::workspace_root();
-    let path = root.join("configs/train/sarl.toml");
-    let full = baselines::SarlConfig::from_toml_file(&path)?;
-    let env = crowdnav::EnvConfig::from_toml_file(&root.join(&full.world.env_config))?;
+    let spec = groupnav_train::RunSpec::new("configs/train/sarl.toml", crate::workspace_root());
+    let (full, env) = groupnav_train::resolve_sarl(&spec)?;
     let mut cfg = full.clone();
     cfg.il.episodes = 300;
     cfg.il.epochs = 1;

@@ -3,8 +3,8 @@
 mod bench;
 mod bench_snce;
 mod eval_cmd;
-mod figures;
 mod layers;
+mod render;
 mod replay;
 mod scenarios;
 mod table1;
@@ -44,7 +44,7 @@ enum Command {
     /// Table I: the six shipped models (the paper's four, groupnav's recipe, the control) in the four settings of the paper's world, beside the paper's numbers.
     Table1(table1::Args),
     /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
-    Render(figures::render::Args),
+    Render(render::Args),
     /// Sample scenes of a setting, print their group statistics, optionally draw one.
     Scenarios(scenarios::Args),
     /// Check that every crate depends only on lower layers (docs/ARCHITECTURE.md).
@@ -85,7 +85,7 @@ fn main() -> ExitCode {
         Command::Scenarios(args) => scenarios::run(&args),
         Command::Eval(args) => eval_cmd::run(&args),
         Command::Train(args) => train::run(&args),
-        Command::Render(args) => figures::render::run(&args),
+        Command::Render(args) => render::run(&args),
         Command::Table1(args) => table1::run(&args),
         Command::CheckLayers => layers::check(&workspace_root()).map(|()| println!("layers ok")),
         Command::Tidy => tidy::check(&workspace_root()).map(|()| println!("tidy ok")),

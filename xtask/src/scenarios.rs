@@ -125,7 +125,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "{} setting, {} pedestrians, episode {}",
             stats.setting, args.humans, args.episode
         );
-        crate::figures::plot::draw_scene(&scene, cfg.humans.radius, &title, path)?;
+        groupnav_viz::draw_scene(&scene, cfg.humans.radius, &title, path)?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())

@@ -203,8 +203,8 @@ fn fig4(
         )?);
     }
     let path = args.out.join("fig4.png");
-    crate::figures::plot::register_font();
-    crate::figures::render::draw_trials(&pair, &path)?;
+    groupnav_viz::register_font();
+    groupnav_viz::draw_trials(&pair, &path)?;
     Ok(Some(format!(
         "fig4.png: {} trial {i} (seed {}), SARL {} group intersection(s), group-aware {}",
         figure.name(),

@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 
 pub use error::{Error, Result};
 pub use ppo::resolve;
+pub use sarl::resolve_sarl;
 
 /// One training run to do.
 #[derive(Debug, Clone, PartialEq)]
@@ -164,7 +165,7 @@ pub fn train(spec: &RunSpec, observer: &mut dyn Observer) -> Result<Outcome> {
 pub fn check(spec: &RunSpec) -> Result<()> {
     match algorithm(&spec.resolve(&spec.config))?.as_str() {
         "ppo" => ppo::resolve(spec).map(|_| ()),
-        "sarl" => sarl::resolve(spec).map(|_| ()),
+        "sarl" => sarl::resolve_sarl(spec).map(|_| ()),
         "socialnce" => snce::check(spec),
         other => Err(Error::Config {
             path: spec.config.clone(),

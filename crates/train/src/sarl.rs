@@ -12,7 +12,9 @@ use crate::driver::{Training, Unit};
 use crate::run_dir::RunDir;
 use crate::{EvalColumns, Result, RunSpec, finite, rounded};
 
-pub(crate) fn resolve(spec: &RunSpec) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
+/// The SARL config `spec` names (its length and seed replaced as the spec says, checked)
+/// and the world it trains in.
+pub fn resolve_sarl(spec: &RunSpec) -> Result<(SarlConfig, crowdnav::EnvConfig)> {
     let path = spec.resolve(&spec.config);
     let mut cfg = SarlConfig::from_toml_file(&path)?;
     if let Some(n) = spec.iterations {
@@ -71,7 +73,7 @@ impl SarlRun {
     /// A new run, or with `resume` the one in the run folder; the config is read before
     /// the folder is made.
     pub(crate) fn open(spec: &RunSpec) -> Result<(Self, RunDir)> {
-        let (cfg, env) = resolve(spec)?;
+        let (cfg, env) = resolve_sarl(spec)?;
         let dir = RunDir::open(spec)?;
         let trainer = if spec.resume {
             let t = SarlTrainer::resume(cfg, &env, &dir.ckpt)?;

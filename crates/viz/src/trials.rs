@@ -1,116 +1,48 @@
-//! `cargo xtask render --policy NAME --setting S --humans N --trial I --out FILE.png|.gif
-//! [--compare NAME2]`: draws one evaluated trial (trajectories, or an animation), or two
-//! policies on the same scene side by side with the paper's Fig. 4 (right) time series.
+//! Figures of whole trials: one trial's paths (pedestrians by group, hulls, the robot's
+//! timed path), two policies on the same scene side by side with the paper's Fig. 4 (right)
+//! time series, or an animation; what `cargo xtask render` and `cargo xtask table1`'s
+//! Fig. 4 draw.
 
-use std::path::PathBuf;
+use std::path::Path;
 
-use anyhow::{Context, Result, anyhow, bail};
-use crowdnav::{EnvConfig, Grouping};
-use eval::{Setting, Trial, run_trial};
+use eval::Trial;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use groupnav_viz::{attention_share, extent, group_colour, hull_ring, register_font, world_chart};
-
-#[derive(clap::Args)]
-pub(crate) struct Args {
-    /// Policy to draw.
-    #[arg(long)]
-    policy: String,
-    /// Second policy, drawn beside the first on the same scene.
-    #[arg(long)]
-    compare: Option<String>,
-    /// `single` or `stochastic`.
-    #[arg(long, default_value = "stochastic")]
-    setting: String,
-    /// Number of pedestrians.
-    #[arg(long, default_value_t = 5)]
-    humans: usize,
-    /// Trial (episode) index.
-    #[arg(long, default_value_t = 0)]
-    trial: u64,
-    /// Master seed (as for `cargo xtask eval`).
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Output: `.png` (trajectories) or `.gif` (animation).
-    #[arg(long)]
-    out: PathBuf,
-    /// Environment config (default: the shipped `configs/crowdnav.toml` values;
-    /// `configs/paper.toml` for the paper's world).
-    #[arg(long)]
-    config: Option<PathBuf>,
-}
-
-type DrawResult<T> = Result<T, anyhow::Error>;
-
-fn e<E: std::fmt::Display>(err: E) -> anyhow::Error {
-    anyhow!("{err}")
-}
-
-pub(crate) fn run(args: &Args) -> Result<()> {
-    register_font();
-    let grouping = match args.setting.as_str() {
-        "single" => Grouping::Single,
-        "stochastic" => Grouping::Stochastic,
-        other => bail!("--setting {other}: expected single or stochastic"),
-    };
-    let setting = Setting {
-        grouping,
-        n_humans: args.humans,
-    };
-    let base = match &args.config {
-        Some(path) => EnvConfig::from_toml_file(path)?,
-        None => EnvConfig::default(),
-    };
-    let cfg = setting.config(&base);
-    cfg.validate().context("invalid setting")?;
-    let mut trials = Vec::new();
-    for name in std::iter::once(&args.policy).chain(args.compare.as_ref()) {
-        let choice = eval::agents::Choice::parse(name, &cfg)?;
-        let mut agent = choice.make();
-        trials.push(run_trial(
-            &cfg,
-            &setting.name(),
-            args.seed,
-            args.trial,
-            choice.name(),
-            &mut agent,
-        )?);
-    }
-    draw_trials(&trials, &args.out)?;
-    for t in &trials {
-        eprintln!("{}: {:?} after {:.2} s", t.policy, t.outcome, t.duration());
-    }
-    eprintln!("wrote {}", args.out.display());
-    Ok(())
-}
+use crate::{
+    Error, Result, attention_share, draw_error, extent, group_colour, hull_ring, world_chart,
+};
 
 /// Draws trials (one, or two side by side with the time series) into `out`: `.png`
 /// (trajectories) or `.gif` (animation), written atomically.
-pub(crate) fn draw_trials(trials: &[Trial], out: &std::path::Path) -> Result<()> {
+pub fn draw_trials(trials: &[Trial], out: &Path) -> Result<()> {
     let ext = out.extension().and_then(|x| x.to_str()).unwrap_or("");
     let name = out
         .file_name()
         .and_then(|n| n.to_str())
-        .context("--out has no file name")?;
+        .ok_or_else(|| Error(format!("{}: the path has no file name", out.display())))?;
     let tmp = out.with_file_name(format!(".{name}.tmp.{ext}"));
     match ext {
         "png" => draw_png(trials, &tmp)?,
         "gif" => draw_gif(trials, &tmp)?,
-        _ => bail!("--out {}: the file must end in .png or .gif", out.display()),
+        _ => {
+            return Err(Error(format!(
+                "{}: the file must end in .png or .gif",
+                out.display()
+            )));
+        }
     }
-    std::fs::rename(&tmp, out).with_context(|| format!("cannot write {}", out.display()))?;
-    Ok(())
+    std::fs::rename(&tmp, out).map_err(|e| Error(format!("cannot write {}: {e}", out.display())))
 }
 
-fn draw_png(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
+fn draw_png(trials: &[Trial], path: &Path) -> Result<()> {
     let (w, h) = if trials.len() == 2 {
         (1600, 1400)
     } else {
         (900, 900)
     };
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(e)?;
+    root.fill(&WHITE).map_err(draw_error)?;
     if trials.len() == 2 {
         let (top, bottom) = root.split_vertically(800);
         let panels = top.split_evenly((1, 2));
@@ -138,13 +70,13 @@ fn draw_png(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
     } else {
         trajectories(&root, &trials[0])?;
     }
-    root.present().map_err(e)?;
+    root.present().map_err(draw_error)?;
     Ok(())
 }
 
 /// One trial's paths: pedestrians coloured by group (dots every second), group hulls every
 /// 2 s, the robot's path with its position every second labelled with the time.
-fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> DrawResult<()> {
+fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Result<()> {
     let ext = extent(t);
     let title = format!(
         "{} · {} · trial {} · {:?} at {:.1} s{}",
@@ -168,8 +100,11 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Draw
 }
 
 /// The chart of one trial (world coordinates in metres).
-type WorldChart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>>;
+type WorldChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
 
 /// Group g's members: their paths while inside the chart, dots every second (sized by
 /// attention when the trial has it), their goals, and the group's hull every 2 s.
@@ -180,7 +115,7 @@ fn draw_group(
     members: &[usize],
     ext: f64,
     per_second: usize,
-) -> DrawResult<()> {
+) -> Result<()> {
     let hull_every = 2 * per_second;
     let colour = group_colour(g);
     for &m in members {
@@ -198,7 +133,7 @@ fn draw_group(
             .collect();
         chart
             .draw_series(LineSeries::new(path, colour.stroke_width(2)))
-            .map_err(e)?;
+            .map_err(draw_error)?;
         // Dots every second; with attention, their size is the pedestrian's weight.
         let sized = !t.attention.is_empty();
         chart
@@ -221,12 +156,12 @@ fn draw_group(
                         )
                     }),
             )
-            .map_err(e)?;
+            .map_err(draw_error)?;
         let goal = t.human_goals[m];
         if goal.x.abs().max(goal.y.abs()) <= ext {
             chart
                 .draw_series([Cross::new((goal.x, goal.y), 6, colour.stroke_width(2))])
-                .map_err(e)?;
+                .map_err(draw_error)?;
         }
     }
     if members.len() >= 2 {
@@ -240,7 +175,7 @@ fn draw_group(
             let ring = hull_ring(members.iter().map(|&m| s.human_positions[m]));
             chart
                 .draw_series(LineSeries::new(ring, colour.mix(0.5).stroke_width(1)))
-                .map_err(e)?;
+                .map_err(draw_error)?;
         }
     }
     Ok(())
@@ -252,7 +187,7 @@ fn draw_robot<'a, 'b: 'a>(
     chart: &mut WorldChart<'a, 'b>,
     t: &Trial,
     per_second: usize,
-) -> DrawResult<()> {
+) -> Result<()> {
     let robot = BLACK;
     let path: Vec<(f64, f64)> = std::iter::once(t.robot_start)
         .chain(t.steps.iter().map(|s| s.robot_position))
@@ -260,7 +195,7 @@ fn draw_robot<'a, 'b: 'a>(
         .collect();
     chart
         .draw_series(LineSeries::new(path, robot.stroke_width(3)))
-        .map_err(e)?
+        .map_err(draw_error)?
         .label("robot")
         .legend(move |(x, y)| PathElement::new([(x - 10, y), (x + 10, y)], robot.stroke_width(3)));
     for s in t.steps.iter().skip(per_second - 1).step_by(per_second) {
@@ -269,12 +204,12 @@ fn draw_robot<'a, 'b: 'a>(
             .draw_series([EmptyElement::at((p.x, p.y))
                 + Circle::new((0, 0), 4, robot.filled())
                 + Text::new(format!("{:.0}s", s.time), (6, -14), ("sans-serif", 13))])
-            .map_err(e)?;
+            .map_err(draw_error)?;
     }
     let g = t.robot_goal;
     chart
         .draw_series([TriangleMarker::new((g.x, g.y), 10, RED.filled())])
-        .map_err(e)?
+        .map_err(draw_error)?
         .label("robot goal")
         .legend(|(x, y)| TriangleMarker::new((x, y), 6, RED.filled()));
     chart
@@ -284,10 +219,9 @@ fn draw_robot<'a, 'b: 'a>(
         .border_style(BLACK)
         .position(SeriesLabelPosition::UpperRight)
         .draw()
-        .map_err(e)?;
+        .map_err(draw_error)?;
     Ok(())
 }
-
 
 /// A quantity over time for each trial (the paper's Fig. 4, right).
 fn time_series(
@@ -296,7 +230,7 @@ fn time_series(
     title: &str,
     y_desc: &str,
     value: impl Fn(&crowdnav::StepRecord) -> f64,
-) -> DrawResult<()> {
+) -> Result<()> {
     let t_max = trials.iter().map(Trial::duration).fold(1.0, f64::max);
     let y_max = trials
         .iter()
@@ -309,7 +243,7 @@ fn time_series(
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..t_max, 0.0..y_max)
-        .map_err(e)?;
+        .map_err(draw_error)?;
     chart
         .configure_mesh()
         .x_desc("time (s)")
@@ -317,13 +251,13 @@ fn time_series(
         .light_line_style(WHITE)
         .label_style(("sans-serif", 14))
         .draw()
-        .map_err(e)?;
+        .map_err(draw_error)?;
     for (k, t) in trials.iter().enumerate() {
         let colour = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)][k % 2];
         let pts: Vec<(f64, f64)> = t.steps.iter().map(|s| (s.time, value(s))).collect();
         chart
             .draw_series(LineSeries::new(pts, colour.stroke_width(3)))
-            .map_err(e)?
+            .map_err(draw_error)?
             .label(t.policy.clone())
             .legend(move |(x, y)| {
                 PathElement::new([(x - 10, y), (x + 10, y)], colour.stroke_width(3))
@@ -335,26 +269,26 @@ fn time_series(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()
-        .map_err(e)?;
+        .map_err(draw_error)?;
     Ok(())
 }
 
 /// An animation: one frame per step (4 per second of simulated time), pedestrians as discs
 /// coloured by group, group hulls, goals and the robot; two panels with `--compare`.
-fn draw_gif(trials: &[Trial], path: &std::path::Path) -> DrawResult<()> {
+fn draw_gif(trials: &[Trial], path: &Path) -> Result<()> {
     let frames = trials.iter().map(|t| t.steps.len()).max().unwrap_or(0);
     let delay_ms = (trials[0].time_step * 1000.0) as u32;
     let width = 600 * trials.len() as u32;
     let root = BitMapBackend::gif(path, (width, 620), delay_ms)
-        .map_err(e)?
+        .map_err(draw_error)?
         .into_drawing_area();
     for k in 0..frames {
-        root.fill(&WHITE).map_err(e)?;
+        root.fill(&WHITE).map_err(draw_error)?;
         let panels = root.split_evenly((1, trials.len()));
         for (area, t) in panels.iter().zip(trials) {
-            groupnav_viz::draw_frame(area, t, Some(k.min(t.steps.len() - 1)))?;
+            crate::draw_frame(area, t, Some(k.min(t.steps.len() - 1)))?;
         }
-        root.present().map_err(e)?;
+        root.present().map_err(draw_error)?;
     }
     Ok(())
 }

@@ -1,28 +1,28 @@
-//! Figures with plotters and an embedded font (no system font needed).
+//! The figure of one scene before it runs: pedestrians by group with their goals and the
+//! groups' hulls, the robot's start and goal (`cargo xtask scenarios --render`).
 
 use std::path::Path;
 
-use anyhow::{Context, Result, anyhow};
 use crowdnav::Scene;
 use plotters::prelude::*;
 
-pub(crate) use groupnav_viz::{group_colour, hull_ring, register_font, world_chart};
+use crate::{Error, Result, draw_error, group_colour, hull_ring, register_font, world_chart};
 
 /// Draws one scene: pedestrians (filled discs at their starts, crosses at their goals,
 /// coloured by group), each multi-member group's convex hull at the start, and the robot's
 /// start and goal. Writes a PNG (written to a temporary file, then renamed).
-pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -> Result<()> {
+pub fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -> Result<()> {
     register_font();
     let name = path
         .file_name()
         .and_then(|n| n.to_str())
-        .context("output path has no file name")?;
+        .ok_or_else(|| Error(format!("{}: the path has no file name", path.display())))?;
     // A temporary sibling that keeps the `.png` extension (the encoder picks the format
     // from it), renamed into place once complete.
     let tmp = path.with_file_name(format!(".{name}.tmp.png"));
     {
         let root = BitMapBackend::new(&tmp, (900, 900)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE).map_err(draw_error)?;
         let extent = scene
             .starts
             .iter()
@@ -46,14 +46,14 @@ pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -
                 let ring = hull_ring(members.iter().map(|&m| scene.starts[m]));
                 chart
                     .draw_series(LineSeries::new(ring, colour.stroke_width(2)))
-                    .map_err(|e| anyhow!("{e}"))?;
+                    .map_err(draw_error)?;
             }
             chart
                 .draw_series(members.iter().map(|&m| {
                     let p = scene.starts[m];
                     Circle::new((p.x, p.y), disc, colour.mix(0.7).filled())
                 }))
-                .map_err(|e| anyhow!("{e}"))?
+                .map_err(draw_error)?
                 .label(label)
                 .legend(move |(x, y)| Circle::new((x, y), 6, colour.filled()));
             chart
@@ -61,18 +61,18 @@ pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -
                     let p = scene.goals[m];
                     Cross::new((p.x, p.y), 6, colour.stroke_width(2))
                 }))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(draw_error)?;
         }
         let robot = BLACK;
         let (s, g) = (scene.robot_start, scene.robot_goal);
         chart
             .draw_series([Circle::new((s.x, s.y), disc, robot.filled())])
-            .map_err(|e| anyhow!("{e}"))?
+            .map_err(draw_error)?
             .label("robot start")
             .legend(move |(x, y)| Circle::new((x, y), 6, robot.filled()));
         chart
             .draw_series([TriangleMarker::new((g.x, g.y), 10, RED.filled())])
-            .map_err(|e| anyhow!("{e}"))?
+            .map_err(draw_error)?
             .label("robot goal")
             .legend(|(x, y)| TriangleMarker::new((x, y), 6, RED.filled()));
         chart
@@ -82,9 +82,8 @@ pub(crate) fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+            .map_err(draw_error)?;
+        root.present().map_err(draw_error)?;
     }
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-    Ok(())
+    std::fs::rename(&tmp, path).map_err(|e| Error(format!("cannot write {}: {e}", path.display())))
 }
