@@ -1,8 +1,8 @@
 //! The benchmark cases of groupnav and a small timing loop, shared by the criterion benches
 //! (`cargo bench -p groupnav-benches`) and `cargo xtask bench`.
 //!
-//! Layer 5: it may use any library crate of the workspace, and nothing depends on it but
-//! `xtask`.
+//! Layer 3 (its true layer: it uses `socialforce` and `crowdnav`); nothing depends on it
+//! but `xtask`.
 #![warn(missing_docs)]
 
 use std::time::{Duration, Instant};

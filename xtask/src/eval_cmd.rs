@@ -215,7 +215,7 @@ pub(crate) fn check_writable(dir: &Path) -> Result<()> {
 
 /// Writes to a temporary sibling, then renames: a reader never sees half a file.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    policy::file::write_atomic(path, bytes)
+    groupnav_files::write_atomic(path, bytes)
         .with_context(|| format!("cannot write {}", path.display()))
 }
 

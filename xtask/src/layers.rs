@@ -15,18 +15,20 @@ use serde_json::Value;
 
 /// Workspace crates and their layers (docs/ARCHITECTURE.md holds the same table).
 pub(crate) const LAYERS: &[(&str, u32)] = &[
+    ("groupnav-files", 0),
     ("crowd-geom", 0),
     ("socialforce", 1),
     ("crowdnav", 2),
-    ("policy", 0),
+    ("policy", 1),
     ("eval", 3),
-    ("ppo", 4),
-    ("baselines", 4),
-    ("groupnav-viz", 4),
     ("groupnav-benches", 3),
-    ("groupnav-train", 5),
-    ("xtask", 6),
-    ("groupnav-py", 6),
+    ("trainer", 4),
+    ("groupnav-viz", 4),
+    ("ppo", 5),
+    ("baselines", 5),
+    ("groupnav-train", 6),
+    ("xtask", 7),
+    ("groupnav-py", 7),
 ];
 
 /// Crates that must never see candle, directly or through any dependency.

@@ -1,4 +1,4 @@
-//! `baselines`: the trainers of the paper's baselines, beside `ppo` (layer 4).
+//! `baselines`: the trainers of the paper's baselines, beside `ppo` (layer 5).
 //!
 //! - SARL (Chen et al. 2019): [`SarlTrainer`], CrowdNav's imitation learning from ORCA then
 //!   deep V-learning, acting by one-step lookahead ([`eval::ValueLookahead`]).
@@ -13,7 +13,6 @@
 mod error;
 mod sarl;
 mod snce;
-mod toml_file;
 
 pub use error::{Error, Result};
 pub use sarl::config::{

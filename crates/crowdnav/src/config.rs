@@ -288,21 +288,12 @@ impl EnvConfig {
 
     /// Parses and validates a TOML document; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| Error::ConfigParse {
-            path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_owned(),
-        })?;
-        cfg.validate()?;
-        Ok(cfg)
+        groupnav_files::parse_config(text, origin, |c: &Self, _| c.validate())
     }
 
     /// Reads and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::ConfigIo {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        groupnav_files::load_config(path, |c: &Self, _| c.validate())
     }
 
     /// The simulator configuration the environment runs: `socialforce` with its step set to

@@ -1,7 +1,5 @@
 //! The crate's error type: what configuration, scene sampling or an action can reject.
 
-use std::path::PathBuf;
-
 use crate::Real;
 
 /// Result alias of this crate.
@@ -21,22 +19,10 @@ pub enum Error {
         /// What it should be.
         expected: String,
     },
-    /// A configuration file could not be read.
-    #[error("cannot read config {path}: {source}")]
-    ConfigIo {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// A configuration file is not valid TOML for this config (names line, column and key).
-    #[error("invalid config {path}: {message}")]
-    ConfigParse {
-        /// The file.
-        path: PathBuf,
-        /// toml's message.
-        message: String,
-    },
+    /// A configuration file could not be read, or is not valid TOML for this config (the
+    /// message names the file, line, column and key).
+    #[error(transparent)]
+    Config(#[from] groupnav_files::ConfigError),
     /// The sampler could not place every pedestrian without overlap.
     #[error(
         "cannot place {n_humans} pedestrians without overlap after {attempts} attempts (episode {episode}): the scene is too crowded"

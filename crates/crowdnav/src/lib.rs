@@ -1,8 +1,10 @@
 //! `crowdnav`: the group crossing environment of the paper, a CrowdNav-style gym
 //! environment with pedestrian groups simulated by `socialforce`.
 //!
-//! Layer 2 of groupnav: it depends on `crowd-geom` and `socialforce` only, and never on
-//! candle or the policy crates; observations leave it as `f32` buffers.
+//! Layer 2 of groupnav: it depends on `crowd-geom`, `socialforce` and `groupnav-files`
+//! (its config file) only, and never on candle or the policy crates; observations leave it
+//! as `f32` buffers written through [`InputLayout`], and many environments step together in
+//! [`VecEnv`].
 //!
 //! ```
 //! use crowdnav::{Action, Env, EnvConfig};

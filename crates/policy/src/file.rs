@@ -7,6 +7,8 @@ use std::path::Path;
 use safetensors::tensor::{Dtype, TensorView};
 use serde::{Deserialize, Serialize};
 
+use groupnav_files::{f32_from_le_bytes, f32_to_le_bytes, write_atomic};
+
 use crate::{AttentionNet, Error, NetConfig, ParamSpec, Result};
 
 /// The metadata key under which [`ModelInfo`] is stored as JSON.
@@ -46,32 +48,6 @@ fn default_observation() -> String {
 
 fn is_default_observation(o: &str) -> bool {
     o == DEFAULT_OBSERVATION
-}
-
-/// `values` as little-endian bytes (safetensors' F32 layout).
-pub fn f32_to_le_bytes(values: &[f32]) -> Vec<u8> {
-    values.iter().flat_map(|x| x.to_le_bytes()).collect()
-}
-
-/// Little-endian F32 bytes back to values (a trailing partial value is ignored).
-pub fn f32_from_le_bytes(data: &[u8]) -> Vec<f32> {
-    data.chunks_exact(4)
-        .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-        .collect()
-}
-
-/// Writes `bytes` to `path` atomically: a synced temporary sibling `.NAME.tmp`, then a
-/// rename, so a reader never sees half a file and an interrupted write loses nothing.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    use std::io::Write;
-    let name = path.file_name().and_then(|n| n.to_str()).ok_or_else(|| {
-        std::io::Error::new(std::io::ErrorKind::InvalidInput, "path has no file name")
-    })?;
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let mut f = std::fs::File::create(&tmp)?;
-    f.write_all(bytes)?;
-    f.sync_all()?;
-    std::fs::rename(&tmp, path)
 }
 
 pub(crate) fn file_error(path: &Path, why: impl Into<String>) -> Error {

@@ -1,7 +1,8 @@
 //! `policy`: the networks of groupnav on candle: the paper's attention actor-critic
 //! (Section IV.B, Table II, Fig. 3) and Social-NCE's SAIL student.
 //!
-//! Layer 0 of groupnav (beside `crowd-geom`): it depends on no workspace crate;
+//! Layer 1 of groupnav (beside `socialforce`): it depends on `groupnav-files` (model files
+//! are written atomically) and no other workspace crate;
 //! observations come in as `f32` rows (SARL's 13 robot-centric features per pedestrian,
 //! then a mask value).
 //!
@@ -28,7 +29,6 @@
 pub mod act;
 pub mod adam;
 pub mod attention;
-pub mod checkpoint;
 mod error;
 pub mod file;
 mod layers;

@@ -6,14 +6,14 @@
 use std::path::Path;
 
 use crowdnav::{Action, Autoreset, Env, VecEnv};
-use policy::checkpoint;
-use policy::file::write_atomic;
+use groupnav_files::checkpoint;
 use serde::{Deserialize, Serialize};
+use trainer::checkpoint::bad;
 
 use crate::adam::Adam;
 use crate::rollout::Track;
 use crate::trainer::Trainer;
-use crate::{Error, Result, TrainConfig};
+use crate::{Result, TrainConfig};
 
 const FORMAT: &str = "groupnav-checkpoint/1";
 
@@ -31,13 +31,6 @@ struct Meta {
 struct EnvState {
     episode: u64,
     actions: Vec<u8>,
-}
-
-fn bad(path: &Path, why: impl Into<String>) -> Error {
-    Error::Checkpoint {
-        path: path.to_path_buf(),
-        why: why.into(),
-    }
 }
 
 impl Trainer {
@@ -73,16 +66,12 @@ impl Trainer {
 
     /// Writes a checkpoint atomically (a temporary sibling, then a rename).
     pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        let bytes = self.checkpoint_bytes()?;
-        write_atomic(path, &bytes).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        trainer::checkpoint::write(path, &self.checkpoint_bytes()?)
     }
 
     /// Resumes from a checkpoint of a run with exactly the config `cfg` in world `base`.
     pub fn resume(cfg: TrainConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| bad(path, e.to_string()))?;
+        let bytes = trainer::checkpoint::read(path)?;
         Self::resume_from_bytes(cfg, base, &bytes, path)
     }
 
@@ -104,7 +93,7 @@ impl Trainer {
     /// change does from the same state (e.g. from just before a divergence). Not a resume:
     /// nothing says the forked run equals any uninterrupted one.
     pub fn fork(cfg: TrainConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| bad(path, e.to_string()))?;
+        let bytes = trainer::checkpoint::read(path)?;
         let (meta, tensors) =
             checkpoint::read_any_config::<Meta>(&bytes, FORMAT).map_err(|w| bad(path, w))?;
         if meta.config.net != cfg.net {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use policy::NetConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result};
+use crate::Result;
 
 /// PPO hyperparameters (default: the paper's, i.e. Schulman et al.'s Atari values with
 /// windows of 16 steps and 64 windows per batch).
@@ -175,31 +175,17 @@ impl Default for TrainConfig {
     }
 }
 
-fn invalid(path: &Path, field: &str, why: String) -> Error {
-    Error::Config {
-        path: path.to_path_buf(),
-        message: format!("`{field}` {why}"),
-    }
-}
+use trainer::invalid;
 
 impl TrainConfig {
     /// Parses and validates a TOML document; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| Error::Config {
-            path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_owned(),
-        })?;
-        cfg.validate(origin)?;
-        Ok(cfg)
+        groupnav_files::parse_config(text, origin, Self::validate)
     }
 
     /// Reads and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Config {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        Self::from_toml_str(&text, path)
+        groupnav_files::load_config(path, Self::validate)
     }
 
     /// Checks every value; `origin` names the config in errors.

@@ -2,8 +2,9 @@
 //! Atari hyperparameters except windows of 16 steps and 64 windows per batch, on the
 //! crowdnav environments and the `policy` network.
 //!
-//! Layer 4: it depends on `crowdnav`, `policy` and `eval` (periodic evaluations and the
-//! observation layout). File output beyond checkpoints and models is the caller's.
+//! Layer 5: it depends on `trainer` (its error and checkpoint files), `crowdnav` (the
+//! environments, their vector and the observation), `policy` and `eval` (periodic
+//! evaluations). File output beyond checkpoints and models is the caller's.
 //!
 //! - [`TrainConfig`]: every hyperparameter, `configs/train/*.toml`.
 //! - [`Trainer`]: rollouts, GAE ([`gae::gae`]), the clipped update with Adam

@@ -165,7 +165,10 @@ impl Trainer {
         let (a, m) = (net_cfg.n_actions, mb.len);
         let dev = Device::Cpu;
         let iteration = self.iteration + 1;
-        let non_finite = |what| Error::NonFinite { iteration, what };
+        let non_finite = |what| Error::NonFinite {
+            at: format!("iteration {iteration}"),
+            what,
+        };
 
         // Forward: logits, value, log-probabilities.
         let mut clock = Instant::now();

@@ -251,23 +251,14 @@ impl SocialForceConfig {
         }
     }
 
-    /// Parses a TOML document; `origin` names it in errors.
+    /// Parses and validates a TOML document; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: Self = toml::from_str(text).map_err(|e| Error::ConfigParse {
-            path: origin.to_path_buf(),
-            message: e.to_string().trim_end().to_owned(),
-        })?;
-        cfg.validate()?;
-        Ok(cfg)
+        groupnav_files::parse_config(text, origin, |c: &Self, _| c.validate())
     }
 
     /// Reads and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::ConfigIo {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        groupnav_files::load_config(path, |c: &Self, _| c.validate())
     }
 
     /// The TOML text of this configuration.

@@ -1,7 +1,5 @@
 //! The crate's error type: everything that construction or configuration can reject.
 
-use std::path::PathBuf;
-
 /// Result alias of this crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -97,21 +95,8 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
-    /// A configuration file could not be read.
-    #[error("cannot read config {path}: {source}")]
-    ConfigIo {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// A configuration file is not valid TOML for this config (the message names line,
-    /// column and key).
-    #[error("invalid config {path}: {message}")]
-    ConfigParse {
-        /// The file, or `<string>` when parsed from memory.
-        path: PathBuf,
-        /// toml's message: line, column, key and what was expected.
-        message: String,
-    },
+    /// A configuration file could not be read, or is not valid TOML for this config (the
+    /// message names the file, line, column and key).
+    #[error(transparent)]
+    Config(#[from] groupnav_files::ConfigError),
 }

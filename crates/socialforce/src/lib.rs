@@ -2,7 +2,8 @@
 //! PySocialForce 1.1.2 (its `pysocialforce` profile, 55–112× faster than the package for
 //! 5–10 agents), with a `corrected` profile about 200× faster.
 //!
-//! Layer 1 of groupnav: it depends only on `crowd-geom`, never on the environment, the
+//! Layer 1 of groupnav: it depends only on `crowd-geom` and `groupnav-files` (its config
+//! file), never on the environment, the
 //! networks, candle or the file system (except [`SocialForceConfig::from_toml_file`]).
 //! Two [`Profile`]s: `pysocialforce` copies the package with its quirks, `corrected` makes
 //! every config value count and fixes its bugs (see `docs/socialforce.md`).

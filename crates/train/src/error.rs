@@ -40,12 +40,9 @@ pub enum Error {
         /// Why.
         source: Box<Error>,
     },
-    /// PPO failed.
+    /// The trainer (PPO, SARL or SocialNCE) failed.
     #[error(transparent)]
-    Ppo(#[from] ppo::Error),
-    /// SARL or SocialNCE failed.
-    #[error(transparent)]
-    Baselines(#[from] baselines::Error),
+    Trainer(#[from] trainer::Error),
     /// The environment config failed.
     #[error(transparent)]
     Env(#[from] crowdnav::Error),

@@ -4,7 +4,7 @@
 //! `model.safetensors`, `curve.png`), checkpointing atomically and resuming bit-identically.
 //! `cargo xtask train` and the Python package's `groupnav.train` are thin shells over it.
 //!
-//! Layer 5 (beside `groupnav-benches`): it depends on the trainers (`ppo`, `baselines`),
+//! Layer 6: it depends on the trainers (`ppo`, `baselines`, their shared `trainer`),
 //! `eval`, `policy`, `crowdnav` and `groupnav-viz` (the curve).
 //!
 //! - [`RunSpec`]: what to train and where; [`Observer`]: progress and a stop request;

@@ -13,7 +13,7 @@ use crate::error::file;
 use crate::{Error, Result, RunSpec};
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    policy::file::write_atomic(path, bytes)
+    groupnav_files::write_atomic(path, bytes)
         .map_err(|e| file(path, format!("cannot write it ({e})")))
 }
 

@@ -4,12 +4,12 @@
 
 use std::path::Path;
 
-use policy::checkpoint;
-use policy::file::write_atomic;
+use groupnav_files::checkpoint;
 use serde::{Deserialize, Serialize};
+use trainer::checkpoint::bad;
 
 use crate::sarl::SarlTrainer;
-use crate::{Error, Result, SarlConfig};
+use crate::{Result, SarlConfig};
 
 const FORMAT: &str = "groupnav-sarl-checkpoint/1";
 
@@ -21,13 +21,6 @@ struct Meta {
     il_epochs: u64,
     rl_episodes: u64,
     memory_position: usize,
-}
-
-fn bad(path: &Path, why: impl Into<String>) -> Error {
-    Error::Checkpoint {
-        path: path.to_path_buf(),
-        why: why.into(),
-    }
 }
 
 impl SarlTrainer {
@@ -56,16 +49,12 @@ impl SarlTrainer {
 
     /// Writes a checkpoint atomically.
     pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        let bytes = self.checkpoint_bytes()?;
-        write_atomic(path, &bytes).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        trainer::checkpoint::write(path, &self.checkpoint_bytes()?)
     }
 
     /// Resumes a run with exactly the config `cfg` in world `base` from a checkpoint file.
     pub fn resume(cfg: SarlConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| bad(path, e.to_string()))?;
+        let bytes = trainer::checkpoint::read(path)?;
         Self::resume_from_bytes(cfg, base, &bytes, path)
     }
 

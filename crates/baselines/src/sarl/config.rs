@@ -214,22 +214,17 @@ impl Default for SarlConfig {
     }
 }
 
-pub(crate) fn invalid(origin: &Path, field: &str, why: impl std::fmt::Display) -> Error {
-    Error::Config {
-        path: origin.to_path_buf(),
-        message: format!("`{field}` {why}"),
-    }
-}
+pub(crate) use trainer::invalid;
 
 impl SarlConfig {
     /// Parses and validates TOML; `origin` names it in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        crate::toml_file::parse_valid(text, origin, Self::validate)
+        groupnav_files::parse_config(text, origin, Self::validate)
     }
 
     /// Reads and validates a file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        Self::from_toml_str(&crate::toml_file::read(path)?, path)
+        groupnav_files::load_config(path, Self::validate)
     }
 
     /// Checks every value, naming the first wrong field.

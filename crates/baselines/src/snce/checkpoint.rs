@@ -4,14 +4,14 @@
 
 use std::path::Path;
 
-use policy::checkpoint;
-use policy::file::write_atomic;
+use groupnav_files::checkpoint;
 use serde::{Deserialize, Serialize};
+use trainer::checkpoint::bad;
 
 use crate::snce::SnceTrainer;
 use crate::snce::demos::Demos;
 use crate::snce::plateau::Plateau;
-use crate::{Error, Result, SnceConfig};
+use crate::{Result, SnceConfig};
 
 const FORMAT: &str = "groupnav-socialnce-checkpoint/1";
 
@@ -23,13 +23,6 @@ struct Meta {
     adam_t: u64,
     plateau: Plateau,
     demos: bool,
-}
-
-fn bad(path: &Path, why: impl Into<String>) -> Error {
-    Error::Checkpoint {
-        path: path.to_path_buf(),
-        why: why.into(),
-    }
 }
 
 fn as_f32(xs: &[u32]) -> Vec<f32> {
@@ -68,11 +61,7 @@ impl SnceTrainer {
 
     /// Writes a checkpoint atomically.
     pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        let bytes = self.checkpoint_bytes()?;
-        write_atomic(path, &bytes).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })
+        trainer::checkpoint::write(path, &self.checkpoint_bytes()?)
     }
 
     /// Resumes a run with exactly the config `cfg` in world `base` from a checkpoint file;
@@ -83,7 +72,7 @@ impl SnceTrainer {
         expert: Option<(policy::AttentionNet, eval::LookaheadRule)>,
         path: &Path,
     ) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|e| bad(path, e.to_string()))?;
+        let bytes = trainer::checkpoint::read(path)?;
         Self::resume_from_bytes(cfg, base, expert, &bytes, path)
     }
 

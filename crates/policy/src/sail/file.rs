@@ -7,7 +7,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::Result;
-use crate::file::{file_error, model_bytes, read_flat, read_metadata, write_atomic};
+use groupnav_files::write_atomic;
+
+use crate::file::{file_error, model_bytes, read_flat, read_metadata};
 use crate::sail::{SailConfig, SailNet};
 
 /// The format written in [`SailInfo::format`].

@@ -14,7 +14,7 @@ use safetensors::tensor::{Dtype, TensorView};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::file::{f32_from_le_bytes, f32_to_le_bytes};
+use crate::{f32_from_le_bytes, f32_to_le_bytes};
 
 /// The metadata key under which a checkpoint's JSON is stored.
 pub const KEY: &str = "groupnav-checkpoint";

@@ -1,0 +1,10 @@
+//! `trainer`: what groupnav's trainers share, written once (layer 4, beneath `ppo` and
+//! `baselines`): their error type ([`Error`], the one error that crosses from a trainer to
+//! the training driver) and the reading and writing of their checkpoint files
+//! ([`checkpoint`]; the format itself is `groupnav_files::checkpoint`).
+#![warn(missing_docs)]
+
+pub mod checkpoint;
+mod error;
+
+pub use error::{Error, Result, invalid};
