@@ -5,6 +5,8 @@ array (bounds ±1000), one row per pedestrian slot: the 13 robot-centric joint-s
 ``rotate`` computes (``dg, v_pref, θ, vx, vy, r`` of the robot, then the pedestrian's
 ``px, py, vx, vy, r, d, r + r_robot`` in the robot's frame), then a mask (1 for a real
 pedestrian, 0 for padding). That is exactly what the shipped networks read.
+``observation="flat"``: the same values as one ``Box(max_humans · 14)`` vector, for
+libraries whose default policies take vectors (Stable-Baselines3's ``MlpPolicy``).
 ``observation="raw"``: a ``Dict`` of world-frame states, ``robot`` (9: px, py, vx, vy,
 radius, gx, gy, v_pref, theta) and ``humans`` (max_humans × 5: px, py, vx, vy, radius).
 
@@ -82,8 +84,8 @@ class GroupCrossingEnv(gym.Env):
             raise ValueError(f"setting = {setting!r}: expected one of {_SETTINGS}")
         if actions not in ("discrete", "continuous"):
             raise ValueError(f"actions = {actions!r}: expected 'discrete' or 'continuous'")
-        if observation not in ("joint", "raw"):
-            raise ValueError(f"observation = {observation!r}: expected 'joint' or 'raw'")
+        if observation not in ("joint", "flat", "raw"):
+            raise ValueError(f"observation = {observation!r}: expected 'joint', 'flat' or 'raw'")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode = {render_mode!r}: expected None or 'rgb_array'")
         self.render_mode = render_mode
@@ -108,6 +110,8 @@ class GroupCrossingEnv(gym.Env):
             self.action_space = spaces.Box(-v, v, shape=(2,), dtype=np.float32)
         if observation == "joint":
             self.observation_space = spaces.Box(-BOUND, BOUND, shape=(rows, ROW), dtype=np.float32)
+        elif observation == "flat":
+            self.observation_space = spaces.Box(-BOUND, BOUND, shape=(rows * ROW,), dtype=np.float32)
         else:
             self.observation_space = spaces.Dict(
                 {
@@ -156,10 +160,10 @@ class GroupCrossingEnv(gym.Env):
         return self._core.action_velocities()
 
     def _obs(self) -> Any:
-        if self._observation == "joint":
+        if self._observation != "raw":
             out = np.empty((self._core.rows, ROW), dtype=np.float32)
             self._core.observe(out)
-            return out
+            return out if self._observation == "joint" else out.reshape(-1)
         robot = np.empty(ROBOT_STATE_LEN, dtype=np.float32)
         humans = np.empty((self._core.rows, HUMAN_STATE_LEN), dtype=np.float32)
         self._core.observe_raw(robot, humans)

@@ -54,14 +54,18 @@ class GroupCrossingVectorEnv(VectorEnv):
         max_humans: int | None = None,
         copy: bool = True,
         metrics: bool = True,
+        observation: str = "joint",
     ) -> None:
         from .env import GroupCrossingEnv, _config_path, _count
 
         if actions not in ("discrete", "continuous"):
             raise ValueError(f"actions = {actions!r}: expected 'discrete' or 'continuous'")
+        if observation not in ("joint", "flat"):
+            raise ValueError(f"observation = {observation!r}: expected 'joint' or 'flat'")
         self._kwargs = dict(
             num_envs=num_envs, setting=setting, humans=humans, world=world, config=config,
             actions=actions, max_humans=max_humans, copy=copy, metrics=metrics,
+            observation=observation,
         )
         if _count("num_envs", num_envs) < 1:
             raise ValueError(f"num_envs = {num_envs!r}: need at least one environment")
@@ -77,7 +81,7 @@ class GroupCrossingVectorEnv(VectorEnv):
 
         template = GroupCrossingEnv(
             setting=setting, humans=humans, world=world, config=config, actions=actions,
-            max_humans=max_humans,
+            max_humans=max_humans, observation=observation,
         )
         self.num_envs = int(num_envs)
         self.single_observation_space = template.observation_space
@@ -88,6 +92,8 @@ class GroupCrossingVectorEnv(VectorEnv):
         self._copy = copy
         n, rows = self.num_envs, self._core.rows
         self._obs = np.zeros((n, rows, ROW), dtype=np.float32)
+        # What the caller sees: the core's array itself, or a flat view of it (no copy).
+        self._view = self._obs if observation == "joint" else self._obs.reshape(n, rows * ROW)
         self._rewards = np.zeros(n, dtype=np.float64)
         self._terminated = np.zeros(n, dtype=np.bool_)
         self._truncated = np.zeros(n, dtype=np.bool_)
@@ -110,7 +116,7 @@ class GroupCrossingVectorEnv(VectorEnv):
             raise ValueError("seeds must be >= 0")
         self._core.reset(seeds, self._obs)
         self._reset_done = True
-        return (self._obs.copy() if self._copy else self._obs), {}
+        return (self._view.copy() if self._copy else self._view), {}
 
     def step(self, actions):
         if not self._reset_done:
@@ -139,10 +145,10 @@ class GroupCrossingVectorEnv(VectorEnv):
                 infos = self._add_info(infos, info, int(k))
         if self._copy:
             return (
-                self._obs.copy(), self._rewards.copy(), self._terminated.copy(),
+                self._view.copy(), self._rewards.copy(), self._terminated.copy(),
                 self._truncated.copy(), infos,
             )
-        return self._obs, self._rewards, self._terminated, self._truncated, infos
+        return self._view, self._rewards, self._terminated, self._truncated, infos
 
 
     def __getstate__(self) -> dict[str, Any]:

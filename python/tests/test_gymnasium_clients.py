@@ -111,6 +111,19 @@ def test_async_vector_env_in_subprocesses_equals_the_rust_vector_env():
         env.close()
 
 
+def test_the_flat_observation_is_the_joint_one_as_a_vector():
+    joint = groupnav.GroupCrossingEnv(setting="single", humans=5)
+    flat = groupnav.GroupCrossingEnv(setting="single", humans=5, observation="flat")
+    assert flat.observation_space.shape == (140,)
+    np.testing.assert_array_equal(flat.reset(seed=3)[0], joint.reset(seed=3)[0].reshape(-1))
+    np.testing.assert_array_equal(flat.step(7)[0], joint.step(7)[0].reshape(-1))
+    venv = groupnav.make_vec(num_envs=3, setting="single", humans=5, observation="flat")
+    assert venv.single_observation_space == flat.observation_space
+    obs, _ = venv.reset(seed=3)
+    assert obs.shape == (3, 140) and venv.observation_space.contains(obs)
+    np.testing.assert_array_equal(obs[0], flat.reset(seed=3)[0])
+
+
 def test_environments_pickle_as_their_arguments():
     env = groupnav.GroupCrossingEnv(setting="single", humans=7, actions="continuous")
     env.reset(seed=9)
@@ -149,9 +162,10 @@ def test_stable_baselines3_ppo_trains_through_subproc_vec_env(tmp_path):
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        check_env(groupnav.GroupCrossingEnv(setting="single", humans=5))
+        check_env(groupnav.GroupCrossingEnv(setting="single", humans=5, observation="flat"))
     venv = make_vec_env(
-        f"groupnav:{ID}", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv, env_kwargs=dict(humans=5),
+        f"groupnav:{ID}", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv,
+        env_kwargs=dict(humans=5, observation="flat"),
         monitor_dir=str(tmp_path),
     )
     model = PPO("MlpPolicy", venv, n_steps=512, batch_size=256, n_epochs=1, seed=0, verbose=0)
