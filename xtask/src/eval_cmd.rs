@@ -60,9 +60,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     let policies = args
         .policies
         .iter()
-        .map(|name| {
-            eval::agents::Choice::parse(name, &cfg).with_context(|| format!("--policy {name}"))
-        })
+        .map(|name| eval::Choice::parse(name, &cfg).with_context(|| format!("--policy {name}")))
         .collect::<Result<Vec<_>>>()?;
     unique_names(&policies)?;
     let settings = settings(&args.setting, &args.humans)?;
@@ -134,7 +132,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
 /// Every policy on every setting (`eval::evaluate`), with a progress bar.
 pub(crate) fn evaluate(
     cfg: &EnvConfig,
-    policies: &[eval::agents::Choice],
+    policies: &[eval::Choice],
     settings: &[Setting],
     trials: u64,
     seed: u64,
@@ -193,7 +191,7 @@ fn settings(setting: &str, humans: &str) -> Result<Vec<Setting>> {
 }
 
 /// Every row needs its own name.
-pub(crate) fn unique_names(policies: &[eval::agents::Choice]) -> Result<()> {
+pub(crate) fn unique_names(policies: &[eval::Choice]) -> Result<()> {
     let mut names: Vec<&str> = policies.iter().map(|p| p.name()).collect();
     names.sort_unstable();
     if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {

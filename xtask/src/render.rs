@@ -57,7 +57,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     cfg.validate().context("invalid setting")?;
     let mut trials = Vec::new();
     for name in std::iter::once(&args.policy).chain(args.compare.as_ref()) {
-        let choice = eval::agents::Choice::parse(name, &cfg)?;
+        let choice = eval::Choice::parse(name, &cfg)?;
         let mut agent = choice.make();
         trials.push(run_trial(
             &cfg,

@@ -119,7 +119,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
 }
 
 /// The policies of the model files, one row each (names unique).
-fn load_models(models: &[PathBuf], cfg: &EnvConfig) -> Result<Vec<eval::agents::Choice>> {
+fn load_models(models: &[PathBuf], cfg: &EnvConfig) -> Result<Vec<eval::Choice>> {
     let policies = models
         .iter()
         .map(|m| {
@@ -129,7 +129,7 @@ fn load_models(models: &[PathBuf], cfg: &EnvConfig) -> Result<Vec<eval::agents::
                     m.display()
                 );
             }
-            Ok(eval::agents::Choice::parse(
+            Ok(eval::Choice::parse(
                 &format!("learned={}", m.display()),
                 cfg,
             )?)
@@ -170,7 +170,7 @@ fn write_tables(args: &Args, reports: &[eval::SettingReport]) -> Result<String> 
 fn fig4(
     args: &Args,
     cfg: &EnvConfig,
-    policies: &[eval::agents::Choice],
+    policies: &[eval::Choice],
     figure: Setting,
     trials: &[Vec<Trial>],
 ) -> Result<Option<String>> {

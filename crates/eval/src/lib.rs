@@ -1,5 +1,8 @@
-//! `eval`: the evaluation harness of groupnav: runs policies on the same scenes, computes
-//! the paper's metrics per trial, t-tests them against a reference policy and writes Table I.
+//! `eval`: acting and the evaluation harness of groupnav. [`acting`] puts every kind of
+//! policy (built-in robots, the actor-critic, SARL's lookahead, SocialNCE's student) behind
+//! one [`Policy`] trait; the harness runs policies on the same scenes (`runner`), computes
+//! the paper's metrics per trial ([`metrics`]), t-tests them against a reference policy
+//! ([`stats`]) and writes Table I (`report`, [`paper`]).
 //!
 //! Layer 3: it depends on `crowdnav`, `policy` (learned policies act through
 //! [`Learned`]) and `crowd-geom`, and never on the trainers.
@@ -15,33 +18,31 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod agents;
+pub mod acting;
 mod error;
-pub mod learned;
-pub mod lookahead;
+mod evaluate;
 pub mod metrics;
 pub mod paper;
 mod report;
 mod runner;
-pub mod sail;
 pub mod stats;
 mod trial;
 mod validation;
 
-pub use agents::{Evaluated, Progress, evaluate};
+pub use acting::learned::Learned;
+pub use acting::lookahead::{Bootstrap, LookaheadMode, LookaheadRule, Score, ValueLookahead};
+pub use acting::sail::SailPolicy;
+pub use acting::{Agent, BuiltIn, Choice, Outputs, Policy};
 pub use error::{Error, Result};
-pub use learned::Learned;
-pub use lookahead::{Bootstrap, LookaheadMode, LookaheadRule, Score, ValueLookahead};
+pub use evaluate::{Evaluated, Progress, evaluate, report_json};
 pub use metrics::{Metric, trial_metrics};
 pub use report::{
     Columns, MetricSummary, PolicyReport, SettingReport, csv, csv_with, latex, latex_with,
     markdown, markdown_with,
 };
 pub use runner::{
-    BuiltIn, Outputs, Policy, Setting, TrialRecorder, run_setting, run_setting_recording,
-    run_trial, run_trial_recording,
+    Setting, TrialRecorder, run_setting, run_setting_recording, run_trial, run_trial_recording,
 };
-pub use sail::SailPolicy;
 pub use trial::Trial;
 pub use validation::{ValidationRow, validate};
 

@@ -39,7 +39,7 @@ pub(crate) fn evaluate_named(
     let settings = parse_settings(&settings)?;
     let choices = policies
         .iter()
-        .map(|p| eval::agents::Choice::parse(p, &cfg).map_err(model_error))
+        .map(|p| eval::Choice::parse(p, &cfg).map_err(model_error))
         .collect::<PyResult<Vec<_>>>()?;
     let (_, json, all) = py
         .detach(|| {
@@ -246,7 +246,7 @@ impl TrialBatch {
         let trials = self.trials()?;
         let report =
             eval::SettingReport::new(self.setting, &[(self.name.clone(), trials)], &self.name);
-        serde_json::to_string(&eval::agents::report_json(&report, &self.cfg)).map_err(value_error)
+        serde_json::to_string(&eval::report_json(&report, &self.cfg)).map_err(value_error)
     }
 
     /// Every trial as JSON lines (`trajectories.jsonl`'s format).

@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use crowdnav::{Action, Env, EnvConfig, Grouping, Scene, Vec2, clip_velocity};
 use eval::Policy as _;
-use eval::agents::{Agent, Choice};
+use eval::{Agent, Choice};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use policy::AttentionNet;
@@ -165,7 +165,7 @@ impl PolicyCore {
         let env = self.observed_env(robot, goal, pedestrians)?;
         let (net, flat) = self.attention_net("value()")?;
         let mut input = vec![0f32; net.config().max_humans * net.config().input_width()];
-        eval::learned::layout(net.config()).write(&env, &mut Vec::new(), &mut input);
+        eval::acting::learned::layout(net.config()).write(&env, &mut Vec::new(), &mut input);
         Ok(net.forward_with(flat, &input, 1).values[0] as f64)
     }
 }

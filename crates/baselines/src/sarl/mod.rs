@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use crowdnav::{Action, Env, EnvConfig, Outcome};
 use eval::ValueLookahead;
-use eval::lookahead::step_discount;
+use eval::acting::lookahead::step_discount;
 use policy::AttentionNet;
 use rand::RngExt;
 use rayon::prelude::*;

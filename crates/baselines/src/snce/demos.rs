@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use crowdnav::{Action, Env, EnvConfig, Vec2};
 use eval::ValueLookahead;
-use eval::lookahead::step_discount;
-use eval::sail::sail_state;
+use eval::acting::lookahead::step_discount;
+use eval::acting::sail::sail_state;
 use policy::AttentionNet;
 use rand::RngExt;
 use rayon::prelude::*;

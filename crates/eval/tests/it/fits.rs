@@ -3,8 +3,8 @@
 
 use std::path::Path;
 
+use eval::Choice;
 use eval::Setting;
-use eval::agents::Choice;
 
 #[test]
 fn a_model_that_cannot_see_every_pedestrian_is_refused() {
