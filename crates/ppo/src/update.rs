@@ -160,26 +160,55 @@ impl Trainer {
         clip: f64,
         parts: &mut UpdateParts,
     ) -> Result<UpdateStats> {
+        let m = mb.len;
+        let l = self.losses(mb, clip, parts)?;
+        let norm = self.gradient_step(&l.loss, lr, parts)?;
+
+        // Diagnostics.
+        let log_ratio: Vec<f32> = l.log_ratio.to_vec1()?;
+        let ratio: Vec<f32> = l.ratio.to_vec1()?;
+        let approx_kl = log_ratio
+            .iter()
+            .zip(&ratio)
+            .map(|(l, r)| ((r - 1.0) - l) as f64)
+            .sum::<f64>()
+            / m as f64;
+        let clipped = ratio
+            .iter()
+            .filter(|r| ((**r as f64) - 1.0).abs() > clip)
+            .count();
+        Ok(UpdateStats {
+            policy_loss: l.pg_loss.to_scalar::<f32>()? as f64,
+            value_loss: l.v_loss.to_scalar::<f32>()? as f64,
+            entropy: l.entropy.to_scalar::<f32>()? as f64,
+            approx_kl,
+            clip_fraction: clipped as f64 / m as f64,
+            grad_norm: norm,
+        })
+    }
+
+    /// The non-finite error of this iteration's update.
+    fn non_finite(&self, what: &'static str) -> Error {
+        Error::NonFinite {
+            at: format!("iteration {}", self.iteration + 1),
+            what,
+        }
+    }
+
+    /// The forward pass and the losses of one minibatch (CleanRL's order of operations).
+    fn losses(&self, mb: &Minibatch, clip: f64, parts: &mut UpdateParts) -> Result<Losses> {
         let p = &self.cfg.ppo;
         let net_cfg = &self.cfg.net;
         let (a, m) = (net_cfg.n_actions, mb.len);
         let dev = Device::Cpu;
-        let iteration = self.iteration + 1;
-        let non_finite = |what| Error::NonFinite {
-            at: format!("iteration {iteration}"),
-            what,
-        };
 
         // Forward: logits, value, log-probabilities.
-        let mut clock = Instant::now();
-        let mut lap = |slot: &mut f64| {
-            *slot += clock.elapsed().as_secs_f64();
-            clock = Instant::now();
-        };
+        let clock = Instant::now();
         let shape = (m, net_cfg.max_humans, net_cfg.input_width());
         let x = Tensor::from_vec(mb.obs.clone(), shape, &dev)?;
         let out = self.net.forward(&x)?;
-        lap(&mut parts.forward_s);
+        parts.forward_s += clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
         let logits = out.narrow(1, 0, a)?;
         let value = out.narrow(1, a, 1)?.squeeze(1)?;
         let max = logits.max_keepdim(1)?.detach();
@@ -211,25 +240,41 @@ impl Trainer {
             ((&value - &ret)?.sqr()?.mean_all()? * 0.5)?
         };
 
-        // Total loss, backward, gradient clipping, Adam.
+        // Total loss.
         let loss = ((&pg_loss - (&entropy * p.ent_coef)?)? + (&v_loss * p.vf_coef)?)?;
         if !loss.to_scalar::<f32>()?.is_finite() {
-            return Err(non_finite("loss"));
+            return Err(self.non_finite("loss"));
         }
-        lap(&mut parts.loss_s);
+        parts.loss_s += clock.elapsed().as_secs_f64();
+        Ok(Losses {
+            pg_loss,
+            v_loss,
+            entropy,
+            loss,
+            log_ratio,
+            ratio,
+        })
+    }
+
+    /// Backward from `loss`, gradient clipping and Adam on the parameters; the gradient's
+    /// norm before clipping.
+    fn gradient_step(&mut self, loss: &Tensor, lr: f64, parts: &mut UpdateParts) -> Result<f64> {
+        let p = &self.cfg.ppo;
+        let clock = Instant::now();
         let grads = loss.backward()?;
         let mut g: Vec<f32> = grads
             .get(self.net.params())
-            .ok_or(non_finite("gradient (none reached the parameters)"))?
+            .ok_or_else(|| self.non_finite("gradient (none reached the parameters)"))?
             .to_vec1()?;
-        lap(&mut parts.backward_s);
+        parts.backward_s += clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
         let norm = g
             .iter()
             .map(|x| (*x as f64) * (*x as f64))
             .sum::<f64>()
             .sqrt();
         if !norm.is_finite() {
-            return Err(non_finite("gradient"));
+            return Err(self.non_finite("gradient"));
         }
         if norm > p.max_grad_norm {
             let k = (p.max_grad_norm / (norm + 1e-6)) as f32;
@@ -238,31 +283,20 @@ impl Trainer {
         let mut flat = self.net.flat()?;
         self.adam.step(&mut flat, &g, lr);
         if flat.iter().any(|x| !x.is_finite()) {
-            return Err(non_finite("parameter vector"));
+            return Err(self.non_finite("parameter vector"));
         }
         self.net.set_flat(&flat)?;
-        lap(&mut parts.optimizer_s);
-
-        // Diagnostics.
-        let log_ratio: Vec<f32> = log_ratio.to_vec1()?;
-        let ratio: Vec<f32> = ratio.to_vec1()?;
-        let approx_kl = log_ratio
-            .iter()
-            .zip(&ratio)
-            .map(|(l, r)| ((r - 1.0) - l) as f64)
-            .sum::<f64>()
-            / m as f64;
-        let clipped = ratio
-            .iter()
-            .filter(|r| ((**r as f64) - 1.0).abs() > clip)
-            .count();
-        Ok(UpdateStats {
-            policy_loss: pg_loss.to_scalar::<f32>()? as f64,
-            value_loss: v_loss.to_scalar::<f32>()? as f64,
-            entropy: entropy.to_scalar::<f32>()? as f64,
-            approx_kl,
-            clip_fraction: clipped as f64 / m as f64,
-            grad_norm: norm,
-        })
+        parts.optimizer_s += clock.elapsed().as_secs_f64();
+        Ok(norm)
     }
+}
+
+/// The losses of one minibatch, and the probability ratios behind the diagnostics.
+struct Losses {
+    pg_loss: Tensor,
+    v_loss: Tensor,
+    entropy: Tensor,
+    loss: Tensor,
+    log_ratio: Tensor,
+    ratio: Tensor,
 }

@@ -321,98 +321,25 @@ impl Sim {
         {
             *gd = normalize_with(*g - *p, norm);
         }
-        let cfg = &self.cfg;
-        let f = &mut self.forces;
         desired::desired(
             &self.velocities,
             &self.goal_dir,
             &self.desired_speeds,
-            &cfg.desired_force,
-            &mut f.desired,
+            &self.cfg.desired_force,
+            &mut self.forces.desired,
         );
-        match cfg.profile {
-            Profile::PySocialForce if cfg.social_force.vector_math => {
-                social::social_pysocialforce_x4(
-                    &self.positions,
-                    &self.velocities,
-                    &cfg.social_force,
-                    &mut self.pair_matrix,
-                    &mut f.social,
-                )
-            }
-            Profile::PySocialForce => social_exact_lanes::social_pysocialforce_lanes(
-                &self.positions,
-                &self.velocities,
-                &cfg.social_force,
-                &mut self.exact,
-                &mut f.social,
-            ),
-            Profile::Corrected => social::social_corrected(
-                &self.eff.social,
-                &self.positions,
-                &self.velocities,
-                &mut self.search,
-                &mut f.social,
-            ),
-        }
+        self.social_force();
         obstacle::obstacle(
             &self.positions,
             &self.walls,
             &self.wall_points,
-            cfg.scene.agent_radius,
-            &cfg.obstacle_force,
+            self.cfg.scene.agent_radius,
+            &self.cfg.obstacle_force,
             norm,
-            &mut f.obstacle,
+            &mut self.forces.obstacle,
         );
-        let groups = Groups {
-            members: &self.group_members,
-            ranges: &self.group_ranges,
-        };
-        if cfg.scene.enable_group {
-            match cfg.profile {
-                Profile::PySocialForce => group::coherence_pysocialforce(
-                    &self.positions,
-                    &groups,
-                    self.eff.coherence_factor,
-                    &mut f.group_coherence,
-                ),
-                Profile::Corrected => group::coherence_corrected(
-                    &self.positions,
-                    &groups,
-                    self.eff.coherence_factor,
-                    &mut f.group_coherence,
-                ),
-            }
-            let threshold = cfg.group_repulsive_force.threshold;
-            let corrected = cfg.profile == Profile::Corrected;
-            group::repulsive(
-                &self.positions,
-                &groups,
-                cfg.group_repulsive_force.factor,
-                // The corrected profile compares squares: no square root per pair.
-                |d| {
-                    if corrected {
-                        d.length_squared() <= threshold * threshold
-                    } else {
-                        norm(d) <= threshold
-                    }
-                },
-                &mut f.group_repulsive,
-            );
-            group::gaze(
-                &self.positions,
-                &self.goal_dir,
-                &groups,
-                self.eff.gaze_factor,
-                cfg.profile == Profile::Corrected,
-                norm,
-                &mut f.group_gaze,
-            );
-        } else {
-            f.group_coherence.fill(Vec2::ZERO);
-            f.group_repulsive.fill(Vec2::ZERO);
-            f.group_gaze.fill(Vec2::ZERO);
-        }
+        self.group_forces(norm);
+        let f = &mut self.forces;
         for i in 0..f.total.len() {
             let mut t = Vec2::ZERO;
             for part in [
@@ -428,6 +355,93 @@ impl Sim {
             }
             f.total[i] = t;
         }
+    }
+
+    /// The social force of the profile into `forces.social`.
+    fn social_force(&mut self) {
+        let cfg = &self.cfg;
+        let out = &mut self.forces.social;
+        match cfg.profile {
+            Profile::PySocialForce if cfg.social_force.vector_math => {
+                social::social_pysocialforce_x4(
+                    &self.positions,
+                    &self.velocities,
+                    &cfg.social_force,
+                    &mut self.pair_matrix,
+                    out,
+                )
+            }
+            Profile::PySocialForce => social_exact_lanes::social_pysocialforce_lanes(
+                &self.positions,
+                &self.velocities,
+                &cfg.social_force,
+                &mut self.exact,
+                out,
+            ),
+            Profile::Corrected => social::social_corrected(
+                &self.eff.social,
+                &self.positions,
+                &self.velocities,
+                &mut self.search,
+                out,
+            ),
+        }
+    }
+
+    /// The three group forces (coherence, repulsion, gaze) into `forces`, or zeros when
+    /// groups are off.
+    fn group_forces(&mut self, norm: impl Fn(Vec2) -> Real + Copy) {
+        let cfg = &self.cfg;
+        let f = &mut self.forces;
+        if !cfg.scene.enable_group {
+            f.group_coherence.fill(Vec2::ZERO);
+            f.group_repulsive.fill(Vec2::ZERO);
+            f.group_gaze.fill(Vec2::ZERO);
+            return;
+        }
+        let groups = Groups {
+            members: &self.group_members,
+            ranges: &self.group_ranges,
+        };
+        match cfg.profile {
+            Profile::PySocialForce => group::coherence_pysocialforce(
+                &self.positions,
+                &groups,
+                self.eff.coherence_factor,
+                &mut f.group_coherence,
+            ),
+            Profile::Corrected => group::coherence_corrected(
+                &self.positions,
+                &groups,
+                self.eff.coherence_factor,
+                &mut f.group_coherence,
+            ),
+        }
+        let threshold = cfg.group_repulsive_force.threshold;
+        let corrected = cfg.profile == Profile::Corrected;
+        group::repulsive(
+            &self.positions,
+            &groups,
+            cfg.group_repulsive_force.factor,
+            // The corrected profile compares squares: no square root per pair.
+            |d| {
+                if corrected {
+                    d.length_squared() <= threshold * threshold
+                } else {
+                    norm(d) <= threshold
+                }
+            },
+            &mut f.group_repulsive,
+        );
+        group::gaze(
+            &self.positions,
+            &self.goal_dir,
+            &groups,
+            self.eff.gaze_factor,
+            corrected,
+            norm,
+            &mut f.group_gaze,
+        );
     }
 
     /// Overwrites the state of every agent (e.g. to evaluate forces on a recorded frame).

@@ -174,62 +174,81 @@ fn draw_with(
     let areas = root.split_evenly((1, 3));
     let x_max = steps.last().copied().unwrap_or(1.0).max(1e-3);
     for (area, (title, line, points)) in areas.iter().zip(panels) {
-        let finite = line
-            .iter()
-            .chain(&points)
-            .copied()
-            .filter(|v| v.is_finite());
-        let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-            (a.min(v), b.max(v))
-        });
-        let (lo, hi) = if lo.is_finite() {
-            (lo.min(0.0), hi.max(lo + 1e-3) * 1.05)
-        } else {
-            (0.0, 1.0)
-        };
-        let mut chart = ChartBuilder::on(area)
-            .caption(format!("{name}: {title}"), ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(40)
-            .y_label_area_size(50)
-            .build_cartesian_2d(0.0..x_max, lo..hi)
-            .map_err(draw_error)?;
-        chart
-            .configure_mesh()
-            .x_desc(x_desc)
-            .label_style(("sans-serif", 13))
-            .draw()
-            .map_err(draw_error)?;
-        let pts = |ys: &[f64]| -> Vec<(f64, f64)> {
-            steps
-                .iter()
-                .copied()
-                .zip(ys.iter().copied())
-                .filter(|(_, y)| y.is_finite())
-                .collect()
-        };
-        if !line.is_empty() {
-            chart
-                .draw_series(LineSeries::new(pts(&line), BLUE.stroke_width(2)))
-                .map_err(draw_error)?
-                .label("training")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
-        }
-        if !points.is_empty() {
-            chart
-                .draw_series(LineSeries::new(pts(&points), RED.stroke_width(1)).point_size(3))
-                .map_err(draw_error)?
-                .label("evaluation")
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
-        }
-        chart
-            .configure_series_labels()
-            .label_font(("sans-serif", 13))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(draw_error)?;
+        draw_panel(
+            area,
+            &format!("{name}: {title}"),
+            x_desc,
+            x_max,
+            &steps,
+            &line,
+            &points,
+        )?;
     }
     root.present().map_err(draw_error)?;
+    Ok(())
+}
+
+/// One panel: the running mean `line` (blue) and the `points` (red) over `steps`.
+fn draw_panel(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    caption: &str,
+    x_desc: &str,
+    x_max: f64,
+    steps: &[f64],
+    line: &[f64],
+    points: &[f64],
+) -> Result<()> {
+    let finite = line.iter().chain(points).copied().filter(|v| v.is_finite());
+    let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    let (lo, hi) = if lo.is_finite() {
+        (lo.min(0.0), hi.max(lo + 1e-3) * 1.05)
+    } else {
+        (0.0, 1.0)
+    };
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, ("sans-serif", 16))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..x_max, lo..hi)
+        .map_err(draw_error)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .label_style(("sans-serif", 13))
+        .draw()
+        .map_err(draw_error)?;
+    let pts = |ys: &[f64]| -> Vec<(f64, f64)> {
+        steps
+            .iter()
+            .copied()
+            .zip(ys.iter().copied())
+            .filter(|(_, y)| y.is_finite())
+            .collect()
+    };
+    if !line.is_empty() {
+        chart
+            .draw_series(LineSeries::new(pts(line), BLUE.stroke_width(2)))
+            .map_err(draw_error)?
+            .label("training")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLUE));
+    }
+    if !points.is_empty() {
+        chart
+            .draw_series(LineSeries::new(pts(points), RED.stroke_width(1)).point_size(3))
+            .map_err(draw_error)?
+            .label("evaluation")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED));
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 13))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(draw_error)?;
+
     Ok(())
 }
