@@ -29,13 +29,15 @@
 pub mod act;
 pub mod adam;
 pub mod attention;
+pub mod blocks;
 mod error;
-pub mod file;
 mod layers;
 mod matmul;
+mod model_file;
 pub mod sail;
 mod storage;
 
+pub use attention::file;
 pub use attention::{AttentionNet, Layout, NetConfig, Output, reference_forward};
 pub use error::{Error, Result};
 pub use layers::ParamSpec;

@@ -15,6 +15,7 @@
 //! `interaction.k`, `attention.k`, `joint.k`; the heads are `policy` and `value`).
 
 mod config;
+pub mod file;
 pub(crate) mod fused;
 mod layout;
 mod net;

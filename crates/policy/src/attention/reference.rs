@@ -6,11 +6,12 @@
 
 use std::collections::HashMap;
 
-use candle_core::{D, Module, Result, Tensor};
+use candle_core::{Module, Result, Tensor};
 use candle_nn::{Linear, VarBuilder, linear};
 
 use crate::NetConfig;
 use crate::attention::Layout;
+use crate::blocks::masked_softmax;
 
 /// Linear layers `prefix.0`, `prefix.1`, … with ReLU between them (and after the last
 /// unless `last_linear`).
@@ -104,14 +105,6 @@ impl AttentionReference {
         let value = self.value.forward(&z)?; // (b, 1)
         Tensor::cat(&[&logits, &value, &alpha], 1)
     }
-}
-
-/// Softmax of `scores` over the rows whose `mask` is 1; 0 for the others.
-fn masked_softmax(scores: &Tensor, mask: &Tensor) -> Result<Tensor> {
-    let masked = (scores.broadcast_mul(mask)? + mask.affine(1e4, -1e4)?)?;
-    let max = masked.max_keepdim(D::Minus1)?.detach();
-    let ex = masked.broadcast_sub(&max)?.exp()?.broadcast_mul(mask)?;
-    ex.broadcast_div(&ex.sum_keepdim(D::Minus1)?.maximum(1e-30)?)
 }
 
 /// The output rows `(b, n_actions + 1 + n)` for `input (b, n, f + 1)` and flat `params`

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::Result;
 use groupnav_files::write_atomic;
 
-use crate::file::{file_error, model_bytes, read_flat, read_metadata};
+use crate::model_file::{file_error, model_bytes, read_flat, read_metadata};
 use crate::sail::{SailConfig, SailNet};
 
 /// The format written in [`SailInfo::format`].
