@@ -5,14 +5,6 @@ use std::path::PathBuf;
 /// A training run's error; every variant names the file or field it is about.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A bad training config (unreadable, unknown algorithm, a wrong field).
-    #[error("training config {path}: {message}")]
-    Config {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
     /// The run folder does not fit the request (a run already there, no checkpoint to
     /// resume).
     #[error("{path}: {why}")]
@@ -53,6 +45,15 @@ pub enum Error {
 
 /// `Result` with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// A bad training config (unreadable, unknown algorithm, a wrong field): the trainers' own
+/// `trainer::Error::Config`.
+pub(crate) fn config(path: impl Into<std::path::PathBuf>, message: impl Into<String>) -> Error {
+    Error::Trainer(trainer::Error::Config {
+        path: path.into(),
+        message: message.into(),
+    })
+}
 
 /// An error of the file at `path`.
 pub(crate) fn file(path: &std::path::Path, why: impl std::fmt::Display) -> Error {

@@ -135,10 +135,10 @@ pub struct Outcome {
 pub fn train(spec: &RunSpec, observer: &mut dyn Observer) -> Result<Outcome> {
     let algorithm = algorithm(&spec.resolve(&spec.config))?;
     if spec.fork.is_some() && (algorithm != "ppo" || spec.resume) {
-        return Err(Error::Config {
-            path: spec.config.clone(),
-            message: "a fork starts a new PPO run (not SARL or SocialNCE, not with resume)".into(),
-        });
+        return Err(crate::error::config(
+            spec.config.clone(),
+            "a fork starts a new PPO run (not SARL or SocialNCE, not with resume)",
+        ));
     }
     match algorithm.as_str() {
         "ppo" => {
@@ -153,10 +153,10 @@ pub fn train(spec: &RunSpec, observer: &mut dyn Observer) -> Result<Outcome> {
             let (run, dir) = snce::SnceRun::open(spec)?;
             driver::drive(run, &dir, spec, observer)
         }
-        other => Err(Error::Config {
-            path: spec.config.clone(),
-            message: format!("unknown algorithm {other:?} (ppo, sarl, socialnce)"),
-        }),
+        other => Err(crate::error::config(
+            spec.config.clone(),
+            format!("unknown algorithm {other:?} (ppo, sarl, socialnce)"),
+        )),
     }
 }
 
@@ -167,19 +167,16 @@ pub fn check(spec: &RunSpec) -> Result<()> {
         "ppo" => ppo::resolve(spec).map(|_| ()),
         "sarl" => sarl::resolve_sarl(spec).map(|_| ()),
         "socialnce" => snce::check(spec),
-        other => Err(Error::Config {
-            path: spec.config.clone(),
-            message: format!("unknown algorithm {other:?} (ppo, sarl, socialnce)"),
-        }),
+        other => Err(crate::error::config(
+            spec.config.clone(),
+            format!("unknown algorithm {other:?} (ppo, sarl, socialnce)"),
+        )),
     }
 }
 
 /// The `algorithm` a training config names (`ppo` when it names none).
 pub fn algorithm(path: &Path) -> Result<String> {
-    let bad = |message: String| Error::Config {
-        path: path.to_path_buf(),
-        message,
-    };
+    let bad = |message: String| crate::error::config(path.to_path_buf(), message);
     let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read it ({e})")))?;
     let value: toml::Table = toml::from_str(&text).map_err(|e| bad(e.to_string()))?;
     match value.get("algorithm") {
@@ -198,10 +195,10 @@ fn env_config(
     train_config: &Path,
 ) -> Result<crowdnav::EnvConfig> {
     crowdnav::EnvConfig::from_toml_file(&spec.resolve_in_config(env_config)).map_err(|e| {
-        Error::Config {
-            path: train_config.to_path_buf(),
-            message: format!("its environment config: {e}"),
-        }
+        crate::error::config(
+            train_config.to_path_buf(),
+            format!("its environment config: {e}"),
+        )
     })
 }
 

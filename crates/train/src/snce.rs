@@ -10,7 +10,7 @@ use baselines::{SnceConfig, SnceProgress, SnceTrainer};
 
 use crate::driver::{Training, Unit};
 use crate::run_dir::RunDir;
-use crate::{Error, EvalColumns, Result, RunSpec, finite, rounded};
+use crate::{EvalColumns, Result, RunSpec, finite, rounded};
 
 pub(crate) fn resolve(spec: &RunSpec) -> Result<(SnceConfig, crowdnav::EnvConfig)> {
     let path = spec.resolve(&spec.config);
@@ -35,10 +35,7 @@ pub(crate) fn check(spec: &RunSpec) -> Result<()> {
 /// The SARL expert the config names, with the rule it acts by.
 fn expert(spec: &RunSpec, cfg: &SnceConfig) -> Result<(policy::AttentionNet, eval::LookaheadRule)> {
     let path = spec.resolve_in_config(&cfg.data.expert);
-    let bad = |message: String| Error::Config {
-        path: spec.config.clone(),
-        message,
-    };
+    let bad = |message: String| crate::error::config(spec.config.clone(), message);
     let (net, info) = policy::file::load(&path).map_err(|e| {
         bad(format!(
             "data.expert: {e} (train SARL first: cargo xtask train --config configs/train/sarl.toml)"
