@@ -8,11 +8,11 @@ use std::time::Instant;
 use crowdnav::{Autoreset, Env, EnvConfig, VecEnv};
 use policy::AttentionNet;
 
+use crate::Result;
 use crate::adam::Adam;
-use crate::config::{TrainConfig, parse_setting};
+use crate::config::TrainConfig;
 use crate::rollout::{Episodes, Timings, Track};
 use crate::update::{UpdateParts, UpdateStats};
-use crate::{Error, Result};
 
 /// What one iteration did.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -130,35 +130,7 @@ pub fn setting_configs(cfg: &TrainConfig, base: &EnvConfig) -> Result<Vec<EnvCon
     if let Some(c) = cfg.world.collision_reward {
         base.reward.collision = c;
     }
-    base.humans.max_humans = cfg.net.max_humans;
-    cfg.world
-        .settings
-        .iter()
-        .map(|s| {
-            let setting = parse_setting(s).map_err(|why| Error::Config {
-                path: "world.settings".into(),
-                message: why,
-            })?;
-            let c = setting.config(&base);
-            if c.humans.max_humans != cfg.net.max_humans {
-                return Err(Error::Config {
-                    path: "net.max_humans".into(),
-                    message: format!(
-                        "= {} rows, but setting {s} has {} pedestrians",
-                        cfg.net.max_humans, setting.n_humans
-                    ),
-                });
-            }
-            c.validate()?;
-            crowdnav::InputLayout::rotated_rows(cfg.net.max_humans)
-                .check_fits(cfg.net.row_features, cfg.net.n_actions, &c)
-                .map_err(|why| Error::Config {
-                    path: "net".into(),
-                    message: why,
-                })?;
-            Ok(c)
-        })
-        .collect()
+    trainer::setting_configs(&cfg.world.settings, &cfg.net, &base)
 }
 
 impl Trainer {

@@ -80,3 +80,32 @@ pub fn group_colour(g: usize) -> RGBColor {
     let (r, gr, b) = TAB10[g % TAB10.len()];
     RGBColor(r, gr, b)
 }
+
+/// The chart of a world figure (world coordinates in metres), as [`world_chart`] makes it.
+pub type WorldChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The robot's goal (a red triangle, labelled), then the legend of every labelled series in
+/// the upper right corner, its text `font_size` pixels high.
+pub fn robot_goal_and_legend<'a, 'b: 'a>(
+    chart: &mut WorldChart<'a, 'b>,
+    goal: Vec2,
+    font_size: u32,
+) -> Result<()> {
+    chart
+        .draw_series([TriangleMarker::new((goal.x, goal.y), 10, RED.filled())])
+        .map_err(draw_error)?
+        .label("robot goal")
+        .legend(|(x, y)| TriangleMarker::new((x, y), 6, RED.filled()));
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", font_size))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(draw_error)
+}

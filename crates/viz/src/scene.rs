@@ -70,19 +70,7 @@ pub fn draw_scene(scene: &Scene, radius: f64, title: &str, path: &Path) -> Resul
             .map_err(draw_error)?
             .label("robot start")
             .legend(move |(x, y)| Circle::new((x, y), 6, robot.filled()));
-        chart
-            .draw_series([TriangleMarker::new((g.x, g.y), 10, RED.filled())])
-            .map_err(draw_error)?
-            .label("robot goal")
-            .legend(|(x, y)| TriangleMarker::new((x, y), 6, RED.filled()));
-        chart
-            .configure_series_labels()
-            .label_font(("sans-serif", 15))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(draw_error)?;
+        crate::chart::robot_goal_and_legend(&mut chart, g, 15)?;
         root.present().map_err(draw_error)?;
     }
     std::fs::rename(&tmp, path).map_err(|e| Error(format!("cannot write {}: {e}", path.display())))

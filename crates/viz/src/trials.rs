@@ -9,6 +9,7 @@ use eval::Trial;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+use crate::chart::WorldChart;
 use crate::{
     Error, Result, attention_share, draw_error, extent, group_colour, hull_ring, world_chart,
 };
@@ -98,13 +99,6 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Resu
     }
     draw_robot(&mut chart, t, per_second)
 }
-
-/// The chart of one trial (world coordinates in metres).
-type WorldChart<'a, 'b> = ChartContext<
-    'a,
-    BitMapBackend<'b>,
-    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
->;
 
 /// Group g's members: their paths while inside the chart, dots every second (sized by
 /// attention when the trial has it), their goals, and the group's hull every 2 s.
@@ -206,21 +200,7 @@ fn draw_robot<'a, 'b: 'a>(
                 + Text::new(format!("{:.0}s", s.time), (6, -14), ("sans-serif", 13))])
             .map_err(draw_error)?;
     }
-    let g = t.robot_goal;
-    chart
-        .draw_series([TriangleMarker::new((g.x, g.y), 10, RED.filled())])
-        .map_err(draw_error)?
-        .label("robot goal")
-        .legend(|(x, y)| TriangleMarker::new((x, y), 6, RED.filled()));
-    chart
-        .configure_series_labels()
-        .label_font(("sans-serif", 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(draw_error)?;
-    Ok(())
+    crate::chart::robot_goal_and_legend(chart, t.robot_goal, 14)
 }
 
 /// A quantity over time for each trial (the paper's Fig. 4, right).

@@ -8,7 +8,7 @@ use crowdnav::RewardConfig;
 use policy::NetConfig;
 use serde::{Deserialize, Serialize};
 
-use crate::{Error, Result};
+use crate::Result;
 
 /// Where SARL trains.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -318,23 +318,5 @@ pub(crate) fn setting_configs(
 ) -> Result<Vec<crowdnav::EnvConfig>> {
     let mut base = base.clone();
     base.reward = reward.clone();
-    base.humans.max_humans = net.max_humans;
-    settings
-        .iter()
-        .map(|s| {
-            let setting = eval::Setting::parse(s).map_err(|why| Error::Config {
-                path: "world.settings".into(),
-                message: why,
-            })?;
-            let c = setting.config(&base);
-            c.validate()?;
-            crowdnav::InputLayout::rotated_rows(net.max_humans)
-                .check_fits(net.row_features, net.n_actions, &c)
-                .map_err(|why| Error::Config {
-                    path: "net".into(),
-                    message: why,
-                })?;
-            Ok(c)
-        })
-        .collect()
+    trainer::setting_configs(settings, net, &base)
 }
