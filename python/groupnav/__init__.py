@@ -11,6 +11,7 @@ See ``docs/python.md``.
 from gymnasium.envs.registration import register
 
 from ._groupnav import __version__
+from . import shipped
 from .env import GroupCrossingEnv
 from .evaluation import evaluate
 from .policy import Policy
@@ -25,6 +26,7 @@ __all__ = [
     "evaluate",
     "make_vec",
     "read_log",
+    "shipped",
     "train",
 ]
 

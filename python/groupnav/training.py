@@ -40,7 +40,7 @@ def read_log(path: str | os.PathLike) -> list[dict[str, Any]]:
 
 
 def train(
-    config: str | os.PathLike = "configs/train/group_aware.toml",
+    config: str | os.PathLike | None = None,
     out: str | os.PathLike | None = None,
     iterations: int | None = None,
     seed: int | None = None,
@@ -49,7 +49,8 @@ def train(
     root: str | os.PathLike | None = None,
     progress: bool = True,
 ) -> list[dict[str, Any]]:
-    """Trains ``config`` into ``out`` (default ``root/runs/<config name>``).
+    """Trains ``config`` into ``out`` (default ``root/runs/<config name>``); without a
+    config, the shipped group-aware one (:func:`groupnav.shipped.config`).
 
     ``iterations`` replaces the config's length (PPO iterations, SARL reinforcement
     episodes, SocialNCE epochs) and ``seed`` its master seed, as the command line's flags
@@ -63,6 +64,10 @@ def train(
         if value is not None and (not isinstance(value, int) or value < 0):
             raise ValueError(f"{name} = {value!r}: expected a non-negative integer")
     root = os.getcwd() if root is None else os.fspath(root)
+    if config is None:
+        from .shipped import config as shipped_config
+
+        config = shipped_config("train/group_aware")
     out_dir, done, total, finished, interrupted, _wall = _train(
         os.fspath(config),
         root,

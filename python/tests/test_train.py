@@ -120,3 +120,18 @@ def test_ctrl_c_stops_after_the_unit_with_the_checkpoint_kept(tmp_path: Path) ->
     # The checkpoint holds exactly the units the log does: the run resumes to its end.
     rows = _rows(groupnav.train(cfg, out=out, root=ROOT, resume=True, progress=False))
     assert [r["iteration"] for r in rows] == list(range(1, 201))
+
+
+def test_the_shipped_files_are_the_checkouts_and_train_from_anywhere(tmp_path, monkeypatch):
+    monkeypatch.setenv("GROUPNAV_DATA", str(tmp_path / "data"))
+    for rel in groupnav.shipped.names():
+        assert (groupnav.shipped.root() / rel).read_bytes() == (ROOT / rel).read_bytes(), rel
+    assert "models/group_aware.safetensors" in groupnav.shipped.names()
+    with pytest.raises(ValueError, match="not shipped"):
+        groupnav.shipped.model("nonexistent")
+    policy = groupnav.Policy.load(groupnav.shipped.model("group_aware"))
+    assert policy.name == "group-aware"
+    # The default config is the shipped one, and its world resolves in the cache folder.
+    monkeypatch.chdir(tmp_path)
+    log = _rows(groupnav.train(out="run", iterations=1, stop_after=1, progress=False))
+    assert len(log) == 1

@@ -16,6 +16,7 @@ mod env;
 mod evaluate;
 mod policy;
 mod sf;
+mod shipped;
 mod train;
 mod vec_env;
 mod world;
@@ -34,6 +35,7 @@ fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate::metric_keys, m)?)?;
     m.add_class::<evaluate::TrialBatch>()?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;
+    m.add_function(wrap_pyfunction!(shipped::shipped_files, m)?)?;
     m.add_function(wrap_pyfunction!(train::check_config, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::table_columns, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::t_half_width, m)?)?;
