@@ -23,4 +23,4 @@ mod update;
 pub use config::{LogConfig, PpoConfig, TrainConfig, WorldConfig, parse_setting};
 pub use error::{Error, Result};
 pub use trainer::{IterationLog, Trainer, setting_configs};
-pub use update::UpdateParts;
+pub use update::{UpdateParts, UpdateStats};

@@ -35,18 +35,8 @@ pub struct IterationLog {
     pub collision_rate: f64,
     /// Share of those episodes that ran out of time.
     pub timeout_rate: f64,
-    /// Mean clipped-surrogate loss over the minibatches.
-    pub policy_loss: f64,
-    /// Mean value loss.
-    pub value_loss: f64,
-    /// Mean entropy of the policy.
-    pub entropy: f64,
-    /// Mean approximate KL divergence between the rollout policy and the updated one.
-    pub approx_kl: f64,
-    /// Share of samples whose ratio was clipped.
-    pub clip_fraction: f64,
-    /// Mean global gradient norm before clipping.
-    pub grad_norm: f64,
+    /// The update's statistics, each the mean over the minibatches.
+    pub update: UpdateStats,
     /// Seconds in the environments.
     pub sim_s: f64,
     /// Seconds in the network while rolling out.
@@ -81,12 +71,7 @@ impl IterationLog {
             success_rate: share(e.successes),
             collision_rate: share(e.collisions),
             timeout_rate: share(e.timeouts),
-            policy_loss: u.policy_loss,
-            value_loss: u.value_loss,
-            entropy: u.entropy,
-            approx_kl: u.approx_kl,
-            clip_fraction: u.clip_fraction,
-            grad_norm: u.grad_norm,
+            update: *u,
             sim_s: time.sim,
             rollout_s: time.rollout,
             update_s: time.update,

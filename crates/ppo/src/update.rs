@@ -36,43 +36,55 @@ impl std::ops::AddAssign for UpdateParts {
     }
 }
 
-/// What the minibatch updates of one iteration measured, averaged over them.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct UpdateStats {
-    /// Clipped-surrogate policy loss.
-    pub(crate) policy_loss: f64,
-    /// Value loss (½ mean squared error).
-    pub(crate) value_loss: f64,
-    /// Entropy of the policy.
-    pub(crate) entropy: f64,
-    /// Approximate KL divergence between the rollout policy and the updated one.
-    pub(crate) approx_kl: f64,
-    /// Share of samples whose ratio was clipped.
-    pub(crate) clip_fraction: f64,
-    /// Global gradient norm before clipping.
-    pub(crate) grad_norm: f64,
+/// Declares the update's statistics once: the struct, its sum and mean over minibatches,
+/// and its log form (each value, or an empty cell where it is not finite). A number added
+/// here reaches `IterationLog`, every run's `log.csv` (its column, named after the field)
+/// and the curve's readers with no other edit.
+macro_rules! update_stats {
+    ($($(#[doc = $doc:literal])* $field:ident,)*) => {
+        /// What the minibatch updates of one iteration measured, averaged over them.
+        #[derive(Debug, Clone, Copy, Default, PartialEq)]
+        pub struct UpdateStats {
+            $($(#[doc = $doc])* pub $field: f64,)*
+        }
+
+        impl UpdateStats {
+            /// The column names of the log form, in order.
+            pub const COLUMNS: &'static [&'static str] = &[$(stringify!($field),)*];
+
+            fn add(&mut self, o: &Self) {
+                $(self.$field += o.$field;)*
+            }
+
+            fn divided(self, k: f64) -> Self {
+                Self { $($field: self.$field / k,)* }
+            }
+        }
+
+        impl serde::Serialize for UpdateStats {
+            fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+                use serde::ser::SerializeStruct;
+                let mut st = s.serialize_struct("UpdateStats", Self::COLUMNS.len())?;
+                $(st.serialize_field(stringify!($field), &self.$field.is_finite().then_some(self.$field))?;)*
+                st.end()
+            }
+        }
+    };
 }
 
-impl UpdateStats {
-    fn add(&mut self, o: &Self) {
-        self.policy_loss += o.policy_loss;
-        self.value_loss += o.value_loss;
-        self.entropy += o.entropy;
-        self.approx_kl += o.approx_kl;
-        self.clip_fraction += o.clip_fraction;
-        self.grad_norm += o.grad_norm;
-    }
-
-    fn divided(self, k: f64) -> Self {
-        Self {
-            policy_loss: self.policy_loss / k,
-            value_loss: self.value_loss / k,
-            entropy: self.entropy / k,
-            approx_kl: self.approx_kl / k,
-            clip_fraction: self.clip_fraction / k,
-            grad_norm: self.grad_norm / k,
-        }
-    }
+update_stats! {
+    /// Clipped-surrogate policy loss.
+    policy_loss,
+    /// Value loss (½ mean squared error).
+    value_loss,
+    /// Entropy of the policy.
+    entropy,
+    /// Approximate KL divergence between the rollout policy and the updated one.
+    approx_kl,
+    /// Share of samples whose ratio was clipped.
+    clip_fraction,
+    /// Global gradient norm before clipping.
+    grad_norm,
 }
 
 /// One minibatch, gathered from the rollout.

@@ -13,6 +13,7 @@
 //! - `run_dir.rs`: the run folder and its log.
 #![warn(missing_docs)]
 
+mod columns;
 mod driver;
 mod error;
 mod ppo;

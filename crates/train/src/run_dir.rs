@@ -2,7 +2,8 @@
 //! `runs/<config stem>`), its files (`config.toml`, `run.json`, `log.csv`,
 //! `checkpoint.safetensors`), the checks that keep a new run from overwriting an old one
 //! and a resume from starting without a checkpoint, and the append-only log, one row per
-//! unit of work serialised from the trainer's row struct (its field names are the header).
+//! unit of work serialised from the trainer's row struct (its leaf field names, nested
+//! structs' included, are the header: `columns.rs`).
 
 use std::fs::File;
 use std::path::{Path, PathBuf};
@@ -127,12 +128,11 @@ impl Log {
 
 /// The header line of a log of `Row`s: its field names.
 fn header<Row: Serialize + Default>() -> Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let bad = |e: &dyn std::fmt::Display| file(Path::new("log.csv"), format!("no header ({e})"));
-    w.serialize(Row::default()).map_err(|e| bad(&e))?;
-    let bytes = w.into_inner().map_err(|e| bad(&e))?;
-    let text = String::from_utf8(bytes).map_err(|e| bad(&e))?;
-    Ok(text.lines().next().unwrap_or_default().to_owned())
+    let mut names = Vec::new();
+    Row::default()
+        .serialize(crate::columns::Names(&mut names))
+        .map_err(|e| file(Path::new("log.csv"), format!("no header ({e})")))?;
+    Ok(names.join(","))
 }
 
 /// Drops the rows after unit `units` (written after the checkpoint a run resumes from).

@@ -116,12 +116,16 @@ fn two_iterations_train_and_evaluate() {
     assert_eq!((a.iteration, b.iteration, b.env_steps), (1, 2, 64));
     assert_ne!(t.flat(), &before[..], "the update changed the weights");
     for log in [&a, &b] {
-        assert!(log.policy_loss.is_finite() && log.value_loss.is_finite() && log.grad_norm > 0.0);
+        assert!(
+            log.update.policy_loss.is_finite()
+                && log.update.value_loss.is_finite()
+                && log.update.grad_norm > 0.0
+        );
         // 81 actions, nearly uniform at the start: entropy close to ln 81.
         assert!(
-            log.entropy > 4.0 && log.entropy <= 81f64.ln() + 1e-4,
+            log.update.entropy > 4.0 && log.update.entropy <= 81f64.ln() + 1e-4,
             "{}",
-            log.entropy
+            log.update.entropy
         );
     }
     assert!(b.learning_rate < a.learning_rate, "annealed");
