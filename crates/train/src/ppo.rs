@@ -46,9 +46,8 @@ pub(crate) struct PpoRow {
     sim_s: f64,
     rollout_s: f64,
     update_s: f64,
-    eval_success_rate: Option<f64>,
-    eval_collision_rate: Option<f64>,
-    eval_group_intersections_per_trial: Option<f64>,
+    /// The evaluation's three columns (`EvalColumns`), last.
+    eval: EvalColumns,
 }
 
 impl PpoRow {
@@ -69,9 +68,7 @@ impl PpoRow {
             sim_s: rounded(it.sim_s, 4),
             rollout_s: rounded(it.rollout_s, 4),
             update_s: rounded(it.update_s, 4),
-            eval_success_rate: eval.eval_success_rate,
-            eval_collision_rate: eval.eval_collision_rate,
-            eval_group_intersections_per_trial: eval.eval_group_intersections_per_trial,
+            eval,
         }
     }
 }

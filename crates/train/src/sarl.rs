@@ -48,16 +48,13 @@ pub(crate) struct SarlRow {
     memory: Option<usize>,
     act_s: Option<f64>,
     update_s: Option<f64>,
-    eval_success_rate: Option<f64>,
-    eval_collision_rate: Option<f64>,
-    eval_group_intersections_per_trial: Option<f64>,
+    /// The evaluation's three columns (`EvalColumns`), last.
+    eval: EvalColumns,
 }
 
 impl SarlRow {
     fn with_eval(mut self, e: EvalColumns) -> Self {
-        self.eval_success_rate = e.eval_success_rate;
-        self.eval_collision_rate = e.eval_collision_rate;
-        self.eval_group_intersections_per_trial = e.eval_group_intersections_per_trial;
+        self.eval = e;
         self
     }
 }

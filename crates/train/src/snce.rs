@@ -65,9 +65,8 @@ pub(crate) struct SnceRow {
     nce_loss: Option<f64>,
     validation_loss: Option<f64>,
     frames: Option<usize>,
-    eval_success_rate: Option<f64>,
-    eval_collision_rate: Option<f64>,
-    eval_group_intersections_per_trial: Option<f64>,
+    /// The evaluation's three columns (`EvalColumns`), last.
+    eval: EvalColumns,
 }
 
 /// A SocialNCE run.
@@ -154,9 +153,7 @@ impl Training for SnceRun {
                     nce_loss: finite(ep.nce_loss),
                     validation_loss: finite(ep.validation_loss),
                     frames: None,
-                    eval_success_rate: eval.eval_success_rate,
-                    eval_collision_rate: eval.eval_collision_rate,
-                    eval_group_intersections_per_trial: eval.eval_group_intersections_per_trial,
+                    eval,
                 };
                 (row, message)
             }
