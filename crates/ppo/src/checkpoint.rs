@@ -167,3 +167,13 @@ impl Trainer {
         Ok(trainer)
     }
 }
+
+impl trainer::Saves for Trainer {
+    fn save_checkpoint(&self, path: &Path) -> Result<()> {
+        Trainer::save_checkpoint(self, path)
+    }
+
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        Trainer::save_model(self, path, extra)
+    }
+}

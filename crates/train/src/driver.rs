@@ -39,11 +39,8 @@ pub(crate) trait Training {
     /// wall-clock column is measured from it).
     fn advance(&mut self, started: Instant) -> Result<Unit<Self::Row>>;
 
-    /// Writes a checkpoint to `path` atomically.
-    fn save_checkpoint(&self, path: &Path) -> Result<()>;
-
-    /// Writes the model to `path` with `extra` in its metadata.
-    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()>;
+    /// The trainer's files (checkpoint and model).
+    fn saves(&self) -> &dyn trainer::Saves;
 
     /// What the model's metadata carries beyond the config file and the commit.
     fn model_extra(&self) -> serde_json::Value {
@@ -100,7 +97,7 @@ pub(crate) fn drive<T: Training>(
 /// The log flushed, then the checkpoint and the model.
 fn save(trainer: &impl Training, log: &mut Log, dir: &RunDir, spec: &RunSpec) -> Result<()> {
     log.flush()?;
-    trainer.save_checkpoint(&dir.ckpt)?;
+    trainer.saves().save_checkpoint(&dir.ckpt)?;
     let mut extra = serde_json::json!({
         "config_file": spec.config.display().to_string(),
         "git_commit": crate::git_commit(&spec.root),
@@ -110,5 +107,7 @@ fn save(trainer: &impl Training, log: &mut Log, dir: &RunDir, spec: &RunSpec) ->
     {
         e.extend(more);
     }
-    trainer.save_model(&dir.out.join("model.safetensors"), extra)
+    Ok(trainer
+        .saves()
+        .save_model(&dir.out.join("model.safetensors"), extra)?)
 }

@@ -140,12 +140,8 @@ impl Training for PpoRun {
         })
     }
 
-    fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        Ok(self.trainer.save_checkpoint(path)?)
-    }
-
-    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
-        Ok(self.trainer.save_model(path, extra)?)
+    fn saves(&self) -> &dyn trainer::Saves {
+        &self.trainer
     }
 
     fn model_extra(&self) -> serde_json::Value {

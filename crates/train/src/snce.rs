@@ -165,12 +165,8 @@ impl Training for SnceRun {
         })
     }
 
-    fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        Ok(self.trainer.save_checkpoint(path)?)
-    }
-
-    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
-        Ok(self.trainer.save_model(path, extra)?)
+    fn saves(&self) -> &dyn trainer::Saves {
+        &self.trainer
     }
 
     fn draw_curve(&self, log: &Path, png: &Path) -> Result<()> {

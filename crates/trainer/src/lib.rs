@@ -7,7 +7,9 @@
 
 pub mod checkpoint;
 mod error;
+mod saves;
 mod settings;
 
 pub use error::{Error, Result, invalid};
+pub use saves::Saves;
 pub use settings::setting_configs;

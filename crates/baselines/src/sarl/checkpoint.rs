@@ -100,3 +100,13 @@ impl SarlTrainer {
         Ok(t)
     }
 }
+
+impl trainer::Saves for SarlTrainer {
+    fn save_checkpoint(&self, path: &Path) -> Result<()> {
+        SarlTrainer::save_checkpoint(self, path)
+    }
+
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        SarlTrainer::save_model(self, path, extra)
+    }
+}

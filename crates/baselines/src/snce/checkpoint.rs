@@ -129,3 +129,13 @@ impl SnceTrainer {
         Ok(t)
     }
 }
+
+impl trainer::Saves for SnceTrainer {
+    fn save_checkpoint(&self, path: &Path) -> Result<()> {
+        SnceTrainer::save_checkpoint(self, path)
+    }
+
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        SnceTrainer::save_model(self, path, extra)
+    }
+}
