@@ -22,12 +22,8 @@ pub(crate) struct Args {
     /// How many pedestrians: 5, 10 or all.
     #[arg(long, default_value = "all")]
     humans: String,
-    /// Trials per setting and policy.
-    #[arg(long, default_value_t = 250)]
-    trials: u64,
-    /// Master seed: trial i is episode i of this seed, for every policy.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    #[command(flatten)]
+    trials: Trials,
     /// Output folder.
     #[arg(long, default_value = "out/eval")]
     out: PathBuf,
@@ -40,19 +36,36 @@ pub(crate) struct Args {
     /// Also write every step of every trial to `trajectories.jsonl`.
     #[arg(long)]
     trajectories: bool,
+}
+
+/// The trials every evaluating command runs, and the table's columns.
+#[derive(clap::Args)]
+pub(crate) struct Trials {
+    /// Trials per setting and policy.
+    #[arg(long, default_value_t = 250)]
+    pub(crate) trials: u64,
+    /// Master seed: trial i is episode i of this seed, for every policy.
+    #[arg(long, default_value_t = 0)]
+    pub(crate) seed: u64,
     /// The table's columns: `paper` (Table I's), `francis` (the field's standard set,
     /// docs/metrics.md) or `all`; `results.json` always carries every metric.
     #[arg(long, default_value = "paper")]
-    metrics: String,
+    pub(crate) metrics: String,
+}
+
+impl Trials {
+    /// The table's columns, once the trial count is checked.
+    pub(crate) fn columns(&self) -> Result<eval::Columns> {
+        if self.trials == 0 {
+            bail!("--trials 0: need at least one trial per setting and policy");
+        }
+        eval::Columns::parse(&self.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))
+    }
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let start = Instant::now();
-    if args.trials == 0 {
-        bail!("--trials 0: need at least one trial per setting and policy");
-    }
-    let columns =
-        eval::Columns::parse(&args.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))?;
+    let columns = args.trials.columns()?;
     let cfg = match &args.config {
         Some(path) => EnvConfig::from_toml_file(path)?,
         None => EnvConfig::default(),
@@ -72,8 +85,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &cfg,
         &policies,
         &settings,
-        args.trials,
-        args.seed,
+        args.trials.trials,
+        args.trials.seed,
         &args.reference,
         args.trajectories,
     )?;
@@ -86,8 +99,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     }
 
     let results = serde_json::json!({
-        "seed": args.seed,
-        "trials": args.trials,
+        "seed": args.trials.seed,
+        "trials": args.trials.trials,
         "policies": args.policies,
         "reference": reports.first().map(|r| r.reference.clone()),
         "config_file": args.config.as_ref().map(|p| p.display().to_string()),

@@ -29,12 +29,8 @@ const MODELS: [&str; 6] = [
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
-    /// Trials per setting and policy.
-    #[arg(long, default_value_t = 250)]
-    trials: u64,
-    /// Master seed: trial i is episode i of this seed, for every policy.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
+    #[command(flatten)]
+    trials: crate::eval_cmd::Trials,
     /// Output folder.
     #[arg(long, default_value = "out/table1")]
     out: PathBuf,
@@ -47,16 +43,11 @@ pub(crate) struct Args {
     /// Setting of the Fig. 4 pair.
     #[arg(long, default_value = "single/5")]
     figure_setting: String,
-    /// The table's columns: `paper`, `francis` or `all` (docs/metrics.md).
-    #[arg(long, default_value = "paper")]
-    metrics: String,
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     let start = Instant::now();
-    if args.trials == 0 {
-        bail!("--trials 0: need at least one trial per setting and policy");
-    }
+    let columns = args.trials.columns()?;
     let root = crate::workspace_root();
     let config = if args.config.is_absolute() {
         args.config.clone()
@@ -81,15 +72,15 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &cfg,
         &policies,
         &settings,
-        args.trials,
-        args.seed,
+        args.trials.trials,
+        args.trials.seed,
         "group-aware",
         false,
     )?;
     let eval_s = start.elapsed().as_secs_f64();
     let results = serde_json::json!({
-        "seed": args.seed,
-        "trials": args.trials,
+        "seed": args.trials.seed,
+        "trials": args.trials.trials,
         "models": models.iter().map(|m| m.display().to_string()).collect::<Vec<_>>(),
         "reference": "group-aware",
         "config_file": args.config.display().to_string(),
@@ -101,7 +92,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &args.out.join("results.json"),
         serde_json::to_string_pretty(&results)?.as_bytes(),
     )?;
-    let beside = write_tables(args, &reports)?;
+    let beside = write_tables(args, &reports, columns)?;
     let s = settings.iter().position(|x| *x == figure);
     let figure_note = match s {
         Some(s) => fig4(args, &cfg, &policies, figure, &trials[s * policies.len()..])?,
@@ -141,9 +132,11 @@ fn load_models(models: &[PathBuf], cfg: &EnvConfig) -> Result<Vec<eval::Choice>>
 
 /// Writes the table in every format and the comparison with the paper; returns the latter
 /// (Markdown) for the terminal.
-fn write_tables(args: &Args, reports: &[eval::SettingReport]) -> Result<String> {
-    let columns =
-        eval::Columns::parse(&args.metrics).map_err(|why| anyhow::anyhow!("--metrics {why}"))?;
+fn write_tables(
+    args: &Args,
+    reports: &[eval::SettingReport],
+    columns: eval::Columns,
+) -> Result<String> {
     let md = eval::markdown_with(reports, columns);
     let beside = eval::paper::markdown_beside_paper(reports);
     write_atomic(&args.out.join("table.md"), md.as_bytes())?;
@@ -196,7 +189,7 @@ fn fig4(
         pair.push(run_trial(
             &c,
             &figure.name(),
-            args.seed,
+            args.trials.seed,
             i as u64,
             name(k),
             &mut agent,
@@ -208,7 +201,7 @@ fn fig4(
     Ok(Some(format!(
         "fig4.png: {} trial {i} (seed {}), SARL {} group intersection(s), group-aware {}",
         figure.name(),
-        args.seed,
+        args.trials.seed,
         groups(&ts[i]),
         groups(&tg[i])
     )))
