@@ -6,6 +6,7 @@
 
 use anyhow::Result;
 use candle_core::{Device, Tensor};
+use groupnav_files::TomlConfig as _;
 use policy::sail::synthetic::SyntheticBatch;
 use policy::sail::{SailNet, event_nce};
 

@@ -15,6 +15,7 @@ mod sarl;
 mod snce;
 
 pub use error::{Error, Result};
+pub use groupnav_files::TomlConfig;
 pub use sarl::config::{
     IlConfig, RlConfig, SarlConfig, SarlLog, SarlWorld, authors_reward, crowdnav_actions,
     crowdnav_reward,

@@ -37,6 +37,27 @@ impl ConfigError {
     }
 }
 
+/// A config read from TOML and checked by its own [`TomlConfig::check`], which names the
+/// field: the trainers' configs (`ppo::TrainConfig`, `baselines::SarlConfig`,
+/// `baselines::SnceConfig`) read through these provided methods.
+pub trait TomlConfig: DeserializeOwned {
+    /// The config's error, which a file error converts into.
+    type Error: From<ConfigError>;
+
+    /// Checks every value; `origin` names the file in errors.
+    fn check(&self, origin: &Path) -> Result<(), Self::Error>;
+
+    /// Parses and checks a TOML document; `origin` names it in errors.
+    fn from_toml_str(text: &str, origin: &Path) -> Result<Self, Self::Error> {
+        parse_config(text, origin, Self::check)
+    }
+
+    /// Reads and checks a TOML file.
+    fn from_toml_file(path: &Path) -> Result<Self, Self::Error> {
+        load_config(path, Self::check)
+    }
+}
+
 /// Parses `text` (from `origin`) into `T`, then checks it with `check`.
 pub fn parse_config<T, E>(
     text: &str,

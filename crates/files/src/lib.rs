@@ -16,7 +16,7 @@ pub mod config;
 
 use std::path::Path;
 
-pub use config::{ConfigError, load_config, parse_config};
+pub use config::{ConfigError, TomlConfig, load_config, parse_config};
 
 /// Writes `bytes` to `path` atomically: a synced temporary sibling `.NAME.tmp`, then a
 /// rename, so a reader never sees half a file and an interrupted write loses nothing.

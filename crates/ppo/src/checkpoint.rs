@@ -33,9 +33,8 @@ struct EnvState {
     actions: Vec<u8>,
 }
 
-impl Trainer {
-    /// The checkpoint's bytes.
-    pub fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
+impl trainer::Saves for Trainer {
+    fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
         let meta = Meta {
             format: FORMAT.to_owned(),
             config: self.cfg.clone(),
@@ -64,11 +63,12 @@ impl Trainer {
         .map_err(|why| bad(Path::new("(memory)"), why))
     }
 
-    /// Writes a checkpoint atomically (a temporary sibling, then a rename).
-    pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        trainer::checkpoint::write(path, &self.checkpoint_bytes()?)
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        Trainer::save_model(self, path, extra)
     }
+}
 
+impl Trainer {
     /// Resumes from a checkpoint of a run with exactly the config `cfg` in world `base`.
     pub fn resume(cfg: TrainConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
         let bytes = trainer::checkpoint::read(path)?;
@@ -165,15 +165,5 @@ impl Trainer {
         }
         trainer.venv = VecEnv::from_envs(envs, n as u64, Autoreset::SameStep);
         Ok(trainer)
-    }
-}
-
-impl trainer::Saves for Trainer {
-    fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        Trainer::save_checkpoint(self, path)
-    }
-
-    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
-        Trainer::save_model(self, path, extra)
     }
 }

@@ -177,17 +177,15 @@ impl Default for TrainConfig {
 
 use trainer::invalid;
 
+impl groupnav_files::TomlConfig for TrainConfig {
+    type Error = crate::Error;
+
+    fn check(&self, origin: &Path) -> Result<()> {
+        self.validate(origin)
+    }
+}
+
 impl TrainConfig {
-    /// Parses and validates a TOML document; `origin` names it in errors.
-    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        groupnav_files::parse_config(text, origin, Self::validate)
-    }
-
-    /// Reads and validates a TOML file.
-    pub fn from_toml_file(path: &Path) -> Result<Self> {
-        groupnav_files::load_config(path, Self::validate)
-    }
-
     /// Checks every value; `origin` names the config in errors.
     pub fn validate(&self, origin: &Path) -> Result<()> {
         let p = &self.ppo;

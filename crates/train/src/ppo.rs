@@ -2,6 +2,7 @@
 //! unit is one iteration; greedy evaluations every `log.eval_every` iterations and at the
 //! end; checkpoints every `log.checkpoint_every`.
 
+use groupnav_files::TomlConfig as _;
 use std::path::Path;
 use std::time::Instant;
 

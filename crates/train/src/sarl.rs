@@ -3,6 +3,7 @@
 //! episode count. The imitation model is evaluated before the first episode (as CrowdNav
 //! validates it), then every `log.eval_every` episodes and at the end.
 
+use groupnav_files::TomlConfig as _;
 use std::path::Path;
 use std::time::Instant;
 

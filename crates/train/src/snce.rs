@@ -3,6 +3,7 @@
 //! student (behaviour cloning, plus the Social-NCE loss when its weight is not 0);
 //! `--iterations` replaces the epoch count. Every unit is checkpointed.
 
+use groupnav_files::TomlConfig as _;
 use std::path::Path;
 use std::time::Instant;
 

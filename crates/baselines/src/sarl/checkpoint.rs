@@ -23,9 +23,8 @@ struct Meta {
     memory_position: usize,
 }
 
-impl SarlTrainer {
-    /// The checkpoint's bytes.
-    pub fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
+impl trainer::Saves for SarlTrainer {
+    fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
         let meta = Meta {
             format: FORMAT.to_owned(),
             config: self.cfg.clone(),
@@ -47,11 +46,12 @@ impl SarlTrainer {
         .map_err(|why| bad(Path::new("(memory)"), why))
     }
 
-    /// Writes a checkpoint atomically.
-    pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        trainer::checkpoint::write(path, &self.checkpoint_bytes()?)
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        SarlTrainer::save_model(self, path, extra)
     }
+}
 
+impl SarlTrainer {
     /// Resumes a run with exactly the config `cfg` in world `base` from a checkpoint file.
     pub fn resume(cfg: SarlConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
         let bytes = trainer::checkpoint::read(path)?;
@@ -98,15 +98,5 @@ impl SarlTrainer {
         t.il_epochs = meta.il_epochs;
         t.rl_episodes = meta.rl_episodes;
         Ok(t)
-    }
-}
-
-impl trainer::Saves for SarlTrainer {
-    fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        SarlTrainer::save_checkpoint(self, path)
-    }
-
-    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
-        SarlTrainer::save_model(self, path, extra)
     }
 }

@@ -29,9 +29,8 @@ fn as_f32(xs: &[u32]) -> Vec<f32> {
     xs.iter().map(|x| *x as f32).collect()
 }
 
-impl SnceTrainer {
-    /// The checkpoint's bytes.
-    pub fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
+impl trainer::Saves for SnceTrainer {
+    fn checkpoint_bytes(&self) -> Result<Vec<u8>> {
         let meta = Meta {
             format: FORMAT.to_owned(),
             config: self.cfg.clone(),
@@ -59,11 +58,12 @@ impl SnceTrainer {
         checkpoint::to_bytes(&meta, &views).map_err(|why| bad(Path::new("(memory)"), why))
     }
 
-    /// Writes a checkpoint atomically.
-    pub fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        trainer::checkpoint::write(path, &self.checkpoint_bytes()?)
+    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
+        SnceTrainer::save_model(self, path, extra)
     }
+}
 
+impl SnceTrainer {
     /// Resumes a run with exactly the config `cfg` in world `base` from a checkpoint file;
     /// `expert` is needed only if the demonstrations were not collected yet.
     pub fn resume(
@@ -127,15 +127,5 @@ impl SnceTrainer {
             t.set_demos(d);
         }
         Ok(t)
-    }
-}
-
-impl trainer::Saves for SnceTrainer {
-    fn save_checkpoint(&self, path: &Path) -> Result<()> {
-        SnceTrainer::save_checkpoint(self, path)
-    }
-
-    fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
-        SnceTrainer::save_model(self, path, extra)
     }
 }

@@ -201,17 +201,15 @@ impl Default for SnceConfig {
     }
 }
 
+impl groupnav_files::TomlConfig for SnceConfig {
+    type Error = crate::Error;
+
+    fn check(&self, origin: &Path) -> Result<()> {
+        self.validate(origin)
+    }
+}
+
 impl SnceConfig {
-    /// Parses and validates TOML; `origin` names it in errors.
-    pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        groupnav_files::parse_config(text, origin, Self::validate)
-    }
-
-    /// Reads and validates a file.
-    pub fn from_toml_file(path: &Path) -> Result<Self> {
-        groupnav_files::load_config(path, Self::validate)
-    }
-
     /// Checks every value, naming the first wrong field.
     pub fn validate(&self, origin: &Path) -> Result<()> {
         let bad = |field: &str, why: String| Err(invalid(origin, field, why));

@@ -1,7 +1,9 @@
 //! SARL's trainer on a tiny budget: every phase runs, resuming is exact, bad configs and
 //! checkpoints are refused with the field or file named.
 
+use groupnav_files::TomlConfig as _;
 use std::path::Path;
+use trainer::Saves as _;
 
 use baselines::{Progress, SarlConfig, SarlTrainer};
 use crowdnav::EnvConfig;

@@ -1,7 +1,9 @@
 //! SocialNCE's trainer on a tiny budget (a BC smoke test): demonstrations from a SARL-style
 //! expert, epochs with and without the contrastive loss, exact resume, the shipped configs.
 
+use groupnav_files::TomlConfig as _;
 use std::path::Path;
+use trainer::Saves as _;
 
 use baselines::{SnceConfig, SnceProgress, SnceTrainer};
 use crowdnav::EnvConfig;

@@ -1,7 +1,9 @@
 //! Integration tests of `ppo`: the shipped configs, bad configs, a short training run,
 //! bit-identical resume, bad checkpoints.
 
+use groupnav_files::TomlConfig as _;
 use std::path::Path;
+use trainer::Saves as _;
 
 use crowdnav::EnvConfig;
 use ppo::{TrainConfig, Trainer};
