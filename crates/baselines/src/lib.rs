@@ -25,3 +25,4 @@ pub use sarl::{memory, sgd};
 pub use snce::config::{BcConfig, ContrastConfig, DataConfig, SnceConfig, SnceLog, SnceWorld};
 pub use snce::{EpochLog, SnceProgress, SnceTrainer};
 pub use snce::{demos, plateau};
+pub use trainer::{Resumes, Saves};

@@ -68,16 +68,11 @@ impl trainer::Saves for Trainer {
     }
 }
 
-impl Trainer {
-    /// Resumes from a checkpoint of a run with exactly the config `cfg` in world `base`.
-    pub fn resume(cfg: TrainConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
-        let bytes = trainer::checkpoint::read(path)?;
-        Self::resume_from_bytes(cfg, base, &bytes, path)
-    }
+impl trainer::Resumes for Trainer {
+    type Config = TrainConfig;
 
-    /// [`Trainer::resume`] from bytes; `path` names them in errors.
-    pub fn resume_from_bytes(
-        cfg: TrainConfig,
+    fn resume_from_bytes(
+        cfg: Self::Config,
         base: &crowdnav::EnvConfig,
         bytes: &[u8],
         path: &Path,
@@ -86,7 +81,9 @@ impl Trainer {
             .map_err(|w| bad(path, w))?;
         Self::restore(cfg, base, meta, tensors, path)
     }
+}
 
+impl Trainer {
     /// A new run under `cfg` that starts from another run's checkpoint: its network, Adam
     /// state, iteration counter and environments. `cfg` may differ from that run's config in
     /// anything but the network and the number of environments: the way to see what one

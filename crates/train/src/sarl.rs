@@ -6,6 +6,7 @@
 use groupnav_files::TomlConfig as _;
 use std::path::Path;
 use std::time::Instant;
+use trainer::Resumes as _;
 
 use baselines::{Progress, SarlConfig, SarlTrainer};
 

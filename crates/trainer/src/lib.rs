@@ -11,5 +11,5 @@ mod saves;
 mod settings;
 
 pub use error::{Error, Result, invalid};
-pub use saves::Saves;
+pub use saves::{Resumes, Saves};
 pub use settings::setting_configs;

@@ -51,16 +51,11 @@ impl trainer::Saves for SarlTrainer {
     }
 }
 
-impl SarlTrainer {
-    /// Resumes a run with exactly the config `cfg` in world `base` from a checkpoint file.
-    pub fn resume(cfg: SarlConfig, base: &crowdnav::EnvConfig, path: &Path) -> Result<Self> {
-        let bytes = trainer::checkpoint::read(path)?;
-        Self::resume_from_bytes(cfg, base, &bytes, path)
-    }
+impl trainer::Resumes for SarlTrainer {
+    type Config = SarlConfig;
 
-    /// [`SarlTrainer::resume`] from bytes; `path` names them in errors.
-    pub fn resume_from_bytes(
-        cfg: SarlConfig,
+    fn resume_from_bytes(
+        cfg: Self::Config,
         base: &crowdnav::EnvConfig,
         bytes: &[u8],
         path: &Path,
@@ -100,3 +95,5 @@ impl SarlTrainer {
         Ok(t)
     }
 }
+
+impl SarlTrainer {}

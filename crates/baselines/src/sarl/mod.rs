@@ -107,6 +107,22 @@ struct Trace {
 }
 
 impl SarlTrainer {
+    /// One SGD step of the value network on the memory's items `batch` at rate `lr`; the
+    /// batch's loss (`at` names the unit in a non-finite error).
+    fn fit_batch(&mut self, batch: &[usize], lr: f64, at: &dyn Fn() -> String) -> Result<f64> {
+        self.memory
+            .gather(batch, &mut self.inputs, &mut self.targets);
+        value_step(
+            &self.net,
+            &mut self.flat,
+            &mut self.sgd,
+            &self.inputs,
+            &self.targets,
+            lr,
+            at,
+        )
+    }
+
     /// A fresh run in world `base` (the env config the config's `world.env_config` names).
     pub fn new(cfg: SarlConfig, base: &EnvConfig) -> Result<Self> {
         cfg.validate(std::path::Path::new("(config)"))?;
@@ -280,17 +296,8 @@ impl SarlTrainer {
         rand::seq::SliceRandom::shuffle(order.as_mut_slice(), &mut rng);
         let (mut sum, mut k) = (0.0, 0);
         for batch in order.chunks(self.cfg.il.batch_size) {
-            self.memory
-                .gather(batch, &mut self.inputs, &mut self.targets);
-            sum += value_step(
-                &self.net,
-                &mut self.flat,
-                &mut self.sgd,
-                &self.inputs,
-                &self.targets,
-                self.cfg.il.learning_rate,
-                &|| format!("imitation epoch {}", epoch + 1),
-            )?;
+            let lr = self.cfg.il.learning_rate;
+            sum += self.fit_batch(batch, lr, &|| format!("imitation epoch {}", epoch + 1))?;
             k += 1;
         }
         self.il_epochs += 1;
@@ -338,17 +345,8 @@ impl SarlTrainer {
         if self.memory.len() >= batch {
             for _ in 0..self.cfg.rl.train_batches {
                 let idx = rand::seq::index::sample(&mut rng, self.memory.len(), batch).into_vec();
-                self.memory
-                    .gather(&idx, &mut self.inputs, &mut self.targets);
-                sum += value_step(
-                    &self.net,
-                    &mut self.flat,
-                    &mut self.sgd,
-                    &self.inputs,
-                    &self.targets,
-                    self.cfg.rl.learning_rate,
-                    &|| format!("episode {}", e + 1),
-                )?;
+                let lr = self.cfg.rl.learning_rate;
+                sum += self.fit_batch(&idx, lr, &|| format!("episode {}", e + 1))?;
                 k += 1;
             }
         }

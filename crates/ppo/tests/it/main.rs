@@ -3,7 +3,7 @@
 
 use groupnav_files::TomlConfig as _;
 use std::path::Path;
-use trainer::Saves as _;
+use trainer::{Resumes as _, Saves as _};
 
 use crowdnav::EnvConfig;
 use ppo::{TrainConfig, Trainer};
