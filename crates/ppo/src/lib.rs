@@ -24,5 +24,5 @@ pub use config::{LogConfig, PpoConfig, TrainConfig, WorldConfig, parse_setting};
 pub use error::{Error, Result};
 pub use groupnav_files::TomlConfig;
 pub use trainer::{IterationLog, Trainer, setting_configs};
-pub use trainer::{Resumes, Saves};
+pub use ::trainer::{Resumes, Saves};
 pub use update::{UpdateParts, UpdateStats};
