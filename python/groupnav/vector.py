@@ -135,7 +135,7 @@ class GroupCrossingVectorEnv(VectorEnv):
             a = np.ascontiguousarray(actions, dtype=np.float64)
             if a.shape != (self.num_envs, 2):
                 raise ValueError(f"actions have shape {a.shape}, expected ({self.num_envs}, 2)")
-            self._core.step_velocity(
+            self._core.step(
                 a, self._obs, self._rewards, self._terminated, self._truncated, self._outcomes
             )
         infos: dict[str, Any] = {}

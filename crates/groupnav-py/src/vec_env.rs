@@ -153,13 +153,14 @@ impl VecCore {
         Ok(())
     }
 
-    /// Steps every environment with its discrete action (NEXT_STEP autoreset, see the
-    /// module doc), writing into the caller's arrays.
+    /// Steps every environment (NEXT_STEP autoreset, see the module doc), writing into the
+    /// caller's arrays: `actions` is `(N,)` int64 discrete actions, or `(N, 2)` float64
+    /// holonomic velocities in m/s (each clipped to the robot's speed).
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
         py: Python<'_>,
-        actions: PyReadonlyArray1<'_, i64>,
+        actions: &Bound<'_, PyAny>,
         obs: PyReadwriteArray3<'_, f32>,
         rewards: PyReadwriteArray1<'_, f64>,
         terminated: PyReadwriteArray1<'_, bool>,
@@ -167,33 +168,22 @@ impl VecCore {
         outcomes: PyReadwriteArray1<'_, i8>,
     ) -> PyResult<()> {
         let n = self.venv.len();
-        check_shape("actions", actions.shape(), &[n])?;
-        let actions = actions.as_slice().map_err(value_error)?;
-        let n_actions = self.venv.envs()[0].action_space().len();
-        let actions = discrete_actions(actions, n_actions)?;
-        self.step_all(py, &actions, obs, rewards, terminated, truncated, outcomes)
-    }
-
-    /// As `step`, with holonomic velocities `(N, 2)` in m/s, each clipped to the robot's
-    /// speed.
-    #[allow(clippy::too_many_arguments)]
-    fn step_velocity(
-        &mut self,
-        py: Python<'_>,
-        actions: PyReadonlyArray2<'_, f64>,
-        obs: PyReadwriteArray3<'_, f32>,
-        rewards: PyReadwriteArray1<'_, f64>,
-        terminated: PyReadwriteArray1<'_, bool>,
-        truncated: PyReadwriteArray1<'_, bool>,
-        outcomes: PyReadwriteArray1<'_, i8>,
-    ) -> PyResult<()> {
-        let n = self.venv.len();
-        check_shape("actions", actions.shape(), &[n, 2])?;
-        let v = actions.as_slice().map_err(value_error)?;
-        let actions: Vec<Action> = v
-            .chunks_exact(2)
-            .map(|c| Action::Velocity(Vec2::new(c[0], c[1])))
-            .collect();
+        let actions = if let Ok(a) = actions.extract::<PyReadonlyArray1<'_, i64>>() {
+            check_shape("actions", a.shape(), &[n])?;
+            let n_actions = self.venv.envs()[0].action_space().len();
+            discrete_actions(a.as_slice().map_err(value_error)?, n_actions)?
+        } else if let Ok(v) = actions.extract::<PyReadonlyArray2<'_, f64>>() {
+            check_shape("actions", v.shape(), &[n, 2])?;
+            v.as_slice()
+                .map_err(value_error)?
+                .chunks_exact(2)
+                .map(|c| Action::Velocity(Vec2::new(c[0], c[1])))
+                .collect()
+        } else {
+            return Err(pyo3::exceptions::PyTypeError::new_err(
+                "actions: expected an int64 array (N,) or a float64 array (N, 2)",
+            ));
+        };
         self.step_all(py, &actions, obs, rewards, terminated, truncated, outcomes)
     }
 

@@ -20,9 +20,9 @@ mod rollout;
 mod trainer;
 mod update;
 
+pub use ::trainer::{Resumes, Saves};
 pub use config::{LogConfig, PpoConfig, TrainConfig, WorldConfig, parse_setting};
 pub use error::{Error, Result};
 pub use groupnav_files::TomlConfig;
 pub use trainer::{IterationLog, Trainer, setting_configs};
-pub use ::trainer::{Resumes, Saves};
 pub use update::{UpdateParts, UpdateStats};
