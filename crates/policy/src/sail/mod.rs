@@ -10,6 +10,7 @@
 mod config;
 pub mod file;
 pub mod fused;
+mod layout;
 mod nce_op;
 mod net;
 mod reference;
