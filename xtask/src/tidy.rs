@@ -55,6 +55,68 @@ const UNSAFE_HOMES: &[&str] = &[
     "crates/policy/src/matmul.rs",
 ];
 
+/// The numeric kernels, whose functions may run past [`LONGEST_FN`] lines (the fused
+/// passes and the SIMD lanes).
+const KERNELS: &[&str] = &[
+    "crates/policy/src/attention/fused.rs",
+    "crates/policy/src/sail/fused.rs",
+    "crates/socialforce/src/numerics/",
+];
+
+/// The most lines a function may have outside [`KERNELS`].
+const LONGEST_FN: usize = 100;
+
+/// The functions of `lines` (code before the tests) longer than `limit` lines: their first
+/// line number and length. A function runs from its `fn` line to the line where its braces
+/// close.
+fn long_functions(lines: &[&str], limit: usize) -> Vec<(usize, usize)> {
+    let mut found = Vec::new();
+    let mut i = 0;
+    while i < lines.len() {
+        let t = lines[i].trim_start();
+        let is_fn = [
+            "fn ",
+            "pub fn ",
+            "pub(crate) fn ",
+            "const fn ",
+            "pub const fn ",
+        ]
+        .iter()
+        .any(|p| t.starts_with(p))
+            && !t.ends_with(';');
+        if !is_fn {
+            i += 1;
+            continue;
+        }
+        let (mut depth, mut opened, mut j) = (0i64, false, i);
+        while j < lines.len() {
+            for c in lines[j].chars() {
+                match c {
+                    '{' => {
+                        depth += 1;
+                        opened = true;
+                    }
+                    '}' => depth -= 1,
+                    _ => {}
+                }
+            }
+            if opened && depth <= 0 {
+                break;
+            }
+            j += 1;
+        }
+        if !opened {
+            i += 1;
+            continue;
+        }
+        if j - i + 1 > limit {
+            found.push((i + 1, j - i + 1));
+        }
+        i = j + 1;
+    }
+    found
+}
+
 /// Whether a code line uses `unsafe` (a block, fn, impl or attribute), not in a string.
 fn uses_unsafe(line: &str) -> bool {
     let code = line.split("//").next().unwrap_or("");
@@ -98,6 +160,20 @@ pub(crate) fn check(root: &Path) -> Result<()> {
                 }
             }
         }
+        if !KERNELS.iter().any(|k| rel_str.starts_with(k)) {
+            let code: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.starts_with("#[cfg(test)]"))
+                .collect();
+            if !rel_str.contains("/tests/") {
+                for (line, n) in long_functions(&code, LONGEST_FN) {
+                    problems.push(format!(
+                        "{}:{line}: a function of {n} lines (at most {LONGEST_FN} outside the numeric kernels)",
+                        rel.display()
+                    ));
+                }
+            }
+        }
         if REAL_ONLY
             .iter()
             .any(|c| rel_str.starts_with(&format!("{c}/src/")))
@@ -131,6 +207,17 @@ mod tests {
     #[test]
     fn sources_are_tidy() {
         check(&crate::workspace_root()).unwrap();
+    }
+
+    #[test]
+    fn long_function_detection() {
+        let short = ["fn f() {", "    1", "}"];
+        assert!(long_functions(&short, 3).is_empty());
+        let long: Vec<&str> = std::iter::once("pub fn g(x: u8) -> u8 {")
+            .chain(std::iter::repeat_n("    x;", 4))
+            .chain(["}", "fn h() {}"])
+            .collect();
+        assert_eq!(long_functions(&long, 5), vec![(1, 6)]);
     }
 
     #[test]
