@@ -33,6 +33,7 @@ steps.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import gymnasium as gym
@@ -56,8 +57,6 @@ def _count(name: str, value: Any) -> int:
 
 def _config_path(config: Any) -> str:
     """A config file's path (``os.PathLike`` or ``str``), or a ``TypeError`` naming it."""
-    import os
-
     try:
         return os.fspath(config)
     except TypeError:

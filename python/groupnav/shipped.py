@@ -13,21 +13,17 @@ inside the configs (``world.env_config = "configs/paper.toml"``, SocialNCE's
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
 from ._groupnav import __version__, shipped_files
 
 
-def root() -> Path:
-    """The folder holding the shipped files (written, or rewritten where one differs, on
-    first use; each file atomically)."""
-    env = os.environ.get("GROUPNAV_DATA")
-    if env:
-        base = Path(env)
-    else:
-        cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
-        base = Path(cache) / "groupnav" / __version__
+@functools.lru_cache(maxsize=None)
+def _written(base: Path) -> Path:
+    """Writes the shipped files under `base` where one is missing or differs (each
+    atomically), once per process and folder."""
     for rel, data in shipped_files():
         path = base / rel
         if path.is_file() and path.stat().st_size == len(data) and path.read_bytes() == data:
@@ -39,9 +35,24 @@ def root() -> Path:
     return base
 
 
+def root() -> Path:
+    """The folder holding the shipped files (written, or rewritten where one differs, on
+    first use in a process)."""
+    env = os.environ.get("GROUPNAV_DATA")
+    if env:
+        return _written(Path(env))
+    cache = os.environ.get("XDG_CACHE_HOME") or os.path.join(Path.home(), ".cache")
+    return _written(Path(cache) / "groupnav" / __version__)
+
+
+@functools.lru_cache(maxsize=None)
+def _names() -> tuple[str, ...]:
+    return tuple(rel for rel, _ in shipped_files())
+
+
 def names() -> list[str]:
     """Every shipped file's path in the checkout's layout."""
-    return [rel for rel, _ in shipped_files()]
+    return list(_names())
 
 
 def config(name: str) -> Path:

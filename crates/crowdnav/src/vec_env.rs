@@ -88,21 +88,8 @@ impl VecEnv {
         &self.envs
     }
 
-    /// The autoreset rule.
-    pub fn autoreset(&self) -> Autoreset {
-        self.autoreset
-    }
-
-    /// Replaces environment k (e.g. with another seed's), forgetting any pending reset.
-    ///
-    /// # Panics
-    /// If `k` is not an environment's index.
-    pub fn replace(&mut self, k: usize, env: Env) {
-        self.envs[k] = env;
-        self.ended[k] = false;
-    }
-
-    /// Replaces every environment in parallel with what `make(k)` builds.
+    /// Replaces every environment in parallel with what `make(k)` builds (e.g. each with
+    /// another seed), forgetting any pending reset.
     pub fn replace_all(&mut self, make: impl Fn(usize) -> Result<Env> + Sync) -> Result<()> {
         self.envs
             .par_iter_mut()
