@@ -112,6 +112,19 @@ pub fn distance_point_polygon(point: Vec2, vertices: &[Vec2]) -> Real {
     }
 }
 
+/// Area of the simple polygon `vertices` (shoelace formula; any orientation, 0 for fewer
+/// than three vertices).
+pub fn area_polygon(vertices: &[Vec2]) -> Real {
+    let n = vertices.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let twice: Real = (0..n)
+        .map(|i| vertices[i].perp_dot(vertices[(i + 1) % n]))
+        .sum();
+    twice.abs() / 2.0
+}
+
 /// Whether `point` is inside the simple polygon `vertices` (any orientation, convex or not).
 pub fn point_in_polygon(point: Vec2, vertices: &[Vec2]) -> bool {
     parry2d_f64::utils::point_in_poly2d(point, vertices)
@@ -123,6 +136,16 @@ mod tests {
 
     fn v(x: Real, y: Real) -> Vec2 {
         Vec2::new(x, y)
+    }
+
+    #[test]
+    fn polygon_areas() {
+        let square = [v(0.0, 0.0), v(2.0, 0.0), v(2.0, 2.0), v(0.0, 2.0)];
+        assert_eq!(area_polygon(&square), 4.0);
+        let mut cw = square;
+        cw.reverse();
+        assert_eq!(area_polygon(&cw), 4.0);
+        assert_eq!(area_polygon(&square[..2]), 0.0);
     }
 
     #[test]

@@ -22,13 +22,16 @@
 //! ```
 #![warn(missing_docs)]
 
+mod grid;
 mod hull;
 mod segment;
 mod swept;
 
-pub use hull::{ConvexHull, distance_point_polygon, point_in_polygon};
+pub use grid::SegmentGrid;
+pub use hull::{ConvexHull, area_polygon, distance_point_polygon, point_in_polygon};
 pub use segment::{
-    Segment, closest_point_segment, distance_point_segment, sample_segment_pysocialforce,
+    Segment, closest_point_segment, distance_point_segment, distance_segment_segment,
+    intersect_segment_segment, sample_segment_pysocialforce,
 };
 pub use swept::{closest_approach_discs, min_distance_moving_points};
 

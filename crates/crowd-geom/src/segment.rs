@@ -1,5 +1,5 @@
-//! Line segments: point–segment distance, closest point, and PySocialForce's sampling of a
-//! wall segment into points.
+//! Line segments: point–segment and segment–segment distance, crossing, closest point, and
+//! PySocialForce's sampling of a wall segment into points.
 
 use serde::{Deserialize, Serialize};
 
@@ -59,6 +59,37 @@ pub fn closest_point_segment(point: Vec2, a: Vec2, b: Vec2) -> Vec2 {
 /// Distance from `point` to segment `[a, b]` (`|point - a|` when `a == b`).
 pub fn distance_point_segment(point: Vec2, a: Vec2, b: Vec2) -> Real {
     (point - closest_point_segment(point, a, b)).length()
+}
+
+/// Whether segments `[a0, a1]` and `[b0, b1]` share a point (touching counts).
+pub fn intersect_segment_segment(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> bool {
+    let orient = |p: Vec2, q: Vec2, r: Vec2| (q - p).perp_dot(r - p);
+    let (d1, d2) = (orient(b0, b1, a0), orient(b0, b1, a1));
+    let (d3, d4) = (orient(a0, a1, b0), orient(a0, a1, b1));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    // Collinear or touching cases: an end point on the other segment.
+    (d1 == 0.0 && distance_point_segment(a0, b0, b1) == 0.0)
+        || (d2 == 0.0 && distance_point_segment(a1, b0, b1) == 0.0)
+        || (d3 == 0.0 && distance_point_segment(b0, a0, a1) == 0.0)
+        || (d4 == 0.0 && distance_point_segment(b1, a0, a1) == 0.0)
+}
+
+/// Smallest distance between segments `[a0, a1]` and `[b0, b1]` (0 when they meet).
+///
+/// A disc moving linearly from `a0` to `a1` touches wall `[b0, b1]` during the move exactly
+/// when this is below its radius: the swept-disc test against a wall.
+pub fn distance_segment_segment(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> Real {
+    if intersect_segment_segment(a0, a1, b0, b1) {
+        return 0.0;
+    }
+    distance_point_segment(a0, b0, b1)
+        .min(distance_point_segment(a1, b0, b1))
+        .min(distance_point_segment(b0, a0, a1))
+        .min(distance_point_segment(b1, a0, a1))
 }
 
 /// Samples a segment into points the way PySocialForce 1.1.2's `EnvState` does.
@@ -127,6 +158,23 @@ mod tests {
             sample_segment_pysocialforce(&seg, 10.0),
             vec![Vec2::new(1.0, 2.0)]
         );
+    }
+
+    #[test]
+    fn segment_pairs_cross_touch_and_keep_apart() {
+        let v = Vec2::new;
+        // An X crosses; a T touches; parallel segments keep their gap.
+        assert!(intersect_segment_segment(v(0.0, 0.0), v(2.0, 2.0), v(0.0, 2.0), v(2.0, 0.0)));
+        assert!(intersect_segment_segment(v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0), v(2.0, 1.0)));
+        assert!(!intersect_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(0.0, 1.0), v(2.0, 1.0)));
+        assert_eq!(distance_segment_segment(v(0.0, 0.0), v(2.0, 2.0), v(0.0, 2.0), v(2.0, 0.0)), 0.0);
+        assert_eq!(distance_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(0.0, 1.0), v(2.0, 1.0)), 1.0);
+        // Collinear, apart along the line.
+        assert_eq!(distance_segment_segment(v(0.0, 0.0), v(1.0, 0.0), v(3.0, 0.0), v(4.0, 0.0)), 2.0);
+        // Collinear and overlapping.
+        assert!(intersect_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(1.0, 0.0), v(3.0, 0.0)));
+        // A point-like move next to a wall.
+        assert_eq!(distance_segment_segment(v(1.0, 0.5), v(1.0, 0.5), v(0.0, 0.0), v(2.0, 0.0)), 0.5);
     }
 
     #[test]

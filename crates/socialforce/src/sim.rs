@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use crowd_geom::{Segment, sample_segment_pysocialforce};
+use crowd_geom::{Segment, SegmentGrid, sample_segment_pysocialforce};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Profile, SocialForceConfig};
@@ -141,6 +141,9 @@ pub struct Sim {
     group_ranges: Vec<Range<usize>>,
     walls: Vec<Wall>,
     wall_points: Vec<Vec2>,
+    /// The walls' spatial index (cells of the obstacle force's cut-off).
+    wall_grid: SegmentGrid,
+    near_walls: Vec<u32>,
     forces: Forces,
     goal_dir: Vec<(Vec2, Real)>,
     search: social::PairSearch,
@@ -239,6 +242,11 @@ impl Sim {
             external: agents.iter().map(|a| a.external).collect(),
             group_members,
             group_ranges,
+            wall_grid: SegmentGrid::new(
+                obstacles,
+                cfg.obstacle_force.threshold + 2.0 * cfg.scene.agent_radius,
+            ),
+            near_walls: Vec::new(),
             walls,
             wall_points,
             forces: Forces::zeros(n),
@@ -332,6 +340,8 @@ impl Sim {
         obstacle::obstacle(
             &self.positions,
             &self.walls,
+            &self.wall_grid,
+            &mut self.near_walls,
             &self.wall_points,
             self.cfg.scene.agent_radius,
             &self.cfg.obstacle_force,
@@ -510,6 +520,46 @@ impl Sim {
         self.positions[agent] = position;
         self.velocities[agent] = velocity;
         Ok(())
+    }
+
+    /// Sets one agent's goal (a route's next waypoint). Errors on a non-finite goal or an
+    /// agent out of range, and then changes nothing.
+    pub fn set_goal(&mut self, agent: usize, goal: Vec2) -> Result<()> {
+        if agent >= self.goals.len() {
+            return Err(Error::AgentOutOfRange {
+                agent,
+                n_agents: self.goals.len(),
+            });
+        }
+        if !goal.is_finite() {
+            return Err(Error::NonFiniteAgent {
+                agent,
+                field: "goal",
+                value: format!("{goal:?}"),
+            });
+        }
+        self.goals[agent] = goal;
+        Ok(())
+    }
+
+    /// Makes an agent external (it exerts forces but is never moved: a standing person, a
+    /// robot) or moves it again by its forces.
+    pub fn set_external(&mut self, agent: usize, external: bool) -> Result<()> {
+        match self.external.get_mut(agent) {
+            Some(e) => {
+                *e = external;
+                Ok(())
+            }
+            None => Err(Error::AgentOutOfRange {
+                agent,
+                n_agents: self.goals.len(),
+            }),
+        }
+    }
+
+    /// The walls, as given to [`Sim::new`].
+    pub fn walls(&self) -> &[Segment] {
+        self.wall_grid.segments()
     }
 
     /// The social force on agent `i` from agent `j` alone on the current state (factor

@@ -1,6 +1,6 @@
 //! The obstacle force: exponential repulsion from every wall sample point in range.
 
-use crowd_geom::distance_point_segment;
+use crowd_geom::{SegmentGrid, distance_point_segment};
 
 use crate::config::ObstacleForceConfig;
 use crate::forces::normalize_with;
@@ -12,10 +12,15 @@ use crate::{Real, Vec2};
 /// centre-distance cut-off `threshold + 2r`).
 ///
 /// A wall whose segment is out of range as a whole is skipped without visiting its points;
-/// the result is the same, because every sample point lies on the segment.
+/// the result is the same, because every sample point lies on the segment. The walls near
+/// an agent come from `grid` in ascending order, so the sum runs in the walls' order, as
+/// over all of them: the index changes the work, not one bit of the force.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn obstacle(
     positions: &[Vec2],
     walls: &[Wall],
+    grid: &SegmentGrid,
+    near: &mut Vec<u32>,
     points: &[Vec2],
     agent_radius: Real,
     cfg: &ObstacleForceConfig,
@@ -25,7 +30,8 @@ pub(crate) fn obstacle(
     let cutoff = cfg.threshold + agent_radius;
     for (f, p) in out.iter_mut().zip(positions) {
         let mut acc = Vec2::ZERO;
-        for wall in walls {
+        grid.near_point(*p, (cutoff + agent_radius + 1e-9).max(0.0), near);
+        for wall in near.iter().map(|&w| &walls[w as usize]) {
             let gap = distance_point_segment(*p, wall.segment.start, wall.segment.end);
             // Margin against round-off between the segment distance and the point norms.
             if gap - agent_radius >= cutoff + 1e-9 {
