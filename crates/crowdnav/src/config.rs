@@ -6,6 +6,8 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use socialforce::SocialForceConfig;
 
+use crate::scripted::ScenarioSpec;
+use crate::walls::WallConfig;
 use crate::{Error, Real, Result};
 
 /// Where pedestrians start and go.
@@ -104,6 +106,10 @@ pub struct EnvConfig {
     pub reward: RewardConfig,
     /// The pedestrian simulator (its `scene.step_width` is replaced by `scene.time_step`).
     pub socialforce: SocialForceConfig,
+    /// A scripted scene (`configs/scenarios/NAME.toml`): where the robot and the pedestrians
+    /// start and go, replacing `scene.kind`'s crossing (default: none).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<ScenarioSpec>,
 }
 
 /// Scenario and timing.
@@ -129,6 +135,9 @@ pub struct SceneConfig {
     /// Circle crossing with the `socialgroupnav` layout: a group's goal is this many times its
     /// centre, through the origin (default: 100, the authors' value).
     pub far_goal_scale: Real,
+    /// Walls, `[[scene.walls]]` polylines (default: none, the paper's open plane).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<WallConfig>,
 }
 
 impl Default for SceneConfig {
@@ -142,6 +151,7 @@ impl Default for SceneConfig {
             min_separation: 0.8,
             layout: Layout::Formation,
             far_goal_scale: 100.0,
+            walls: Vec::new(),
         }
     }
 }
@@ -286,14 +296,43 @@ impl EnvConfig {
         cfg
     }
 
-    /// Parses and validates a TOML document; `origin` names it in errors.
+    /// Parses, [`resolve`](Self::resolve)s and validates a TOML document; `origin` names it
+    /// in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        groupnav_files::parse_config(text, origin, |c: &Self, _| c.validate())
+        let cfg: Self = groupnav_files::parse_config(text, origin, |_: &Self, _| Ok::<_, Error>(()))?;
+        cfg.resolved_in(origin)
     }
 
-    /// Reads and validates a TOML file.
+    /// Reads, [`resolve`](Self::resolve)s and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        groupnav_files::load_config(path, |c: &Self, _| c.validate())
+        let cfg: Self = groupnav_files::load_config(path, |_: &Self, _| Ok::<_, Error>(()))?;
+        cfg.resolved_in(path)
+    }
+
+    fn resolved_in(mut self, origin: &Path) -> Result<Self> {
+        let in_file = |e: Error| Error::InFile {
+            path: origin.to_path_buf(),
+            source: Box::new(e),
+        };
+        self.resolve();
+        self.validate().map_err(in_file)?;
+        Ok(self)
+    }
+
+    /// With a `[scenario]`: sets `humans.n_humans` to its pedestrian slots (the sum of its
+    /// entries' counts) and raises `humans.max_humans` to at least that. Loading a file does
+    /// this; a config built in code calls it before use.
+    pub fn resolve(&mut self) {
+        if let Some(spec) = &self.scenario {
+            let n: usize = spec.slots(&self.scene.walls).iter().sum();
+            self.humans.n_humans = n.max(1);
+            self.humans.max_humans = self.humans.max_humans.max(n);
+        }
+    }
+
+    /// Whether the scene has walls.
+    pub fn has_walls(&self) -> bool {
+        !self.scene.walls.is_empty()
     }
 
     /// The simulator configuration the environment runs: `socialforce` with its step set to
@@ -361,6 +400,28 @@ impl EnvConfig {
                 r.d_disc,
                 "must be >= reward.d_coll",
             ));
+        }
+        for (w, wall) in s.walls.iter().enumerate() {
+            if let Some(problem) = wall.problem() {
+                return Err(Error::Scenario {
+                    field: format!("scene.walls[{w}]"),
+                    message: problem,
+                });
+            }
+        }
+        if let Some(spec) = &self.scenario {
+            let n: usize = spec.slots(&s.walls).iter().sum();
+            if n == 0 || h.n_humans != n {
+                return Err(Error::Scenario {
+                    field: "humans.n_humans".to_owned(),
+                    message: format!(
+                        "{} but the scenario has {n} pedestrian slots (at least 1 needed; EnvConfig::resolve sets it)",
+                        h.n_humans
+                    ),
+                });
+            }
+            self.sim_config().validate()?;
+            return crate::scripted::check_scenario(self, spec);
         }
         // Room on the start circle: every agent needs min_separation of arc.
         if s.kind == ScenarioKind::CircleCrossing {

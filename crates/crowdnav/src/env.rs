@@ -11,6 +11,8 @@ use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, 
 use crate::record::StepRecord;
 use crate::reward::RewardTerms;
 use crate::scenario::{Scene, sample_scene};
+use crate::traffic::{Traffic, sim_start};
+use crate::walls::Walls;
 use crate::{Error, Real, Result, Vec2};
 
 /// How an episode ended.
@@ -19,7 +21,8 @@ use crate::{Error, Real, Result, Vec2};
 pub enum Outcome {
     /// The robot came within `reward.d_coll` of its goal.
     Success,
-    /// The robot's disc touched a pedestrian's at some instant of a step.
+    /// The robot's disc touched a pedestrian's, or a wall, at some instant of a step (what
+    /// it hit: [`Env::hit`], [`StepRecord::hit`]).
     Collision,
     /// `scene.time_limit` passed.
     Timeout,
@@ -27,6 +30,16 @@ pub enum Outcome {
     NonFinite,
     /// The policy gave a NaN or infinite velocity.
     InvalidAction,
+}
+
+/// What the robot hit in a collision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Hit {
+    /// Pedestrian `i` (the lowest index, when several).
+    Pedestrian(usize),
+    /// Wall `w`: the `w`-th `[[scene.walls]]` entry.
+    Wall(usize),
 }
 
 /// The result of one step.
@@ -67,6 +80,10 @@ pub struct Env {
     start_v: Vec<Vec2>,
     recording: bool,
     record: StepRecord,
+    walls: Walls,
+    wall_scratch: Vec<u32>,
+    traffic: Traffic,
+    hit: Option<Hit>,
 }
 
 impl Env {
@@ -75,8 +92,10 @@ impl Env {
         cfg.validate()?;
         let actions = ActionSpace::new(&cfg.actions, cfg.robot.v_pref);
         let scene = sample_scene(&cfg, seed, 0)?;
-        let sim = build_sim(&cfg, &scene)?;
+        let walls = Walls::new(&cfg.scene.walls);
+        let sim = build_sim(&cfg, &scene, &walls)?;
         let robot = initial_robot(&cfg, &scene);
+        let traffic = Traffic::new(&scene);
         let hulls = scene
             .multi_member_groups()
             .map(|_| ConvexHull::default())
@@ -100,6 +119,10 @@ impl Env {
             start_v: Vec::new(),
             recording: false,
             record: StepRecord::default(),
+            walls,
+            wall_scratch: Vec::new(),
+            traffic,
+            hit: None,
         })
     }
 
@@ -112,25 +135,30 @@ impl Env {
     /// Starts an episode on a given scene (hand-built scenes, tests, replays); `episode` is
     /// only recorded. Its pedestrian count must equal `humans.n_humans`.
     pub fn reset_to_scene(&mut self, episode: u64, scene: Scene) -> Result<()> {
-        if scene.starts.len() != self.cfg.humans.n_humans || scene.goals.len() != scene.starts.len()
+        if scene.starts.len() != self.cfg.humans.n_humans
+            || scene.goals.len() != scene.starts.len()
+            || !(scene.plan.is_empty() || scene.plan.len() == scene.starts.len())
         {
             return Err(Error::InvalidConfig {
                 field: "humans.n_humans",
                 value: self.cfg.humans.n_humans as Real,
                 expected: format!(
-                    "the scene has {} starts and {} goals",
+                    "the scene has {} starts, {} goals and {} plans (none, or one each)",
                     scene.starts.len(),
-                    scene.goals.len()
+                    scene.goals.len(),
+                    scene.plan.len()
                 ),
             });
         }
         self.episode = episode;
         self.scene = scene;
-        self.sim = build_sim(&self.cfg, &self.scene)?;
+        self.sim = build_sim(&self.cfg, &self.scene, &self.walls)?;
         self.robot = initial_robot(&self.cfg, &self.scene);
+        self.traffic = Traffic::new(&self.scene);
         self.time = 0.0;
         self.steps = 0;
         self.outcome = None;
+        self.hit = None;
         self.hulls = self
             .scene
             .multi_member_groups()
@@ -218,6 +246,14 @@ impl Env {
             self.start_v.clear();
             self.start_v.extend_from_slice(&self.sim.velocities()[..n]);
         }
+        self.traffic.before_step(
+            &self.scene,
+            &mut self.sim,
+            self.time,
+            robot_before,
+            self.cfg.scene.min_separation,
+            !fresh,
+        )?;
         if fresh {
             self.restart_from_preferred(robot_before)?;
         } else if self.cfg.robot.visible {
@@ -232,13 +268,19 @@ impl Env {
         if fresh {
             self.move_by_new_velocities(robot_after, velocity, dt)?;
         }
+        self.keep_off_walls()?;
+        self.traffic.after_step(&self.scene, &mut self.sim)?;
         self.robot.position = robot_after;
         self.robot.velocity = velocity;
         self.time += dt;
         self.steps += 1;
         self.update_hulls();
         let humans = &self.sim.positions()[..n];
-        let (terms, outcome) = judge(
+        let wall = self
+            .walls
+            .swept_hit(robot_before, robot_after, self.cfg.robot.radius, &mut self.wall_scratch)
+            .map(|s| self.walls.owner(s));
+        let (terms, outcome, hit) = judge(
             &self.cfg,
             &self.cfg.reward,
             self.robot.goal,
@@ -248,7 +290,9 @@ impl Env {
             &self.start_v,
             &self.hulls,
             self.time,
+            wall,
         );
+        self.hit = hit;
         let finite = outcome != Some(Outcome::NonFinite);
         self.outcome = outcome;
         if self.recording {
@@ -263,6 +307,25 @@ impl Env {
             terms,
             outcome,
         })
+    }
+
+    /// No pedestrian walks through a wall: one whose move this step crosses a wall is put
+    /// back where it started the step, at rest (the obstacle force alone cannot promise it
+    /// under pressure; `docs/scenarios.md`).
+    fn keep_off_walls(&mut self) -> Result<()> {
+        if self.walls.is_empty() {
+            return Ok(());
+        }
+        for i in 0..self.cfg.humans.n_humans {
+            let (before, after) = (self.scratch[i], self.sim.positions()[i]);
+            if self.traffic.active()[i]
+                && after.is_finite()
+                && self.walls.crosses(before, after, &mut self.wall_scratch)
+            {
+                self.sim.set_agent(i, before, Vec2::ZERO)?;
+            }
+        }
+        Ok(())
     }
 
     /// `socialgroupnav` dynamics, before the simulator steps: every agent restarts at its
@@ -337,22 +400,14 @@ impl Env {
     /// Writes the rotated joint state, one 13-feature row per pedestrian slot
     /// (`humans.max_humans` rows), and the mask (1 for a real pedestrian, 0 for padding).
     /// `out` needs `max_humans × 13` values and `mask` `max_humans`.
+    /// Pedestrians not in the scene (a scripted scene's late starts and empty slots) are
+    /// left out: the rows hold the present ones in index order, then padding.
     pub fn write_joint_state(&self, out: &mut [f32], mask: &mut [f32]) {
-        let n = self.cfg.humans.n_humans;
         let (pos, vel) = (self.sim.positions(), self.sim.velocities());
-        for (slot, (row, m)) in out
-            .chunks_exact_mut(JOINT_STATE_LEN)
-            .zip(mask.iter_mut())
-            .enumerate()
-        {
-            if slot < n {
-                rotate(
-                    &self.robot,
-                    pos[slot],
-                    vel[slot],
-                    self.cfg.humans.radius,
-                    row,
-                );
+        let mut present = self.present();
+        for (row, m) in out.chunks_exact_mut(JOINT_STATE_LEN).zip(mask.iter_mut()) {
+            if let Some(i) = present.next() {
+                rotate(&self.robot, pos[i], vel[i], self.cfg.humans.radius, row);
                 *m = 1.0;
             } else {
                 row.fill(0.0);
@@ -361,21 +416,42 @@ impl Env {
         }
     }
 
+    /// Indices of the pedestrians in the scene now, ascending.
+    pub fn present(&self) -> impl Iterator<Item = usize> + '_ {
+        let active = self.traffic.active();
+        (0..self.cfg.humans.n_humans).filter(move |&i| active[i])
+    }
+
+    /// Whether each pedestrian is in the scene now (all true outside scripted scenes).
+    pub fn human_active(&self) -> &[bool] {
+        self.traffic.active()
+    }
+
+    /// Whether the scene has a timetable (late starts, routes, re-entry, standing groups).
+    pub fn has_plan(&self) -> bool {
+        self.traffic.planned()
+    }
+
+    /// The walls.
+    pub fn walls(&self) -> &Walls {
+        &self.walls
+    }
+
+    /// What the robot hit, when the episode ended in a collision.
+    pub fn hit(&self) -> Option<Hit> {
+        self.hit
+    }
+
     /// Writes the raw states: the robot's 9 values into `robot`, and each pedestrian slot's
-    /// `[px, py, vx, vy, r]` into `humans` (zeros for padding).
+    /// `[px, py, vx, vy, r]` into `humans` (zeros for padding; the present pedestrians
+    /// first, as [`Env::write_joint_state`]).
     pub fn write_raw(&self, robot: &mut [f32], humans: &mut [f32]) {
         self.robot.write_raw(robot);
-        let n = self.cfg.humans.n_humans;
         let (pos, vel) = (self.sim.positions(), self.sim.velocities());
-        for (slot, row) in humans.chunks_exact_mut(HUMAN_STATE_LEN).enumerate() {
-            if slot < n {
-                let v = [
-                    pos[slot].x,
-                    pos[slot].y,
-                    vel[slot].x,
-                    vel[slot].y,
-                    self.cfg.humans.radius,
-                ];
+        let mut present = self.present();
+        for row in humans.chunks_exact_mut(HUMAN_STATE_LEN) {
+            if let Some(i) = present.next() {
+                let v = [pos[i].x, pos[i].y, vel[i].x, vel[i].y, self.cfg.humans.radius];
                 for (o, x) in row.iter_mut().zip(v) {
                     *o = x as f32;
                 }
@@ -449,8 +525,9 @@ impl Env {
 }
 
 /// The end of a step, shared by [`Env::step`] and the lookahead: whether the robot's disc
-/// met a pedestrian's during the step (`cfg.reward.collision_test`), the reward terms at
-/// the end of it and the outcome. `time` is the episode time after the step.
+/// met a pedestrian's during the step (`cfg.reward.collision_test`) or touched wall `wall`,
+/// the reward terms at the end of it (a wall hit costs one collision term), the outcome and
+/// what was hit. `time` is the episode time after the step.
 /// Outcome priority: non-finite state, collision, success, timeout.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn judge(
@@ -463,27 +540,42 @@ pub(crate) fn judge(
     start_v: &[Vec2],
     hulls: &[ConvexHull],
     time: Real,
-) -> (RewardTerms, Option<Outcome>) {
+    wall: Option<usize>,
+) -> (RewardTerms, Option<Outcome>, Option<Hit>) {
     let finite = robot_after.is_finite() && humans_after.iter().all(|p| p.is_finite());
     let reach = cfg.robot.radius + cfg.humans.radius;
     let dt = cfg.scene.time_step;
-    let collided = finite
-        && match reward.collision_test {
-            CollisionTest::Swept => humans_before.iter().zip(humans_after).any(|(h0, h1)| {
+    let pedestrian = if !finite {
+        None
+    } else {
+        match reward.collision_test {
+            CollisionTest::Swept => humans_before.iter().zip(humans_after).position(|(h0, h1)| {
                 min_distance_moving_points(robot_before, robot_after, *h0, *h1) < reach
             }),
-            CollisionTest::StartVelocity => humans_before.iter().zip(start_v).any(|(h0, v0)| {
-                let h1 = *h0 + *v0 * dt;
-                min_distance_moving_points(robot_before, robot_after, *h0, h1) < reach
-            }),
-        };
-    let terms = RewardTerms::compute(
+            CollisionTest::StartVelocity => {
+                humans_before.iter().zip(start_v).position(|(h0, v0)| {
+                    let h1 = *h0 + *v0 * dt;
+                    min_distance_moving_points(robot_before, robot_after, *h0, h1) < reach
+                })
+            }
+        }
+    };
+    let hit = match (pedestrian, wall.filter(|_| finite)) {
+        (Some(i), _) => Some(Hit::Pedestrian(i)),
+        (None, Some(w)) => Some(Hit::Wall(w)),
+        (None, None) => None,
+    };
+    let collided = hit.is_some();
+    let mut terms = RewardTerms::compute(
         reward,
         (goal - robot_before).length(),
         (goal - robot_after).length(),
         humans_after.iter().map(|h| (*h - robot_after).length()),
         hulls.iter().map(|hull| hull.distance_to_point(robot_after)),
     );
+    if wall.is_some() && finite {
+        terms.collision -= reward.collision;
+    }
     let outcome = if !finite {
         Some(Outcome::NonFinite)
     } else if collided {
@@ -495,37 +587,59 @@ pub(crate) fn judge(
     } else {
         None
     };
-    (terms, outcome)
+    (terms, outcome, hit)
 }
 
 fn initial_robot(cfg: &EnvConfig, scene: &Scene) -> RobotState {
+    // Facing the goal: +y in the paper's crossings (exactly π/2), the goal's bearing in a
+    // scripted scene.
+    let theta = if cfg.scenario.is_some() {
+        let d = scene.robot_goal - scene.robot_start;
+        d.y.atan2(d.x)
+    } else {
+        std::f64::consts::FRAC_PI_2
+    };
     RobotState {
         position: scene.robot_start,
         velocity: Vec2::ZERO,
         radius: cfg.robot.radius,
         goal: scene.robot_goal,
         v_pref: cfg.robot.v_pref,
-        theta: std::f64::consts::FRAC_PI_2,
+        theta,
     }
 }
 
 /// Pedestrians start walking at their preferred speed towards their goal (`persistent`
 /// dynamics) or at rest (`socialgroupnav`, as the authors' humans); the robot, when visible,
-/// is the last agent, external.
-fn build_sim(cfg: &EnvConfig, scene: &Scene) -> Result<Sim> {
+/// is the last agent, external. In a scripted scene they walk to their first waypoint at
+/// their own speed, standing ones are fixed, and those not present yet wait parked.
+fn build_sim(cfg: &EnvConfig, scene: &Scene, walls: &Walls) -> Result<Sim> {
     let v_pref = cfg.humans.v_pref;
-    let mut agents: Vec<Agent> = scene
-        .starts
-        .iter()
-        .zip(&scene.goals)
-        .map(|(s, g)| match cfg.humans.dynamics {
-            Dynamics::Persistent => {
-                let dir = (*g - *s).normalize_or_zero();
-                Agent::new(*s, v_pref * dir, *g).with_preferred_speed(v_pref)
-            }
-            Dynamics::SocialGroupNav => Agent::new(*s, Vec2::ZERO, *g),
-        })
-        .collect();
+    let persistent = cfg.humans.dynamics == Dynamics::Persistent;
+    let mut agents: Vec<Agent> = if scene.plan.is_empty() {
+        scene
+            .starts
+            .iter()
+            .zip(&scene.goals)
+            .map(|(s, g)| match cfg.humans.dynamics {
+                Dynamics::Persistent => {
+                    let dir = (*g - *s).normalize_or_zero();
+                    Agent::new(*s, v_pref * dir, *g).with_preferred_speed(v_pref)
+                }
+                Dynamics::SocialGroupNav => Agent::new(*s, Vec2::ZERO, *g),
+            })
+            .collect()
+    } else {
+        (0..scene.starts.len())
+            .map(|i| {
+                let (p, v, goal, fixed) = sim_start(scene, i, persistent);
+                let speed = scene.plan[i].speed;
+                let a = Agent::new(p, v, goal);
+                let a = if persistent { a.with_preferred_speed(speed) } else { a };
+                if fixed { a.external() } else { a }
+            })
+            .collect()
+    };
     if cfg.robot.visible {
         agents.push(
             Agent::new(scene.robot_start, Vec2::ZERO, scene.robot_goal)
@@ -534,5 +648,5 @@ fn build_sim(cfg: &EnvConfig, scene: &Scene) -> Result<Sim> {
         );
     }
     let groups: Vec<Vec<usize>> = scene.multi_member_groups().cloned().collect();
-    Sim::new(cfg.sim_config(), &agents, &groups, &[]).map_err(Error::from)
+    Sim::new(cfg.sim_config(), &agents, &groups, walls.segments()).map_err(Error::from)
 }

@@ -35,6 +35,22 @@ pub enum Error {
         /// Episode index.
         episode: u64,
     },
+    /// A scripted scene's entry is out of range or cannot be built (placement, free path).
+    #[error("{field}: {message}")]
+    Scenario {
+        /// Dotted path of the entry, e.g. `scenario.pedestrians[2].spawn` or `scene.walls[0]`.
+        field: String,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// A config file's values are wrong: the file, then the field.
+    #[error("config {path}: {source}")]
+    InFile {
+        /// The file, or where the text came from.
+        path: std::path::PathBuf,
+        /// What is wrong.
+        source: Box<Error>,
+    },
     /// A discrete action index outside `0..n_actions`.
     #[error("action index {index} is out of range (the action space has {n_actions} actions)")]
     ActionOutOfRange {

@@ -33,8 +33,11 @@ pub mod policies;
 mod record;
 mod reward;
 mod scenario;
+mod scripted;
 pub mod seed;
+mod traffic;
 mod vec_env;
+mod walls;
 
 pub use action::{Action, ActionSpace, clip_velocity};
 pub use config::{
@@ -42,7 +45,7 @@ pub use config::{
     RobotConfig, ScenarioKind, SceneConfig, SpeedSpacing,
 };
 pub use crowd_geom::{Real, Vec2};
-pub use env::{Env, Outcome, Step};
+pub use env::{Env, Hit, Outcome, Step};
 pub use error::{Error, Result};
 pub use input::{InputKind, InputLayout};
 pub use lookahead::{Lookahead, Propagation};
@@ -52,5 +55,7 @@ pub use obs::{
 };
 pub use record::StepRecord;
 pub use reward::RewardTerms;
-pub use scenario::{Scene, sample_group_sizes, sample_scene};
+pub use scenario::{PedPlan, Scene, sample_group_sizes, sample_scene};
+pub use scripted::{PedestrianEntry, Place, RobotPlan, ScenarioSpec};
 pub use vec_env::{Autoreset, Transition, VecEnv};
+pub use walls::{WallConfig, Walls};

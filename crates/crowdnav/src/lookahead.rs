@@ -141,7 +141,11 @@ impl Lookahead {
     ) -> (Real, RewardTerms, Option<Outcome>) {
         let before = self.robot.position;
         let after = self.robot_after(env, velocity).position;
-        let (terms, outcome) = judge(
+        let wall = env
+            .walls()
+            .swept_hit(before, after, env.config().robot.radius, &mut Vec::new())
+            .map(|s| env.walls().owner(s));
+        let (terms, outcome, _) = judge(
             env.config(),
             reward,
             self.robot.goal,
@@ -151,6 +155,7 @@ impl Lookahead {
             &self.start_v,
             &self.hulls,
             self.time,
+            wall,
         );
         let total = if outcome == Some(Outcome::NonFinite) {
             0.0

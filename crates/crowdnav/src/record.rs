@@ -5,7 +5,7 @@
 use serde::Serialize;
 use socialforce::Sim;
 
-use crate::env::{Env, Outcome};
+use crate::env::{Env, Hit, Outcome};
 use crate::reward::RewardTerms;
 use crate::{Real, Vec2};
 
@@ -44,6 +44,13 @@ pub struct StepRecord {
     pub terms: RewardTerms,
     /// The outcome, if the step ended the episode.
     pub outcome: Option<Outcome>,
+    /// What the robot hit, if the step ended in a collision.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hit: Option<Hit>,
+    /// In a scripted scene, whether each pedestrian is in the scene (absent elsewhere:
+    /// everyone is); absent pedestrians wait parked far away and count for nothing.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub human_active: Vec<bool>,
 }
 
 impl StepRecord {
@@ -55,6 +62,8 @@ impl StepRecord {
         self.discomfort_events = 0;
         self.terms = RewardTerms::default();
         self.outcome = None;
+        self.hit = None;
+        self.human_active.clear();
         for v in [
             &mut self.human_positions,
             &mut self.human_velocities,
@@ -126,5 +135,10 @@ impl StepRecord {
             .extend(self.group_distances.iter().map(|d| *d < cfg.humans.radius));
         self.terms = *terms;
         self.outcome = outcome;
+        self.hit = env.hit();
+        self.human_active.clear();
+        if env.has_plan() {
+            self.human_active.extend_from_slice(env.human_active());
+        }
     }
 }

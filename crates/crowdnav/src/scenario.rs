@@ -9,19 +9,41 @@ use crate::config::{EnvConfig, Grouping, Layout, ScenarioKind};
 use crate::seed::stream_rng;
 use crate::{Error, Real, Result, Vec2};
 
+/// What a scripted scene says about one pedestrian beyond its start and goal (see
+/// `docs/scenarios.md`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct PedPlan {
+    /// Waypoints walked in order before the goal (m).
+    pub waypoints: Vec<Vec2>,
+    /// When it appears (s); until then it waits parked, out of every observation.
+    pub start_time: Real,
+    /// It stands still (never moved by forces).
+    pub standing: bool,
+    /// On reaching its goal with its whole group, it starts again from its start.
+    pub reenter: bool,
+    /// Whether the slot holds a pedestrian at all this episode (false: parked throughout).
+    pub present: bool,
+    /// Preferred speed (m/s).
+    pub speed: Real,
+}
+
 /// One sampled scene.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Scene {
     /// Pedestrian start positions (m), indexed contiguously by group.
     pub starts: Vec<Vec2>,
     /// Pedestrian goals (m).
     pub goals: Vec<Vec2>,
-    /// Every group as a list of pedestrian indices, singletons included.
+    /// Every group as a list of pedestrian indices, singletons included (in a scripted
+    /// scene, the slots left empty belong to none).
     pub groups: Vec<Vec<usize>>,
     /// Robot start (m).
     pub robot_start: Vec2,
     /// Robot goal (m).
     pub robot_goal: Vec2,
+    /// Per pedestrian, what a scripted scene adds (empty: everyone walks from its start to
+    /// its goal from time 0, as in the paper's settings).
+    pub plan: Vec<PedPlan>,
 }
 
 impl Scene {
@@ -70,6 +92,9 @@ const SCENE_ATTEMPTS: usize = 50;
 /// placed (the robot's start and goal included) is re-drawn.
 pub fn sample_scene(cfg: &EnvConfig, seed: u64, episode: u64) -> Result<Scene> {
     let mut rng = stream_rng(seed, "scene", episode);
+    if let Some(spec) = &cfg.scenario {
+        return crate::scripted::sample_scripted(cfg, spec, episode, &mut rng);
+    }
     let h = &cfg.humans;
     let radius = cfg.scene.circle_radius;
     let robot_start = Vec2::new(0.0, -radius);
@@ -118,6 +143,7 @@ pub fn sample_scene(cfg: &EnvConfig, seed: u64, episode: u64) -> Result<Scene> {
             groups,
             robot_start,
             robot_goal,
+            plan: Vec::new(),
         });
     }
     Err(Error::SceneTooCrowded {
@@ -186,6 +212,7 @@ fn nudged_scene(
         groups,
         robot_start,
         robot_goal,
+        plan: Vec::new(),
     })
 }
 
@@ -215,7 +242,7 @@ fn group_centres(cfg: &EnvConfig, rng: &mut ChaCha8Rng) -> (Vec2, Vec2) {
 
 /// Offsets of `size` members around their centre: the first at the centre, each next one
 /// 1–1.25 × `sep` from a random earlier member, at least `sep` from all; centred on their mean.
-fn formation(size: usize, sep: Real, rng: &mut ChaCha8Rng) -> Option<Vec<Vec2>> {
+pub(crate) fn formation(size: usize, sep: Real, rng: &mut ChaCha8Rng) -> Option<Vec<Vec2>> {
     let mut offsets = vec![Vec2::ZERO];
     for _ in 1..size {
         let mut found = None;

@@ -229,6 +229,7 @@ impl PolicyCore {
             groups: (0..k).map(|i| vec![i]).collect(),
             robot_start: Vec2::new(robot.0, robot.1),
             robot_goal: Vec2::new(goal.0, goal.1),
+            plan: Vec::new(),
         };
         env.reset_to_scene(0, scene).map_err(value_error)?;
         env.set_observed(

@@ -41,6 +41,7 @@ impl Recorded {
             groups: self.groups.clone(),
             robot_start: v(self.robot_start),
             robot_goal: v(self.robot_goal),
+            plan: Vec::new(),
         }
     }
 }

@@ -72,6 +72,7 @@ fn one_walker() -> Env {
         groups: vec![vec![0]],
         robot_start: Vec2::new(0.0, 0.0),
         robot_goal: Vec2::new(0.0, 0.7),
+        plan: Vec::new(),
     };
     env.reset_to_scene(0, scene).unwrap();
     env

@@ -89,6 +89,7 @@ fn frozen_env(starts: Vec<Vec2>, groups: Vec<Vec<usize>>) -> Env {
         groups,
         robot_start: Vec2::new(0.0, -4.0),
         robot_goal: Vec2::new(0.0, 4.0),
+        plan: Vec::new(),
     };
     env.reset_to_scene(0, scene).unwrap();
     env
@@ -117,6 +118,7 @@ fn collision_inside_a_step_is_caught() {
         groups: vec![vec![0]],
         robot_start: Vec2::new(0.0, -4.0),
         robot_goal: Vec2::new(0.0, 4.0),
+        plan: Vec::new(),
     };
     fast.reset_to_scene(0, scene).unwrap();
     let step = fast.step(Action::Velocity(Vec2::new(0.0, 8.0))).unwrap();
@@ -214,6 +216,7 @@ fn start_velocity_test_ignores_what_a_pedestrian_does_during_the_step() {
                 groups: vec![vec![0]],
                 robot_start: Vec2::new(0.0, -4.0),
                 robot_goal: Vec2::new(0.0, 4.0),
+                plan: Vec::new(),
             },
         )
         .unwrap();
