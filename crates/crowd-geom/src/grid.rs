@@ -43,8 +43,12 @@ impl SegmentGrid {
             };
         }
         let extent = (hi - lo).max_element();
-        let cell = if cell.is_finite() { cell.max(1e-3) } else { extent.max(1e-3) }
-            .max(extent / MAX_CELLS_PER_AXIS as Real);
+        let cell = if cell.is_finite() {
+            cell.max(1e-3)
+        } else {
+            extent.max(1e-3)
+        }
+        .max(extent / MAX_CELLS_PER_AXIS as Real);
         let nx = (((hi.x - lo.x) / cell).floor() as usize + 1).min(MAX_CELLS_PER_AXIS + 1);
         let ny = (((hi.y - lo.y) / cell).floor() as usize + 1).min(MAX_CELLS_PER_AXIS + 1);
         let mut grid = Self {
@@ -59,9 +63,7 @@ impl SegmentGrid {
         // Two passes: count per cell, then fill (compressed rows, no per-cell vectors).
         let ranges: Vec<Option<[usize; 4]>> = segments
             .iter()
-            .map(|s| {
-                finite(s).then(|| grid.cells_of(s.start.min(s.end), s.start.max(s.end)))?
-            })
+            .map(|s| finite(s).then(|| grid.cells_of(s.start.min(s.end), s.start.max(s.end)))?)
             .collect();
         for r in ranges.iter().flatten() {
             for y in r[2]..=r[3] {
@@ -111,7 +113,12 @@ impl SegmentGrid {
             return None;
         }
         let clamp = |v: Real, m: Real| v.floor().clamp(0.0, m) as usize;
-        Some([clamp(a.x, mx), clamp(b.x, mx), clamp(a.y, my), clamp(b.y, my)])
+        Some([
+            clamp(a.x, mx),
+            clamp(b.x, mx),
+            clamp(a.y, my),
+            clamp(b.y, my),
+        ])
     }
 
     /// Writes into `out` (cleared first) the segments whose bounding boxes meet the box
@@ -134,12 +141,20 @@ impl SegmentGrid {
 
     /// The candidates within `radius` of `point` (a superset: test the exact distance).
     pub fn near_point(&self, point: Vec2, radius: Real, out: &mut Vec<u32>) {
-        self.query_box(point - Vec2::splat(radius), point + Vec2::splat(radius), out);
+        self.query_box(
+            point - Vec2::splat(radius),
+            point + Vec2::splat(radius),
+            out,
+        );
     }
 
     /// The candidates within `radius` of the segment `[a, b]` (a superset).
     pub fn near_segment(&self, a: Vec2, b: Vec2, radius: Real, out: &mut Vec<u32>) {
-        self.query_box(a.min(b) - Vec2::splat(radius), a.max(b) + Vec2::splat(radius), out);
+        self.query_box(
+            a.min(b) - Vec2::splat(radius),
+            a.max(b) + Vec2::splat(radius),
+            out,
+        );
     }
 }
 

@@ -164,17 +164,49 @@ mod tests {
     fn segment_pairs_cross_touch_and_keep_apart() {
         let v = Vec2::new;
         // An X crosses; a T touches; parallel segments keep their gap.
-        assert!(intersect_segment_segment(v(0.0, 0.0), v(2.0, 2.0), v(0.0, 2.0), v(2.0, 0.0)));
-        assert!(intersect_segment_segment(v(1.0, 0.0), v(1.0, 1.0), v(0.0, 1.0), v(2.0, 1.0)));
-        assert!(!intersect_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(0.0, 1.0), v(2.0, 1.0)));
-        assert_eq!(distance_segment_segment(v(0.0, 0.0), v(2.0, 2.0), v(0.0, 2.0), v(2.0, 0.0)), 0.0);
-        assert_eq!(distance_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(0.0, 1.0), v(2.0, 1.0)), 1.0);
+        assert!(intersect_segment_segment(
+            v(0.0, 0.0),
+            v(2.0, 2.0),
+            v(0.0, 2.0),
+            v(2.0, 0.0)
+        ));
+        assert!(intersect_segment_segment(
+            v(1.0, 0.0),
+            v(1.0, 1.0),
+            v(0.0, 1.0),
+            v(2.0, 1.0)
+        ));
+        assert!(!intersect_segment_segment(
+            v(0.0, 0.0),
+            v(2.0, 0.0),
+            v(0.0, 1.0),
+            v(2.0, 1.0)
+        ));
+        assert_eq!(
+            distance_segment_segment(v(0.0, 0.0), v(2.0, 2.0), v(0.0, 2.0), v(2.0, 0.0)),
+            0.0
+        );
+        assert_eq!(
+            distance_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(0.0, 1.0), v(2.0, 1.0)),
+            1.0
+        );
         // Collinear, apart along the line.
-        assert_eq!(distance_segment_segment(v(0.0, 0.0), v(1.0, 0.0), v(3.0, 0.0), v(4.0, 0.0)), 2.0);
+        assert_eq!(
+            distance_segment_segment(v(0.0, 0.0), v(1.0, 0.0), v(3.0, 0.0), v(4.0, 0.0)),
+            2.0
+        );
         // Collinear and overlapping.
-        assert!(intersect_segment_segment(v(0.0, 0.0), v(2.0, 0.0), v(1.0, 0.0), v(3.0, 0.0)));
+        assert!(intersect_segment_segment(
+            v(0.0, 0.0),
+            v(2.0, 0.0),
+            v(1.0, 0.0),
+            v(3.0, 0.0)
+        ));
         // A point-like move next to a wall.
-        assert_eq!(distance_segment_segment(v(1.0, 0.5), v(1.0, 0.5), v(0.0, 0.0), v(2.0, 0.0)), 0.5);
+        assert_eq!(
+            distance_segment_segment(v(1.0, 0.5), v(1.0, 0.5), v(0.0, 0.0), v(2.0, 0.0)),
+            0.5
+        );
     }
 
     #[test]

@@ -299,7 +299,8 @@ impl EnvConfig {
     /// Parses, [`resolve`](Self::resolve)s and validates a TOML document; `origin` names it
     /// in errors.
     pub fn from_toml_str(text: &str, origin: &Path) -> Result<Self> {
-        let cfg: Self = groupnav_files::parse_config(text, origin, |_: &Self, _| Ok::<_, Error>(()))?;
+        let cfg: Self =
+            groupnav_files::parse_config(text, origin, |_: &Self, _| Ok::<_, Error>(()))?;
         cfg.resolved_in(origin)
     }
 
@@ -410,16 +411,6 @@ impl EnvConfig {
             }
         }
         if let Some(spec) = &self.scenario {
-            let n: usize = spec.slots(&s.walls).iter().sum();
-            if n == 0 || h.n_humans != n {
-                return Err(Error::Scenario {
-                    field: "humans.n_humans".to_owned(),
-                    message: format!(
-                        "{} but the scenario has {n} pedestrian slots (at least 1 needed; EnvConfig::resolve sets it)",
-                        h.n_humans
-                    ),
-                });
-            }
             self.sim_config().validate()?;
             return crate::scripted::check_scenario(self, spec);
         }

@@ -278,7 +278,12 @@ impl Env {
         let humans = &self.sim.positions()[..n];
         let wall = self
             .walls
-            .swept_hit(robot_before, robot_after, self.cfg.robot.radius, &mut self.wall_scratch)
+            .swept_hit(
+                robot_before,
+                robot_after,
+                self.cfg.robot.radius,
+                &mut self.wall_scratch,
+            )
             .map(|s| self.walls.owner(s));
         let (terms, outcome, hit) = judge(
             &self.cfg,
@@ -451,7 +456,13 @@ impl Env {
         let mut present = self.present();
         for row in humans.chunks_exact_mut(HUMAN_STATE_LEN) {
             if let Some(i) = present.next() {
-                let v = [pos[i].x, pos[i].y, vel[i].x, vel[i].y, self.cfg.humans.radius];
+                let v = [
+                    pos[i].x,
+                    pos[i].y,
+                    vel[i].x,
+                    vel[i].y,
+                    self.cfg.humans.radius,
+                ];
                 for (o, x) in row.iter_mut().zip(v) {
                     *o = x as f32;
                 }
@@ -635,7 +646,11 @@ fn build_sim(cfg: &EnvConfig, scene: &Scene, walls: &Walls) -> Result<Sim> {
                 let (p, v, goal, fixed) = sim_start(scene, i, persistent);
                 let speed = scene.plan[i].speed;
                 let a = Agent::new(p, v, goal);
-                let a = if persistent { a.with_preferred_speed(speed) } else { a };
+                let a = if persistent {
+                    a.with_preferred_speed(speed)
+                } else {
+                    a
+                };
                 if fixed { a.external() } else { a }
             })
             .collect()

@@ -35,6 +35,7 @@ mod reward;
 mod scenario;
 mod scripted;
 pub mod seed;
+pub mod suite;
 mod traffic;
 mod vec_env;
 mod walls;

@@ -50,7 +50,11 @@ impl WallConfig {
                 if self.closed { " closed" } else { "n open" }
             ));
         }
-        if let Some(p) = self.points.iter().find(|p| !(p[0].is_finite() && p[1].is_finite())) {
+        if let Some(p) = self
+            .points
+            .iter()
+            .find(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
             return Some(format!("has a non-finite point [{}, {}]", p[0], p[1]));
         }
         if self.segments().is_empty() {
@@ -108,7 +112,13 @@ impl Walls {
 
     /// The first segment (lowest index) that a disc of `radius` touches while moving
     /// linearly from `a` to `b`: the swept-disc test, as for pedestrians.
-    pub fn swept_hit(&self, a: Vec2, b: Vec2, radius: Real, scratch: &mut Vec<u32>) -> Option<usize> {
+    pub fn swept_hit(
+        &self,
+        a: Vec2,
+        b: Vec2,
+        radius: Real,
+        scratch: &mut Vec<u32>,
+    ) -> Option<usize> {
         if self.is_empty() {
             return None;
         }
@@ -162,29 +172,59 @@ mod tests {
         let box_ = wall(&[[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], true);
         assert_eq!(box_.segments().len(), 4);
         assert!(box_.problem().is_none());
-        assert!(wall(&[[0.0, 0.0]], false).problem().unwrap().contains("1 point"));
+        assert!(
+            wall(&[[0.0, 0.0]], false)
+                .problem()
+                .unwrap()
+                .contains("1 point")
+        );
         assert!(wall(&[[0.0, 0.0], [1.0, 0.0]], true).problem().is_some());
-        assert!(wall(&[[0.0, 0.0], [Real::NAN, 0.0]], false).problem().unwrap().contains("non-finite"));
-        assert!(wall(&[[2.0, 2.0], [2.0, 2.0]], false).problem().unwrap().contains("no length"));
+        assert!(
+            wall(&[[0.0, 0.0], [Real::NAN, 0.0]], false)
+                .problem()
+                .unwrap()
+                .contains("non-finite")
+        );
+        assert!(
+            wall(&[[2.0, 2.0], [2.0, 2.0]], false)
+                .problem()
+                .unwrap()
+                .contains("no length")
+        );
     }
 
     #[test]
     fn swept_discs_and_crossings() {
         let walls = Walls::new(&[
             wall(&[[-5.0, 0.0], [5.0, 0.0]], false),
-            wall(&[[10.0, -1.0], [11.0, -1.0], [11.0, 1.0], [10.0, 1.0]], true),
+            wall(
+                &[[10.0, -1.0], [11.0, -1.0], [11.0, 1.0], [10.0, 1.0]],
+                true,
+            ),
         ]);
         let mut sc = Vec::new();
         assert_eq!(walls.segments().len(), 5);
         assert_eq!(walls.owner(4), 1);
         // A disc of 0.3 m moving parallel at 0.4 m does not touch; at 0.25 m it does.
-        assert_eq!(walls.swept_hit(Vec2::new(-1.0, 0.4), Vec2::new(1.0, 0.4), 0.3, &mut sc), None);
-        assert_eq!(walls.swept_hit(Vec2::new(-1.0, 0.25), Vec2::new(1.0, 0.25), 0.3, &mut sc), Some(0));
+        assert_eq!(
+            walls.swept_hit(Vec2::new(-1.0, 0.4), Vec2::new(1.0, 0.4), 0.3, &mut sc),
+            None
+        );
+        assert_eq!(
+            walls.swept_hit(Vec2::new(-1.0, 0.25), Vec2::new(1.0, 0.25), 0.3, &mut sc),
+            Some(0)
+        );
         // Jumping over the wall within one step is a hit and a crossing.
-        assert_eq!(walls.swept_hit(Vec2::new(0.0, 1.0), Vec2::new(0.0, -1.0), 0.3, &mut sc), Some(0));
+        assert_eq!(
+            walls.swept_hit(Vec2::new(0.0, 1.0), Vec2::new(0.0, -1.0), 0.3, &mut sc),
+            Some(0)
+        );
         assert!(walls.crosses(Vec2::new(0.0, 1.0), Vec2::new(0.0, -1.0), &mut sc));
         assert!(!walls.crosses(Vec2::new(0.0, 1.0), Vec2::new(3.0, 2.0), &mut sc));
-        assert_eq!(walls.swept_hit(Vec2::new(9.5, 0.0), Vec2::new(9.8, 0.0), 0.3, &mut sc), Some(4));
+        assert_eq!(
+            walls.swept_hit(Vec2::new(9.5, 0.0), Vec2::new(9.8, 0.0), 0.3, &mut sc),
+            Some(4)
+        );
         assert!((walls.clearance(Vec2::new(0.0, 2.0), 5.0, &mut sc) - 2.0).abs() < 1e-12);
         assert_eq!(walls.clearance(Vec2::new(0.0, 20.0), 5.0, &mut sc), 5.0);
     }

@@ -29,7 +29,10 @@ fn check_place(field: &str, place: &Place, bounds: &Place) -> Result<()> {
         return Err(bad(field, format!("{place:?}: min must not exceed max")));
     }
     if !(bounds.contains(lo) && bounds.contains(hi)) {
-        return Err(bad(field, format!("{place:?} is not inside the scenario's bounds {bounds:?}")));
+        return Err(bad(
+            field,
+            format!("{place:?} is not inside the scenario's bounds {bounds:?}"),
+        ));
     }
     Ok(())
 }
@@ -51,7 +54,9 @@ impl Clearance {
         if nx.saturating_mul(ny) > MAX_CELLS {
             return Err(bad(
                 "scenario.bounds",
-                format!("{bounds:?} is larger than the {MAX_CELLS} cells of {CELL} m the free-path check allows"),
+                format!(
+                    "{bounds:?} is larger than the {MAX_CELLS} cells of {CELL} m the free-path check allows"
+                ),
             ));
         }
         let mut clear = Vec::with_capacity(nx * ny);
@@ -104,7 +109,16 @@ impl Clearance {
                 return true;
             }
             let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
-            for (dx, dy) in [(-1, 0), (1, 0), (0, -1), (0, 1), (-1, -1), (1, 1), (-1, 1), (1, -1)] {
+            for (dx, dy) in [
+                (-1, 0),
+                (1, 0),
+                (0, -1),
+                (0, 1),
+                (-1, -1),
+                (1, 1),
+                (-1, 1),
+                (1, -1),
+            ] {
                 let (u, v) = (x + dx, y + dy);
                 if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
                     continue;
@@ -124,8 +138,11 @@ impl Clearance {
 pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()> {
     let bounds = &spec.bounds;
     let (lo, hi) = bounds.corners();
-    if !(lo.is_finite() && hi.is_finite()) || !(hi.x > lo.x && hi.y > lo.y) {
-        return Err(bad("scenario.bounds", format!("{bounds:?} must be a region with min < max, finite")));
+    if !(lo.is_finite() && hi.is_finite() && hi.x > lo.x && hi.y > lo.y) {
+        return Err(bad(
+            "scenario.bounds",
+            format!("{bounds:?} must be a region with min < max, finite"),
+        ));
     }
     check_place("scenario.robot.start", &spec.robot.start, bounds)?;
     check_place("scenario.robot.goal", &spec.robot.goal, bounds)?;
@@ -133,7 +150,10 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
         let f = |name: &str| format!("scenario.pedestrians[{k}].{name}");
         let given = [e.count.is_some(), e.density.is_some(), e.groups.is_some()];
         if given.iter().filter(|g| **g).count() != 1 {
-            return Err(bad(f("count"), "give exactly one of count, density and groups"));
+            return Err(bad(
+                f("count"),
+                "give exactly one of count, density and groups",
+            ));
         }
         if e.count == Some(0) || e.groups == Some(0) {
             return Err(bad(f("count"), "must be at least 1"));
@@ -141,30 +161,52 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
         if let Some(d) = e.density
             && !(d.is_finite() && d > 0.0)
         {
-            return Err(bad(f("density"), format!("{d}: must be finite and > 0 (ped/m²)")));
+            return Err(bad(
+                f("density"),
+                format!("{d}: must be finite and > 0 (ped/m²)"),
+            ));
         }
         if e.group_sizes.is_empty() || e.group_sizes.contains(&0) {
-            return Err(bad(f("group_sizes"), format!("{:?}: sizes must be >= 1, at least one", e.group_sizes)));
+            return Err(bad(
+                f("group_sizes"),
+                format!("{:?}: sizes must be >= 1, at least one", e.group_sizes),
+            ));
         }
         if let Some(l) = e.poisson_lambda
             && !(l.is_finite() && l > 0.0)
         {
-            return Err(bad(f("poisson_lambda"), format!("{l}: must be finite and > 0")));
+            return Err(bad(
+                f("poisson_lambda"),
+                format!("{l}: must be finite and > 0"),
+            ));
         }
         if e.poisson_lambda.is_some() && e.groups.is_some() {
-            return Err(bad(f("poisson_lambda"), "with `groups`, sizes come from group_sizes"));
+            return Err(bad(
+                f("poisson_lambda"),
+                "with `groups`, sizes come from group_sizes",
+            ));
         }
         if let Some(s) = e.speed
             && !(s.is_finite() && s >= 0.0)
         {
-            return Err(bad(f("speed"), format!("{s}: must be finite and >= 0 (m/s)")));
+            return Err(bad(
+                f("speed"),
+                format!("{s}: must be finite and >= 0 (m/s)"),
+            ));
         }
         if !(e.start_time.is_finite() && e.start_time >= 0.0) {
-            return Err(bad(f("start_time"), format!("{}: must be finite and >= 0 (s)", e.start_time)));
+            return Err(bad(
+                f("start_time"),
+                format!("{}: must be finite and >= 0 (s)", e.start_time),
+            ));
         }
         check_place(&f("spawn"), &e.spawn, bounds)?;
         for (i, p) in e.route.iter().enumerate() {
-            check_place(&format!("scenario.pedestrians[{k}].route[{i}]"), &Place::Point(*p), bounds)?;
+            check_place(
+                &format!("scenario.pedestrians[{k}].route[{i}]"),
+                &Place::Point(*p),
+                bounds,
+            )?;
         }
         match (e.final_goal(), e.standing) {
             (Some(g), _) => check_place(&f("goal"), &g, bounds)?,
@@ -172,8 +214,21 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
             (None, true) => {}
         }
         if e.standing && e.reenter {
-            return Err(bad(f("reenter"), "a standing entry does not walk, so cannot re-enter"));
+            return Err(bad(
+                f("reenter"),
+                "a standing entry does not walk, so cannot re-enter",
+            ));
         }
+    }
+    let n: usize = spec.slots(&cfg.scene.walls).iter().sum();
+    if cfg.humans.n_humans != n {
+        return Err(bad(
+            "humans.n_humans",
+            format!(
+                "{} but the scenario has {n} pedestrian slots (EnvConfig::resolve sets it)",
+                cfg.humans.n_humans
+            ),
+        ));
     }
     check_paths(cfg, spec)?;
     // One episode, so that a count or density that cannot be placed fails now.
@@ -185,18 +240,31 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
 fn check_paths(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()> {
     let walls = Walls::new(&cfg.scene.walls);
     let (r_robot, r_ped) = (cfg.robot.radius, cfg.humans.radius);
-    let map = Clearance::new(&spec.bounds, &walls, r_robot.max(r_ped) + WALL_MARGIN + CELL)?;
+    let map = Clearance::new(
+        &spec.bounds,
+        &walls,
+        r_robot.max(r_ped) + WALL_MARGIN + CELL,
+    )?;
     let open = |field: &str, place: &Place, r: Real| -> Result<Vec<usize>> {
         let cells = map.cells_of(place, r);
         if cells.is_empty() {
-            return Err(bad(field, format!("{place:?} is inside a wall: no point of it is {r} m clear of the walls")));
+            return Err(bad(
+                field,
+                format!("{place:?} is inside a wall: no point of it is {r} m clear of the walls"),
+            ));
         }
         Ok(cells)
     };
     let start = open("scenario.robot.start", &spec.robot.start, r_robot)?;
     let goal = open("scenario.robot.goal", &spec.robot.goal, r_robot)?;
     if !map.connected(&start, &goal, r_robot) {
-        return Err(bad("scenario.robot.goal", format!("{:?}: no free path from the robot's start reaches it", spec.robot.goal)));
+        return Err(bad(
+            "scenario.robot.goal",
+            format!(
+                "{:?}: no free path from the robot's start reaches it",
+                spec.robot.goal
+            ),
+        ));
     }
     for (k, e) in spec.pedestrians.iter().enumerate() {
         let mut from = open(&format!("scenario.pedestrians[{k}].spawn"), &e.spawn, r_ped)?;
@@ -207,7 +275,12 @@ fn check_paths(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()> {
             .route
             .iter()
             .enumerate()
-            .map(|(i, p)| (format!("scenario.pedestrians[{k}].route[{i}]"), Place::Point(*p)))
+            .map(|(i, p)| {
+                (
+                    format!("scenario.pedestrians[{k}].route[{i}]"),
+                    Place::Point(*p),
+                )
+            })
             .collect();
         if let Some(g) = e.goal {
             legs.push((format!("scenario.pedestrians[{k}].goal"), g));
@@ -215,7 +288,12 @@ fn check_paths(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()> {
         for (field, place) in legs {
             let to = open(&field, &place, r_ped)?;
             if !map.connected(&from, &to, r_ped) {
-                return Err(bad(field, format!("{place:?}: no free path reaches it from the entry's spawn (through the route before it)")));
+                return Err(bad(
+                    field,
+                    format!(
+                        "{place:?}: no free path reaches it from the entry's spawn (through the route before it)"
+                    ),
+                ));
             }
             from = to;
         }

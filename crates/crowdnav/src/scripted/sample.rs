@@ -44,6 +44,7 @@ fn ring(k: usize, sep: Real, rng: &mut ChaCha8Rng) -> Vec<Vec2> {
 }
 
 /// A point of `place` whose clearance from the walls is at least `clear`, inside `bounds`.
+#[allow(clippy::too_many_arguments)]
 fn free_point(
     place: &Place,
     bounds: &Place,
@@ -79,8 +80,26 @@ pub(crate) fn sample_scripted(
     let mut sc = Vec::new();
     let b = &spec.bounds;
     let r_robot = cfg.robot.radius + WALL_MARGIN;
-    let robot_start = free_point(&spec.robot.start, b, r_robot, &walls, &mut sc, rng, "scenario.robot.start", episode)?;
-    let robot_goal = free_point(&spec.robot.goal, b, r_robot, &walls, &mut sc, rng, "scenario.robot.goal", episode)?;
+    let robot_start = free_point(
+        &spec.robot.start,
+        b,
+        r_robot,
+        &walls,
+        &mut sc,
+        rng,
+        "scenario.robot.start",
+        episode,
+    )?;
+    let robot_goal = free_point(
+        &spec.robot.goal,
+        b,
+        r_robot,
+        &walls,
+        &mut sc,
+        rng,
+        "scenario.robot.goal",
+        episode,
+    )?;
     let sep = cfg.scene.min_separation;
     let r_ped = cfg.humans.radius + WALL_MARGIN;
     let mut scene = Scene {
@@ -164,9 +183,17 @@ pub(crate) fn sample_scripted(
             let first = scene.starts.len();
             for o in &offsets {
                 scene.starts.push(centre + *o);
-                scene.goals.push(if entry.standing { centre + *o } else { goal_centre + *o });
+                scene.goals.push(if entry.standing {
+                    centre + *o
+                } else {
+                    goal_centre + *o
+                });
                 scene.plan.push(PedPlan {
-                    waypoints: if entry.standing { Vec::new() } else { waypoints.clone() },
+                    waypoints: if entry.standing {
+                        Vec::new()
+                    } else {
+                        waypoints.clone()
+                    },
                     start_time: entry.start_time,
                     standing: entry.standing,
                     reenter: entry.reenter && !entry.standing,

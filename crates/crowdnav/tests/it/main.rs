@@ -6,3 +6,4 @@ mod golden;
 mod lookahead;
 mod properties;
 mod scenes;
+mod walls;
