@@ -1,6 +1,7 @@
 //! `cargo xtask eval --policy NAME [--policy NAME ...] [--setting single|stochastic|all]
-//! [--humans 5|10|all] [--trials 250] [--seed 0] [--out DIR] [--trajectories]`: evaluates
-//! policies on the same scenes and writes Table I.
+//! [--humans 5|10|all] [--scenario NAME|all] [--trials 250] [--seed 0] [--out DIR]
+//! [--trajectories]`: evaluates policies on the same scenes and writes Table I, or with
+//! `--scenario` the suite's table (one row per scenario and policy).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +34,10 @@ pub(crate) struct Args {
     /// Environment config (default: the shipped `configs/crowdnav.toml` values).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Scripted scenarios instead of the paper's settings: a suite name
+    /// (`configs/scenarios/NAME.toml`), several comma-separated, a scenario file, or `all`.
+    #[arg(long, conflicts_with = "config")]
+    scenario: Option<String>,
     /// Also write every step of every trial to `trajectories.jsonl`.
     #[arg(long)]
     trajectories: bool,
@@ -66,6 +71,9 @@ impl Trials {
 pub(crate) fn run(args: &Args) -> Result<()> {
     let start = Instant::now();
     let columns = args.trials.columns()?;
+    if let Some(names) = &args.scenario {
+        return run_scenarios(args, names, start);
+    }
     let cfg = match &args.config {
         Some(path) => EnvConfig::from_toml_file(path)?,
         None => EnvConfig::default(),
@@ -142,6 +150,74 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// `--scenario`: every policy on every named scenario, the suite's table.
+fn run_scenarios(args: &Args, names: &str, start: Instant) -> Result<()> {
+    let cfgs = crate::scenarios::load_scenarios(names)?;
+    let policies = args
+        .policies
+        .iter()
+        .map(|name| eval::Choice::parse(name, &cfgs[0]).with_context(|| format!("--policy {name}")))
+        .collect::<Result<Vec<_>>>()?;
+    unique_names(&policies)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+    check_writable(&args.out)?;
+    let (trials, seed) = (args.trials.trials, args.trials.seed);
+    let bar = progress_bar(trials * (cfgs.len() * policies.len()) as u64);
+    let (reports, json, all_trials) = eval::evaluate_scenarios(
+        &cfgs,
+        &policies,
+        trials,
+        seed,
+        &args.reference,
+        args.trajectories,
+        &|e| match e {
+            eval::Progress::Started(name) => bar.set_message(name),
+            eval::Progress::Trial => bar.inc(1),
+        },
+    )?;
+    bar.finish_and_clear();
+    let results = serde_json::json!({
+        "seed": seed,
+        "trials": trials,
+        "policies": args.policies,
+        "scenarios": names,
+        "reference": reports.first().map(|r| r.reference.clone()),
+        "git_commit": git_commit(),
+        "settings": json,
+    });
+    write_atomic(&args.out.join("results.json"), serde_json::to_string_pretty(&results)?.as_bytes())?;
+    let md = eval::scenario_markdown(&reports);
+    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
+    write_atomic(&args.out.join("table.csv"), csv_with(&reports, eval::Columns::All).as_bytes())?;
+    if args.trajectories {
+        let mut text = String::new();
+        for t in all_trials.iter().flatten() {
+            text.push_str(&serde_json::to_string(t)?);
+            text.push('\n');
+        }
+        write_atomic(&args.out.join("trajectories.jsonl"), text.as_bytes())?;
+    }
+    println!("{md}");
+    eprintln!(
+        "wrote {}/{{results.json, table.md, table.csv{}}} in {:.1} s",
+        args.out.display(),
+        if args.trajectories { ", trajectories.jsonl" } else { "" },
+        start.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+fn progress_bar(total: u64) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
+            .expect("valid template")
+            .progress_chars("=> "),
+    );
+    bar
+}
+
 /// Every policy on every setting (`eval::evaluate`), with a progress bar.
 pub(crate) fn evaluate(
     cfg: &EnvConfig,
@@ -152,13 +228,7 @@ pub(crate) fn evaluate(
     reference: &str,
     outputs: bool,
 ) -> Result<eval::Evaluated> {
-    let total = trials * (settings.len() * policies.len()) as u64;
-    let bar = ProgressBar::new(total);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} trials {msg}")
-            .expect("valid template")
-            .progress_chars("=> "),
-    );
+    let bar = progress_bar(trials * (settings.len() * policies.len()) as u64);
     let out = eval::evaluate(
         cfg,
         policies,

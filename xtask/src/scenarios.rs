@@ -1,11 +1,14 @@
-//! `cargo xtask scenarios --setting single|stochastic --humans N --episodes K --seed S
-//! [--json] [--render FILE.png]`: samples K scenes and prints their group statistics;
-//! `--render` draws one of them.
+//! `cargo xtask scenarios`: the scenario suite and the paper's crossings.
+//! `--list` lists the suite; `--scenario NAME --render FILE.png` draws a scene of one;
+//! `--scenario NAME|all --check` runs its episodes with ORCA and the straight robot in both
+//! simulator profiles and fails if a pedestrian's move crosses a wall at any step;
+//! `--setting single|stochastic --humans N [--scenario circle|square]` prints the group
+//! statistics of K sampled crossings (`--json`), `--render` draws one.
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
-use crowdnav::{EnvConfig, Grouping, ScenarioKind, sample_scene};
+use anyhow::{Context, Result, bail};
+use crowdnav::{Env, EnvConfig, Grouping, Outcome, ScenarioKind, policies, sample_scene, suite};
 use serde::Serialize;
 
 #[derive(clap::Args)]
@@ -22,9 +25,17 @@ pub(crate) struct Args {
     /// Master seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Circle (the paper's) or square crossing.
-    #[arg(long, value_enum, default_value = "circle")]
-    scenario: Scenario,
+    /// `circle` (the paper's crossing), `square`, a suite scenario's name
+    /// (`configs/scenarios/NAME.toml`), a scenario file, or `all` (with `--check`).
+    #[arg(long, default_value = "circle")]
+    scenario: String,
+    /// List the suite: name, family, pedestrians, walls, what it tests.
+    #[arg(long)]
+    list: bool,
+    /// Run every episode with ORCA and the straight robot in both profiles, checking at
+    /// every step that no pedestrian crosses a wall.
+    #[arg(long)]
+    check: bool,
     /// Print JSON instead of text.
     #[arg(long)]
     json: bool,
@@ -42,10 +53,120 @@ enum Setting {
     Stochastic,
 }
 
-#[derive(Clone, Copy, clap::ValueEnum)]
-enum Scenario {
-    Circle,
-    Square,
+/// The config of a suite scenario's name, or of a scenario file's path.
+pub(crate) fn load_scenario(name: &str) -> Result<EnvConfig> {
+    let path = if name.ends_with(".toml") {
+        PathBuf::from(name)
+    } else {
+        let path = suite::path(&crate::workspace_root().join("configs"), name);
+        if !path.exists() {
+            bail!(
+                "unknown scenario `{name}`: not in configs/scenarios/ (try `cargo xtask scenarios --list`)"
+            );
+        }
+        path
+    };
+    Ok(EnvConfig::from_toml_file(&path)?)
+}
+
+/// `all`: every suite scenario; else the named one(s), comma-separated.
+pub(crate) fn load_scenarios(names: &str) -> Result<Vec<EnvConfig>> {
+    if names == "all" {
+        return suite::names().map(load_scenario).collect();
+    }
+    names.split(',').map(|n| load_scenario(n.trim())).collect()
+}
+
+fn list() -> Result<()> {
+    println!("{:<24} {:<9} {:>5} {:>5}  what it tests", "scenario", "family", "peds", "walls");
+    for name in suite::names() {
+        let cfg = load_scenario(name)?;
+        let spec = cfg.scenario.as_ref().context("a suite file has a [scenario]")?;
+        println!(
+            "{:<24} {:<9} {:>5} {:>5}  {}",
+            name,
+            spec.family,
+            cfg.humans.n_humans,
+            cfg.scene.walls.len(),
+            spec.description
+        );
+    }
+    Ok(())
+}
+
+/// Episodes of every scenario with ORCA and the straight robot, both profiles: no present
+/// pedestrian's move crosses a wall at any step.
+fn check(cfgs: &[EnvConfig], episodes: u64, seed: u64) -> Result<()> {
+    use rayon::prelude::*;
+    for cfg in cfgs {
+        let name = cfg.scenario.as_ref().map_or("custom", |s| s.name.as_str());
+        let mut outcomes = [0usize; 3];
+        for profile in [socialforce::Profile::Corrected, socialforce::Profile::PySocialForce] {
+            for robot in [policies::orca, policies::straight] {
+                let mut c = cfg.clone();
+                c.socialforce.profile = profile;
+                let results: Vec<Result<Outcome>> = (0..episodes)
+                    .into_par_iter()
+                    .map(|episode| check_episode(&c, seed, episode, robot, name))
+                    .collect();
+                for r in results {
+                    match r? {
+                        Outcome::Success => outcomes[0] += 1,
+                        Outcome::Collision => outcomes[1] += 1,
+                        _ => outcomes[2] += 1,
+                    }
+                }
+            }
+        }
+        println!(
+            "{name:<24} {} episodes x 4 runs: no pedestrian crossed a wall (success {}, collision {}, other {})",
+            episodes, outcomes[0], outcomes[1], outcomes[2]
+        );
+    }
+    Ok(())
+}
+
+fn check_episode(
+    cfg: &EnvConfig,
+    seed: u64,
+    episode: u64,
+    robot: fn(&Env) -> crowdnav::Action,
+    name: &str,
+) -> Result<Outcome> {
+    let mut env = Env::new(cfg.clone(), seed)?;
+    env.reset(episode)?;
+    let segments = env.walls().segments().to_vec();
+    loop {
+        let before = env.human_positions().to_vec();
+        let active = env.human_active().to_vec();
+        let step = env.step(robot(&env))?;
+        for (i, (a, b)) in before.iter().zip(env.human_positions()).enumerate() {
+            if !(active[i] && env.human_active()[i]) || env.human_entered()[i] {
+                continue;
+            }
+            if let Some(s) = segments
+                .iter()
+                .find(|s| crowd_geom::intersect_segment_segment(*a, *b, s.start, s.end))
+            {
+                bail!("{name} episode {episode}: pedestrian {i} crossed {s:?} from {a:?} to {b:?}");
+            }
+        }
+        if let Some(outcome) = step.outcome {
+            if outcome == Outcome::NonFinite {
+                bail!("{name} episode {episode}: a non-finite state");
+            }
+            return Ok(outcome);
+        }
+    }
+}
+
+fn render_scenario(cfg: &EnvConfig, args: &Args, path: &std::path::Path) -> Result<()> {
+    let scene = sample_scene(cfg, args.seed, args.episode)?;
+    let spec = cfg.scenario.as_ref().context("a scenario config")?;
+    let title = format!("{} · episode {}", spec.name, args.episode);
+    groupnav_viz::draw_scene(&scene, &cfg.scene.walls, cfg.humans.radius, &title, path)?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
 }
 
 #[derive(Serialize)]
@@ -65,6 +186,27 @@ struct Stats {
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
+    if args.list {
+        return list();
+    }
+    let crossing = match args.scenario.as_str() {
+        "circle" => Some(ScenarioKind::CircleCrossing),
+        "square" => Some(ScenarioKind::SquareCrossing),
+        _ => None,
+    };
+    if crossing.is_none() {
+        let cfgs = load_scenarios(&args.scenario)?;
+        if args.check {
+            return check(&cfgs, args.episodes, args.seed);
+        }
+        let Some(path) = &args.render else {
+            bail!("with a suite scenario, give --render FILE.png, --check or --list");
+        };
+        if cfgs.len() != 1 {
+            bail!("--render draws one scenario, not `{}`", args.scenario);
+        }
+        return render_scenario(&cfgs[0], args, path);
+    }
     let mut cfg = EnvConfig::default();
     cfg.humans.n_humans = args.humans;
     cfg.humans.max_humans = cfg.humans.max_humans.max(args.humans);
@@ -72,10 +214,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         Setting::Single => Grouping::Single,
         Setting::Stochastic => Grouping::Stochastic,
     };
-    cfg.scene.kind = match args.scenario {
-        Scenario::Circle => ScenarioKind::CircleCrossing,
-        Scenario::Square => ScenarioKind::SquareCrossing,
-    };
+    cfg.scene.kind = crossing.expect("a crossing");
     cfg.validate().context("invalid scenario settings")?;
     let (mut groups, mut multi, mut multi_members) = (0usize, 0usize, 0usize);
     for episode in 0..args.episodes {
@@ -125,7 +264,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             "{} setting, {} pedestrians, episode {}",
             stats.setting, args.humans, args.episode
         );
-        groupnav_viz::draw_scene(&scene, cfg.humans.radius, &title, path)?;
+        groupnav_viz::draw_scene(&scene, &[], cfg.humans.radius, &title, path)?;
         eprintln!("wrote {}", path.display());
     }
     Ok(())

@@ -432,6 +432,12 @@ impl Env {
         self.traffic.active()
     }
 
+    /// Whether each pedestrian appeared or re-entered at its start during the last step
+    /// (so its move that step began there, not where it was before).
+    pub fn human_entered(&self) -> &[bool] {
+        self.traffic.entered()
+    }
+
     /// Whether the scene has a timetable (late starts, routes, re-entry, standing groups).
     pub fn has_plan(&self) -> bool {
         self.traffic.planned()

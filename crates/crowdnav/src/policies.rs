@@ -20,6 +20,9 @@ const ORCA_TIME_HORIZON: f32 = 5.0;
 const ORCA_NEIGHBOUR_DIST: Real = 10.0;
 const ORCA_MAX_NEIGHBOURS: usize = 10;
 const ORCA_RADIUS_MARGIN: Real = 0.01;
+/// ORCA's time horizon for walls (s): shorter than for people, so that a doorway still
+/// looks passable (RVO2's examples use 5–10 s in open rooms; see `docs/scenarios.md`).
+const ORCA_WALL_HORIZON: f32 = 2.0;
 
 /// ORCA (van den Berg et al., RVO2) for the robot, through the `dodgy_2d` port of RVO2.
 ///
@@ -27,6 +30,9 @@ const ORCA_RADIUS_MARGIN: Real = 0.01;
 /// less inside the last metre; the robot sees the 10 nearest pedestrians within 10 m as
 /// reciprocal agents moving at their current velocity, with radii enlarged by 0.01 m; time
 /// horizon 5 s; speed capped at the preferred speed. `dodgy_2d` works in `f32`.
+/// Walls within 10 m are static obstacles (each segment a two-vertex obstacle, as RVO2
+/// builds a line wall), with a 2 s horizon; the preferred velocity still points straight at
+/// the goal (ORCA is a local planner: it can stall behind a corner).
 pub fn orca(env: &Env) -> Action {
     let robot = env.robot();
     let to_goal = robot.goal - robot.position;
@@ -67,11 +73,25 @@ pub fn orca(env: &Env) -> Action {
     let options = dodgy_2d::AvoidanceOptions {
         obstacle_margin: 0.0,
         time_horizon: ORCA_TIME_HORIZON,
-        obstacle_time_horizon: ORCA_TIME_HORIZON,
+        obstacle_time_horizon: ORCA_WALL_HORIZON,
     };
+    let obstacles: Vec<Cow<'_, dodgy_2d::Obstacle>> = env
+        .walls()
+        .segments()
+        .iter()
+        .filter(|s| {
+            crowd_geom::distance_point_segment(robot.position, s.start, s.end)
+                <= ORCA_NEIGHBOUR_DIST
+        })
+        .map(|s| {
+            Cow::Owned(dodgy_2d::Obstacle::Closed {
+                vertices: vec![f(s.start), f(s.end)],
+            })
+        })
+        .collect();
     let v = me.compute_avoiding_velocity(
         &neighbours,
-        &[],
+        &obstacles,
         f(preferred),
         robot.v_pref as f32,
         env.config().scene.time_step as f32,
@@ -85,7 +105,8 @@ pub fn orca(env: &Env) -> Action {
 /// pair formula, so the active profile applies), integrated over one step and capped at the
 /// preferred speed.
 ///
-/// Group forces do not apply (the robot belongs to no group), nor do walls (there are none).
+/// Group forces do not apply (the robot belongs to no group); walls push it by the
+/// simulator's obstacle force, as they push pedestrians.
 pub fn social_force(env: &Env) -> Action {
     let cfg = env.config();
     let robot = env.robot();
@@ -99,7 +120,12 @@ pub fn social_force(env: &Env) -> Action {
     } / sf.desired_force.relaxation_time
         * sf.desired_force.factor;
     let social: Vec2 = social_on_robot(env);
-    let v = robot.velocity + cfg.scene.time_step * (desired + social);
+    let walls = if env.walls().is_empty() {
+        Vec2::ZERO
+    } else {
+        env.sim().obstacle_force_at(robot.position)
+    };
+    let v = robot.velocity + cfg.scene.time_step * (desired + social + walls);
     let speed = v.length();
     let cap: Real = robot.v_pref;
     Action::Velocity(if speed > cap { v * (cap / speed) } else { v })

@@ -22,6 +22,8 @@ pub(crate) struct Traffic {
     active: Vec<bool>,
     /// Index of the waypoint each one walks to (`waypoints.len()`: the goal).
     next: Vec<usize>,
+    /// Whether each pedestrian appeared or re-entered at the start of the last step.
+    entered: Vec<bool>,
     /// Whether any pedestrian has a plan (else every method is a no-op).
     planned: bool,
 }
@@ -47,6 +49,7 @@ impl Traffic {
             return Self {
                 active: vec![true; n],
                 next: vec![0; n],
+                entered: vec![false; n],
                 planned: false,
             };
         }
@@ -57,6 +60,7 @@ impl Traffic {
                 .map(|p| p.present && p.start_time <= 0.0)
                 .collect(),
             next: vec![0; n],
+            entered: vec![false; n],
             planned: true,
         }
     }
@@ -64,6 +68,12 @@ impl Traffic {
     /// Whether each pedestrian is in the scene now.
     pub(crate) fn active(&self) -> &[bool] {
         &self.active
+    }
+
+    /// Whether each pedestrian appeared or re-entered at the start of the last step (its
+    /// move that step began at its start, not where it was).
+    pub(crate) fn entered(&self) -> &[bool] {
+        &self.entered
     }
 
     /// Whether the scene has a plan.
@@ -86,6 +96,7 @@ impl Traffic {
         if !self.planned {
             return Ok(());
         }
+        self.entered.fill(false);
         for group in &scene.groups {
             let lead = &scene.plan[group[0]];
             let waiting = !self.active[group[0]] && lead.present && time + 1e-9 >= lead.start_time;
@@ -116,6 +127,7 @@ impl Traffic {
                 sim.set_external(m, scene.plan[m].standing)?;
                 self.active[m] = true;
                 self.next[m] = 0;
+                self.entered[m] = true;
             }
         }
         Ok(())

@@ -86,3 +86,62 @@ pub fn report_json(report: &crate::SettingReport, env: &EnvConfig) -> serde_json
     value["env_config"] = serde_json::to_value(env).expect("a config serialises");
     value
 }
+
+/// Runs every policy on the same scenes of every scripted scenario (each config as it is,
+/// its rows named after its `[scenario]`): what `cargo xtask eval --scenario` and
+/// `groupnav.evaluate(scenario=...)` report. Learned models that cannot see walls are
+/// refused in scenes with walls, before anything runs.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_scenarios(
+    scenarios: &[EnvConfig],
+    policies: &[Choice],
+    trials: u64,
+    seed: u64,
+    reference: &str,
+    outputs: bool,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Evaluated> {
+    let name = |c: &EnvConfig| {
+        c.scenario
+            .as_ref()
+            .map_or_else(|| "custom".to_owned(), |s| s.name.clone())
+    };
+    for c in scenarios {
+        for policy in policies {
+            policy.check_fits(c).map_err(|e| match e {
+                Error::Model { path, message } => Error::Model {
+                    path,
+                    message: format!("in scenario {}: {message}", name(c)),
+                },
+                e => e,
+            })?;
+        }
+    }
+    let (mut reports, mut json, mut all) = (Vec::new(), Vec::new(), Vec::new());
+    for c in scenarios {
+        let mut runs: Vec<(String, Vec<crate::Trial>)> = Vec::new();
+        for policy in policies {
+            progress(Progress::Started(format!("{} {}", name(c), policy.name())));
+            let t = crate::run_config_recording(
+                c,
+                &name(c),
+                seed,
+                trials,
+                policy.name(),
+                || policy.make(),
+                &|| progress(Progress::Trial),
+                outputs,
+            )?;
+            runs.push((policy.name().to_owned(), t));
+        }
+        let spec = crate::Setting {
+            grouping: c.humans.grouping,
+            n_humans: c.humans.n_humans,
+        };
+        let report = crate::SettingReport::named(name(c), spec, &runs, reference);
+        json.push(report_json(&report, c));
+        reports.push(report);
+        all.extend(runs.into_iter().map(|(_, t)| t));
+    }
+    Ok((reports, json, all))
+}

@@ -34,14 +34,15 @@ pub use acting::lookahead::{Bootstrap, LookaheadMode, LookaheadRule, Score, Valu
 pub use acting::sail::SailPolicy;
 pub use acting::{Agent, BuiltIn, Choice, Outputs, Policy};
 pub use error::{Error, Result};
-pub use evaluate::{Evaluated, Progress, evaluate, report_json};
+pub use evaluate::{Evaluated, Progress, evaluate, evaluate_scenarios, report_json};
 pub use metrics::{Metric, trial_metrics};
 pub use report::{
     Columns, MetricSummary, PolicyReport, SettingReport, csv, csv_with, latex, latex_with,
-    markdown, markdown_with,
+    markdown, markdown_with, scenario_markdown,
 };
 pub use runner::{
-    Setting, TrialRecorder, run_setting, run_setting_recording, run_trial, run_trial_recording,
+    Setting, TrialRecorder, run_config_recording, run_setting, run_setting_recording, run_trial,
+    run_trial_recording,
 };
 pub use trial::Trial;
 pub use validation::{ValidationRow, validate};

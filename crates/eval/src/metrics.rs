@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::{Real, Trial};
-use crowdnav::{Outcome, Vec2};
+use crowdnav::{Hit, Outcome, StepRecord, Vec2};
 
 /// Every metric, in Table I's column order, then the extra ones.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize)]
@@ -82,7 +82,7 @@ pub enum Metric {
     GroupSpaceLongest,
     /// 1 if the robot collided with a pedestrian.
     CollisionPedestrian,
-    /// 1 if it collided with a wall (the environment has no walls yet: always 0).
+    /// 1 if it collided with a wall.
     CollisionWall,
 }
 
@@ -258,9 +258,8 @@ fn compute(m: Metric) -> fn(&Trial) -> Real {
         Metric::PersonalSpaceCompliance => |t| 1.0 - share_within(t, COMPLIANCE),
         Metric::GroupSpaceShare => group_space_share,
         Metric::GroupSpaceLongest => group_space_longest,
-        // The environment's collisions are all with pedestrians: it has no walls yet.
-        Metric::CollisionPedestrian => collision,
-        Metric::CollisionWall => |_| 0.0,
+        Metric::CollisionPedestrian => collision_pedestrian,
+        Metric::CollisionWall => collision_wall,
     }
 }
 
@@ -274,6 +273,34 @@ fn success(t: &Trial) -> Real {
 
 fn collision(t: &Trial) -> Real {
     is(t, Outcome::Collision)
+}
+
+/// What the robot hit, if the trial ended in a collision (records before walls existed
+/// carry no `hit`: their collisions are all with pedestrians).
+fn hit(t: &Trial) -> Option<Hit> {
+    if t.outcome != Outcome::Collision {
+        return None;
+    }
+    Some(
+        t.steps
+            .last()
+            .and_then(|s| s.hit)
+            .unwrap_or(Hit::Pedestrian(0)),
+    )
+}
+
+fn collision_pedestrian(t: &Trial) -> Real {
+    matches!(hit(t), Some(Hit::Pedestrian(_))) as u8 as Real
+}
+
+fn collision_wall(t: &Trial) -> Real {
+    matches!(hit(t), Some(Hit::Wall(_))) as u8 as Real
+}
+
+/// Whether pedestrian `i` is in the scene at step `s` (a scripted scene's late starts and
+/// empty slots are not; they count for nothing).
+fn present(s: &StepRecord, i: usize) -> bool {
+    s.human_active.get(i).copied().unwrap_or(true)
 }
 
 fn timeout(t: &Trial) -> Real {
@@ -308,12 +335,13 @@ fn robot_velocity(trial: &Trial) -> Real {
 }
 
 fn pedestrian_velocity(trial: &Trial) -> Real {
-    mean_over(
-        trial
-            .steps
+    mean_over(trial.steps.iter().flat_map(|s| {
+        s.human_velocities
             .iter()
-            .flat_map(|s| s.human_velocities.iter().map(|v| v.length())),
-    )
+            .enumerate()
+            .filter(|(i, _)| present(s, *i))
+            .map(|(_, v)| v.length())
+    }))
 }
 
 fn pedestrian_angle(trial: &Trial) -> Real {
@@ -364,7 +392,9 @@ fn pedestrian_social_force(trial: &Trial) -> Real {
         s.social_from_humans
             .iter()
             .zip(&s.social_from_robot)
-            .map(|(a, b)| (*a + *b).length())
+            .enumerate()
+            .filter(|(i, _)| present(s, *i))
+            .map(|(_, (a, b))| (*a + *b).length())
     }))
 }
 

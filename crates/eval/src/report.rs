@@ -56,6 +56,17 @@ impl SettingReport {
     /// Summarises each policy's trials; `reference` (or the first policy, if it is absent)
     /// is the one every other policy is t-tested against.
     pub fn new(spec: Setting, runs: &[(String, Vec<Trial>)], reference: &str) -> Self {
+        Self::named(spec.name(), spec, runs, reference)
+    }
+
+    /// [`SettingReport::new`] under another name (a scenario's), `spec` giving its
+    /// pedestrian count and grouping.
+    pub fn named(
+        name: String,
+        spec: Setting,
+        runs: &[(String, Vec<Trial>)],
+        reference: &str,
+    ) -> Self {
         let reference = runs
             .iter()
             .find(|(name, _)| name == reference)
@@ -99,7 +110,7 @@ impl SettingReport {
             })
             .collect();
         Self {
-            setting: spec.name(),
+            setting: name,
             spec,
             trials: runs.first().map_or(0, |(_, t)| t.len()),
             reference,
@@ -330,6 +341,46 @@ pub fn latex_with(reports: &[SettingReport], columns: Columns) -> String {
         let _ = writeln!(out, "\\hline");
     }
     let _ = writeln!(out, "\\end{{tabular}}");
+    out
+}
+
+/// The scenario suite's table in Markdown: one row per (scenario, policy), with the
+/// outcomes split by what was hit, time to goal, path length and group intersections.
+pub fn scenario_markdown(reports: &[SettingReport]) -> String {
+    let cols: [(&str, Metric, usize, bool); 8] = [
+        ("Success", Metric::Success, 0, true),
+        ("Coll. (people)", Metric::CollisionPedestrian, 0, true),
+        ("Coll. (walls)", Metric::CollisionWall, 0, true),
+        ("Timeout", Metric::Timeout, 0, true),
+        ("Time to goal (s)†", Metric::TimeToGoal, 2, false),
+        ("Path length (m)", Metric::PathLength, 2, false),
+        ("Group intersections", Metric::GroupIntersections, 0, true),
+        ("Min. separation (m)", Metric::MinSeparation, 2, false),
+    ];
+    let mut out = String::from("| Scenario | Method |");
+    for c in &cols {
+        let _ = write!(out, " {} |", c.0);
+    }
+    let _ = writeln!(out, "\n|{}", "---|".repeat(cols.len() + 2));
+    for rep in reports {
+        for (k, p) in rep.policies.iter().enumerate() {
+            let _ = write!(out, "| {} | {} |", rep.setting, p.policy);
+            for &(_, m, decimals, total) in &cols {
+                let s = &p.metrics[m.key()];
+                let mut cell = fmt_num(if total { s.total } else { s.mean }, decimals);
+                if is_best(rep, k, m) {
+                    cell = format!("**{cell}**");
+                }
+                let _ = write!(out, " {cell} |");
+            }
+            out.push('\n');
+        }
+    }
+    let _ = writeln!(
+        out,
+        "\n{} trials per scenario and policy; counts are totals over the trials, other columns means per trial († over successful trials only). Bold: best in the scenario.",
+        reports.first().map_or(0, |r| r.trials)
+    );
     out
 }
 

@@ -115,19 +115,28 @@ pub fn run_setting_recording<P: Policy>(
     outputs: bool,
 ) -> Result<Vec<Trial>> {
     let cfg = setting.config(base);
+    run_config_recording(&cfg, &setting.name(), seed, trials, policy_name, make, progress, outputs)
+}
+
+/// [`run_setting_recording`] on a config as it is (a scripted scenario), its trials named
+/// `name`.
+#[allow(clippy::too_many_arguments)]
+pub fn run_config_recording<P: Policy>(
+    cfg: &EnvConfig,
+    name: &str,
+    seed: u64,
+    trials: u64,
+    policy_name: &str,
+    make: impl Fn() -> P + Sync,
+    progress: &(dyn Fn() + Sync),
+    outputs: bool,
+) -> Result<Vec<Trial>> {
     cfg.validate()?;
     (0..trials)
         .into_par_iter()
         .map(|i| {
-            let trial = run_trial_recording(
-                &cfg,
-                &setting.name(),
-                seed,
-                i,
-                policy_name,
-                &mut make(),
-                outputs,
-            )?;
+            let trial =
+                run_trial_recording(cfg, name, seed, i, policy_name, &mut make(), outputs)?;
             progress();
             Ok(trial)
         })
@@ -179,6 +188,8 @@ pub fn run_trial_recording(
 #[derive(Debug, Clone)]
 pub struct TrialRecorder {
     trial: Trial,
+    /// Who was present at the start of the episode (for the first step's attention).
+    start_active: Vec<bool>,
 }
 
 impl TrialRecorder {
@@ -203,6 +214,7 @@ impl TrialRecorder {
                 robot_radius: cfg.robot.radius,
                 human_radius: cfg.humans.radius,
                 human_stop_distance: cfg.socialforce.scene.goal_stop_distance,
+                walls: cfg.scene.walls.clone(),
                 steps: Vec::with_capacity(100),
                 attention: Vec::new(),
                 actions: Vec::new(),
@@ -210,6 +222,7 @@ impl TrialRecorder {
                 action_values: Vec::new(),
                 outcome: crowdnav::Outcome::Timeout,
             },
+            start_active: env.human_active().to_vec(),
         }
     }
 
@@ -231,7 +244,21 @@ impl TrialRecorder {
         });
         if let Some(w) = attention {
             let n = env.config().humans.n_humans.min(w.len());
-            self.trial.attention.push(w[..n].to_vec());
+            if env.has_plan() {
+                // Rows hold the pedestrians present before the step, in order: back to slots.
+                let mut slots = vec![0.0; env.config().humans.n_humans];
+                let before = self.trial.steps.last().map(|s| s.human_active.clone());
+                let present: Vec<usize> = match before {
+                    Some(a) => (0..a.len()).filter(|&i| a[i]).collect(),
+                    None => (0..slots.len()).filter(|&i| self.start_active[i]).collect(),
+                };
+                for (k, &i) in present.iter().enumerate().take(w.len()) {
+                    slots[i] = w[k];
+                }
+                self.trial.attention.push(slots);
+            } else {
+                self.trial.attention.push(w[..n].to_vec());
+            }
         }
         self.trial
             .steps

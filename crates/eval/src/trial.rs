@@ -1,6 +1,6 @@
 //! One evaluated episode: its scene and the record of every step.
 
-use crowdnav::{Outcome, StepRecord, Vec2};
+use crowdnav::{Outcome, StepRecord, Vec2, WallConfig};
 use serde::Serialize;
 
 use crate::Real;
@@ -38,6 +38,9 @@ pub struct Trial {
     pub human_radius: Real,
     /// Distance to the goal within which a pedestrian has arrived (m).
     pub human_stop_distance: Real,
+    /// The scene's walls (absent in the paper's open plane).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub walls: Vec<WallConfig>,
     /// One record per step.
     pub steps: Vec<StepRecord>,
     /// For policies with attention: per step, the weight of each pedestrian behind the

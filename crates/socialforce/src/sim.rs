@@ -557,6 +557,28 @@ impl Sim {
         }
     }
 
+    /// The obstacle force that an agent at `position` would feel from the walls (the
+    /// profile's norm, `scene.agent_radius`): e.g. on a robot that walks like a pedestrian.
+    pub fn obstacle_force_at(&self, position: Vec2) -> Vec2 {
+        let mut out = [Vec2::ZERO];
+        let norm = match self.cfg.profile {
+            Profile::PySocialForce => hypot,
+            Profile::Corrected => fast_norm,
+        };
+        obstacle::obstacle(
+            &[position],
+            &self.walls,
+            &self.wall_grid,
+            &mut Vec::new(),
+            &self.wall_points,
+            self.cfg.scene.agent_radius,
+            &self.cfg.obstacle_force,
+            norm,
+            &mut out,
+        );
+        out[0]
+    }
+
     /// The walls, as given to [`Sim::new`].
     pub fn walls(&self) -> &[Segment] {
         self.wall_grid.segments()

@@ -109,3 +109,29 @@ pub fn robot_goal_and_legend<'a, 'b: 'a>(
         .draw()
         .map_err(draw_error)
 }
+
+/// The walls: dark grey polylines (closed ones joined back), 3 px.
+pub fn draw_walls(chart: &mut WorldChart<'_, '_>, walls: &[crowdnav::WallConfig]) -> Result<()> {
+    let grey = RGBColor(70, 70, 70);
+    for wall in walls {
+        let mut line: Vec<(f64, f64)> = wall.points.iter().map(|p| (p[0], p[1])).collect();
+        if wall.closed
+            && let Some(&first) = line.first()
+        {
+            line.push(first);
+        }
+        chart
+            .draw_series(LineSeries::new(line, grey.stroke_width(3)))
+            .map_err(draw_error)?;
+    }
+    Ok(())
+}
+
+/// Largest |coordinate| of any wall point (0 without walls).
+pub fn walls_extent(walls: &[crowdnav::WallConfig]) -> f64 {
+    walls
+        .iter()
+        .flat_map(|w| &w.points)
+        .map(|p| p[0].abs().max(p[1].abs()))
+        .fold(0.0, f64::max)
+}

@@ -13,8 +13,12 @@ use crate::{Result, draw_error, group_colour, hull_ring, register_font, world_ch
 /// on past the crossing; the figure shows the crossing.
 const MAX_EXTENT: f64 = 9.0;
 
-/// Half-width of the square drawn around the origin (m).
+/// Half-width of the square drawn around the origin (m): the crossing, or the walls.
 pub fn extent(trial: &Trial) -> f64 {
+    let walls = crate::walls_extent(&trial.walls);
+    if walls > 0.0 {
+        return walls + 0.5;
+    }
     (trial
         .steps
         .iter()
@@ -69,9 +73,10 @@ pub fn draw_frame(
     let mut chart = world_chart(area, &title, ext, 18)?;
     let ppm = 540.0 / (2.0 * ext);
     let disc = (t.human_radius * ppm).round().max(2.0) as i32;
+    crate::draw_walls(&mut chart, &t.walls)?;
     let inside = |m: &usize| {
         let p = s.human_positions[*m];
-        p.x.abs().max(p.y.abs()) <= ext
+        p.x.abs().max(p.y.abs()) <= ext && s.human_active.get(*m).copied().unwrap_or(true)
     };
     for (g, all) in t.groups.iter().enumerate() {
         let colour = group_colour(g);

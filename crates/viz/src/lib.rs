@@ -15,7 +15,7 @@ pub mod frame;
 pub mod scene;
 pub mod trials;
 
-pub use chart::{group_colour, hull_ring, register_font, world_chart};
+pub use chart::{draw_walls, group_colour, hull_ring, register_font, walls_extent, world_chart};
 pub use frame::{attention_share, draw_frame, extent, frame_rgb};
 pub use scene::draw_scene;
 pub use trials::draw_trials;

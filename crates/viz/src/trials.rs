@@ -93,6 +93,7 @@ fn trajectories(area: &DrawingArea<BitMapBackend<'_>, Shift>, t: &Trial) -> Resu
         }
     );
     let mut chart = world_chart(area, &title, ext, 22)?;
+    crate::draw_walls(&mut chart, &t.walls)?;
     let per_second = (1.0 / t.time_step).round() as usize;
     for (g, members) in t.groups.iter().enumerate() {
         draw_group(&mut chart, t, g, members, ext, per_second)?;
@@ -119,24 +120,42 @@ fn draw_group(
             let p = s.human_positions[m];
             p.x.abs().max(p.y.abs()) <= ext
         };
-        let path: Vec<(f64, f64)> = t
-            .steps
-            .iter()
-            .take_while(inside)
-            .map(|s| (s.human_positions[m].x, s.human_positions[m].y))
-            .collect();
-        chart
-            .draw_series(LineSeries::new(path, colour.stroke_width(2)))
-            .map_err(draw_error)?;
+        // In a scripted scene pedestrians appear late and re-enter: one piece of path per
+        // stretch of presence, broken where someone jumps back to its start.
+        let scripted = t.steps.iter().any(|s| !s.human_active.is_empty());
+        let present = |s: &crowdnav::StepRecord| s.human_active.get(m).copied().unwrap_or(true);
+        let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+        let mut last: Option<crowdnav::Vec2> = None;
+        for s in &t.steps {
+            let p = s.human_positions[m];
+            let shown = present(s) && p.x.abs().max(p.y.abs()) <= ext;
+            let jump = last.is_some_and(|q| (p - q).length() > 2.0);
+            if !shown || jump {
+                pieces.push(Vec::new());
+            }
+            if !shown && !scripted {
+                break;
+            }
+            if shown {
+                pieces.last_mut().expect("one piece").push((p.x, p.y));
+            }
+            last = shown.then_some(p);
+        }
+        for piece in pieces.into_iter().filter(|p| p.len() >= 2) {
+            chart
+                .draw_series(LineSeries::new(piece, colour.stroke_width(2)))
+                .map_err(draw_error)?;
+        }
+        let inside = |s: &&crowdnav::StepRecord| inside(s) && (scripted || present(s));
         // Dots every second; with attention, their size is the pedestrian's weight.
         let sized = !t.attention.is_empty();
         chart
             .draw_series(
                 t.steps
                     .iter()
-                    .take_while(inside)
                     .enumerate()
                     .step_by(per_second)
+                    .filter(|(_, s)| inside(s) && present(s))
                     .map(|(k, s)| {
                         let r = if sized {
                             2 + (7.0 * attention_share(t, k, m)).round() as i32
@@ -162,7 +181,7 @@ fn draw_group(
         let all_inside = |s: &&crowdnav::StepRecord| {
             members.iter().all(|&m| {
                 let p = s.human_positions[m];
-                p.x.abs().max(p.y.abs()) <= ext
+                p.x.abs().max(p.y.abs()) <= ext && s.human_active.get(m).copied().unwrap_or(true)
             })
         };
         for s in t.steps.iter().step_by(hull_every).filter(all_inside) {

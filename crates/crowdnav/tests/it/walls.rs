@@ -49,7 +49,7 @@ fn run_all(profile: socialforce::Profile, episodes: u64, policy: fn(&Env) -> Act
                 let active: Vec<bool> = env.human_active().to_vec();
                 let step = env.step(policy(&env)).unwrap();
                 for (i, (a, b)) in before.iter().zip(env.human_positions()).enumerate() {
-                    if !(active[i] && env.human_active()[i]) {
+                    if !(active[i] && env.human_active()[i]) || env.human_entered()[i] {
                         continue;
                     }
                     for s in &segments {

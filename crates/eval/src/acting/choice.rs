@@ -171,6 +171,17 @@ impl Choice {
                 env.humans.n_humans, env.humans.max_humans
             ),
         };
+        if env.has_walls()
+            && let Some(path) = self.model_path()
+        {
+            return Err(Error::Model {
+                path: path.to_path_buf(),
+                message: format!(
+                    "the model cannot see walls (it reads one row per pedestrian and nothing else) and this scene has {} of them; run a built-in robot here, or a wall-aware model",
+                    env.scene.walls.len()
+                ),
+            });
+        }
         match self {
             Choice::BuiltIn(_) => Ok(()),
             Choice::Learned { net, path, .. } | Choice::Lookahead { net, path, .. } => {
@@ -184,6 +195,16 @@ impl Choice {
                     Ok(())
                 }
             }
+        }
+    }
+
+    /// The model file behind a learned choice (`None` for a built-in robot).
+    pub fn model_path(&self) -> Option<&Path> {
+        match self {
+            Choice::BuiltIn(_) => None,
+            Choice::Learned { path, .. }
+            | Choice::Lookahead { path, .. }
+            | Choice::Sail { path, .. } => Some(path),
         }
     }
 
