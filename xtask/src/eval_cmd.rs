@@ -186,10 +186,16 @@ fn run_scenarios(args: &Args, names: &str, start: Instant) -> Result<()> {
         "git_commit": git_commit(),
         "settings": json,
     });
-    write_atomic(&args.out.join("results.json"), serde_json::to_string_pretty(&results)?.as_bytes())?;
+    write_atomic(
+        &args.out.join("results.json"),
+        serde_json::to_string_pretty(&results)?.as_bytes(),
+    )?;
     let md = eval::scenario_markdown(&reports);
     write_atomic(&args.out.join("table.md"), md.as_bytes())?;
-    write_atomic(&args.out.join("table.csv"), csv_with(&reports, eval::Columns::All).as_bytes())?;
+    write_atomic(
+        &args.out.join("table.csv"),
+        csv_with(&reports, eval::Columns::All).as_bytes(),
+    )?;
     if args.trajectories {
         let mut text = String::new();
         for t in all_trials.iter().flatten() {
@@ -202,7 +208,11 @@ fn run_scenarios(args: &Args, names: &str, start: Instant) -> Result<()> {
     eprintln!(
         "wrote {}/{{results.json, table.md, table.csv{}}} in {:.1} s",
         args.out.display(),
-        if args.trajectories { ", trajectories.jsonl" } else { "" },
+        if args.trajectories {
+            ", trajectories.jsonl"
+        } else {
+            ""
+        },
         start.elapsed().as_secs_f64()
     );
     Ok(())

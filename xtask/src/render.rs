@@ -36,6 +36,10 @@ pub(crate) struct Args {
     /// `configs/paper.toml` for the paper's world).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// A suite scenario (`configs/scenarios/NAME.toml`) or scenario file instead of a
+    /// setting: its walls are drawn too.
+    #[arg(long, conflicts_with_all = ["config"])]
+    scenario: Option<String>,
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
@@ -49,19 +53,32 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         grouping,
         n_humans: args.humans,
     };
-    let base = match &args.config {
-        Some(path) => EnvConfig::from_toml_file(path)?,
-        None => EnvConfig::default(),
+    let (cfg, name) = match &args.scenario {
+        Some(s) => {
+            let cfg = crate::scenarios::load_scenario(s)?;
+            let name = cfg
+                .scenario
+                .as_ref()
+                .map_or_else(|| s.clone(), |x| x.name.clone());
+            (cfg, name)
+        }
+        None => {
+            let base = match &args.config {
+                Some(path) => EnvConfig::from_toml_file(path)?,
+                None => EnvConfig::default(),
+            };
+            (setting.config(&base), setting.name())
+        }
     };
-    let cfg = setting.config(&base);
     cfg.validate().context("invalid setting")?;
     let mut trials = Vec::new();
-    for name in std::iter::once(&args.policy).chain(args.compare.as_ref()) {
-        let choice = eval::Choice::parse(name, &cfg)?;
+    for policy in std::iter::once(&args.policy).chain(args.compare.as_ref()) {
+        let choice = eval::Choice::parse(policy, &cfg)?;
+        choice.check_fits(&cfg)?;
         let mut agent = choice.make();
         trials.push(run_trial(
             &cfg,
-            &setting.name(),
+            &name,
             args.seed,
             args.trial,
             choice.name(),

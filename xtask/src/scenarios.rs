@@ -78,10 +78,16 @@ pub(crate) fn load_scenarios(names: &str) -> Result<Vec<EnvConfig>> {
 }
 
 fn list() -> Result<()> {
-    println!("{:<24} {:<9} {:>5} {:>5}  what it tests", "scenario", "family", "peds", "walls");
+    println!(
+        "{:<24} {:<9} {:>5} {:>5}  what it tests",
+        "scenario", "family", "peds", "walls"
+    );
     for name in suite::names() {
         let cfg = load_scenario(name)?;
-        let spec = cfg.scenario.as_ref().context("a suite file has a [scenario]")?;
+        let spec = cfg
+            .scenario
+            .as_ref()
+            .context("a suite file has a [scenario]")?;
         println!(
             "{:<24} {:<9} {:>5} {:>5}  {}",
             name,
@@ -101,7 +107,10 @@ fn check(cfgs: &[EnvConfig], episodes: u64, seed: u64) -> Result<()> {
     for cfg in cfgs {
         let name = cfg.scenario.as_ref().map_or("custom", |s| s.name.as_str());
         let mut outcomes = [0usize; 3];
-        for profile in [socialforce::Profile::Corrected, socialforce::Profile::PySocialForce] {
+        for profile in [
+            socialforce::Profile::Corrected,
+            socialforce::Profile::PySocialForce,
+        ] {
             for robot in [policies::orca, policies::straight] {
                 let mut c = cfg.clone();
                 c.socialforce.profile = profile;

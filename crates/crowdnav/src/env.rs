@@ -7,6 +7,7 @@ use socialforce::{Agent, Sim};
 use crate::action::{Action, ActionSpace, clip_velocity};
 use crate::config::{CollisionTest, Dynamics, EnvConfig, RewardConfig};
 use crate::dynamics::preferred_velocity;
+use crate::guide::Guide;
 use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, rotate};
 use crate::record::StepRecord;
 use crate::reward::RewardTerms;
@@ -84,6 +85,9 @@ pub struct Env {
     wall_scratch: Vec<u32>,
     traffic: Traffic,
     hit: Option<Hit>,
+    /// The way round the walls to this episode's goal, built when first asked for (shared
+    /// by clones, such as a lookahead's).
+    guide: std::sync::Arc<std::sync::OnceLock<Option<Guide>>>,
 }
 
 impl Env {
@@ -123,6 +127,7 @@ impl Env {
             wall_scratch: Vec::new(),
             traffic,
             hit: None,
+            guide: Default::default(),
         })
     }
 
@@ -155,6 +160,7 @@ impl Env {
         self.sim = build_sim(&self.cfg, &self.scene, &self.walls)?;
         self.robot = initial_robot(&self.cfg, &self.scene);
         self.traffic = Traffic::new(&self.scene);
+        self.guide = Default::default();
         self.time = 0.0;
         self.steps = 0;
         self.outcome = None;
@@ -446,6 +452,41 @@ impl Env {
     /// The walls.
     pub fn walls(&self) -> &Walls {
         &self.walls
+    }
+
+    /// The shortest way round the walls to the robot's goal (`None` without walls, or where
+    /// the scene is too large for it); built on first use in an episode.
+    pub fn guide(&self) -> Option<&Guide> {
+        if self.walls.is_empty() {
+            return None;
+        }
+        self.guide
+            .get_or_init(|| {
+                let (mut lo, mut hi) = match self.cfg.scenario.as_ref().map(|s| s.bounds.corners())
+                {
+                    Some(b) => b,
+                    None => {
+                        let pts = self.walls.segments().iter().flat_map(|s| [s.start, s.end]);
+                        let (lo, hi) = pts.fold(
+                            (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY)),
+                            |(lo, hi), p| (lo.min(p), hi.max(p)),
+                        );
+                        (lo - Vec2::splat(2.0), hi + Vec2::splat(2.0))
+                    }
+                };
+                for p in [self.scene.robot_start, self.scene.robot_goal] {
+                    lo = lo.min(p - Vec2::splat(1.0));
+                    hi = hi.max(p + Vec2::splat(1.0));
+                }
+                Guide::new(&self.walls, lo, hi, self.robot.goal, self.cfg.robot.radius)
+            })
+            .as_ref()
+    }
+
+    /// The built-in robots' preferred direction in a scene with walls: along the shortest
+    /// way round them ([`Env::guide`]); `None` without walls (go straight at the goal).
+    pub fn guided_direction(&self) -> Option<Vec2> {
+        self.guide()?.direction(&self.walls, self.robot.position)
     }
 
     /// What the robot hit, when the episode ended in a collision.

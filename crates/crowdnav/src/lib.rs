@@ -26,6 +26,7 @@ mod config;
 pub mod dynamics;
 mod env;
 mod error;
+pub mod guide;
 pub mod input;
 mod lookahead;
 mod obs;

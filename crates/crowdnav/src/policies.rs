@@ -23,6 +23,9 @@ const ORCA_RADIUS_MARGIN: Real = 0.01;
 /// ORCA's time horizon for walls (s): shorter than for people, so that a doorway still
 /// looks passable (RVO2's examples use 5–10 s in open rooms; see `docs/scenarios.md`).
 const ORCA_WALL_HORIZON: f32 = 2.0;
+/// Extra distance (m) ORCA keeps from walls beyond the robot's radius: its discrete steps
+/// creep closer than the continuous guarantee.
+const ORCA_WALL_MARGIN: Real = 0.05;
 
 /// ORCA (van den Berg et al., RVO2) for the robot, through the `dodgy_2d` port of RVO2.
 ///
@@ -31,16 +34,17 @@ const ORCA_WALL_HORIZON: f32 = 2.0;
 /// reciprocal agents moving at their current velocity, with radii enlarged by 0.01 m; time
 /// horizon 5 s; speed capped at the preferred speed. `dodgy_2d` works in `f32`.
 /// Walls within 10 m are static obstacles (each segment a two-vertex obstacle, as RVO2
-/// builds a line wall), with a 2 s horizon; the preferred velocity still points straight at
-/// the goal (ORCA is a local planner: it can stall behind a corner).
+/// builds a line wall), kept 0.05 m beyond the robot's radius with a 2 s horizon; in a
+/// scene with walls the preferred velocity follows the shortest way round them
+/// ([`Env::guided_direction`]), as a global planner would give a local one.
 pub fn orca(env: &Env) -> Action {
     let robot = env.robot();
     let to_goal = robot.goal - robot.position;
     let dist = to_goal.length();
-    let preferred = if dist > 1.0 {
-        to_goal / dist * robot.v_pref
-    } else {
-        to_goal * robot.v_pref
+    let preferred = match env.guided_direction() {
+        Some(dir) if dist > 1.0 => dir * robot.v_pref,
+        _ if dist > 1.0 => to_goal / dist * robot.v_pref,
+        _ => to_goal * robot.v_pref,
     };
     let f = |v: Vec2| dodgy_2d::Vec2::new(v.x as f32, v.y as f32);
     let me = dodgy_2d::Agent {
@@ -71,7 +75,8 @@ pub fn orca(env: &Env) -> Action {
         })
         .collect();
     let options = dodgy_2d::AvoidanceOptions {
-        obstacle_margin: 0.0,
+        // dodgy_2d keeps the agent's centre this far from walls (its radius is not used).
+        obstacle_margin: (robot.radius + ORCA_RADIUS_MARGIN + ORCA_WALL_MARGIN) as f32,
         time_horizon: ORCA_TIME_HORIZON,
         obstacle_time_horizon: ORCA_WALL_HORIZON,
     };
@@ -106,7 +111,8 @@ pub fn orca(env: &Env) -> Action {
 /// preferred speed.
 ///
 /// Group forces do not apply (the robot belongs to no group); walls push it by the
-/// simulator's obstacle force, as they push pedestrians.
+/// simulator's obstacle force, as they push pedestrians, and its desired direction follows
+/// the shortest way round them ([`Env::guided_direction`]).
 pub fn social_force(env: &Env) -> Action {
     let cfg = env.config();
     let robot = env.robot();
@@ -114,7 +120,10 @@ pub fn social_force(env: &Env) -> Action {
     let to_goal = robot.goal - robot.position;
     let dist = to_goal.length();
     let desired = if dist > sf.desired_force.goal_threshold {
-        to_goal / dist * robot.v_pref - robot.velocity
+        match env.guided_direction() {
+            Some(dir) => dir * robot.v_pref - robot.velocity,
+            None => to_goal / dist * robot.v_pref - robot.velocity,
+        }
     } else {
         -robot.velocity
     } / sf.desired_force.relaxation_time

@@ -142,6 +142,22 @@ impl Walls {
             .any(|&i| intersect_segment_segment(a, b, segs[i as usize].start, segs[i as usize].end))
     }
 
+    /// The nearest point of any wall within `range` of `p`.
+    pub fn nearest_point(&self, p: Vec2, range: Real, scratch: &mut Vec<u32>) -> Option<Vec2> {
+        self.grid.near_point(p, range, scratch);
+        let segs = self.grid.segments();
+        scratch
+            .iter()
+            .map(|&i| {
+                let s = &segs[i as usize];
+                crowd_geom::closest_point_segment(p, s.start, s.end)
+            })
+            .map(|q| ((q - p).length(), q))
+            .filter(|(d, _)| *d < range)
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, q)| q)
+    }
+
     /// Distance from `p` to the nearest wall within `range` (`range` itself if none is).
     pub fn clearance(&self, p: Vec2, range: Real, scratch: &mut Vec<u32>) -> Real {
         if self.is_empty() {

@@ -115,7 +115,16 @@ pub fn run_setting_recording<P: Policy>(
     outputs: bool,
 ) -> Result<Vec<Trial>> {
     let cfg = setting.config(base);
-    run_config_recording(&cfg, &setting.name(), seed, trials, policy_name, make, progress, outputs)
+    run_config_recording(
+        &cfg,
+        &setting.name(),
+        seed,
+        trials,
+        policy_name,
+        make,
+        progress,
+        outputs,
+    )
 }
 
 /// [`run_setting_recording`] on a config as it is (a scripted scenario), its trials named
@@ -135,8 +144,7 @@ pub fn run_config_recording<P: Policy>(
     (0..trials)
         .into_par_iter()
         .map(|i| {
-            let trial =
-                run_trial_recording(cfg, name, seed, i, policy_name, &mut make(), outputs)?;
+            let trial = run_trial_recording(cfg, name, seed, i, policy_name, &mut make(), outputs)?;
             progress();
             Ok(trial)
         })

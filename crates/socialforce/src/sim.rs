@@ -191,28 +191,7 @@ impl Sim {
             group_members.extend_from_slice(members);
             group_ranges.push(start..group_members.len());
         }
-        let mut walls = Vec::with_capacity(obstacles.len());
-        let mut wall_points = Vec::new();
-        for (o, seg) in obstacles.iter().enumerate() {
-            if !(seg.start.is_finite() && seg.end.is_finite()) {
-                return Err(Error::BadObstacle {
-                    obstacle: o,
-                    reason: format!("non-finite end point in {seg:?}"),
-                });
-            }
-            if seg.start == seg.end {
-                return Err(Error::BadObstacle {
-                    obstacle: o,
-                    reason: format!("zero length at {:?}", seg.start),
-                });
-            }
-            let start = wall_points.len();
-            wall_points.extend(sample_segment_pysocialforce(seg, cfg.scene.resolution));
-            walls.push(Wall {
-                segment: *seg,
-                points: start..wall_points.len(),
-            });
-        }
+        let (walls, wall_points) = build_walls(obstacles, cfg.scene.resolution)?;
 
         let (desired_speeds, max_speeds): (Vec<Real>, Vec<Real>) = agents
             .iter()
@@ -337,17 +316,30 @@ impl Sim {
             &mut self.forces.desired,
         );
         self.social_force();
-        obstacle::obstacle(
-            &self.positions,
-            &self.walls,
-            &self.wall_grid,
-            &mut self.near_walls,
-            &self.wall_points,
-            self.cfg.scene.agent_radius,
-            &self.cfg.obstacle_force,
-            norm,
-            &mut self.forces.obstacle,
-        );
+        if self.cfg.profile == Profile::PySocialForce {
+            obstacle::obstacle(
+                &self.positions,
+                &self.walls,
+                &self.wall_grid,
+                &mut self.near_walls,
+                &self.wall_points,
+                self.cfg.scene.agent_radius,
+                &self.cfg.obstacle_force,
+                norm,
+                &mut self.forces.obstacle,
+            );
+        } else {
+            obstacle::obstacle_segments(
+                &self.positions,
+                &self.walls,
+                &self.wall_grid,
+                &mut self.near_walls,
+                self.cfg.scene.agent_radius,
+                &self.cfg.obstacle_force,
+                norm,
+                &mut self.forces.obstacle,
+            );
+        }
         self.group_forces(norm);
         let f = &mut self.forces;
         for i in 0..f.total.len() {
@@ -561,21 +553,35 @@ impl Sim {
     /// profile's norm, `scene.agent_radius`): e.g. on a robot that walks like a pedestrian.
     pub fn obstacle_force_at(&self, position: Vec2) -> Vec2 {
         let mut out = [Vec2::ZERO];
-        let norm = match self.cfg.profile {
-            Profile::PySocialForce => hypot,
-            Profile::Corrected => fast_norm,
-        };
-        obstacle::obstacle(
-            &[position],
+        let (walls, grid, r, cfg) = (
             &self.walls,
             &self.wall_grid,
-            &mut Vec::new(),
-            &self.wall_points,
             self.cfg.scene.agent_radius,
             &self.cfg.obstacle_force,
-            norm,
-            &mut out,
         );
+        match self.cfg.profile {
+            Profile::PySocialForce => obstacle::obstacle(
+                &[position],
+                walls,
+                grid,
+                &mut Vec::new(),
+                &self.wall_points,
+                r,
+                cfg,
+                hypot,
+                &mut out,
+            ),
+            Profile::Corrected => obstacle::obstacle_segments(
+                &[position],
+                walls,
+                grid,
+                &mut Vec::new(),
+                r,
+                cfg,
+                fast_norm,
+                &mut out,
+            ),
+        }
         out[0]
     }
 
@@ -722,6 +728,34 @@ fn validate_agents(agents: &[Agent]) -> Result<()> {
     }
     Ok(())
 }
+
+/// Validates the walls and samples each into PySocialForce's points.
+fn build_walls(obstacles: &[Segment], resolution: Real) -> Result<(Vec<Wall>, Vec<Vec2>)> {
+        let mut walls = Vec::with_capacity(obstacles.len());
+        let mut wall_points = Vec::new();
+        for (o, seg) in obstacles.iter().enumerate() {
+            if !(seg.start.is_finite() && seg.end.is_finite()) {
+                return Err(Error::BadObstacle {
+                    obstacle: o,
+                    reason: format!("non-finite end point in {seg:?}"),
+                });
+            }
+            if seg.start == seg.end {
+                return Err(Error::BadObstacle {
+                    obstacle: o,
+                    reason: format!("zero length at {:?}", seg.start),
+                });
+            }
+            let start = wall_points.len();
+            wall_points.extend(sample_segment_pysocialforce(seg, resolution));
+            walls.push(Wall {
+                segment: *seg,
+                points: start..wall_points.len(),
+            });
+        }
+    Ok((walls, wall_points))
+}
+
 
 /// The social force on an agent at `pi` moving at `vi` from one at `pj` moving at `vj`
 /// (factor applied), by the formula of `cfg.profile`, without building a simulator: e.g. for

@@ -4,7 +4,7 @@
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use super::{Place, ScenarioSpec};
+use super::{PedestrianEntry, Place, ScenarioSpec};
 use crate::scenario::{PedPlan, Scene, formation, sample_group_sizes};
 use crate::walls::Walls;
 use crate::{EnvConfig, Error, Grouping, Real, Result, Vec2};
@@ -69,6 +69,29 @@ fn free_point(
     })
 }
 
+/// The entry's group sizes this episode: `groups` draws from `group_sizes`, else the count
+/// split by Poisson(λ) + 1 or by draws from `group_sizes`, the last group the remainder.
+fn group_sizes(entry: &PedestrianEntry, n_slots: usize, rng: &mut ChaCha8Rng) -> Vec<usize> {
+    match entry.groups {
+        Some(n_groups) => (0..n_groups)
+            .map(|_| entry.group_sizes[rng.random_range(0..entry.group_sizes.len())])
+            .collect(),
+        None => match entry.poisson_lambda {
+            Some(lambda) => sample_group_sizes(n_slots, Grouping::Stochastic, lambda, rng),
+            None => {
+                let mut sizes = Vec::new();
+                let mut left = n_slots;
+                while left > 0 {
+                    let s = entry.group_sizes[rng.random_range(0..entry.group_sizes.len())];
+                    sizes.push(s.min(left));
+                    left -= s.min(left);
+                }
+                sizes
+            }
+        },
+    }
+}
+
 /// Samples episode `episode` of the scripted scene `spec` (walls from `cfg.scene.walls`).
 pub(crate) fn sample_scripted(
     cfg: &EnvConfig,
@@ -100,8 +123,6 @@ pub(crate) fn sample_scripted(
         "scenario.robot.goal",
         episode,
     )?;
-    let sep = cfg.scene.min_separation;
-    let r_ped = cfg.humans.radius + WALL_MARGIN;
     let mut scene = Scene {
         robot_start,
         robot_goal,
@@ -109,24 +130,7 @@ pub(crate) fn sample_scripted(
     };
     let slots = spec.slots(&cfg.scene.walls);
     for (k, (entry, &n_slots)) in spec.pedestrians.iter().zip(&slots).enumerate() {
-        let sizes: Vec<usize> = match entry.groups {
-            Some(n_groups) => (0..n_groups)
-                .map(|_| entry.group_sizes[rng.random_range(0..entry.group_sizes.len())])
-                .collect(),
-            None => match entry.poisson_lambda {
-                Some(lambda) => sample_group_sizes(n_slots, Grouping::Stochastic, lambda, rng),
-                None => {
-                    let mut sizes = Vec::new();
-                    let mut left = n_slots;
-                    while left > 0 {
-                        let s = entry.group_sizes[rng.random_range(0..entry.group_sizes.len())];
-                        sizes.push(s.min(left));
-                        left -= s.min(left);
-                    }
-                    sizes
-                }
-            },
-        };
+        let sizes = group_sizes(entry, n_slots, rng);
         let first_slot = scene.starts.len();
         let speed = entry.speed.unwrap_or(cfg.humans.v_pref);
         let goal_place = entry.final_goal();
@@ -138,44 +142,16 @@ pub(crate) fn sample_scripted(
                 .collect(),
         };
         for &size in &sizes {
-            let mut placed = None;
-            for _ in 0..PLACE_ATTEMPTS {
-                let offsets = if entry.standing {
-                    ring(size, sep, rng)
-                } else {
-                    match formation(size, sep, rng) {
-                        Some(o) => o,
-                        None => continue,
-                    }
-                };
-                let centre = draw(&entry.spawn, rng);
-                let members: Vec<Vec2> = offsets.iter().map(|o| centre + *o).collect();
-                let ok = members.iter().all(|p| {
-                    b.contains(*p)
-                        && walls.clearance(*p, r_ped, &mut sc) >= r_ped
-                        && (*p - robot_start).length() >= sep
-                        && (*p - robot_goal).length() >= sep
-                        && scene
-                            .starts
-                            .iter()
-                            .zip(&scene.plan)
-                            .filter(|(_, q)| q.present && q.start_time == entry.start_time)
-                            .all(|(q, _)| (*p - *q).length() >= sep)
-                });
-                if ok {
-                    placed = Some((centre, offsets));
-                    break;
-                }
-            }
-            let Some((centre, offsets)) = placed else {
-                return Err(Error::Scenario {
-                    field: format!("scenario.pedestrians[{k}]"),
-                    message: format!(
-                        "cannot place a group of {size} in {:?} clear of the walls, the robot and the others after {PLACE_ATTEMPTS} tries (episode {episode}): lower its count or density, or widen its spawn region",
-                        entry.spawn
-                    ),
-                });
-            };
+            let (centre, offsets) = place_group(
+                cfg,
+                spec,
+                (k, entry),
+                size,
+                &scene,
+                (&walls, &mut sc),
+                episode,
+                rng,
+            )?;
             let goal_centre = match &goal_place {
                 Some(place) if !entry.standing => draw(place, rng),
                 _ => centre,
@@ -215,4 +191,55 @@ pub(crate) fn sample_scripted(
         }
     }
     Ok(scene)
+}
+
+/// Draws a group's centre and member offsets (a formation, or an F-formation when standing)
+/// until every member is inside the bounds, clear of the walls, `sep` from the robot's start
+/// and goal and from everyone placed with the same start time; an error names the entry.
+#[allow(clippy::too_many_arguments)]
+fn place_group(
+    cfg: &EnvConfig,
+    spec: &ScenarioSpec,
+    (k, entry): (usize, &PedestrianEntry),
+    size: usize,
+    scene: &Scene,
+    (walls, sc): (&Walls, &mut Vec<u32>),
+    episode: u64,
+    rng: &mut ChaCha8Rng,
+) -> Result<(Vec2, Vec<Vec2>)> {
+    let (b, sep) = (&spec.bounds, cfg.scene.min_separation);
+    let r_ped = cfg.humans.radius + WALL_MARGIN;
+    for _ in 0..PLACE_ATTEMPTS {
+        let offsets = if entry.standing {
+            ring(size, sep, rng)
+        } else {
+            match formation(size, sep, rng) {
+                Some(o) => o,
+                None => continue,
+            }
+        };
+        let centre = draw(&entry.spawn, rng);
+        let ok = offsets.iter().map(|o| centre + *o).all(|p| {
+            b.contains(p)
+                && walls.clearance(p, r_ped, sc) >= r_ped
+                && (p - scene.robot_start).length() >= sep
+                && (p - scene.robot_goal).length() >= sep
+                && scene
+                    .starts
+                    .iter()
+                    .zip(&scene.plan)
+                    .filter(|(_, q)| q.present && q.start_time == entry.start_time)
+                    .all(|(q, _)| (p - *q).length() >= sep)
+        });
+        if ok {
+            return Ok((centre, offsets));
+        }
+    }
+    Err(Error::Scenario {
+        field: format!("scenario.pedestrians[{k}]"),
+        message: format!(
+            "cannot place a group of {size} in {:?} clear of the walls, the robot and the others after {PLACE_ATTEMPTS} tries (episode {episode}): lower its count or density, or widen its spawn region",
+            entry.spawn
+        ),
+    })
 }

@@ -367,6 +367,7 @@ mod tests {
             groups: vec![vec![0]],
             robot_start: Vec2::new(0.0, -4.0),
             robot_goal: Vec2::new(0.0, 4.0),
+            plan: Vec::new(),
         };
         env.reset_to_scene(0, scene).unwrap();
         let (net, flat) = constant(0.5);
@@ -428,6 +429,7 @@ mod tests {
             groups: vec![vec![0]],
             robot_start: Vec2::new(0.0, 3.3),
             robot_goal: Vec2::new(0.0, 4.0),
+            plan: Vec::new(),
         };
         env.reset_to_scene(0, scene).unwrap();
         env

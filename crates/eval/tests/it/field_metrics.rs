@@ -49,6 +49,7 @@ fn turning(outcome: Outcome) -> Trial {
         robot_radius: 0.3,
         human_radius: 0.3,
         human_stop_distance: 0.5,
+        walls: Vec::new(),
         steps,
         attention: Vec::new(),
         actions: Vec::new(),

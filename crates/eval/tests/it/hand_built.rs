@@ -61,6 +61,7 @@ fn trial(outcome: Outcome) -> Trial {
         robot_radius: 0.3,
         human_radius: 0.3,
         human_stop_distance: 0.5,
+        walls: Vec::new(),
         steps,
         attention: Vec::new(),
         actions: Vec::new(),

@@ -1,6 +1,8 @@
-//! The obstacle force: exponential repulsion from every wall sample point in range.
+//! The obstacle force: exponential repulsion from every wall sample point in range
+//! (PySocialForce's), or from the nearest point of every wall segment in range (the
+//! corrected profile's, Helbing & Molnár's border force on exact segment distances).
 
-use crowd_geom::{SegmentGrid, distance_point_segment};
+use crowd_geom::{SegmentGrid, closest_point_segment, distance_point_segment};
 
 use crate::config::ObstacleForceConfig;
 use crate::forces::normalize_with;
@@ -46,6 +48,50 @@ pub(crate) fn obstacle(
                     acc.y += e.y * w;
                 }
             }
+        }
+        *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
+    }
+}
+
+/// The corrected profile's obstacle force: `factor · Σ_segments ê·exp(−δ/σ)` per agent, with
+/// `δ = d − r` the surface distance to the segment's nearest point and `ê` the unit vector
+/// from it to the agent, over the segments with `δ` below `threshold + r` (the package's
+/// cut-off, on the exact distance). One term per segment instead of one per sample point:
+/// the force no longer grows with `scene.resolution` or with the length of wall in range,
+/// so a person fits through a 1 m door (`docs/socialforce.md`). An agent exactly on a
+/// segment is pushed along its normal.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn obstacle_segments(
+    positions: &[Vec2],
+    walls: &[Wall],
+    grid: &SegmentGrid,
+    near: &mut Vec<u32>,
+    agent_radius: Real,
+    cfg: &ObstacleForceConfig,
+    norm: impl Fn(Vec2) -> Real + Copy,
+    out: &mut [Vec2],
+) {
+    let cutoff = cfg.threshold + agent_radius;
+    for (f, p) in out.iter_mut().zip(positions) {
+        let mut acc = Vec2::ZERO;
+        grid.near_point(*p, (cutoff + agent_radius).max(0.0), near);
+        for wall in near.iter().map(|&w| &walls[w as usize]) {
+            let (a, b) = (wall.segment.start, wall.segment.end);
+            let q = closest_point_segment(*p, a, b);
+            let (e, dist) = normalize_with(*p - q, norm);
+            let surface = dist - agent_radius;
+            if surface >= cutoff {
+                continue;
+            }
+            let e = if dist > 0.0 {
+                e
+            } else {
+                let t = b - a;
+                Vec2::new(-t.y, t.x) / norm(t)
+            };
+            let w = (-surface / cfg.sigma).exp();
+            acc.x += e.x * w;
+            acc.y += e.y * w;
         }
         *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
     }

@@ -1,0 +1,244 @@
+//! A way round the walls for the built-in robots: the shortest-path distance to the robot's
+//! goal over the free cells of the scene (Dijkstra on a 0.1 m grid, 8-connected, cells at
+//! least the robot's radius + 0.1 m from every wall), and from it the direction to walk:
+//! straight at the goal when nothing blocks the way, else at a point up to 2 m along the
+//! shortest path that the robot can reach without touching a wall. ORCA and the
+//! social-force robot take it as their preferred direction (`docs/scenarios.md`).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use crate::walls::Walls;
+use crate::{Real, Vec2};
+
+/// Cell side (m).
+const CELL: Real = 0.1;
+/// Clearance beyond the robot's radius that the path keeps from walls (m).
+const MARGIN: Real = 0.1;
+/// How far along the path the robot aims (cells).
+const LOOKAHEAD: usize = 20;
+/// Most cells of a guide; a larger scene gets none (its robots go straight at the goal).
+const MAX_CELLS: usize = 2_000_000;
+
+/// The distance field of one episode's goal.
+#[derive(Debug, Clone)]
+pub struct Guide {
+    lo: Vec2,
+    nx: usize,
+    ny: usize,
+    /// Path length to the goal per cell (m; infinite: blocked or unreachable).
+    dist: Vec<f32>,
+    goal: Vec2,
+    radius: Real,
+}
+
+impl Guide {
+    /// The field over the box `[lo, hi]` for a robot of `radius` going to `goal`; `None`
+    /// when the box is too large or the goal's cell is inside a wall's margin.
+    pub fn new(walls: &Walls, lo: Vec2, hi: Vec2, goal: Vec2, radius: Real) -> Option<Self> {
+        let nx = ((hi.x - lo.x) / CELL).ceil().max(1.0) as usize;
+        let ny = ((hi.y - lo.y) / CELL).ceil().max(1.0) as usize;
+        if nx.saturating_mul(ny) > MAX_CELLS || !(lo.is_finite() && hi.is_finite()) {
+            return None;
+        }
+        let mut sc = Vec::new();
+        let need = radius + MARGIN;
+        let free: Vec<bool> = (0..nx * ny)
+            .map(|c| {
+                let p = lo + Vec2::new((c % nx) as Real + 0.5, (c / nx) as Real + 0.5) * CELL;
+                walls.clearance(p, need, &mut sc) >= need
+            })
+            .collect();
+        let mut guide = Self {
+            lo,
+            nx,
+            ny,
+            dist: vec![f32::INFINITY; nx * ny],
+            goal,
+            radius,
+        };
+        let start = guide.nearest_free(goal, &free)?;
+        let mut heap = BinaryHeap::new();
+        guide.dist[start] = 0.0;
+        heap.push(Reverse((0u32, start)));
+        // Integer millimetres as the key: a total order, so the field is the same on every
+        // machine.
+        while let Some(Reverse((d, c))) = heap.pop() {
+            if (d as f32 / 1000.0) > guide.dist[c] {
+                continue;
+            }
+            let around: Vec<(usize, f32)> = guide.neighbours(c).collect();
+            for (n, step) in around {
+                let nd = guide.dist[c] + step;
+                if free[n] && nd < guide.dist[n] {
+                    guide.dist[n] = nd;
+                    heap.push(Reverse(((nd * 1000.0) as u32, n)));
+                }
+            }
+        }
+        Some(guide)
+    }
+
+    fn cell(&self, p: Vec2) -> Option<usize> {
+        let x = ((p.x - self.lo.x) / CELL).floor();
+        let y = ((p.y - self.lo.y) / CELL).floor();
+        (x >= 0.0 && y >= 0.0 && (x as usize) < self.nx && (y as usize) < self.ny)
+            .then(|| y as usize * self.nx + x as usize)
+    }
+
+    fn centre(&self, c: usize) -> Vec2 {
+        self.lo + Vec2::new((c % self.nx) as Real + 0.5, (c / self.nx) as Real + 0.5) * CELL
+    }
+
+    fn neighbours(&self, c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
+        let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
+        const D: f32 = std::f32::consts::SQRT_2 * CELL as f32;
+        [
+            (-1, 0, CELL as f32),
+            (1, 0, CELL as f32),
+            (0, -1, CELL as f32),
+            (0, 1, CELL as f32),
+            (-1, -1, D),
+            (1, 1, D),
+            (-1, 1, D),
+            (1, -1, D),
+        ]
+        .into_iter()
+        .filter_map(move |(dx, dy, step)| {
+            let (u, v) = (x + dx, y + dy);
+            (u >= 0 && v >= 0 && u < self.nx as isize && v < self.ny as isize)
+                .then(|| (v as usize * self.nx + u as usize, step))
+        })
+    }
+
+    /// The free cell nearest to `p` within 0.5 m (its own, if free).
+    fn nearest_free(&self, p: Vec2, free: &[bool]) -> Option<usize> {
+        let c = self.cell(p)?;
+        if free[c] {
+            return Some(c);
+        }
+        let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
+        let mut best: Option<(Real, usize)> = None;
+        for dy in -5..=5 {
+            for dx in -5..=5 {
+                let (u, v) = (x + dx, y + dy);
+                if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
+                    continue;
+                }
+                let n = v as usize * self.nx + u as usize;
+                let d = (self.centre(n) - p).length();
+                if free[n] && best.is_none_or(|(b, _)| d < b) {
+                    best = Some((d, n));
+                }
+            }
+        }
+        best.map(|(_, n)| n)
+    }
+
+    /// Which way to walk from `p`: at the goal when the robot's disc can get there without
+    /// touching a wall, else at the farthest point it can reach in a straight line among the
+    /// next [`LOOKAHEAD`] cells of the shortest path; `None` where the field does not reach.
+    pub fn direction(&self, walls: &Walls, p: Vec2) -> Option<Vec2> {
+        let mut sc = Vec::new();
+        if walls
+            .swept_hit(p, self.goal, self.radius, &mut sc)
+            .is_none()
+        {
+            return Some((self.goal - p).normalize_or_zero());
+        }
+        // Start from the reachable cell nearest p (the robot may stand inside the margin).
+        let mut c = self.cell(p)?;
+        if !self.dist[c].is_finite() {
+            let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
+            let mut best: Option<(f32, usize)> = None;
+            for dy in -5..=5isize {
+                for dx in -5..=5isize {
+                    let (u, v) = (x + dx, y + dy);
+                    if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
+                        continue;
+                    }
+                    let n = v as usize * self.nx + u as usize;
+                    let d = self.dist[n] + (self.centre(n) - p).length() as f32;
+                    if d.is_finite() && best.is_none_or(|(b, _)| d < b) {
+                        best = Some((d, n));
+                    }
+                }
+            }
+            c = best?.1;
+        }
+        let mut path = vec![c];
+        for _ in 0..LOOKAHEAD {
+            let here = *path.last().expect("one cell");
+            let next = self.neighbours(here).min_by(|a, b| {
+                self.dist[a.0]
+                    .total_cmp(&self.dist[b.0])
+                    .then(a.0.cmp(&b.0))
+            })?;
+            if self.dist[next.0] >= self.dist[here] {
+                break;
+            }
+            path.push(next.0);
+        }
+        let target = path
+            .iter()
+            .rev()
+            .map(|&c| self.centre(c))
+            .find(|q| walls.swept_hit(p, *q, self.radius, &mut sc).is_none());
+        let d = match target {
+            Some(q) => q - p,
+            // Too close to a wall to see the path: step away from the wall first.
+            None => match walls.nearest_point(p, self.radius + 2.0 * MARGIN, &mut sc) {
+                Some(q) => p - q,
+                None => self.centre(path[0]) - p,
+            },
+        };
+        Some(if d.length() > 1e-9 {
+            d.normalize()
+        } else {
+            (self.goal - p).normalize_or_zero()
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::WallConfig;
+
+    #[test]
+    fn goes_round_a_wall_and_straight_in_the_open() {
+        // A wall across the way with a gap on the right.
+        let walls = Walls::new(&[WallConfig {
+            points: vec![[-5.0, 0.0], [1.0, 0.0]],
+            closed: false,
+        }]);
+        let goal = Vec2::new(0.0, 3.0);
+        let g = Guide::new(
+            &walls,
+            Vec2::new(-5.0, -5.0),
+            Vec2::new(5.0, 5.0),
+            goal,
+            0.3,
+        )
+        .unwrap();
+        let d = g.direction(&walls, Vec2::new(0.0, -3.0)).unwrap();
+        assert!(d.x > 0.3, "heads for the gap: {d:?}");
+        let open = g.direction(&walls, Vec2::new(0.0, 1.0)).unwrap();
+        assert!((open - Vec2::new(0.0, 1.0)).length() < 1e-9);
+        // Walking the field reaches the goal without touching the wall.
+        let mut p = Vec2::new(0.0, -3.0);
+        let mut sc = Vec::new();
+        for _ in 0..200 {
+            let step = g.direction(&walls, p).unwrap() * 0.1;
+            assert!(
+                walls.swept_hit(p, p + step, 0.3, &mut sc).is_none(),
+                "{p:?} {step:?}"
+            );
+            p += step;
+            if (p - goal).length() < 0.2 {
+                return;
+            }
+        }
+        panic!("did not arrive: {p:?}");
+    }
+}
