@@ -1,7 +1,8 @@
 """groupnav: group-aware robot navigation in crowds, from Python.
 
 The paper's environment as a Gymnasium environment (``groupnav/GroupCrossing-v0``,
-registered on import), a vectorised environment stepped in Rust threads
+registered on import), the scenario suite's scenes with walls (``groupnav/Scenario-v0``,
+``scenario="narrow_doorway"``), a vectorised environment stepped in Rust threads
 (:func:`make_vec`), the social force simulator behind PySocialForce's API
 (:mod:`groupnav.socialforce`), the paper's evaluation (:func:`evaluate`) and its
 trainers (:func:`train`).
@@ -12,7 +13,7 @@ from gymnasium.envs.registration import register
 
 from ._groupnav import __version__
 from . import shipped
-from .env import GroupCrossingEnv
+from .env import GroupCrossingEnv, ScenarioEnv
 from .evaluation import evaluate
 from .policy import Policy
 from .training import read_log, train
@@ -22,6 +23,7 @@ __all__ = [
     "GroupCrossingEnv",
     "GroupCrossingVectorEnv",
     "Policy",
+    "ScenarioEnv",
     "__version__",
     "evaluate",
     "make_vec",
@@ -34,4 +36,9 @@ register(
     id="groupnav/GroupCrossing-v0",
     entry_point="groupnav.env:GroupCrossingEnv",
     vector_entry_point="groupnav.vector:GroupCrossingVectorEnv",
+)
+register(
+    id="groupnav/Scenario-v0",
+    entry_point="groupnav.env:ScenarioEnv",
+    vector_entry_point="groupnav.vector:ScenarioVectorEnv",
 )

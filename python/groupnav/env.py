@@ -1,4 +1,5 @@
-"""The paper's group crossing as a Gymnasium environment.
+"""The paper's group crossing as a Gymnasium environment, and the scenario suite's scenes
+with walls (``scenario="narrow_doorway"``, ``groupnav/Scenario-v0``).
 
 Observation (``observation="joint"``, the default): a ``Box(max_humans, 14)`` float32
 array (bounds ±1000), one row per pedestrian slot: the 13 robot-centric joint-state features CrowdNav's
@@ -25,6 +26,14 @@ Info: ``trial`` (the episode's index under its seed), ``seed``, ``time``, ``outc
 ``non_finite``, ``invalid_action``), the reward's terms and, once the episode is over,
 ``metrics`` (``cargo xtask eval``'s per-trial metrics). The key ``episode`` is left to
 Gymnasium's ``RecordEpisodeStatistics`` and Stable-Baselines3's ``Monitor``.
+
+Scenarios (``scenario=NAME``, a suite name from ``groupnav.shipped.scenarios()`` or a
+scenario file): the scene's own pedestrians (``setting`` and ``humans`` do not apply);
+pedestrians not in the scene yet (late starts, empty slots) are left out of the rows;
+``observation="raw"`` adds ``walls``, the ``(n, 4)`` wall segments ``[x1, y1, x2, y2]``;
+``reset()``'s info carries ``walls`` too, and a collision's info says what was ``hit``
+(``pedestrian`` or ``wall``). The joint observation holds no walls: the shipped networks
+cannot see them (``docs/scenarios.md``).
 
 An environment pickles as its constructor's arguments and its place in its seed's
 episodes (``AsyncVectorEnv``, ``SubprocVecEnv``): the copy must be ``reset()`` before it
@@ -78,6 +87,7 @@ class GroupCrossingEnv(gym.Env):
         observation: str = "joint",
         max_humans: int | None = None,
         render_mode: str | None = None,
+        scenario: str | None = None,
     ) -> None:
         if setting not in _SETTINGS:
             raise ValueError(f"setting = {setting!r}: expected one of {_SETTINGS}")
@@ -91,14 +101,19 @@ class GroupCrossingEnv(gym.Env):
         self._kwargs = dict(
             setting=setting, humans=humans, world=world, config=config, actions=actions,
             observation=observation, max_humans=max_humans, render_mode=render_mode,
+            scenario=scenario,
         )
+        if scenario is not None and not isinstance(scenario, (str, os.PathLike)):
+            raise TypeError(f"scenario = {scenario!r}: expected a suite name or a .toml path")
         self._core = EnvCore(
             world=world,
             config=None if config is None else _config_path(config),
-            setting=setting,
-            humans=_count("humans", humans),
+            setting=None if scenario is not None else setting,
+            humans=None if scenario is not None else _count("humans", humans),
             max_humans=None if max_humans is None else _count("max_humans", max_humans),
+            scenario=None if scenario is None else os.fspath(scenario),
         )
+        self._walls = self._core.walls()
         self._observation = observation
         self._discrete = actions == "discrete"
         rows = self._core.rows
@@ -112,14 +127,13 @@ class GroupCrossingEnv(gym.Env):
         elif observation == "flat":
             self.observation_space = spaces.Box(-BOUND, BOUND, shape=(rows * ROW,), dtype=np.float32)
         else:
-            self.observation_space = spaces.Dict(
-                {
-                    "robot": spaces.Box(-BOUND, BOUND, shape=(ROBOT_STATE_LEN,), dtype=np.float32),
-                    "humans": spaces.Box(
-                        -BOUND, BOUND, shape=(rows, HUMAN_STATE_LEN), dtype=np.float32
-                    ),
-                }
-            )
+            parts: dict[str, spaces.Space[Any]] = {
+                "robot": spaces.Box(-BOUND, BOUND, shape=(ROBOT_STATE_LEN,), dtype=np.float32),
+                "humans": spaces.Box(-BOUND, BOUND, shape=(rows, HUMAN_STATE_LEN), dtype=np.float32),
+            }
+            if len(self._walls):
+                parts["walls"] = spaces.Box(-BOUND, BOUND, shape=self._walls.shape, dtype=np.float32)
+            self.observation_space = spaces.Dict(parts)
         self._scene_seed: int | None = None
         self._episode = -1
         self._started = False
@@ -140,8 +154,14 @@ class GroupCrossingEnv(gym.Env):
 
     @property
     def setting(self) -> str:
-        """The setting's name, e.g. ``stochastic/10``."""
+        """The setting's name, e.g. ``stochastic/10``, or the scenario's."""
         return self._core.setting
+
+    @property
+    def walls(self) -> np.ndarray:
+        """The scene's wall segments, ``(n, 4)`` float32 ``[x1, y1, x2, y2]`` (world frame;
+        zero rows in the paper's open plane)."""
+        return self._walls.copy()
 
     def world_state(self) -> tuple[tuple[float, float, float, float], tuple[float, float], np.ndarray]:
         """The world-frame state as a tracker would give it (float64): the robot's
@@ -166,6 +186,8 @@ class GroupCrossingEnv(gym.Env):
         robot = np.empty(ROBOT_STATE_LEN, dtype=np.float32)
         humans = np.empty((self._core.rows, HUMAN_STATE_LEN), dtype=np.float32)
         self._core.observe_raw(robot, humans)
+        if len(self._walls):
+            return {"robot": robot, "humans": humans, "walls": self._walls.copy()}
         return {"robot": robot, "humans": humans}
 
     def render(self):
@@ -216,3 +238,31 @@ class GroupCrossingEnv(gym.Env):
         terminated = outcome is not None and outcome != "timeout"
         truncated = outcome == "timeout"
         return self._obs(), float(reward), terminated, truncated, self._core.info()
+
+
+class ScenarioEnv(GroupCrossingEnv):
+    """A scene of the scenario suite (``groupnav/Scenario-v0``): ``scenario`` names it
+    (``groupnav.shipped.scenarios()``) or is a scenario file; the other arguments as
+    :class:`GroupCrossingEnv`'s (the scene brings its own pedestrians and world)."""
+
+    def __init__(
+        self,
+        scenario: str = "narrow_doorway",
+        actions: str = "discrete",
+        observation: str = "joint",
+        max_humans: int | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        super().__init__(
+            actions=actions, observation=observation, max_humans=max_humans,
+            render_mode=render_mode, scenario=scenario,
+        )
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        kwargs = dict(state["kwargs"])
+        for unused in ("setting", "humans", "world", "config"):
+            kwargs.pop(unused, None)
+        ScenarioEnv.__init__(self, **kwargs)
+        self._scene_seed = state["scene_seed"]
+        self._episode = state["episode"]
+        self._np_random = state["np_random"]

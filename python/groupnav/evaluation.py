@@ -1,5 +1,6 @@
 """The paper's evaluation from Python: ``evaluate(policy, ...)`` scores a policy on the
-paper's metrics over the paper's scenes and returns ``results.json``'s structure.
+paper's metrics over the paper's scenes (or, with ``scenario=``, over scenes of the
+scenario suite) and returns ``results.json``'s structure.
 
 ``policy`` is a model file path (any shipped kind), a built-in robot name (``straight``,
 ``orca``, ``social-force``), or a callable from an observation batch
@@ -15,7 +16,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
-from ._groupnav import JOINT_STATE_LEN, TrialBatch, evaluate_named
+from ._groupnav import JOINT_STATE_LEN, TrialBatch, evaluate_named, evaluate_scenarios_named
 
 _BUILT_IN = ("straight", "orca", "social-force")
 
@@ -45,14 +46,20 @@ def evaluate(
     config: str | None = None,
     name: str = "python",
     trajectories: bool = False,
+    scenario: str | Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Evaluates ``policy`` (see the module doc); returns ``{"seed", "trials", "policies",
     "reference", "settings": [...]}`` as ``results.json`` has it. With ``trajectories``,
     also ``"trajectories"``: every trial (setting by setting, in trial order) as a dict,
-    the lines of ``cargo xtask eval --trajectories`` (``docs/trajectories.md``)."""
-    settings = _settings(setting, humans)
+    the lines of ``cargo xtask eval --trajectories`` (``docs/trajectories.md``).
+    ``scenario``: a suite name, a scenario file, a list of them, or ``"all"``, in place of
+    the settings (``cargo xtask eval --scenario``: one entry per scenario); a model that
+    cannot see walls is refused in a scene with walls."""
     if trials < 1:
         raise ValueError(f"trials = {trials}: need at least one")
+    if scenario is not None:
+        return _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories)
+    settings = _settings(setting, humans)
     if callable(policy):
         runs = [
             _evaluate_callable(policy, g, n, trials, seed, world, config, name, trajectories)
@@ -88,9 +95,49 @@ def evaluate(
     return result
 
 
-def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name, trajectories):
+def _spec(policy: str | os.PathLike) -> str:
+    text = os.fspath(policy)
+    if text in _BUILT_IN:
+        return text
+    if not os.path.exists(text):
+        raise FileNotFoundError(f"model file {text} does not exist")
+    return f"learned={text}"
+
+
+def _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories) -> dict[str, Any]:
+    from .shipped import scenarios as suite
+
+    given = suite() if scenario == "all" else (
+        [scenario] if isinstance(scenario, (str, os.PathLike)) else list(scenario)
+    )
+    names: list[str] = [str(os.fspath(n)) for n in given]
+    if callable(policy):
+        runs = [
+            _evaluate_callable(policy, "stochastic", 1, trials, seed, "default", None, name,
+                               trajectories, scenario=s)
+            for s in names
+        ]
+        reports = [r for r, _ in runs]
+        lines = "".join(t for _, t in runs) if trajectories else None
+        label, policies = name, [name]
+    else:
+        spec = _spec(policy)
+        text, lines = evaluate_scenarios_named([spec], names, trials, seed, "group-aware",
+                                               trajectories=trajectories)
+        reports = json.loads(text)
+        label = reports[0]["reference"] if reports else spec
+        policies = [spec]
+    result = {"seed": seed, "trials": trials, "policies": policies, "reference": label,
+              "scenarios": names, "settings": reports}
+    if trajectories:
+        result["trajectories"] = [json.loads(line) for line in (lines or "").splitlines()]
+    return result
+
+
+def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name, trajectories,
+                       scenario=None):
     batch = TrialBatch(name, grouping, n, trials, seed, world=world,
-                       config=None if config is None else str(config))
+                       config=None if config is None else str(config), scenario=scenario)
     rows = batch.rows
     while not batch.finished():
         k = len(batch.active())

@@ -9,6 +9,7 @@ inside the configs (``world.env_config = "configs/paper.toml"``, SocialNCE's
 
     groupnav.train(groupnav.shipped.config("train/group_aware"), out="runs/mine")
     policy = groupnav.Policy.load(groupnav.shipped.model("group_aware"))
+    groupnav.shipped.scenarios()  # the scenario suite's names (configs/scenarios/NAME.toml)
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import functools
 import os
 from pathlib import Path
 
-from ._groupnav import __version__, shipped_files
+from ._groupnav import __version__, scenario_names, shipped_files
 
 
 @functools.lru_cache(maxsize=None)
@@ -73,3 +74,9 @@ def model(name: str) -> Path:
         known = sorted(n[len("models/"):-len(".safetensors")] for n in names() if n.startswith("models/"))
         raise ValueError(f"model = {name!r}: not shipped; the shipped models are {known}")
     return root() / rel
+
+
+def scenarios() -> list[str]:
+    """The scenario suite's names, in its order (Francis et al. 2023's, then groupnav's
+    group stressors); ``config("scenarios/" + name)`` is each one's file."""
+    return list(scenario_names())

@@ -24,6 +24,8 @@ vector pickles as its arguments (its copy must be reset).
 
 from __future__ import annotations
 
+import os
+
 from typing import Any
 
 import numpy as np
@@ -55,6 +57,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         copy: bool = True,
         metrics: bool = True,
         observation: str = "joint",
+        scenario: str | None = None,
     ) -> None:
         from .env import GroupCrossingEnv, _config_path, _count
 
@@ -65,7 +68,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         self._kwargs = dict(
             num_envs=num_envs, setting=setting, humans=humans, world=world, config=config,
             actions=actions, max_humans=max_humans, copy=copy, metrics=metrics,
-            observation=observation,
+            observation=observation, scenario=scenario,
         )
         if _count("num_envs", num_envs) < 1:
             raise ValueError(f"num_envs = {num_envs!r}: need at least one environment")
@@ -73,15 +76,16 @@ class GroupCrossingVectorEnv(VectorEnv):
             int(num_envs),
             world=world,
             config=None if config is None else _config_path(config),
-            setting=setting,
-            humans=_count("humans", humans),
+            setting=None if scenario is not None else setting,
+            humans=None if scenario is not None else _count("humans", humans),
             max_humans=None if max_humans is None else _count("max_humans", max_humans),
             metrics=bool(metrics),
+            scenario=None if scenario is None else os.fspath(scenario),
         )
 
         template = GroupCrossingEnv(
             setting=setting, humans=humans, world=world, config=config, actions=actions,
-            max_humans=max_humans, observation=observation,
+            max_humans=max_humans, observation=observation, scenario=scenario,
         )
         self.num_envs = int(num_envs)
         self.single_observation_space = template.observation_space
@@ -153,6 +157,17 @@ class GroupCrossingVectorEnv(VectorEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         return {"kwargs": self._kwargs}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        GroupCrossingVectorEnv.__init__(self, **state["kwargs"])
+
+
+class ScenarioVectorEnv(GroupCrossingVectorEnv):
+    """``num_envs`` environments of one scenario of the suite (``groupnav/Scenario-v0``'s
+    vector entry point): ``scenario`` as :class:`groupnav.ScenarioEnv`'s."""
+
+    def __init__(self, num_envs: int = 64, scenario: str = "narrow_doorway", **kwargs: Any) -> None:
+        super().__init__(num_envs=num_envs, scenario=scenario, **kwargs)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         GroupCrossingVectorEnv.__init__(self, **state["kwargs"])

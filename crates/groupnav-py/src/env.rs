@@ -56,7 +56,7 @@ impl EnvCore {
     /// `world` (`paper` or `default`) or `config` (a TOML file), then the setting's
     /// grouping and pedestrian count (None keeps the config's) and the observation's rows.
     #[new]
-    #[pyo3(signature = (world="paper", config=None, setting=None, humans=None, max_humans=None, seed=0))]
+    #[pyo3(signature = (world="paper", config=None, setting=None, humans=None, max_humans=None, seed=0, scenario=None))]
     fn new(
         world: &str,
         config: Option<&str>,
@@ -64,16 +64,17 @@ impl EnvCore {
         humans: Option<i64>,
         max_humans: Option<i64>,
         seed: u64,
+        scenario: Option<&str>,
     ) -> PyResult<Self> {
         let humans = crate::world::count("humans", humans)?;
         let max_humans = crate::world::count("max_humans", max_humans)?;
-        let base = crate::world::base(world, config)?;
-        let (cfg, setting) = crate::world::setting_config(&base, setting, humans, max_humans)?;
+        let (cfg, setting) =
+            crate::world::resolve(world, config, scenario, setting, humans, max_humans)?;
         let mut env = Env::new(cfg.clone(), seed).map_err(value_error)?;
         env.reset(0).map_err(value_error)?;
         Ok(Self {
             cfg,
-            setting: setting.name(),
+            setting,
             env,
             seed,
             scratch: Vec::new(),
@@ -158,6 +159,18 @@ impl EnvCore {
                 .fold(f64::INFINITY, f64::min);
             d.set_item("min_distance", nearest)?;
         }
+        if self.last.is_none() && !self.cfg.scene.walls.is_empty() {
+            d.set_item("walls", self.walls_list())?;
+        }
+        if let Some(hit) = self.env.hit() {
+            d.set_item(
+                "hit",
+                match hit {
+                    crowdnav::Hit::Pedestrian(_) => "pedestrian",
+                    crowdnav::Hit::Wall(_) => "wall",
+                },
+            )?;
+        }
         if let (Some(outcome), Some(trial)) = (self.env.outcome(), &self.trial) {
             let trial = trial.clone().finish(outcome);
             d.set_item("metrics", metrics_dict(py, &trial)?)?;
@@ -226,6 +239,20 @@ impl EnvCore {
         PyArray2::from_vec2(py, &rows).map_err(value_error)
     }
 
+    /// The walls as segments, `(n, 4)` float32 `[x1, y1, x2, y2]` in the world frame (zero
+    /// rows without walls).
+    fn walls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let rows: Vec<Vec<f32>> = self
+            .walls_list()
+            .into_iter()
+            .map(|s| s.map(|x| x as f32).to_vec())
+            .collect();
+        if rows.is_empty() {
+            return numpy::PyArray1::<f32>::zeros(py, 0, false).reshape([0, 4]);
+        }
+        PyArray2::from_vec2(py, &rows).map_err(value_error)
+    }
+
     /// The environment config as JSON (every field, defaults included).
     fn config_json(&self) -> PyResult<String> {
         serde_json::to_string(&self.cfg).map_err(value_error)
@@ -275,6 +302,16 @@ impl EnvCore {
 }
 
 impl EnvCore {
+    /// The walls' segments `[x1, y1, x2, y2]`.
+    fn walls_list(&self) -> Vec<[f64; 4]> {
+        self.env
+            .walls()
+            .segments()
+            .iter()
+            .map(|s| [s.start.x, s.start.y, s.end.x, s.end.y])
+            .collect()
+    }
+
     fn apply(&mut self, action: Action) -> PyResult<(f64, Option<&'static str>)> {
         if self.trial.is_none() {
             return Err(PyRuntimeError::new_err("call reset() before step()"));

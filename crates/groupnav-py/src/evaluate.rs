@@ -63,6 +63,55 @@ pub(crate) fn evaluate_named(
     Ok((serde_json::to_string(&json).map_err(value_error)?, lines))
 }
 
+/// Evaluates named policies on scripted scenarios (suite names or scenario files), the
+/// GIL released: `cargo xtask eval --scenario`'s `settings` list (one entry per scenario)
+/// and, with `trajectories`, every trial as JSON lines.
+#[pyfunction]
+#[pyo3(signature = (policies, scenarios, trials, seed, reference, trajectories=false))]
+pub(crate) fn evaluate_scenarios_named(
+    py: Python<'_>,
+    policies: Vec<String>,
+    scenarios: Vec<String>,
+    trials: u64,
+    seed: u64,
+    reference: &str,
+    trajectories: bool,
+) -> PyResult<(String, Option<String>)> {
+    if trials == 0 {
+        return Err(PyValueError::new_err("trials = 0: need at least one"));
+    }
+    if scenarios.is_empty() {
+        return Err(PyValueError::new_err("no scenarios to evaluate"));
+    }
+    let cfgs = scenarios
+        .iter()
+        .map(|s| crate::world::scenario(s))
+        .collect::<PyResult<Vec<_>>>()?;
+    let choices = policies
+        .iter()
+        .map(|p| eval::Choice::parse(p, &cfgs[0]).map_err(model_error))
+        .collect::<PyResult<Vec<_>>>()?;
+    let (_, json, all) = py
+        .detach(|| {
+            eval::evaluate_scenarios(
+                &cfgs,
+                &choices,
+                trials,
+                seed,
+                reference,
+                trajectories,
+                &|_| {},
+            )
+        })
+        .map_err(model_error)?;
+    let lines = if trajectories {
+        Some(json_lines(all.iter().flatten())?)
+    } else {
+        None
+    };
+    Ok((serde_json::to_string(&json).map_err(value_error)?, lines))
+}
+
 /// Trials as `trajectories.jsonl` has them: one JSON object per line.
 fn json_lines<'a>(trials: impl Iterator<Item = &'a eval::Trial>) -> PyResult<String> {
     let mut out = String::new();
@@ -136,6 +185,8 @@ struct Running {
 pub struct TrialBatch {
     cfg: EnvConfig,
     setting: Setting,
+    /// The setting's or scenario's name.
+    label: String,
     name: String,
     running: Vec<Option<Running>>,
     done: Vec<Option<eval::Trial>>,
@@ -147,7 +198,7 @@ impl TrialBatch {
     /// world or config, `max_humans` observation rows (default: the config's), the
     /// policy's row name `name`.
     #[new]
-    #[pyo3(signature = (name, grouping, humans, trials, seed, world="paper", config=None, max_humans=None))]
+    #[pyo3(signature = (name, grouping, humans, trials, seed, world="paper", config=None, max_humans=None, scenario=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         name: &str,
@@ -158,6 +209,7 @@ impl TrialBatch {
         world: &str,
         config: Option<&str>,
         max_humans: Option<i64>,
+        scenario: Option<&str>,
     ) -> PyResult<Self> {
         if trials < 1 {
             return Err(PyValueError::new_err(format!(
@@ -172,15 +224,24 @@ impl TrialBatch {
         let (trials, seed) = (trials as u64, seed as u64);
         let humans = crate::world::count("humans", Some(humans))?.unwrap_or(0);
         let max_humans = crate::world::count("max_humans", max_humans)?;
-        let base = crate::world::base(world, config)?;
-        let (cfg, setting) =
-            crate::world::setting_config(&base, Some(grouping), Some(humans), max_humans)?;
+        let (cfg, label) = crate::world::resolve(
+            world,
+            config,
+            scenario,
+            Some(grouping),
+            Some(humans),
+            max_humans,
+        )?;
+        let setting = Setting {
+            grouping: cfg.humans.grouping,
+            n_humans: cfg.humans.n_humans,
+        };
         let running = (0..trials)
             .map(|i| {
                 let mut env = Env::new(cfg.clone(), seed).map_err(value_error)?;
                 env.reset(i).map_err(value_error)?;
                 env.set_recording(true);
-                let trial = TrialRecorder::start(&env, &setting.name(), name);
+                let trial = TrialRecorder::start(&env, &label, name);
                 Ok(Some(Running {
                     env,
                     trial,
@@ -191,6 +252,7 @@ impl TrialBatch {
         Ok(Self {
             cfg,
             setting,
+            label,
             name: name.to_owned(),
             done: (0..trials).map(|_| None).collect(),
             running,
@@ -244,8 +306,12 @@ impl TrialBatch {
     /// The setting's report (`results.json`'s entry) for this policy alone, as JSON.
     fn report(&self) -> PyResult<String> {
         let trials = self.trials()?;
-        let report =
-            eval::SettingReport::new(self.setting, &[(self.name.clone(), trials)], &self.name);
+        let report = eval::SettingReport::named(
+            self.label.clone(),
+            self.setting,
+            &[(self.name.clone(), trials)],
+            &self.name,
+        );
         serde_json::to_string(&eval::report_json(&report, &self.cfg)).map_err(value_error)
     }
 

@@ -32,6 +32,8 @@ fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sf::SimCore>()?;
     m.add_class::<policy::PolicyCore>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate_named, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate::evaluate_scenarios_named, m)?)?;
+    m.add_function(wrap_pyfunction!(world::scenario_names, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::metric_keys, m)?)?;
     m.add_class::<evaluate::TrialBatch>()?;
     m.add_function(wrap_pyfunction!(train::train, m)?)?;

@@ -1,4 +1,4 @@
-//! The shipped configs and Table I's models, embedded in the extension so that an installed
+//! The shipped configs (the scenario suite's included) and Table I's models, embedded in the extension so that an installed
 //! package reaches them from any directory (`groupnav.shipped` writes them once into a
 //! cache folder with the checkout's layout, so the paths inside the configs resolve).
 //! A test holds every embedded file to the checkout's bytes.
@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
 /// Every shipped file: its path in the checkout and its bytes.
-const FILES: &[(&str, &[u8])] = &[
+pub(crate) const FILES: &[(&str, &[u8])] = &[
     (
         "configs/crowdnav.toml",
         include_bytes!("../../../configs/crowdnav.toml"),
@@ -19,6 +19,98 @@ const FILES: &[(&str, &[u8])] = &[
     (
         "configs/socialforce.toml",
         include_bytes!("../../../configs/socialforce.toml"),
+    ),
+    (
+        "configs/scenarios/blind_corner.toml",
+        include_bytes!("../../../configs/scenarios/blind_corner.toml"),
+    ),
+    (
+        "configs/scenarios/circular_crossing.toml",
+        include_bytes!("../../../configs/scenarios/circular_crossing.toml"),
+    ),
+    (
+        "configs/scenarios/crowd_navigation.toml",
+        include_bytes!("../../../configs/scenarios/crowd_navigation.toml"),
+    ),
+    (
+        "configs/scenarios/down_path.toml",
+        include_bytes!("../../../configs/scenarios/down_path.toml"),
+    ),
+    (
+        "configs/scenarios/entering_room.toml",
+        include_bytes!("../../../configs/scenarios/entering_room.toml"),
+    ),
+    (
+        "configs/scenarios/exiting_room.toml",
+        include_bytes!("../../../configs/scenarios/exiting_room.toml"),
+    ),
+    (
+        "configs/scenarios/frontal_approach.toml",
+        include_bytes!("../../../configs/scenarios/frontal_approach.toml"),
+    ),
+    (
+        "configs/scenarios/group_at_doorway.toml",
+        include_bytes!("../../../configs/scenarios/group_at_doorway.toml"),
+    ),
+    (
+        "configs/scenarios/group_in_corridor.toml",
+        include_bytes!("../../../configs/scenarios/group_in_corridor.toml"),
+    ),
+    (
+        "configs/scenarios/group_t_junction.toml",
+        include_bytes!("../../../configs/scenarios/group_t_junction.toml"),
+    ),
+    (
+        "configs/scenarios/groups_in_plaza.toml",
+        include_bytes!("../../../configs/scenarios/groups_in_plaza.toml"),
+    ),
+    (
+        "configs/scenarios/intersection.toml",
+        include_bytes!("../../../configs/scenarios/intersection.toml"),
+    ),
+    (
+        "configs/scenarios/join_group.toml",
+        include_bytes!("../../../configs/scenarios/join_group.toml"),
+    ),
+    (
+        "configs/scenarios/leave_group.toml",
+        include_bytes!("../../../configs/scenarios/leave_group.toml"),
+    ),
+    (
+        "configs/scenarios/narrow_doorway.toml",
+        include_bytes!("../../../configs/scenarios/narrow_doorway.toml"),
+    ),
+    (
+        "configs/scenarios/narrow_hallway.toml",
+        include_bytes!("../../../configs/scenarios/narrow_hallway.toml"),
+    ),
+    (
+        "configs/scenarios/parallel_traffic.toml",
+        include_bytes!("../../../configs/scenarios/parallel_traffic.toml"),
+    ),
+    (
+        "configs/scenarios/pedestrian_obstruction.toml",
+        include_bytes!("../../../configs/scenarios/pedestrian_obstruction.toml"),
+    ),
+    (
+        "configs/scenarios/pedestrian_overtaking.toml",
+        include_bytes!("../../../configs/scenarios/pedestrian_overtaking.toml"),
+    ),
+    (
+        "configs/scenarios/perpendicular_traffic.toml",
+        include_bytes!("../../../configs/scenarios/perpendicular_traffic.toml"),
+    ),
+    (
+        "configs/scenarios/robot_crowding.toml",
+        include_bytes!("../../../configs/scenarios/robot_crowding.toml"),
+    ),
+    (
+        "configs/scenarios/robot_overtaking.toml",
+        include_bytes!("../../../configs/scenarios/robot_overtaking.toml"),
+    ),
+    (
+        "configs/scenarios/standing_group_hallway.toml",
+        include_bytes!("../../../configs/scenarios/standing_group_hallway.toml"),
     ),
     (
         "configs/sweeps/paper_seeds.toml",

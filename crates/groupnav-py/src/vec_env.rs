@@ -76,7 +76,8 @@ impl VecCore {
     /// With `metrics`, every environment records its trial, and an ended episode's
     /// `info()` holds the trial's metrics (as the single environment's does).
     #[new]
-    #[pyo3(signature = (n_envs, world="paper", config=None, setting=None, humans=None, max_humans=None, metrics=true))]
+    #[pyo3(signature = (n_envs, world="paper", config=None, setting=None, humans=None, max_humans=None, metrics=true, scenario=None))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         n_envs: i64,
         world: &str,
@@ -85,6 +86,7 @@ impl VecCore {
         humans: Option<i64>,
         max_humans: Option<i64>,
         metrics: bool,
+        scenario: Option<&str>,
     ) -> PyResult<Self> {
         if n_envs < 1 {
             return Err(PyValueError::new_err(format!(
@@ -93,15 +95,15 @@ impl VecCore {
         }
         let humans = crate::world::count("humans", humans)?;
         let max_humans = crate::world::count("max_humans", max_humans)?;
-        let base = crate::world::base(world, config)?;
-        let (cfg, setting) = crate::world::setting_config(&base, setting, humans, max_humans)?;
+        let (cfg, setting) =
+            crate::world::resolve(world, config, scenario, setting, humans, max_humans)?;
         let envs = (0..n_envs as u64)
             .map(|k| Env::new(cfg.clone(), k).map_err(value_error))
             .collect::<PyResult<Vec<_>>>()?;
         let n = envs.len();
         Ok(Self {
             cfg,
-            setting: setting.name(),
+            setting,
             venv: VecEnv::from_envs(envs, 1, Autoreset::NextStep),
             tracks: (0..n).map(|_| Track::default()).collect(),
             seeds: (0..n as u64).collect(),

@@ -1,5 +1,6 @@
 //! Which environment config a Python call names: a world (`paper`, `default`) or a TOML
-//! file, then a setting's grouping and pedestrian count, and the observation's row count.
+//! file, then a setting's grouping and pedestrian count, and the observation's row count;
+//! or a scripted scenario of the suite (embedded) or from a file.
 
 use std::path::Path;
 
@@ -85,4 +86,68 @@ pub(crate) fn setting_config(
     cfg.validate()
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok((cfg, setting))
+}
+
+/// A scenario's config: a suite name (the embedded `configs/scenarios/NAME.toml`) or the
+/// path of a scenario file.
+pub(crate) fn scenario(name: &str) -> PyResult<EnvConfig> {
+    if name.ends_with(".toml") {
+        return base("default", Some(name));
+    }
+    let file = format!("configs/scenarios/{name}.toml");
+    let Some((_, bytes)) = crate::shipped::FILES.iter().find(|(p, _)| *p == file) else {
+        let names: Vec<&str> = crowdnav::suite::names().collect();
+        return Err(PyValueError::new_err(format!(
+            "scenario = {name:?}: not in the suite ({}), nor a .toml file",
+            names.join(", ")
+        )));
+    };
+    let text = std::str::from_utf8(bytes).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    EnvConfig::from_toml_str(text, Path::new(&file))
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// The config and the name of what a Python call names: `scenario` if given (its own
+/// pedestrians; `max_humans` may widen the observation), else the world or file with a
+/// setting ([`setting_config`]).
+pub(crate) fn resolve(
+    world: &str,
+    config: Option<&str>,
+    scenario_name: Option<&str>,
+    setting: Option<&str>,
+    humans: Option<usize>,
+    max_humans: Option<usize>,
+) -> PyResult<(EnvConfig, String)> {
+    let Some(name) = scenario_name else {
+        let base = base(world, config)?;
+        let (cfg, setting) = setting_config(&base, setting, humans, max_humans)?;
+        return Ok((cfg, setting.name()));
+    };
+    if config.is_some() {
+        return Err(PyValueError::new_err(
+            "give scenario= or config=, not both (a scenario file is a config: scenario=\"FILE.toml\")",
+        ));
+    }
+    let mut cfg = scenario(name)?;
+    if let Some(m) = max_humans {
+        if m < cfg.humans.n_humans {
+            return Err(PyValueError::new_err(format!(
+                "max_humans = {m} is fewer than the scenario's {} pedestrian slots",
+                cfg.humans.n_humans
+            )));
+        }
+        cfg.humans.max_humans = m;
+    }
+    let label = cfg
+        .scenario
+        .as_ref()
+        .map_or_else(|| name.to_owned(), |s| s.name.clone());
+    Ok((cfg, label))
+}
+
+/// The scenario suite's names, in the suite's order (Francis et al.'s, then the group
+/// stressors).
+#[pyfunction]
+pub(crate) fn scenario_names() -> Vec<&'static str> {
+    crowdnav::suite::names().collect()
 }

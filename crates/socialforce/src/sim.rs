@@ -731,31 +731,30 @@ fn validate_agents(agents: &[Agent]) -> Result<()> {
 
 /// Validates the walls and samples each into PySocialForce's points.
 fn build_walls(obstacles: &[Segment], resolution: Real) -> Result<(Vec<Wall>, Vec<Vec2>)> {
-        let mut walls = Vec::with_capacity(obstacles.len());
-        let mut wall_points = Vec::new();
-        for (o, seg) in obstacles.iter().enumerate() {
-            if !(seg.start.is_finite() && seg.end.is_finite()) {
-                return Err(Error::BadObstacle {
-                    obstacle: o,
-                    reason: format!("non-finite end point in {seg:?}"),
-                });
-            }
-            if seg.start == seg.end {
-                return Err(Error::BadObstacle {
-                    obstacle: o,
-                    reason: format!("zero length at {:?}", seg.start),
-                });
-            }
-            let start = wall_points.len();
-            wall_points.extend(sample_segment_pysocialforce(seg, resolution));
-            walls.push(Wall {
-                segment: *seg,
-                points: start..wall_points.len(),
+    let mut walls = Vec::with_capacity(obstacles.len());
+    let mut wall_points = Vec::new();
+    for (o, seg) in obstacles.iter().enumerate() {
+        if !(seg.start.is_finite() && seg.end.is_finite()) {
+            return Err(Error::BadObstacle {
+                obstacle: o,
+                reason: format!("non-finite end point in {seg:?}"),
             });
         }
+        if seg.start == seg.end {
+            return Err(Error::BadObstacle {
+                obstacle: o,
+                reason: format!("zero length at {:?}", seg.start),
+            });
+        }
+        let start = wall_points.len();
+        wall_points.extend(sample_segment_pysocialforce(seg, resolution));
+        walls.push(Wall {
+            segment: *seg,
+            points: start..wall_points.len(),
+        });
+    }
     Ok((walls, wall_points))
 }
-
 
 /// The social force on an agent at `pi` moving at `vi` from one at `pj` moving at `vj`
 /// (factor applied), by the formula of `cfg.profile`, without building a simulator: e.g. for

@@ -1,0 +1,77 @@
+"""The scenario suite from Python: Gymnasium's checker and vector API on a scene with walls,
+walls in the raw observation and the info, what a collision hit, the suite's evaluation,
+and a model that cannot see walls refused where there are some."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import groupnav
+
+
+def test_the_suite_is_shipped():
+    names = groupnav.shipped.scenarios()
+    assert len(names) == 23 and names[0] == "frontal_approach" and "groups_in_plaza" in names
+    for name in names:
+        assert groupnav.shipped.config(f"scenarios/{name}").is_file()
+
+
+@pytest.mark.parametrize("observation", ["joint", "flat", "raw"])
+def test_check_env_is_clean_on_a_doorway(observation):
+    env = gym.make("groupnav/Scenario-v0", scenario="narrow_doorway", observation=observation)
+    check_env(env.unwrapped, skip_render_check=True)
+    obs, info = env.reset(seed=3)
+    assert env.unwrapped.setting == "narrow_doorway"
+    assert info["walls"] == env.unwrapped.walls.tolist() or np.allclose(info["walls"], env.unwrapped.walls)
+    if observation == "raw":
+        assert obs["walls"].shape == (2, 4)
+        assert np.allclose(obs["walls"], env.unwrapped.walls)
+
+
+def test_a_straight_robot_hits_the_blind_corner():
+    env = groupnav.ScenarioEnv(scenario="blind_corner", actions="continuous")
+    env.reset(seed=0)
+    for _ in range(200):
+        robot, goal, _ = env.world_state()
+        d = np.array(goal) - np.array(robot[:2])
+        _, _, terminated, truncated, info = env.step(d / max(np.linalg.norm(d), 1e-9))
+        if terminated or truncated:
+            break
+    assert info["outcome"] == "collision" and info["hit"] == "wall"
+    assert info["metrics"]["collision_wall"] == 1.0 and info["metrics"]["collision_pedestrian"] == 0.0
+
+
+def test_vector_envs_of_a_scenario():
+    venv = groupnav.make_vec(4, scenario="crowd_navigation")
+    obs, _ = venv.reset(seed=1)
+    assert obs.shape[0] == 4
+    for _ in range(5):
+        obs, rewards, terminated, truncated, _ = venv.step(np.zeros(4, dtype=np.int64))
+        assert np.isfinite(obs).all() and np.isfinite(rewards).all()
+    gvec = gym.make_vec("groupnav/Scenario-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        scenario="narrow_hallway")
+    obs, _ = gvec.reset(seed=0)
+    assert obs.shape[0] == 2
+
+
+def test_the_suite_evaluation():
+    result = groupnav.evaluate("orca", scenario=["narrow_doorway", "blind_corner"], trials=3)
+    assert [s["setting"] for s in result["settings"]] == ["narrow_doorway", "blind_corner"]
+    metrics = result["settings"][0]["policies"][0]["metrics"]
+    assert "eval/collision_wall" in metrics and metrics["eval/success"]["n"] == 3
+
+    def stop(obs):
+        return np.zeros(len(obs), dtype=np.int64)
+
+    mine = groupnav.evaluate(stop, scenario="frontal_approach", trials=2, name="stop")
+    assert mine["settings"][0]["setting"] == "frontal_approach"
+
+
+def test_a_model_that_cannot_see_walls_is_refused():
+    with pytest.raises(ValueError, match="cannot see walls"):
+        groupnav.evaluate(str(groupnav.shipped.model("groupnav")), scenario="narrow_doorway", trials=1)
+    with pytest.raises(ValueError, match="not in the suite"):
+        groupnav.ScenarioEnv(scenario="no_such_scene")
