@@ -5,6 +5,9 @@
 //! but `xtask`.
 #![warn(missing_docs)]
 
+mod station;
+pub use station::station_config;
+
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
@@ -118,9 +121,19 @@ pub fn median(xs: &[Duration]) -> Duration {
     }
 }
 
+/// A scene with walls that a benchmark case runs instead of the paper's crossing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WalledScene {
+    /// [`station_config`]: 80 pedestrians, 816 wall segments.
+    Station,
+}
+
 /// One environment benchmark case.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CrowdNavCase {
+    /// A scene with walls instead of the crossing (its own pedestrians).
+    pub walls: Option<WalledScene>,
     /// Pedestrians.
     pub n_humans: usize,
     /// `single` (one group) or `stochastic` grouping.
@@ -136,6 +149,9 @@ pub struct CrowdNavCase {
 impl CrowdNavCase {
     /// A short name, e.g. `n10/stochastic/x16`.
     pub fn name(&self) -> String {
+        if let Some(WalledScene::Station) = self.walls {
+            return format!("station/n{}/x{}", self.n_humans, self.n_envs);
+        }
         let grouping = match self.grouping {
             crowdnav::Grouping::Single => "single",
             crowdnav::Grouping::Stochastic => "stochastic",
@@ -151,6 +167,9 @@ impl CrowdNavCase {
 
     /// The configuration of this case (the shipped defaults otherwise).
     pub fn config(&self) -> crowdnav::EnvConfig {
+        if let Some(WalledScene::Station) = self.walls {
+            return station_config();
+        }
         let mut cfg = if self.paper {
             crowdnav::EnvConfig::paper()
         } else {
@@ -171,6 +190,7 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
         for n_humans in [5, 10] {
             for grouping in [crowdnav::Grouping::Single, crowdnav::Grouping::Stochastic] {
                 cases.push(CrowdNavCase {
+                    walls: None,
                     n_humans,
                     grouping,
                     n_envs,
@@ -182,6 +202,7 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
     }
     for n_humans in [5, 10] {
         cases.push(CrowdNavCase {
+            walls: None,
             n_humans,
             grouping: crowdnav::Grouping::Stochastic,
             n_envs: 1,
@@ -192,6 +213,7 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
     for n_humans in [5, 10] {
         for grouping in [crowdnav::Grouping::Single, crowdnav::Grouping::Stochastic] {
             cases.push(CrowdNavCase {
+                walls: None,
                 n_humans,
                 grouping,
                 n_envs: 1,
@@ -200,6 +222,14 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
             });
         }
     }
+    cases.push(CrowdNavCase {
+        walls: Some(WalledScene::Station),
+        n_humans: 80,
+        grouping: crowdnav::Grouping::Stochastic,
+        n_envs: 1,
+        record: false,
+        paper: false,
+    });
     cases
 }
 

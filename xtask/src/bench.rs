@@ -138,6 +138,13 @@ struct EnvRow {
     threads: usize,
     median_step_us: f64,
     env_steps_per_s: f64,
+    /// PySocialForce 1.1.2 stepping the same pedestrians and walls (scenes with walls, with
+    /// `--vs-pysocialforce`), median µs per step.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pysocialforce_step_us: Option<f64>,
+    /// Its time over the environment step's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    speedup_vs_pysocialforce: Option<f64>,
 }
 
 /// Environment steps per second: one `Env` (one thread), and a `VecEnv` of 16 on rayon's
@@ -175,10 +182,23 @@ fn run_crowdnav(args: &Args) -> Result<()> {
             per_pass[k].push(median(&times));
         }
     }
+    let python = if args.vs_pysocialforce {
+        let jobs = cases
+            .iter()
+            .filter(|c| c.walls.is_some())
+            .map(|c| Ok(pysocialforce_job(&c.name(), &crowdnav::Env::new(c.config(), 0)?)))
+            .collect::<Result<Vec<_>>>()?;
+        Some(run_pysocialforce_jobs(&jobs)?)
+    } else {
+        None
+    };
     for (k, case) in cases.into_iter().enumerate() {
         let times = &per_pass[k];
         let step = median(times).as_secs_f64();
+        let py = python.as_ref().and_then(|p| p.get(&case.name()).copied());
         let row = EnvRow {
+            pysocialforce_step_us: py.map(|s| s * 1e6),
+            speedup_vs_pysocialforce: py.map(|s| s / step),
             case: case.name(),
             n_humans: case.n_humans,
             grouping: format!("{:?}", case.grouping).to_lowercase(),
@@ -199,8 +219,15 @@ fn run_crowdnav(args: &Args) -> Result<()> {
                 );
             }
             println!(
-                "{:<24} {:>8} {:>14.3} {:>16.0}",
-                row.case, row.threads, row.median_step_us, row.env_steps_per_s
+                "{:<24} {:>8} {:>14.3} {:>16.0}{}",
+                row.case,
+                row.threads,
+                row.median_step_us,
+                row.env_steps_per_s,
+                match (row.pysocialforce_step_us, row.speedup_vs_pysocialforce) {
+                    (Some(p), Some(x)) => format!("   PySocialForce {p:.1} µs: {x:.0}x"),
+                    _ => String::new(),
+                }
             );
         }
         rows.push(row);
@@ -245,6 +272,58 @@ fn py_key(case: &SocialForceCase) -> String {
 fn time_pysocialforce(
     cases: &[SocialForceCase],
 ) -> Result<std::collections::BTreeMap<String, f64>> {
+    let mut seen = std::collections::BTreeSet::new();
+    let mut jobs = Vec::new();
+    for case in cases.iter().filter(|c| c.n_agents <= 200) {
+        let key = py_key(case);
+        if !seen.insert(key.clone()) {
+            continue;
+        }
+        let scene = circle_crossing(case.n_agents, case.walls);
+        let state: Vec<[f64; 6]> = scene.agents.iter().map(|a| a.to_pysocialforce()).collect();
+        let obstacles: Vec<[f64; 4]> = scene
+            .obstacles
+            .iter()
+            .map(|o| o.to_pysocialforce())
+            .collect();
+        let samples = if case.n_agents >= 100 { 3 } else { 7 };
+        jobs.push(serde_json::json!({
+            "name": key, "initial_state": state, "groups": scene.groups, "obstacles": obstacles,
+            "warmup": WARMUP_STEPS, "steps_per_sample": STEPS_PER_SAMPLE, "samples": samples,
+        }));
+    }
+    run_pysocialforce_jobs(&jobs)
+}
+
+/// The pedestrians and walls of an environment's current episode as a PySocialForce job
+/// (the robot left out): for `bench crowdnav --vs-pysocialforce`.
+fn pysocialforce_job(name: &str, env: &crowdnav::Env) -> serde_json::Value {
+    let sim = env.sim();
+    let n = env.config().humans.n_humans;
+    let state: Vec<[f64; 6]> = (0..n)
+        .map(|i| {
+            let (p, v, g) = (sim.positions()[i], sim.velocities()[i], sim.goals()[i]);
+            [p.x, p.y, v.x, v.y, g.x, g.y]
+        })
+        .collect();
+    let groups: Vec<&Vec<usize>> = env.scene().multi_member_groups().collect();
+    let obstacles: Vec<[f64; 4]> = env
+        .walls()
+        .segments()
+        .iter()
+        .map(|o| o.to_pysocialforce())
+        .collect();
+    serde_json::json!({
+        "name": name, "initial_state": state, "groups": groups, "obstacles": obstacles,
+        "warmup": 2, "steps_per_sample": 5, "samples": 5,
+    })
+}
+
+/// Runs PySocialForce timing jobs (installing it into `target/pysocialforce-venv` first if
+/// needed): the median seconds per step of each, by name.
+fn run_pysocialforce_jobs(
+    jobs: &[serde_json::Value],
+) -> Result<std::collections::BTreeMap<String, f64>> {
     let root = crate::workspace_root();
     let venv = root.join("target/pysocialforce-venv");
     let python = venv.join("bin/python");
@@ -271,26 +350,6 @@ fn time_pysocialforce(
             "pip install pysocialforce==1.1.2",
         )?;
     }
-    let mut seen = std::collections::BTreeSet::new();
-    let mut jobs = Vec::new();
-    for case in cases.iter().filter(|c| c.n_agents <= 200) {
-        let key = py_key(case);
-        if !seen.insert(key.clone()) {
-            continue;
-        }
-        let scene = circle_crossing(case.n_agents, case.walls);
-        let state: Vec<[f64; 6]> = scene.agents.iter().map(|a| a.to_pysocialforce()).collect();
-        let obstacles: Vec<[f64; 4]> = scene
-            .obstacles
-            .iter()
-            .map(|o| o.to_pysocialforce())
-            .collect();
-        let samples = if case.n_agents >= 100 { 3 } else { 7 };
-        jobs.push(serde_json::json!({
-            "name": key, "initial_state": state, "groups": scene.groups, "obstacles": obstacles,
-            "warmup": WARMUP_STEPS, "steps_per_sample": STEPS_PER_SAMPLE, "samples": samples,
-        }));
-    }
     eprintln!("timing PySocialForce on {} scenes ...", jobs.len());
     let script = root.join("xtask/python/time_pysocialforce.py");
     let mut child = Command::new(&python)
@@ -305,7 +364,7 @@ fn time_pysocialforce(
         .stdin
         .take()
         .context("no stdin")?
-        .write_all(serde_json::to_string(&jobs)?.as_bytes())?;
+        .write_all(serde_json::to_string(jobs)?.as_bytes())?;
     let out = child.wait_with_output()?;
     if !out.status.success() {
         bail!("the PySocialForce timing script failed");

@@ -27,7 +27,7 @@ mod hull;
 mod segment;
 mod swept;
 
-pub use grid::SegmentGrid;
+pub use grid::{GridScratch, SegmentGrid};
 pub use hull::{ConvexHull, area_polygon, distance_point_polygon, point_in_polygon};
 pub use segment::{
     Segment, closest_point_segment, distance_point_segment, distance_segment_segment,

@@ -108,6 +108,8 @@ impl Forces {
 pub(crate) struct Wall {
     pub(crate) segment: Segment,
     pub(crate) points: Range<usize>,
+    /// `1 / |end − start|²`, for the nearest point of the corrected profile.
+    pub(crate) inv_len_sq: Real,
 }
 
 /// Values that the profile decides once at construction.
@@ -144,6 +146,8 @@ pub struct Sim {
     /// The walls' spatial index (cells of the obstacle force's cut-off).
     wall_grid: SegmentGrid,
     near_walls: Vec<u32>,
+    /// Per agent, the walls near it (the corrected profile's wall force).
+    near_lists: obstacle::NearLists,
     forces: Forces,
     goal_dir: Vec<(Vec2, Real)>,
     search: social::PairSearch,
@@ -221,11 +225,13 @@ impl Sim {
             external: agents.iter().map(|a| a.external).collect(),
             group_members,
             group_ranges,
+            // Cells of half the obstacle force's reach: a query visits about 5 × 5 of them.
             wall_grid: SegmentGrid::new(
                 obstacles,
-                cfg.obstacle_force.threshold + 2.0 * cfg.scene.agent_radius,
+                (cfg.obstacle_force.threshold + 2.0 * cfg.scene.agent_radius) / 2.0,
             ),
             near_walls: Vec::new(),
+            near_lists: Default::default(),
             walls,
             wall_points,
             forces: Forces::zeros(n),
@@ -333,10 +339,9 @@ impl Sim {
                 &self.positions,
                 &self.walls,
                 &self.wall_grid,
-                &mut self.near_walls,
+                &mut self.near_lists,
                 self.cfg.scene.agent_radius,
                 &self.cfg.obstacle_force,
-                norm,
                 &mut self.forces.obstacle,
             );
         }
@@ -575,10 +580,9 @@ impl Sim {
                 &[position],
                 walls,
                 grid,
-                &mut Vec::new(),
+                &mut Default::default(),
                 r,
                 cfg,
-                fast_norm,
                 &mut out,
             ),
         }
@@ -751,6 +755,7 @@ fn build_walls(obstacles: &[Segment], resolution: Real) -> Result<(Vec<Wall>, Ve
         walls.push(Wall {
             segment: *seg,
             points: start..wall_points.len(),
+            inv_len_sq: 1.0 / (seg.end - seg.start).length_squared(),
         });
     }
     Ok((walls, wall_points))

@@ -2,10 +2,11 @@
 //! (PySocialForce's), or from the nearest point of every wall segment in range (the
 //! corrected profile's, Helbing & Molnár's border force on exact segment distances).
 
-use crowd_geom::{SegmentGrid, closest_point_segment, distance_point_segment};
+use crowd_geom::{GridScratch, SegmentGrid, distance_point_segment};
 
 use crate::config::ObstacleForceConfig;
 use crate::forces::normalize_with;
+use crate::numerics::obstacle_lanes::{self, Candidates, Params};
 use crate::sim::Wall;
 use crate::{Real, Vec2};
 
@@ -65,34 +66,76 @@ pub(crate) fn obstacle_segments(
     positions: &[Vec2],
     walls: &[Wall],
     grid: &SegmentGrid,
-    near: &mut Vec<u32>,
+    lists: &mut NearLists,
     agent_radius: Real,
     cfg: &ObstacleForceConfig,
-    norm: impl Fn(Vec2) -> Real + Copy,
     out: &mut [Vec2],
 ) {
     let cutoff = cfg.threshold + agent_radius;
-    for (f, p) in out.iter_mut().zip(positions) {
-        let mut acc = Vec2::ZERO;
-        grid.near_point(*p, (cutoff + agent_radius).max(0.0), near);
-        for wall in near.iter().map(|&w| &walls[w as usize]) {
-            let (a, b) = (wall.segment.start, wall.segment.end);
-            let q = closest_point_segment(*p, a, b);
-            let (e, dist) = normalize_with(*p - q, norm);
-            let surface = dist - agent_radius;
-            if surface >= cutoff {
-                continue;
-            }
-            let e = if dist > 0.0 {
-                e
-            } else {
-                let t = b - a;
-                Vec2::new(-t.y, t.x) / norm(t)
-            };
-            let w = (-surface / cfg.sigma).exp();
-            acc.x += e.x * w;
-            acc.y += e.y * w;
-        }
+    // Centre distance below which a segment counts: δ < cutoff ⇔ d < cutoff + r.
+    let params = Params {
+        radius: agent_radius,
+        reach: (cutoff + agent_radius).max(0.0),
+        sigma: cfg.sigma,
+    };
+    lists.fit(positions.len());
+    for (i, (f, p)) in out.iter_mut().zip(positions).enumerate() {
+        let list = lists.for_agent(i, *p, params.reach, walls, grid);
+        let acc = obstacle_lanes::sum(&params, *p, list);
         *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
+    }
+}
+
+/// How far (m) an agent may move from where its list of near walls was made before it is
+/// made again: a list holds every segment within the force's reach plus this.
+const SKIN: Real = 1.0;
+
+/// Per agent, the walls near where it was (a Verlet list: walls do not move, so a list
+/// stays complete until its agent has moved [`SKIN`]), in ascending wall order.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct NearLists {
+    anchors: Vec<Vec2>,
+    lists: Vec<Candidates>,
+    query: GridScratch,
+}
+
+impl NearLists {
+    fn fit(&mut self, n: usize) {
+        if self.anchors.len() != n {
+            self.anchors = vec![Vec2::splat(Real::NAN); n];
+            self.lists = vec![Candidates::default(); n];
+        }
+    }
+
+    /// Agent `i`'s list, made again at `p` when it has moved too far (or never had one).
+    fn for_agent(
+        &mut self,
+        i: usize,
+        p: Vec2,
+        reach: Real,
+        walls: &[Wall],
+        grid: &SegmentGrid,
+    ) -> &mut Candidates {
+        let anchor = self.anchors[i];
+        // A NaN anchor (no list yet) fails the test and rebuilds.
+        if !((p - anchor).length_squared() <= SKIN * SKIN) {
+            let wide = reach + SKIN;
+            grid.near_point_unordered(p, wide, &mut self.query);
+            let near = &mut self.query.out;
+            near.retain(|&w| {
+                let s = &walls[w as usize].segment;
+                distance_point_segment(p, s.start, s.end) < wide
+            });
+            near.sort_unstable();
+            let list = &mut self.lists[i];
+            list.clear();
+            for wall in near.iter().map(|&w| &walls[w as usize]) {
+                let s = &wall.segment;
+                list.push(s.start, s.end - s.start, wall.inv_len_sq);
+            }
+            list.pad();
+            self.anchors[i] = p;
+        }
+        &mut self.lists[i]
     }
 }

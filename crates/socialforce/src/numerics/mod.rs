@@ -9,5 +9,6 @@
 pub(crate) mod double_double;
 pub(crate) mod exact_lanes;
 pub(crate) mod lanes;
+pub(crate) mod obstacle_lanes;
 pub(crate) mod social_exact_lanes;
 pub(crate) mod social_lanes;
