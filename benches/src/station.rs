@@ -17,7 +17,10 @@ fn outline() -> WallConfig {
         let n = (((to[0] - from[0]).abs() + (to[1] - from[1]).abs()) / step).round() as usize;
         for k in 0..n {
             let t = k as Real / n as Real;
-            points.push([from[0] + t * (to[0] - from[0]), from[1] + t * (to[1] - from[1])]);
+            points.push([
+                from[0] + t * (to[0] - from[0]),
+                from[1] + t * (to[1] - from[1]),
+            ]);
         }
     };
     edge([-hx, -hy], [hx, -hy]);
@@ -73,7 +76,9 @@ pub fn station_config() -> EnvConfig {
     cfg.scene.walls.push(outline());
     for i in 0..12 {
         for j in 0..6 {
-            cfg.scene.walls.push(pillar(-16.5 + 3.0 * i as Real, -7.5 + 3.0 * j as Real));
+            cfg.scene
+                .walls
+                .push(pillar(-16.5 + 3.0 * i as Real, -7.5 + 3.0 * j as Real));
         }
     }
     cfg.scene.time_limit = 60.0;
@@ -90,7 +95,10 @@ pub fn station_config() -> EnvConfig {
             start: Place::Point([-18.5, 0.0]),
             goal: Place::Point([18.5, 0.0]),
         },
-        pedestrians: vec![flow([-19.4, -11.0], [17.0, 19.4]), flow([11.0, 19.4], [-19.4, -17.0])],
+        pedestrians: vec![
+            flow([-19.4, -11.0], [17.0, 19.4]),
+            flow([11.0, 19.4], [-19.4, -17.0]),
+        ],
     });
     cfg.resolve();
     cfg

@@ -186,7 +186,12 @@ fn run_crowdnav(args: &Args) -> Result<()> {
         let jobs = cases
             .iter()
             .filter(|c| c.walls.is_some())
-            .map(|c| Ok(pysocialforce_job(&c.name(), &crowdnav::Env::new(c.config(), 0)?)))
+            .map(|c| {
+                Ok(pysocialforce_job(
+                    &c.name(),
+                    &crowdnav::Env::new(c.config(), 0)?,
+                ))
+            })
             .collect::<Result<Vec<_>>>()?;
         Some(run_pysocialforce_jobs(&jobs)?)
     } else {

@@ -107,6 +107,8 @@ fn check(cfgs: &[EnvConfig], episodes: u64, seed: u64) -> Result<()> {
     for cfg in cfgs {
         let name = cfg.scenario.as_ref().map_or("custom", |s| s.name.as_str());
         let mut outcomes = [0usize; 3];
+        let mut undone = 0u64;
+        let mut steps = 0u64;
         for profile in [
             socialforce::Profile::Corrected,
             socialforce::Profile::PySocialForce,
@@ -114,12 +116,15 @@ fn check(cfgs: &[EnvConfig], episodes: u64, seed: u64) -> Result<()> {
             for robot in [policies::orca, policies::straight] {
                 let mut c = cfg.clone();
                 c.socialforce.profile = profile;
-                let results: Vec<Result<Outcome>> = (0..episodes)
+                let results: Vec<Result<(Outcome, u64, u64)>> = (0..episodes)
                     .into_par_iter()
                     .map(|episode| check_episode(&c, seed, episode, robot, name))
                     .collect();
                 for r in results {
-                    match r? {
+                    let (outcome, kept, n) = r?;
+                    undone += kept;
+                    steps += n;
+                    match outcome {
                         Outcome::Success => outcomes[0] += 1,
                         Outcome::Collision => outcomes[1] += 1,
                         _ => outcomes[2] += 1,
@@ -128,7 +133,7 @@ fn check(cfgs: &[EnvConfig], episodes: u64, seed: u64) -> Result<()> {
             }
         }
         println!(
-            "{name:<24} {} episodes x 4 runs: no pedestrian crossed a wall (success {}, collision {}, other {})",
+            "{name:<24} {} episodes x 4 runs: no pedestrian crossed a wall; {undone} moves undone in {steps} steps (robot: success {}, collision {}, other {})",
             episodes, outcomes[0], outcomes[1], outcomes[2]
         );
     }
@@ -141,7 +146,7 @@ fn check_episode(
     episode: u64,
     robot: fn(&Env) -> crowdnav::Action,
     name: &str,
-) -> Result<Outcome> {
+) -> Result<(Outcome, u64, u64)> {
     let mut env = Env::new(cfg.clone(), seed)?;
     env.reset(episode)?;
     let segments = env.walls().segments().to_vec();
@@ -164,7 +169,7 @@ fn check_episode(
             if outcome == Outcome::NonFinite {
                 bail!("{name} episode {episode}: a non-finite state");
             }
-            return Ok(outcome);
+            return Ok((outcome, env.kept_off_walls(), env.steps()));
         }
     }
 }

@@ -325,7 +325,7 @@ impl EnvConfig {
     /// this; a config built in code calls it before use.
     pub fn resolve(&mut self) {
         if let Some(spec) = &self.scenario {
-            let n: usize = spec.slots(&self.scene.walls).iter().sum();
+            let n = spec.total_slots(&self.scene.walls);
             self.humans.n_humans = n.max(1);
             self.humans.max_humans = self.humans.max_humans.max(n);
         }

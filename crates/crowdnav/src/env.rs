@@ -85,6 +85,8 @@ pub struct Env {
     wall_scratch: Vec<u32>,
     traffic: Traffic,
     hit: Option<Hit>,
+    /// Moves undone because they crossed a wall, since the environment was built.
+    kept_off_walls: u64,
     /// The way round the walls to this episode's goal, built when first asked for (shared
     /// by clones, such as a lookahead's).
     guide: std::sync::Arc<std::sync::OnceLock<Option<Guide>>>,
@@ -127,6 +129,7 @@ impl Env {
             wall_scratch: Vec::new(),
             traffic,
             hit: None,
+            kept_off_walls: 0,
             guide: Default::default(),
         })
     }
@@ -334,6 +337,7 @@ impl Env {
                 && self.walls.crosses(before, after, &mut self.wall_scratch)
             {
                 self.sim.set_agent(i, before, Vec2::ZERO)?;
+                self.kept_off_walls += 1;
             }
         }
         Ok(())
@@ -487,6 +491,13 @@ impl Env {
     /// way round them ([`Env::guide`]); `None` without walls (go straight at the goal).
     pub fn guided_direction(&self) -> Option<Vec2> {
         self.guide()?.direction(&self.walls, self.robot.position)
+    }
+
+    /// How many pedestrian moves were undone because they crossed a wall, since the
+    /// environment was built (how often the obstacle force alone would have let one
+    /// through).
+    pub fn kept_off_walls(&self) -> u64 {
+        self.kept_off_walls
     }
 
     /// What the robot hit, when the episode ended in a collision.

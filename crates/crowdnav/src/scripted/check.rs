@@ -8,10 +8,13 @@ use super::{Place, ScenarioSpec, sample::WALL_MARGIN};
 use crate::walls::Walls;
 use crate::{EnvConfig, Error, Real, Result, Vec2};
 
-/// Side in m of the cells of the free-path check.
+/// Side in m of the cells of the free-path check (0.1 m up to 2,500 m² of bounds).
 const CELL: Real = 0.1;
-/// Most cells the free-path check lays over the bounds.
-const MAX_CELLS: usize = 4_000_000;
+/// Most cells the free-path check lays over the bounds; larger bounds get larger cells
+/// (and are refused beyond 1 m cells: 250,000 m²).
+const MAX_CELLS: usize = 250_000;
+/// Most pedestrian slots of a scenario.
+const MAX_SLOTS: usize = 1_000;
 
 fn bad(field: impl Into<String>, message: impl Into<String>) -> Error {
     Error::Scenario {
@@ -40,6 +43,7 @@ fn check_place(field: &str, place: &Place, bounds: &Place) -> Result<()> {
 /// Clearance to the walls of every cell centre of the bounds, for the free-path check.
 struct Clearance {
     lo: Vec2,
+    cell: Real,
     nx: usize,
     ny: usize,
     clear: Vec<Real>,
@@ -49,29 +53,35 @@ impl Clearance {
     fn new(bounds: &Place, walls: &Walls, range: Real) -> Result<Self> {
         let mut sc = Vec::new();
         let (lo, hi) = bounds.corners();
-        let nx = ((hi.x - lo.x) / CELL).ceil().max(1.0) as usize;
-        let ny = ((hi.y - lo.y) / CELL).ceil().max(1.0) as usize;
-        if nx.saturating_mul(ny) > MAX_CELLS {
+        let area = (hi.x - lo.x) * (hi.y - lo.y);
+        let cell = CELL.max((area / MAX_CELLS as Real).sqrt());
+        if cell > 1.0 {
             return Err(bad(
                 "scenario.bounds",
-                format!(
-                    "{bounds:?} is larger than the {MAX_CELLS} cells of {CELL} m the free-path check allows"
-                ),
+                format!("{bounds:?}: {area} m², more than the 250,000 m² a scenario may span"),
             ));
         }
+        let nx = ((hi.x - lo.x) / cell).ceil().max(1.0) as usize;
+        let ny = ((hi.y - lo.y) / cell).ceil().max(1.0) as usize;
         let mut clear = Vec::with_capacity(nx * ny);
         for y in 0..ny {
             for x in 0..nx {
-                let c = lo + Vec2::new((x as Real + 0.5) * CELL, (y as Real + 0.5) * CELL);
+                let c = lo + Vec2::new((x as Real + 0.5) * cell, (y as Real + 0.5) * cell);
                 clear.push(walls.clearance(c, range, &mut sc));
             }
         }
-        Ok(Self { lo, nx, ny, clear })
+        Ok(Self {
+            lo,
+            cell,
+            nx,
+            ny,
+            clear,
+        })
     }
 
     fn cell(&self, p: Vec2) -> usize {
-        let x = (((p.x - self.lo.x) / CELL).floor().max(0.0) as usize).min(self.nx - 1);
-        let y = (((p.y - self.lo.y) / CELL).floor().max(0.0) as usize).min(self.ny - 1);
+        let x = (((p.x - self.lo.x) / self.cell).floor().max(0.0) as usize).min(self.nx - 1);
+        let y = (((p.y - self.lo.y) / self.cell).floor().max(0.0) as usize).min(self.ny - 1);
         y * self.nx + x
     }
 
@@ -147,80 +157,15 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
     check_place("scenario.robot.start", &spec.robot.start, bounds)?;
     check_place("scenario.robot.goal", &spec.robot.goal, bounds)?;
     for (k, e) in spec.pedestrians.iter().enumerate() {
-        let f = |name: &str| format!("scenario.pedestrians[{k}].{name}");
-        let given = [e.count.is_some(), e.density.is_some(), e.groups.is_some()];
-        if given.iter().filter(|g| **g).count() != 1 {
-            return Err(bad(
-                f("count"),
-                "give exactly one of count, density and groups",
-            ));
-        }
-        if e.count == Some(0) || e.groups == Some(0) {
-            return Err(bad(f("count"), "must be at least 1"));
-        }
-        if let Some(d) = e.density
-            && !(d.is_finite() && d > 0.0)
-        {
-            return Err(bad(
-                f("density"),
-                format!("{d}: must be finite and > 0 (ped/m²)"),
-            ));
-        }
-        if e.group_sizes.is_empty() || e.group_sizes.contains(&0) {
-            return Err(bad(
-                f("group_sizes"),
-                format!("{:?}: sizes must be >= 1, at least one", e.group_sizes),
-            ));
-        }
-        if let Some(l) = e.poisson_lambda
-            && !(l.is_finite() && l > 0.0)
-        {
-            return Err(bad(
-                f("poisson_lambda"),
-                format!("{l}: must be finite and > 0"),
-            ));
-        }
-        if e.poisson_lambda.is_some() && e.groups.is_some() {
-            return Err(bad(
-                f("poisson_lambda"),
-                "with `groups`, sizes come from group_sizes",
-            ));
-        }
-        if let Some(s) = e.speed
-            && !(s.is_finite() && s >= 0.0)
-        {
-            return Err(bad(
-                f("speed"),
-                format!("{s}: must be finite and >= 0 (m/s)"),
-            ));
-        }
-        if !(e.start_time.is_finite() && e.start_time >= 0.0) {
-            return Err(bad(
-                f("start_time"),
-                format!("{}: must be finite and >= 0 (s)", e.start_time),
-            ));
-        }
-        check_place(&f("spawn"), &e.spawn, bounds)?;
-        for (i, p) in e.route.iter().enumerate() {
-            check_place(
-                &format!("scenario.pedestrians[{k}].route[{i}]"),
-                &Place::Point(*p),
-                bounds,
-            )?;
-        }
-        match (e.final_goal(), e.standing) {
-            (Some(g), _) => check_place(&f("goal"), &g, bounds)?,
-            (None, false) => return Err(bad(f("goal"), "a walking entry needs a goal or a route")),
-            (None, true) => {}
-        }
-        if e.standing && e.reenter {
-            return Err(bad(
-                f("reenter"),
-                "a standing entry does not walk, so cannot re-enter",
-            ));
-        }
+        check_entry(k, e, bounds)?;
     }
-    let n: usize = spec.slots(&cfg.scene.walls).iter().sum();
+    let n = spec.total_slots(&cfg.scene.walls);
+    if n > MAX_SLOTS {
+        return Err(bad(
+            "scenario.pedestrians",
+            format!("{n} pedestrian slots in all: at most {MAX_SLOTS}"),
+        ));
+    }
     if cfg.humans.n_humans != n {
         return Err(bad(
             "humans.n_humans",
@@ -236,15 +181,94 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
     super::sample_scripted(cfg, spec, 0, &mut rng).map(|_| ())
 }
 
+/// The values of pedestrian entry `k`, each error naming its field.
+fn check_entry(k: usize, e: &super::PedestrianEntry, bounds: &Place) -> Result<()> {
+    let f = |name: &str| format!("scenario.pedestrians[{k}].{name}");
+    let given = [e.count.is_some(), e.density.is_some(), e.groups.is_some()];
+    if given.iter().filter(|g| **g).count() != 1 {
+        return Err(bad(
+            f("count"),
+            "give exactly one of count, density and groups",
+        ));
+    }
+    if e.count == Some(0) || e.groups == Some(0) {
+        return Err(bad(f("count"), "must be at least 1"));
+    }
+    if let Some(d) = e.density
+        && !(d.is_finite() && d > 0.0)
+    {
+        return Err(bad(
+            f("density"),
+            format!("{d}: must be finite and > 0 (ped/m²)"),
+        ));
+    }
+    if e.group_sizes.iter().any(|&g| g > 100) {
+        return Err(bad(
+            f("group_sizes"),
+            format!("{:?}: at most 100 per group", e.group_sizes),
+        ));
+    }
+    if e.group_sizes.is_empty() || e.group_sizes.contains(&0) {
+        return Err(bad(
+            f("group_sizes"),
+            format!("{:?}: sizes must be >= 1, at least one", e.group_sizes),
+        ));
+    }
+    if let Some(l) = e.poisson_lambda
+        && !(l.is_finite() && l > 0.0)
+    {
+        return Err(bad(
+            f("poisson_lambda"),
+            format!("{l}: must be finite and > 0"),
+        ));
+    }
+    if e.poisson_lambda.is_some() && e.groups.is_some() {
+        return Err(bad(
+            f("poisson_lambda"),
+            "with `groups`, sizes come from group_sizes",
+        ));
+    }
+    if let Some(s) = e.speed
+        && !(s.is_finite() && s >= 0.0)
+    {
+        return Err(bad(
+            f("speed"),
+            format!("{s}: must be finite and >= 0 (m/s)"),
+        ));
+    }
+    if !(e.start_time.is_finite() && e.start_time >= 0.0) {
+        return Err(bad(
+            f("start_time"),
+            format!("{}: must be finite and >= 0 (s)", e.start_time),
+        ));
+    }
+    check_place(&f("spawn"), &e.spawn, bounds)?;
+    for (i, p) in e.route.iter().enumerate() {
+        check_place(
+            &format!("scenario.pedestrians[{k}].route[{i}]"),
+            &Place::Point(*p),
+            bounds,
+        )?;
+    }
+    match (e.final_goal(), e.standing) {
+        (Some(g), _) => check_place(&f("goal"), &g, bounds)?,
+        (None, false) => return Err(bad(f("goal"), "a walking entry needs a goal or a route")),
+        (None, true) => {}
+    }
+    if e.standing && e.reenter {
+        return Err(bad(
+            f("reenter"),
+            "a standing entry does not walk, so cannot re-enter",
+        ));
+    }
+    Ok(())
+}
+
 /// Starts and goals in the open, joined by a free path (through each route's waypoints).
 fn check_paths(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()> {
     let walls = Walls::new(&cfg.scene.walls);
     let (r_robot, r_ped) = (cfg.robot.radius, cfg.humans.radius);
-    let map = Clearance::new(
-        &spec.bounds,
-        &walls,
-        r_robot.max(r_ped) + WALL_MARGIN + CELL,
-    )?;
+    let map = Clearance::new(&spec.bounds, &walls, r_robot.max(r_ped) + WALL_MARGIN + 1.0)?;
     let open = |field: &str, place: &Place, r: Real| -> Result<Vec<usize>> {
         let cells = map.cells_of(place, r);
         if cells.is_empty() {

@@ -131,7 +131,9 @@ impl PedestrianEntry {
         } else if let Some(d) = self.density {
             ((d * walkable_area).round() as usize).max(1)
         } else {
-            self.groups.unwrap_or(0) * self.group_sizes.iter().copied().max().unwrap_or(1)
+            self.groups
+                .unwrap_or(0)
+                .saturating_mul(self.group_sizes.iter().copied().max().unwrap_or(1))
         }
     }
 
@@ -176,6 +178,13 @@ impl ScenarioSpec {
             .map(|w| crowd_geom::area_polygon(&w.vertices()))
             .sum();
         (place.area() - blocked).max(0.0)
+    }
+
+    /// Pedestrian slots in all (saturating: a nonsense file cannot overflow it).
+    pub fn total_slots(&self, walls: &[crate::WallConfig]) -> usize {
+        self.slots(walls)
+            .iter()
+            .fold(0usize, |a, b| a.saturating_add(*b))
     }
 
     /// Pedestrian slots of every entry, in order.

@@ -68,3 +68,104 @@ proptest! {
         prop_assert_eq!(oa, ob);
     }
 }
+
+/// The suite's files, for the parser's property test.
+fn suite_texts() -> Vec<String> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/scenarios");
+    crowdnav::suite::names()
+        .map(|n| std::fs::read_to_string(dir.join(format!("{n}.toml"))).unwrap())
+        .collect()
+}
+
+/// One mutation of a scenario file: a number replaced, a line dropped or repeated, the text
+/// cut short, or bytes inserted.
+fn mutate(text: &str, kind: u8, at: usize, value: &str) -> String {
+    let lines: Vec<&str> = text.lines().collect();
+    let k = at % lines.len().max(1);
+    match kind % 5 {
+        0 => {
+            // Replace the k-th number in the file.
+            let mut out = String::new();
+            let mut seen = 0;
+            let mut chars = text.char_indices().peekable();
+            while let Some((i, c)) = chars.next() {
+                let starts = (c.is_ascii_digit() || c == '-')
+                    && !text[..i].ends_with(|p: char| p.is_alphanumeric() || p == '_');
+                if starts {
+                    let mut end = i + c.len_utf8();
+                    while let Some(&(j, d)) = chars.peek() {
+                        if d.is_ascii_digit() || d == '.' || d == 'e' || d == '-' {
+                            end = j + d.len_utf8();
+                            chars.next();
+                        } else {
+                            break;
+                        }
+                    }
+                    if seen == k {
+                        out.push_str(value);
+                    } else {
+                        out.push_str(&text[i..end]);
+                    }
+                    seen += 1;
+                } else {
+                    out.push(c);
+                }
+            }
+            out
+        }
+        1 => lines
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != k)
+            .map(|(_, l)| format!("{l}\n"))
+            .collect(),
+        2 => lines
+            .iter()
+            .enumerate()
+            .flat_map(|(i, l)| if i == k { vec![*l, *l] } else { vec![*l] })
+            .map(|l| format!("{l}\n"))
+            .collect(),
+        3 => text.chars().take(at % (text.len() + 1)).collect(),
+        _ => {
+            let cut = text
+                .char_indices()
+                .map(|(i, _)| i)
+                .nth(at % text.chars().count().max(1))
+                .unwrap_or(0);
+            format!("{}{value}{}", &text[..cut], &text[cut..])
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+
+    /// Mutated and random scenario files: every one is read or rejected with an error (none
+    /// panics or hangs), and one that is read builds an environment that steps finitely.
+    #[test]
+    fn the_scenario_parser_never_panics(
+        file in 0usize..23,
+        kind in any::<u8>(),
+        at in any::<usize>(),
+        value in prop_oneof![
+            Just("nan".to_owned()), Just("inf".to_owned()), Just("-inf".to_owned()),
+            Just("0".to_owned()), Just("-1".to_owned()), Just("1e9".to_owned()),
+            Just("0.0001".to_owned()), Just("[".to_owned()), Just("\"x\"".to_owned()),
+            "[ -~]{0,12}",
+            (-50.0f64..50.0).prop_map(|v| format!("{v}")),
+        ],
+    ) {
+        let texts = suite_texts();
+        let text = mutate(&texts[file % texts.len()], kind, at, &value);
+        if let Ok(cfg) = EnvConfig::from_toml_str(&text, std::path::Path::new("mutated.toml")) {
+            let mut env = Env::new(cfg, 0).unwrap();
+            for _ in 0..20 {
+                let step = env.step(Action::Discrete(0)).unwrap();
+                prop_assert!(env.human_positions().iter().all(|p| p.is_finite()));
+                if step.outcome.is_some() {
+                    break;
+                }
+            }
+        }
+    }
+}

@@ -250,3 +250,54 @@ spawn = [-3.0, 0.0]
         "{turned} {reentered} {late_seen}"
     );
 }
+
+/// A pedestrian alone, walking through a door in a wall, the robot parked in a corner.
+fn door(width: f64, profile: &str) -> EnvConfig {
+    let h = width / 2.0;
+    let text = format!(
+        r#"
+[scenario]
+name = "door"
+bounds = {{ min = [-6.0, -6.0], max = [6.0, 6.0] }}
+robot = {{ start = [-5.5, -5.5], goal = [-5.5, -4.5] }}
+[[scenario.pedestrians]]
+count = 1
+spawn = {{ min = [-1.0, 2.5], max = [1.0, 3.0] }}
+route = [[0.0, 1.0], [0.0, -1.0]]
+goal = {{ min = [-1.5, -4.8], max = [1.5, -4.6] }}
+[[scene.walls]]
+points = [[-6.0, 0.0], [-{h}, 0.0]]
+[[scene.walls]]
+points = [[{h}, 0.0], [6.0, 0.0]]
+[socialforce]
+profile = "{profile}"
+[scene]
+time_limit = 20.0
+"#
+    );
+    EnvConfig::from_toml_str(&text, Path::new("door.toml")).unwrap()
+}
+
+#[test]
+fn doors_let_pedestrians_through() {
+    // The narrowest doors the suite relies on: 1.2 m in the corrected profile, 1.4 m in the
+    // package's (a sum over wall points; 1.2 m blocks it). docs/scenarios.md.
+    for (width, profile, through) in [
+        (1.2, "corrected", true),
+        (1.4, "pysocialforce", true),
+        (1.2, "pysocialforce", false),
+    ] {
+        let mut env = Env::new(door(width, profile), 0).unwrap();
+        for episode in 0..10 {
+            env.reset(episode).unwrap();
+            while env
+                .step(Action::Velocity(Vec2::ZERO))
+                .unwrap()
+                .outcome
+                .is_none()
+            {}
+            let passed = env.human_positions()[0].y < -1.0;
+            assert_eq!(passed, through, "{profile} {width} m episode {episode}");
+        }
+    }
+}

@@ -117,8 +117,9 @@ impl NearLists {
         grid: &SegmentGrid,
     ) -> &mut Candidates {
         let anchor = self.anchors[i];
-        // A NaN anchor (no list yet) fails the test and rebuilds.
-        if !((p - anchor).length_squared() <= SKIN * SKIN) {
+        // A NaN anchor (no list yet) is never near: it rebuilds.
+        let near = (p - anchor).length_squared() <= SKIN * SKIN;
+        if !near {
             let wide = reach + SKIN;
             grid.near_point_unordered(p, wide, &mut self.query);
             let near = &mut self.query.out;

@@ -202,7 +202,11 @@ mod tests {
                 (a, Vec2::new(0.4, 0.05 * k as Real + 0.01))
             })
             .collect();
-        for p in [Vec2::new(0.0, 0.0), Vec2::new(-2.0, 0.0), Vec2::new(5.0, 5.0)] {
+        for p in [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(-2.0, 0.0),
+            Vec2::new(5.0, 5.0),
+        ] {
             c.clear();
             let mut want = Vec2::ZERO;
             for (a, d) in &segs {
@@ -211,7 +215,10 @@ mod tests {
             }
             c.pad();
             let got = sum(&params, p, &mut c);
-            assert!((got - want).length() <= 1e-12 * want.length().max(1.0), "{got:?} {want:?}");
+            assert!(
+                (got - want).length() <= 1e-12 * want.length().max(1.0),
+                "{got:?} {want:?}"
+            );
         }
     }
 }
