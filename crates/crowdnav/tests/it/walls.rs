@@ -301,3 +301,28 @@ fn doors_let_pedestrians_through() {
         }
     }
 }
+
+#[test]
+fn an_episode_is_the_same_every_time() {
+    // Routes, re-entry, late starts, standing groups and walls: the same (seed, episode)
+    // gives the same states bit for bit, whatever ran before on the environment.
+    for name in ["groups_in_plaza", "entering_room", "standing_group_hallway"] {
+        let cfg = load(name);
+        let run = |env: &mut Env, episode: u64| {
+            env.reset(episode).unwrap();
+            let mut states = Vec::new();
+            loop {
+                let step = env.step(policies::orca(env)).unwrap();
+                states.push((env.robot().position, env.human_positions().to_vec()));
+                if step.outcome.is_some() {
+                    return (states, step.outcome);
+                }
+            }
+        };
+        let mut a = Env::new(cfg.clone(), 5).unwrap();
+        let mut b = Env::new(cfg, 5).unwrap();
+        let first = run(&mut a, 3);
+        run(&mut b, 7);
+        assert_eq!(first, run(&mut b, 3), "{name}");
+    }
+}
