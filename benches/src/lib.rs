@@ -127,6 +127,8 @@ pub fn median(xs: &[Duration]) -> Duration {
 pub enum WalledScene {
     /// [`station_config`]: 80 pedestrians, 816 wall segments.
     Station,
+    /// The same pedestrians with the walls taken away: what the walls cost.
+    StationWithoutWalls,
 }
 
 /// One environment benchmark case.
@@ -149,8 +151,14 @@ pub struct CrowdNavCase {
 impl CrowdNavCase {
     /// A short name, e.g. `n10/stochastic/x16`.
     pub fn name(&self) -> String {
-        if let Some(WalledScene::Station) = self.walls {
-            return format!("station/n{}/x{}", self.n_humans, self.n_envs);
+        match self.walls {
+            Some(WalledScene::Station) => {
+                return format!("station/n{}/x{}", self.n_humans, self.n_envs);
+            }
+            Some(WalledScene::StationWithoutWalls) => {
+                return format!("station-no-walls/n{}/x{}", self.n_humans, self.n_envs);
+            }
+            None => {}
         }
         let grouping = match self.grouping {
             crowdnav::Grouping::Single => "single",
@@ -167,8 +175,14 @@ impl CrowdNavCase {
 
     /// The configuration of this case (the shipped defaults otherwise).
     pub fn config(&self) -> crowdnav::EnvConfig {
-        if let Some(WalledScene::Station) = self.walls {
-            return station_config();
+        match self.walls {
+            Some(WalledScene::Station) => return station_config(),
+            Some(WalledScene::StationWithoutWalls) => {
+                let mut cfg = station_config();
+                cfg.scene.walls.clear();
+                return cfg;
+            }
+            None => {}
         }
         let mut cfg = if self.paper {
             crowdnav::EnvConfig::paper()
@@ -222,14 +236,16 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
             });
         }
     }
-    cases.push(CrowdNavCase {
-        walls: Some(WalledScene::Station),
-        n_humans: 80,
-        grouping: crowdnav::Grouping::Stochastic,
-        n_envs: 1,
-        record: false,
-        paper: false,
-    });
+    for scene in [WalledScene::Station, WalledScene::StationWithoutWalls] {
+        cases.push(CrowdNavCase {
+            walls: Some(scene),
+            n_humans: 80,
+            grouping: crowdnav::Grouping::Stochastic,
+            n_envs: 1,
+            record: false,
+            paper: false,
+        });
+    }
     cases
 }
 

@@ -15,6 +15,9 @@ pub struct GridScratch {
     pub out: Vec<u32>,
     seen: Vec<u32>,
     epoch: u32,
+    /// One bit per segment, and the words set, for the ascending query.
+    bits: Vec<u64>,
+    words: Vec<u32>,
 }
 
 /// Segments bucketed into square cells by their bounding boxes.
@@ -181,6 +184,41 @@ impl SegmentGrid {
         }
     }
 
+    /// The candidates within `radius` of `point` into `scratch.out`, ascending and each
+    /// once, without sorting them: each marks its bit in a bitmap over the segments, and the
+    /// words marked are read back in order.
+    pub fn near_point_ascending(&self, point: Vec2, radius: Real, scratch: &mut GridScratch) {
+        scratch.out.clear();
+        let r = Vec2::splat(radius);
+        let Some([x0, x1, y0, y1]) = self.cells_of(point - r, point + r) else {
+            return;
+        };
+        let n_words = self.segments.len().div_ceil(64);
+        if scratch.bits.len() != n_words {
+            scratch.bits = vec![0; n_words];
+        }
+        scratch.words.clear();
+        for y in y0..=y1 {
+            let row = y * self.nx;
+            let (s, e) = (self.offsets[row + x0], self.offsets[row + x1 + 1]);
+            for &i in &self.items[s as usize..e as usize] {
+                let word = &mut scratch.bits[(i >> 6) as usize];
+                if *word == 0 {
+                    scratch.words.push(i >> 6);
+                }
+                *word |= 1 << (i & 63);
+            }
+        }
+        scratch.words.sort_unstable();
+        for &w in &scratch.words {
+            let mut bits = std::mem::take(&mut scratch.bits[w as usize]);
+            while bits != 0 {
+                scratch.out.push((w << 6) | bits.trailing_zeros());
+                bits &= bits - 1;
+            }
+        }
+    }
+
     /// The candidates within `radius` of `point` (a superset: test the exact distance).
     pub fn near_point(&self, point: Vec2, radius: Real, out: &mut Vec<u32>) {
         self.query_box(
@@ -240,6 +278,8 @@ mod tests {
                 let mut unordered = scratch.out.clone();
                 unordered.sort_unstable();
                 assert_eq!(unordered, out);
+                grid.near_point_ascending(p, 1.3, &mut scratch);
+                assert_eq!(scratch.out, out);
                 for (k, w) in walls.iter().enumerate() {
                     if distance_point_segment(p, w.start, w.end) < 1.3 {
                         assert!(out.contains(&(k as u32)), "{p:?} {k}");

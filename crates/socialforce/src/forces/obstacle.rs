@@ -59,7 +59,7 @@ pub(crate) fn obstacle(
 /// from it to the agent, over the segments with `δ` below `threshold + r` (the package's
 /// cut-off, on the exact distance). One term per segment instead of one per sample point:
 /// the force no longer grows with `scene.resolution` or with the length of wall in range,
-/// so a person fits through a 1 m door (`docs/socialforce.md`). An agent exactly on a
+/// so a person fits through a 1.2 m door (`docs/socialforce.md`). An agent exactly on a
 /// segment is pushed along its normal.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn obstacle_segments(
@@ -88,7 +88,7 @@ pub(crate) fn obstacle_segments(
 
 /// How far (m) an agent may move from where its list of near walls was made before it is
 /// made again: a list holds every segment within the force's reach plus this.
-const SKIN: Real = 1.0;
+const SKIN: Real = 1.5;
 
 /// Per agent, the walls near where it was (a Verlet list: walls do not move, so a list
 /// stays complete until its agent has moved [`SKIN`]), in ascending wall order.
@@ -121,18 +121,14 @@ impl NearLists {
         let near = (p - anchor).length_squared() <= SKIN * SKIN;
         if !near {
             let wide = reach + SKIN;
-            grid.near_point_unordered(p, wide, &mut self.query);
-            let near = &mut self.query.out;
-            near.retain(|&w| {
-                let s = &walls[w as usize].segment;
-                distance_point_segment(p, s.start, s.end) < wide
-            });
-            near.sort_unstable();
+            grid.near_point_ascending(p, wide, &mut self.query);
             let list = &mut self.lists[i];
             list.clear();
-            for wall in near.iter().map(|&w| &walls[w as usize]) {
+            for wall in self.query.out.iter().map(|&w| &walls[w as usize]) {
                 let s = &wall.segment;
-                list.push(s.start, s.end - s.start, wall.inv_len_sq);
+                if distance_point_segment(p, s.start, s.end) < wide {
+                    list.push(s.start, s.end - s.start, wall.inv_len_sq);
+                }
             }
             list.pad();
             self.anchors[i] = p;
