@@ -129,6 +129,8 @@ pub enum WalledScene {
     Station,
     /// The same pedestrians with the walls taken away: what the walls cost.
     StationWithoutWalls,
+    /// A scenario of the suite (`configs/scenarios/NAME.toml`): a typical scene with walls.
+    Scenario(&'static str),
 }
 
 /// One environment benchmark case.
@@ -158,6 +160,7 @@ impl CrowdNavCase {
             Some(WalledScene::StationWithoutWalls) => {
                 return format!("station-no-walls/n{}/x{}", self.n_humans, self.n_envs);
             }
+            Some(WalledScene::Scenario(name)) => return format!("{name}/x{}", self.n_envs),
             None => {}
         }
         let grouping = match self.grouping {
@@ -181,6 +184,11 @@ impl CrowdNavCase {
                 let mut cfg = station_config();
                 cfg.scene.walls.clear();
                 return cfg;
+            }
+            Some(WalledScene::Scenario(name)) => {
+                let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+                return crowdnav::EnvConfig::from_toml_file(&crowdnav::suite::path(&configs, name))
+                    .expect("the suite's files are valid (tested)");
             }
             None => {}
         }
@@ -236,15 +244,22 @@ pub fn crowdnav_cases() -> Vec<CrowdNavCase> {
             });
         }
     }
-    for scene in [WalledScene::Station, WalledScene::StationWithoutWalls] {
-        cases.push(CrowdNavCase {
+    for scene in [
+        WalledScene::Scenario("groups_in_plaza"),
+        WalledScene::Scenario("group_at_doorway"),
+        WalledScene::Station,
+        WalledScene::StationWithoutWalls,
+    ] {
+        let mut case = CrowdNavCase {
             walls: Some(scene),
-            n_humans: 80,
+            n_humans: 0,
             grouping: crowdnav::Grouping::Stochastic,
             n_envs: 1,
             record: false,
             paper: false,
-        });
+        };
+        case.n_humans = case.config().humans.n_humans;
+        cases.push(case);
     }
     cases
 }
