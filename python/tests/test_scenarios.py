@@ -75,3 +75,20 @@ def test_a_model_that_cannot_see_walls_is_refused():
         groupnav.evaluate(str(groupnav.shipped.model("groupnav")), scenario="narrow_doorway", trials=1)
     with pytest.raises(ValueError, match="not in the suite"):
         groupnav.ScenarioEnv(scenario="no_such_scene")
+
+
+def test_scenario_envs_pickle_and_run_in_async_vectors():
+    import pickle
+
+    env = groupnav.ScenarioEnv(scenario="narrow_doorway")
+    copy = pickle.loads(pickle.dumps(env))
+    assert copy.setting == "narrow_doorway"
+    copy.reset(seed=1)
+    venv = gym.make_vec("groupnav/Scenario-v0", num_envs=2, vectorization_mode="async",
+                        scenario="blind_corner")
+    try:
+        obs, _ = venv.reset(seed=0)
+        obs, *_ = venv.step(np.zeros(2, dtype=np.int64))
+        assert obs.shape[0] == 2 and np.isfinite(obs).all()
+    finally:
+        venv.close()
