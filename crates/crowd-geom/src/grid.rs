@@ -7,15 +7,12 @@ use crate::{Real, Segment, Vec2};
 /// Most cells along one axis; a finer request gets larger cells.
 const MAX_CELLS_PER_AXIS: usize = 512;
 
-/// What an unordered query keeps between calls: the candidates and a mark per segment of
-/// the last query that saw it (so each comes back once without sorting).
+/// What [`SegmentGrid::near_point_ascending`] keeps between calls: the candidates, and a
+/// bit per segment with the words set (so each comes back once, in order, without sorting).
 #[derive(Debug, Clone, Default)]
 pub struct GridScratch {
     /// The last query's candidates.
     pub out: Vec<u32>,
-    seen: Vec<u32>,
-    epoch: u32,
-    /// One bit per segment, and the words set, for the ascending query.
     bits: Vec<u64>,
     words: Vec<u32>,
 }
@@ -152,38 +149,6 @@ impl SegmentGrid {
         }
     }
 
-    /// The candidates within `radius` of `point` into `scratch.out`, each once, in the
-    /// grid's cell order (the same on every run, not ascending): the fast query where the
-    /// order of a sum may change its rounding.
-    pub fn near_point_unordered(&self, point: Vec2, radius: Real, scratch: &mut GridScratch) {
-        scratch.out.clear();
-        let r = Vec2::splat(radius);
-        let Some([x0, x1, y0, y1]) = self.cells_of(point - r, point + r) else {
-            return;
-        };
-        if scratch.seen.len() != self.segments.len() {
-            scratch.seen = vec![0; self.segments.len()];
-            scratch.epoch = 0;
-        }
-        scratch.epoch = scratch.epoch.wrapping_add(1);
-        if scratch.epoch == 0 {
-            scratch.seen.fill(0);
-            scratch.epoch = 1;
-        }
-        let epoch = scratch.epoch;
-        for y in y0..=y1 {
-            let row = y * self.nx;
-            let (s, e) = (self.offsets[row + x0], self.offsets[row + x1 + 1]);
-            for &i in &self.items[s as usize..e as usize] {
-                let mark = &mut scratch.seen[i as usize];
-                if *mark != epoch {
-                    *mark = epoch;
-                    scratch.out.push(i);
-                }
-            }
-        }
-    }
-
     /// The candidates within `radius` of `point` into `scratch.out`, ascending and each
     /// once, without sorting them: each marks its bit in a bitmap over the segments, and the
     /// words marked are read back in order.
@@ -262,8 +227,7 @@ mod tests {
         grid.near_segment(v(11.0, 2.0), v(19.5, 2.0), 0.6, &mut out);
         assert_eq!(out, [2]);
         let mut scratch = GridScratch::default();
-        grid.near_point_unordered(v(5.0, 2.5), 3.0, &mut scratch);
-        scratch.out.sort_unstable();
+        grid.near_point_ascending(v(5.0, 2.5), 3.0, &mut scratch);
         assert_eq!(scratch.out, [0, 1]);
         assert!(SegmentGrid::new(&[], 1.0).is_empty());
         let mut none = vec![7];
@@ -274,10 +238,6 @@ mod tests {
             for j in -5..12 {
                 let p = v(i as Real * 0.9, j as Real * 0.8);
                 grid.near_point(p, 1.3, &mut out);
-                grid.near_point_unordered(p, 1.3, &mut scratch);
-                let mut unordered = scratch.out.clone();
-                unordered.sort_unstable();
-                assert_eq!(unordered, out);
                 grid.near_point_ascending(p, 1.3, &mut scratch);
                 assert_eq!(scratch.out, out);
                 for (k, w) in walls.iter().enumerate() {
