@@ -38,30 +38,63 @@ pub fn evaluate(
     outputs: bool,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Evaluated> {
-    for setting in settings {
-        let c = setting.config(cfg);
+    let scenes: Vec<Scenes> = settings
+        .iter()
+        .map(|s| Scenes {
+            what: "setting",
+            name: s.name(),
+            spec: *s,
+            cfg: s.config(cfg),
+        })
+        .collect();
+    evaluate_scenes(
+        &scenes, policies, trials, seed, reference, outputs, progress,
+    )
+}
+
+/// One row group of a report: a setting of a base config, or a scripted scenario.
+struct Scenes {
+    /// `setting` or `scenario`, for errors.
+    what: &'static str,
+    name: String,
+    spec: crate::Setting,
+    cfg: EnvConfig,
+}
+
+/// Every policy on the same trials of every entry of `scenes`, every policy checked to fit
+/// every entry before anything runs.
+fn evaluate_scenes(
+    scenes: &[Scenes],
+    policies: &[Choice],
+    trials: u64,
+    seed: u64,
+    reference: &str,
+    outputs: bool,
+    progress: &(dyn Fn(Progress) + Sync),
+) -> Result<Evaluated> {
+    for scene in scenes {
         for policy in policies {
-            policy.check_fits(&c).map_err(|e| match e {
+            policy.check_fits(&scene.cfg).map_err(|e| match e {
                 Error::Model { path, message } => Error::Model {
                     path,
-                    message: format!("in setting {}: {message}", setting.name()),
+                    message: format!("in {} {}: {message}", scene.what, scene.name),
                 },
                 e => e,
             })?;
         }
     }
     let (mut reports, mut json, mut all) = (Vec::new(), Vec::new(), Vec::new());
-    for setting in settings {
+    for scene in scenes {
         let mut runs: Vec<(String, Vec<crate::Trial>)> = Vec::new();
         for policy in policies {
             progress(Progress::Started(format!(
                 "{} {}",
-                setting.name(),
+                scene.name,
                 policy.name()
             )));
-            let t = crate::run_setting_recording(
-                cfg,
-                *setting,
+            let t = crate::run_config_recording(
+                &scene.cfg,
+                &scene.name,
                 seed,
                 trials,
                 policy.name(),
@@ -71,8 +104,8 @@ pub fn evaluate(
             )?;
             runs.push((policy.name().to_owned(), t));
         }
-        let report = crate::SettingReport::new(*setting, &runs, reference);
-        json.push(report_json(&report, &setting.config(cfg)));
+        let report = crate::SettingReport::named(scene.name.clone(), scene.spec, &runs, reference);
+        json.push(report_json(&report, &scene.cfg));
         reports.push(report);
         all.extend(runs.into_iter().map(|(_, t)| t));
     }
@@ -101,47 +134,22 @@ pub fn evaluate_scenarios(
     outputs: bool,
     progress: &(dyn Fn(Progress) + Sync),
 ) -> Result<Evaluated> {
-    let name = |c: &EnvConfig| {
-        c.scenario
-            .as_ref()
-            .map_or_else(|| "custom".to_owned(), |s| s.name.clone())
-    };
-    for c in scenarios {
-        for policy in policies {
-            policy.check_fits(c).map_err(|e| match e {
-                Error::Model { path, message } => Error::Model {
-                    path,
-                    message: format!("in scenario {}: {message}", name(c)),
-                },
-                e => e,
-            })?;
-        }
-    }
-    let (mut reports, mut json, mut all) = (Vec::new(), Vec::new(), Vec::new());
-    for c in scenarios {
-        let mut runs: Vec<(String, Vec<crate::Trial>)> = Vec::new();
-        for policy in policies {
-            progress(Progress::Started(format!("{} {}", name(c), policy.name())));
-            let t = crate::run_config_recording(
-                c,
-                &name(c),
-                seed,
-                trials,
-                policy.name(),
-                || policy.make(),
-                &|| progress(Progress::Trial),
-                outputs,
-            )?;
-            runs.push((policy.name().to_owned(), t));
-        }
-        let spec = crate::Setting {
-            grouping: c.humans.grouping,
-            n_humans: c.humans.n_humans,
-        };
-        let report = crate::SettingReport::named(name(c), spec, &runs, reference);
-        json.push(report_json(&report, c));
-        reports.push(report);
-        all.extend(runs.into_iter().map(|(_, t)| t));
-    }
-    Ok((reports, json, all))
+    let scenes: Vec<Scenes> = scenarios
+        .iter()
+        .map(|c| Scenes {
+            what: "scenario",
+            name: c
+                .scenario
+                .as_ref()
+                .map_or_else(|| "custom".to_owned(), |s| s.name.clone()),
+            spec: crate::Setting {
+                grouping: c.humans.grouping,
+                n_humans: c.humans.n_humans,
+            },
+            cfg: c.clone(),
+        })
+        .collect();
+    evaluate_scenes(
+        &scenes, policies, trials, seed, reference, outputs, progress,
+    )
 }
