@@ -11,7 +11,7 @@ use crate::guide::Guide;
 use crate::obs::{HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotState, rotate};
 use crate::record::StepRecord;
 use crate::reward::RewardTerms;
-use crate::scenario::{Scene, sample_scene};
+use crate::scenario::{Scene, sample_scene_among};
 use crate::traffic::{Traffic, sim_start};
 use crate::walls::Walls;
 use crate::{Error, Real, Result, Vec2};
@@ -97,8 +97,8 @@ impl Env {
     pub fn new(cfg: EnvConfig, seed: u64) -> Result<Self> {
         cfg.validate()?;
         let actions = ActionSpace::new(&cfg.actions, cfg.robot.v_pref);
-        let scene = sample_scene(&cfg, seed, 0)?;
         let walls = Walls::new(&cfg.scene.walls);
+        let scene = sample_scene_among(&cfg, &walls, seed, 0)?;
         let sim = build_sim(&cfg, &scene, &walls)?;
         let robot = initial_robot(&cfg, &scene);
         let traffic = Traffic::new(&scene);
@@ -136,7 +136,7 @@ impl Env {
 
     /// Starts episode `episode`: the scene depends only on (seed, episode).
     pub fn reset(&mut self, episode: u64) -> Result<()> {
-        let scene = sample_scene(&self.cfg, self.seed, episode)?;
+        let scene = sample_scene_among(&self.cfg, &self.walls, self.seed, episode)?;
         self.reset_to_scene(episode, scene)
     }
 

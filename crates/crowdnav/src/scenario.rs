@@ -7,6 +7,7 @@ use rand_distr::{Distribution, Poisson};
 
 use crate::config::{EnvConfig, Grouping, Layout, ScenarioKind};
 use crate::seed::stream_rng;
+use crate::walls::Walls;
 use crate::{Error, Real, Result, Vec2};
 
 /// What a scripted scene says about one pedestrian beyond its start and goal (see
@@ -91,9 +92,20 @@ const SCENE_ATTEMPTS: usize = 50;
 /// goal. A group whose starts or goals come closer than `min_separation` to anyone already
 /// placed (the robot's start and goal included) is re-drawn.
 pub fn sample_scene(cfg: &EnvConfig, seed: u64, episode: u64) -> Result<Scene> {
+    sample_scene_among(cfg, &Walls::new(&cfg.scene.walls), seed, episode)
+}
+
+/// [`sample_scene`] with `cfg`'s walls already indexed (an environment's, kept between
+/// episodes).
+pub(crate) fn sample_scene_among(
+    cfg: &EnvConfig,
+    walls: &Walls,
+    seed: u64,
+    episode: u64,
+) -> Result<Scene> {
     let mut rng = stream_rng(seed, "scene", episode);
     if let Some(spec) = &cfg.scenario {
-        return crate::scripted::sample_scripted(cfg, spec, episode, &mut rng);
+        return crate::scripted::sample_scripted(cfg, spec, walls, episode, &mut rng);
     }
     let h = &cfg.humans;
     let radius = cfg.scene.circle_radius;

@@ -175,10 +175,11 @@ pub(crate) fn check_scenario(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()>
             ),
         ));
     }
-    check_paths(cfg, spec)?;
+    let walls = Walls::new(&cfg.scene.walls);
+    check_paths(cfg, spec, &walls)?;
     // One episode, so that a count or density that cannot be placed fails now.
     let mut rng = crate::seed::stream_rng(0, "scene", 0);
-    super::sample_scripted(cfg, spec, 0, &mut rng).map(|_| ())
+    super::sample_scripted(cfg, spec, &walls, 0, &mut rng).map(|_| ())
 }
 
 /// The values of pedestrian entry `k`, each error naming its field.
@@ -265,10 +266,9 @@ fn check_entry(k: usize, e: &super::PedestrianEntry, bounds: &Place) -> Result<(
 }
 
 /// Starts and goals in the open, joined by a free path (through each route's waypoints).
-fn check_paths(cfg: &EnvConfig, spec: &ScenarioSpec) -> Result<()> {
-    let walls = Walls::new(&cfg.scene.walls);
+fn check_paths(cfg: &EnvConfig, spec: &ScenarioSpec, walls: &Walls) -> Result<()> {
     let (r_robot, r_ped) = (cfg.robot.radius, cfg.humans.radius);
-    let map = Clearance::new(&spec.bounds, &walls, r_robot.max(r_ped) + WALL_MARGIN + 1.0)?;
+    let map = Clearance::new(&spec.bounds, walls, r_robot.max(r_ped) + WALL_MARGIN + 1.0)?;
     let open = |field: &str, place: &Place, r: Real| -> Result<Vec<usize>> {
         let cells = map.cells_of(place, r);
         if cells.is_empty() {

@@ -92,14 +92,15 @@ fn group_sizes(entry: &PedestrianEntry, n_slots: usize, rng: &mut ChaCha8Rng) ->
     }
 }
 
-/// Samples episode `episode` of the scripted scene `spec` (walls from `cfg.scene.walls`).
+/// Samples episode `episode` of the scripted scene `spec` among `walls` (those of
+/// `cfg.scene.walls`, indexed once by the caller).
 pub(crate) fn sample_scripted(
     cfg: &EnvConfig,
     spec: &ScenarioSpec,
+    walls: &Walls,
     episode: u64,
     rng: &mut ChaCha8Rng,
 ) -> Result<Scene> {
-    let walls = Walls::new(&cfg.scene.walls);
     let mut sc = Vec::new();
     let b = &spec.bounds;
     let r_robot = cfg.robot.radius + WALL_MARGIN;
@@ -107,7 +108,7 @@ pub(crate) fn sample_scripted(
         &spec.robot.start,
         b,
         r_robot,
-        &walls,
+        walls,
         &mut sc,
         rng,
         "scenario.robot.start",
@@ -117,7 +118,7 @@ pub(crate) fn sample_scripted(
         &spec.robot.goal,
         b,
         r_robot,
-        &walls,
+        walls,
         &mut sc,
         rng,
         "scenario.robot.goal",
@@ -148,7 +149,7 @@ pub(crate) fn sample_scripted(
                 (k, entry),
                 size,
                 &scene,
-                (&walls, &mut sc),
+                (walls, &mut sc),
                 episode,
                 rng,
             )?;
