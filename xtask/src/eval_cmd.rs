@@ -78,16 +78,8 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         Some(path) => EnvConfig::from_toml_file(path)?,
         None => EnvConfig::default(),
     };
-    let policies = args
-        .policies
-        .iter()
-        .map(|name| eval::Choice::parse(name, &cfg).with_context(|| format!("--policy {name}")))
-        .collect::<Result<Vec<_>>>()?;
-    unique_names(&policies)?;
+    let policies = prepare(args, &cfg)?;
     let settings = settings(&args.setting, &args.humans)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
-    check_writable(&args.out)?;
 
     let (reports, settings_json, all_trials) = evaluate(
         &cfg,
@@ -98,14 +90,6 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         &args.reference,
         args.trajectories,
     )?;
-    let mut trajectories = String::new();
-    if args.trajectories {
-        for t in all_trials.iter().flatten() {
-            trajectories.push_str(&serde_json::to_string(t)?);
-            trajectories.push('\n');
-        }
-    }
-
     let results = serde_json::json!({
         "seed": args.trials.seed,
         "trials": args.trials.trials,
@@ -116,35 +100,64 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         // Each setting carries the configuration it ran (its grouping and pedestrian count).
         "settings": settings_json,
     });
+    let tables = [
+        ("table.md", markdown_with(&reports, columns)),
+        ("table.tex", latex_with(&reports, columns)),
+        ("table.csv", csv_with(&reports, columns)),
+    ];
+    write_outputs(args, &results, &tables, &all_trials, start)
+}
+
+/// The policies of `--policy`, each with its own row name, once the output folder is
+/// writable.
+fn prepare(args: &Args, cfg: &EnvConfig) -> Result<Vec<eval::Choice>> {
+    let policies = args
+        .policies
+        .iter()
+        .map(|name| eval::Choice::parse(name, cfg).with_context(|| format!("--policy {name}")))
+        .collect::<Result<Vec<_>>>()?;
+    unique_names(&policies)?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+    check_writable(&args.out)?;
+    Ok(policies)
+}
+
+/// Writes `results.json`, the tables (the first, Markdown, also printed) and, with
+/// `--trajectories`, every trial as JSON lines.
+fn write_outputs(
+    args: &Args,
+    results: &serde_json::Value,
+    tables: &[(&str, String)],
+    all_trials: &[Vec<eval::Trial>],
+    start: Instant,
+) -> Result<()> {
     write_atomic(
         &args.out.join("results.json"),
-        serde_json::to_string_pretty(&results)?.as_bytes(),
+        serde_json::to_string_pretty(results)?.as_bytes(),
     )?;
-    let md = markdown_with(&reports, columns);
-    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
-    write_atomic(
-        &args.out.join("table.tex"),
-        latex_with(&reports, columns).as_bytes(),
-    )?;
-    write_atomic(
-        &args.out.join("table.csv"),
-        csv_with(&reports, columns).as_bytes(),
-    )?;
-    if args.trajectories {
-        write_atomic(
-            &args.out.join("trajectories.jsonl"),
-            trajectories.as_bytes(),
-        )?;
+    for (file, text) in tables {
+        write_atomic(&args.out.join(file), text.as_bytes())?;
     }
-    println!("{md}");
+    if args.trajectories {
+        let mut text = String::new();
+        for t in all_trials.iter().flatten() {
+            text.push_str(&serde_json::to_string(t)?);
+            text.push('\n');
+        }
+        write_atomic(&args.out.join("trajectories.jsonl"), text.as_bytes())?;
+    }
+    if let Some((_, md)) = tables.first() {
+        println!("{md}");
+    }
+    let files: Vec<&str> = std::iter::once("results.json")
+        .chain(tables.iter().map(|(f, _)| *f))
+        .chain(args.trajectories.then_some("trajectories.jsonl"))
+        .collect();
     eprintln!(
-        "wrote {}/{{results.json, table.md, table.tex, table.csv{}}} in {:.1} s",
+        "wrote {}/{{{}}} in {:.1} s",
         args.out.display(),
-        if args.trajectories {
-            ", trajectories.jsonl"
-        } else {
-            ""
-        },
+        files.join(", "),
         start.elapsed().as_secs_f64()
     );
     Ok(())
@@ -153,15 +166,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
 /// `--scenario`: every policy on every named scenario, the suite's table.
 fn run_scenarios(args: &Args, names: &str, start: Instant) -> Result<()> {
     let cfgs = crate::scenarios::load_scenarios(names)?;
-    let policies = args
-        .policies
-        .iter()
-        .map(|name| eval::Choice::parse(name, &cfgs[0]).with_context(|| format!("--policy {name}")))
-        .collect::<Result<Vec<_>>>()?;
-    unique_names(&policies)?;
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
-    check_writable(&args.out)?;
+    let policies = prepare(args, &cfgs[0])?;
     let (trials, seed) = (args.trials.trials, args.trials.seed);
     let bar = progress_bar(trials * (cfgs.len() * policies.len()) as u64);
     let (reports, json, all_trials) = eval::evaluate_scenarios(
@@ -186,36 +191,11 @@ fn run_scenarios(args: &Args, names: &str, start: Instant) -> Result<()> {
         "git_commit": git_commit(),
         "settings": json,
     });
-    write_atomic(
-        &args.out.join("results.json"),
-        serde_json::to_string_pretty(&results)?.as_bytes(),
-    )?;
-    let md = eval::scenario_markdown(&reports);
-    write_atomic(&args.out.join("table.md"), md.as_bytes())?;
-    write_atomic(
-        &args.out.join("table.csv"),
-        csv_with(&reports, eval::Columns::All).as_bytes(),
-    )?;
-    if args.trajectories {
-        let mut text = String::new();
-        for t in all_trials.iter().flatten() {
-            text.push_str(&serde_json::to_string(t)?);
-            text.push('\n');
-        }
-        write_atomic(&args.out.join("trajectories.jsonl"), text.as_bytes())?;
-    }
-    println!("{md}");
-    eprintln!(
-        "wrote {}/{{results.json, table.md, table.csv{}}} in {:.1} s",
-        args.out.display(),
-        if args.trajectories {
-            ", trajectories.jsonl"
-        } else {
-            ""
-        },
-        start.elapsed().as_secs_f64()
-    );
-    Ok(())
+    let tables = [
+        ("table.md", eval::scenario_markdown(&reports)),
+        ("table.csv", csv_with(&reports, eval::Columns::All)),
+    ];
+    write_outputs(args, &results, &tables, &all_trials, start)
 }
 
 fn progress_bar(total: u64) -> ProgressBar {
