@@ -55,12 +55,7 @@ pub(crate) fn evaluate_named(
             )
         })
         .map_err(model_error)?;
-    let lines = if trajectories {
-        Some(json_lines(all.iter().flatten())?)
-    } else {
-        None
-    };
-    Ok((serde_json::to_string(&json).map_err(value_error)?, lines))
+    settings_and_lines(&json, &all, trajectories)
 }
 
 /// Evaluates named policies on scripted scenarios (suite names or scenario files), the
@@ -104,12 +99,21 @@ pub(crate) fn evaluate_scenarios_named(
             )
         })
         .map_err(model_error)?;
+    settings_and_lines(&json, &all, trajectories)
+}
+
+/// An evaluation's `settings` JSON and, with `trajectories`, its trials as JSON lines.
+fn settings_and_lines(
+    json: &[serde_json::Value],
+    all: &[Vec<eval::Trial>],
+    trajectories: bool,
+) -> PyResult<(String, Option<String>)> {
     let lines = if trajectories {
         Some(json_lines(all.iter().flatten())?)
     } else {
         None
     };
-    Ok((serde_json::to_string(&json).map_err(value_error)?, lines))
+    Ok((serde_json::to_string(json).map_err(value_error)?, lines))
 }
 
 /// Trials as `trajectories.jsonl` has them: one JSON object per line.
