@@ -117,17 +117,29 @@ impl Guide {
         if free[c] {
             return Some(c);
         }
+        self.best_around(c, |n| {
+            if free[n] {
+                (self.centre(n) - p).length()
+            } else {
+                Real::INFINITY
+            }
+        })
+    }
+
+    /// The cell within five of `c` (each way) with the lowest finite `score`, the first
+    /// found on ties (rows from the bottom, cells from the left).
+    fn best_around(&self, c: usize, score: impl Fn(usize) -> Real) -> Option<usize> {
         let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
         let mut best: Option<(Real, usize)> = None;
-        for dy in -5..=5 {
-            for dx in -5..=5 {
+        for dy in -5..=5isize {
+            for dx in -5..=5isize {
                 let (u, v) = (x + dx, y + dy);
                 if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
                     continue;
                 }
                 let n = v as usize * self.nx + u as usize;
-                let d = (self.centre(n) - p).length();
-                if free[n] && best.is_none_or(|(b, _)| d < b) {
+                let d = score(n);
+                if d.is_finite() && best.is_none_or(|(b, _)| d < b) {
                     best = Some((d, n));
                 }
             }
@@ -149,22 +161,10 @@ impl Guide {
         // Start from the reachable cell nearest p (the robot may stand inside the margin).
         let mut c = self.cell(p)?;
         if !self.dist[c].is_finite() {
-            let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
-            let mut best: Option<(f32, usize)> = None;
-            for dy in -5..=5isize {
-                for dx in -5..=5isize {
-                    let (u, v) = (x + dx, y + dy);
-                    if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
-                        continue;
-                    }
-                    let n = v as usize * self.nx + u as usize;
-                    let d = self.dist[n] + (self.centre(n) - p).length() as f32;
-                    if d.is_finite() && best.is_none_or(|(b, _)| d < b) {
-                        best = Some((d, n));
-                    }
-                }
-            }
-            c = best?.1;
+            // The path length in f32, as the field holds it (widened exactly for comparing).
+            c = self.best_around(c, |n| {
+                (self.dist[n] + (self.centre(n) - p).length() as f32) as Real
+            })?;
         }
         let mut path = vec![c];
         for _ in 0..LOOKAHEAD {
