@@ -8,6 +8,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+use crate::cells::Cells;
 use crate::walls::Walls;
 use crate::{Real, Vec2};
 
@@ -23,9 +24,7 @@ const MAX_CELLS: usize = 2_000_000;
 /// The distance field of one episode's goal.
 #[derive(Debug, Clone)]
 pub struct Guide {
-    lo: Vec2,
-    nx: usize,
-    ny: usize,
+    cells: Cells,
     /// Path length to the goal per cell (m; infinite: blocked or unreachable).
     dist: Vec<f32>,
     goal: Vec2,
@@ -36,24 +35,21 @@ impl Guide {
     /// The field over the box `[lo, hi]` for a robot of `radius` going to `goal`; `None`
     /// when the box is too large or the goal's cell is inside a wall's margin.
     pub fn new(walls: &Walls, lo: Vec2, hi: Vec2, goal: Vec2, radius: Real) -> Option<Self> {
-        let nx = ((hi.x - lo.x) / CELL).ceil().max(1.0) as usize;
-        let ny = ((hi.y - lo.y) / CELL).ceil().max(1.0) as usize;
-        if nx.saturating_mul(ny) > MAX_CELLS || !(lo.is_finite() && hi.is_finite()) {
+        if !(lo.is_finite() && hi.is_finite()) {
+            return None;
+        }
+        let cells = Cells::over(lo, hi, CELL);
+        if cells.nx.saturating_mul(cells.ny) > MAX_CELLS {
             return None;
         }
         let mut sc = Vec::new();
         let need = radius + MARGIN;
-        let free: Vec<bool> = (0..nx * ny)
-            .map(|c| {
-                let p = lo + Vec2::new((c % nx) as Real + 0.5, (c / nx) as Real + 0.5) * CELL;
-                walls.clearance(p, need, &mut sc) >= need
-            })
+        let free: Vec<bool> = (0..cells.len())
+            .map(|c| walls.clearance(cells.centre(c), need, &mut sc) >= need)
             .collect();
         let mut guide = Self {
-            lo,
-            nx,
-            ny,
-            dist: vec![f32::INFINITY; nx * ny],
+            cells,
+            dist: vec![f32::INFINITY; cells.len()],
             goal,
             radius,
         };
@@ -79,41 +75,21 @@ impl Guide {
         Some(guide)
     }
 
-    fn cell(&self, p: Vec2) -> Option<usize> {
-        let x = ((p.x - self.lo.x) / CELL).floor();
-        let y = ((p.y - self.lo.y) / CELL).floor();
-        (x >= 0.0 && y >= 0.0 && (x as usize) < self.nx && (y as usize) < self.ny)
-            .then(|| y as usize * self.nx + x as usize)
-    }
-
     fn centre(&self, c: usize) -> Vec2 {
-        self.lo + Vec2::new((c % self.nx) as Real + 0.5, (c / self.nx) as Real + 0.5) * CELL
+        self.cells.centre(c)
     }
 
+    /// Cell `c`'s neighbours with the step to each in m (f32, as the field).
     fn neighbours(&self, c: usize) -> impl Iterator<Item = (usize, f32)> + '_ {
-        let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
         const D: f32 = std::f32::consts::SQRT_2 * CELL as f32;
-        [
-            (-1, 0, CELL as f32),
-            (1, 0, CELL as f32),
-            (0, -1, CELL as f32),
-            (0, 1, CELL as f32),
-            (-1, -1, D),
-            (1, 1, D),
-            (-1, 1, D),
-            (1, -1, D),
-        ]
-        .into_iter()
-        .filter_map(move |(dx, dy, step)| {
-            let (u, v) = (x + dx, y + dy);
-            (u >= 0 && v >= 0 && u < self.nx as isize && v < self.ny as isize)
-                .then(|| (v as usize * self.nx + u as usize, step))
-        })
+        self.cells
+            .neighbours(c)
+            .map(|(n, diagonal)| (n, if diagonal { D } else { CELL as f32 }))
     }
 
     /// The free cell nearest to `p` within 0.5 m (its own, if free).
     fn nearest_free(&self, p: Vec2, free: &[bool]) -> Option<usize> {
-        let c = self.cell(p)?;
+        let c = self.cells.at(p)?;
         if free[c] {
             return Some(c);
         }
@@ -129,15 +105,12 @@ impl Guide {
     /// The cell within five of `c` (each way) with the lowest finite `score`, the first
     /// found on ties (rows from the bottom, cells from the left).
     fn best_around(&self, c: usize, score: impl Fn(usize) -> Real) -> Option<usize> {
-        let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
         let mut best: Option<(Real, usize)> = None;
         for dy in -5..=5isize {
             for dx in -5..=5isize {
-                let (u, v) = (x + dx, y + dy);
-                if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
+                let Some(n) = self.cells.offset(c, dx, dy) else {
                     continue;
-                }
-                let n = v as usize * self.nx + u as usize;
+                };
                 let d = score(n);
                 if d.is_finite() && best.is_none_or(|(b, _)| d < b) {
                     best = Some((d, n));
@@ -159,7 +132,7 @@ impl Guide {
             return Some((self.goal - p).normalize_or_zero());
         }
         // Start from the reachable cell nearest p (the robot may stand inside the margin).
-        let mut c = self.cell(p)?;
+        let mut c = self.cells.at(p)?;
         if !self.dist[c].is_finite() {
             // The path length in f32, as the field holds it (widened exactly for comparing).
             c = self.best_around(c, |n| {

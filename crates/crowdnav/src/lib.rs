@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 
 mod action;
+mod cells;
 mod config;
 pub mod dynamics;
 mod env;

@@ -5,8 +5,9 @@
 use std::collections::VecDeque;
 
 use super::{Place, ScenarioSpec, sample::WALL_MARGIN};
+use crate::cells::Cells;
 use crate::walls::Walls;
-use crate::{EnvConfig, Error, Real, Result, Vec2};
+use crate::{EnvConfig, Error, Real, Result};
 
 /// Side in m of the cells of the free-path check (0.1 m up to 2,500 m² of bounds).
 const CELL: Real = 0.1;
@@ -42,10 +43,7 @@ fn check_place(field: &str, place: &Place, bounds: &Place) -> Result<()> {
 
 /// Clearance to the walls of every cell centre of the bounds, for the free-path check.
 struct Clearance {
-    lo: Vec2,
-    cell: Real,
-    nx: usize,
-    ny: usize,
+    cells: Cells,
     clear: Vec<Real>,
 }
 
@@ -61,39 +59,23 @@ impl Clearance {
                 format!("{bounds:?}: {area} m², more than the 250,000 m² a scenario may span"),
             ));
         }
-        let nx = ((hi.x - lo.x) / cell).ceil().max(1.0) as usize;
-        let ny = ((hi.y - lo.y) / cell).ceil().max(1.0) as usize;
-        let mut clear = Vec::with_capacity(nx * ny);
-        for y in 0..ny {
-            for x in 0..nx {
-                let c = lo + Vec2::new((x as Real + 0.5) * cell, (y as Real + 0.5) * cell);
-                clear.push(walls.clearance(c, range, &mut sc));
-            }
-        }
-        Ok(Self {
-            lo,
-            cell,
-            nx,
-            ny,
-            clear,
-        })
-    }
-
-    fn cell(&self, p: Vec2) -> usize {
-        let x = (((p.x - self.lo.x) / self.cell).floor().max(0.0) as usize).min(self.nx - 1);
-        let y = (((p.y - self.lo.y) / self.cell).floor().max(0.0) as usize).min(self.ny - 1);
-        y * self.nx + x
+        let cells = Cells::over(lo, hi, cell);
+        let clear = (0..cells.len())
+            .map(|c| walls.clearance(cells.centre(c), range, &mut sc))
+            .collect();
+        Ok(Self { cells, clear })
     }
 
     /// Free cells of a place for a disc of `radius` (a point's own cell, if free).
     fn cells_of(&self, place: &Place, radius: Real) -> Vec<usize> {
         let (lo, hi) = place.corners();
-        let (a, b) = (self.cell(lo), self.cell(hi));
-        let (ax, ay, bx, by) = (a % self.nx, a / self.nx, b % self.nx, b / self.nx);
+        let nx = self.cells.nx;
+        let (a, b) = (self.cells.at_clamped(lo), self.cells.at_clamped(hi));
+        let (ax, ay, bx, by) = (a % nx, a / nx, b % nx, b / nx);
         let mut out = Vec::new();
         for y in ay..=by {
             for x in ax..=bx {
-                let c = y * self.nx + x;
+                let c = y * nx + x;
                 if self.clear[c] >= radius {
                     out.push(c);
                 }
@@ -118,22 +100,7 @@ impl Clearance {
             if goal[c] {
                 return true;
             }
-            let (x, y) = ((c % self.nx) as isize, (c / self.nx) as isize);
-            for (dx, dy) in [
-                (-1, 0),
-                (1, 0),
-                (0, -1),
-                (0, 1),
-                (-1, -1),
-                (1, 1),
-                (-1, 1),
-                (1, -1),
-            ] {
-                let (u, v) = (x + dx, y + dy);
-                if u < 0 || v < 0 || u >= self.nx as isize || v >= self.ny as isize {
-                    continue;
-                }
-                let n = v as usize * self.nx + u as usize;
+            for (n, _) in self.cells.neighbours(c) {
                 if !seen[n] && self.clear[n] >= radius {
                     seen[n] = true;
                     queue.push_back(n);
