@@ -28,23 +28,29 @@ How it estimates what the policy observes (`docs/python.md`, "Deployment"):
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
 
+from ._groupnav import ControllerCore
 from .policy import Policy
 
 
-@dataclass
-class _Track:
+@dataclass(frozen=True)
+class Track:
+    """A pedestrian track's last estimate."""
+
     t: float
     position: np.ndarray
-    velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    velocity: np.ndarray
 
 
 class Controller:
-    """Turns timestamped poses into velocity commands (see the module doc)."""
+    """Turns timestamped poses into velocity commands (see the module doc).
+
+    The rules are ``groupnav_deploy::Controller``'s, in Rust, the very code the ROS 2 node
+    ``groupnav-ros`` runs: this class only maps track ids to numbers."""
 
     def __init__(
         self,
@@ -56,57 +62,38 @@ class Controller:
         world: str = "paper",
     ) -> None:
         self.policy = model if isinstance(model, Policy) else Policy.load(model, world=world)
-        self.goal = np.asarray(goal, dtype=np.float64).reshape(2)
-        if not 0.0 < speed_scale <= 1.0:
-            raise ValueError(f"speed_scale = {speed_scale}: must be in (0, 1]")
-        if not 0.0 <= smoothing < 1.0:
-            raise ValueError(f"smoothing = {smoothing}: must be in [0, 1)")
-        self.speed_scale = float(speed_scale)
-        self.smoothing = float(smoothing)
-        self.forget_after = float(forget_after)
-        self._tracks: dict[Any, _Track] = {}
-        self._t: float | None = None
-        self._robot_velocity = np.zeros(2)
-        self._last = (0.0, 0.0)
+        goal = np.asarray(goal, dtype=np.float64).reshape(2)
+        self._core = ControllerCore(
+            self.policy._core, (float(goal[0]), float(goal[1])), float(speed_scale),
+            float(smoothing), float(forget_after),
+        )
+        self._ids: dict[Any, int] = {}
 
     def update(self, t: float, robot_pose, pedestrian_poses) -> tuple[float, float]:
         """The command for the poses seen at time ``t`` (s): the robot's ``(x, y)`` or
         ``(x, y, theta)``, and the pedestrians as ``{track_id: (x, y)}`` or a ``(k, 2)``
         array (row i is track i)."""
-        t = float(t)
-        if self._t is not None and t <= self._t:
-            return self._last
         robot = np.asarray(robot_pose, dtype=np.float64).reshape(-1)[:2]
-        poses = _as_mapping(pedestrian_poses)
-        for track_id, p in poses.items():
+        seen = []
+        for track_id, p in _as_mapping(pedestrian_poses).items():
             p = np.asarray(p, dtype=np.float64).reshape(2)
-            old = self._tracks.get(track_id)
-            if old is None or t - old.t > self.forget_after:
-                self._tracks[track_id] = _Track(t, p)
-                continue
-            v_fd = (p - old.position) / (t - old.t)  # t > old.t: earlier times returned above
-            v = self.smoothing * old.velocity + (1.0 - self.smoothing) * v_fd
-            self._tracks[track_id] = _Track(t, p, v)
-        for track_id in [k for k, tr in self._tracks.items() if t - tr.t > self.forget_after]:
-            del self._tracks[track_id]
-        seen = [self._tracks[k] for k in poses]
-        self._t = t
-        if not seen:
-            # Nobody in view: head for the goal at full speed (the networks need a pedestrian).
-            d = self.goal - robot
-            n = np.linalg.norm(d)
-            v = d / n * min(1.0, n) if n > 0 else np.zeros(2)
-            command = (float(v[0]), float(v[1]))
-        else:
-            rows = self.policy._core.rows
-            peds = np.array([[*tr.position, *tr.velocity] for tr in seen])
-            if len(peds) > rows:
-                nearest = np.argsort(np.linalg.norm(peds[:, :2] - robot, axis=1), kind="stable")[:rows]
-                peds = peds[np.sort(nearest)]
-            command = self.policy.command((*robot, *self._robot_velocity), self.goal, peds)
-        self._robot_velocity = np.array(command)
-        self._last = (command[0] * self.speed_scale, command[1] * self.speed_scale)
-        return self._last
+            number = self._ids.setdefault(track_id, len(self._ids))
+            seen.append((number, float(p[0]), float(p[1])))
+        return self._core.update(float(t), (float(robot[0]), float(robot[1])), seen)
+
+    def set_goal(self, goal) -> None:
+        """A new goal; tracks and the robot's velocity stay."""
+        g = np.asarray(goal, dtype=np.float64).reshape(2)
+        self._core.set_goal((float(g[0]), float(g[1])))
+
+    @property
+    def tracks(self) -> dict[Any, Track]:
+        """The kept tracks, by the ids given."""
+        by_number = {n: k for k, n in self._ids.items()}
+        return {
+            by_number[n]: Track(t, np.array([x, y]), np.array([vx, vy]))
+            for n, t, x, y, vx, vy in self._core.tracks()
+        }
 
 
 def _as_mapping(poses) -> Mapping[Any, Any]:

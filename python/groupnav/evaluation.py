@@ -47,6 +47,7 @@ def evaluate(
     name: str = "python",
     trajectories: bool = False,
     scenario: str | Sequence[str] | None = None,
+    mcap: str | os.PathLike | None = None,
 ) -> dict[str, Any]:
     """Evaluates ``policy`` (see the module doc); returns ``{"seed", "trials", "policies",
     "reference", "settings": [...]}`` as ``results.json`` has it. With ``trajectories``,
@@ -54,15 +55,17 @@ def evaluate(
     the lines of ``cargo xtask eval --trajectories`` (``docs/trajectories.md``).
     ``scenario``: a suite name, a scenario file, a list of them, or ``"all"``, in place of
     the settings (``cargo xtask eval --scenario``: one entry per scenario); a model that
-    cannot see walls is refused in a scene with walls."""
+    cannot see walls is refused in a scene with walls. ``mcap``: a folder that receives
+    every trial as an MCAP recording with Foxglove's schemas (``docs/deploy.md``)."""
     if trials < 1:
         raise ValueError(f"trials = {trials}: need at least one")
     if scenario is not None:
-        return _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories)
+        return _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories, mcap)
     settings = _settings(setting, humans)
     if callable(policy):
         runs = [
-            _evaluate_callable(policy, g, n, trials, seed, world, config, name, trajectories)
+            _evaluate_callable(policy, g, n, trials, seed, world, config, name, trajectories,
+                               mcap=mcap)
             for g, n in settings
         ]
         reports = [r for r, _ in runs]
@@ -79,6 +82,7 @@ def evaluate(
         text, lines = evaluate_named(
             [spec], settings, trials, seed, "group-aware", world=world,
             config=None if config is None else str(config), trajectories=trajectories,
+            mcap=None if mcap is None else os.fspath(mcap),
         )
         reports = json.loads(text)
         label = reports[0]["reference"] if reports else text
@@ -104,7 +108,7 @@ def _spec(policy: str | os.PathLike) -> str:
     return f"learned={text}"
 
 
-def _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories) -> dict[str, Any]:
+def _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories, mcap) -> dict[str, Any]:
     from .shipped import scenarios as suite
 
     given = suite() if scenario == "all" else (
@@ -114,7 +118,7 @@ def _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories) -> d
     if callable(policy):
         runs = [
             _evaluate_callable(policy, "stochastic", 1, trials, seed, "default", None, name,
-                               trajectories, scenario=s)
+                               trajectories, scenario=s, mcap=mcap)
             for s in names
         ]
         reports = [r for r, _ in runs]
@@ -123,7 +127,8 @@ def _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories) -> d
     else:
         spec = _spec(policy)
         text, lines = evaluate_scenarios_named([spec], names, trials, seed, "group-aware",
-                                               trajectories=trajectories)
+                                               trajectories=trajectories,
+                                               mcap=None if mcap is None else os.fspath(mcap))
         reports = json.loads(text)
         label = reports[0]["reference"] if reports else spec
         policies = [spec]
@@ -135,7 +140,7 @@ def _evaluate_scenarios(policy, scenario, trials, seed, name, trajectories) -> d
 
 
 def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name, trajectories,
-                       scenario=None):
+                       scenario=None, mcap=None):
     batch = TrialBatch(name, grouping, n, trials, seed, world=world,
                        config=None if config is None else str(config), scenario=scenario)
     rows = batch.rows
@@ -149,4 +154,6 @@ def _evaluate_callable(policy, grouping, n, trials, seed, world, config, name, t
                 f"the policy returned {actions.dtype} of shape {actions.shape}; expected {k} action indices"
             )
         batch.step(np.ascontiguousarray(actions, dtype=np.int64))
+    if mcap is not None:
+        batch.write_mcap(os.fspath(mcap))
     return json.loads(batch.report()), batch.trajectories() if trajectories else ""

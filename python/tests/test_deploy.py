@@ -33,14 +33,14 @@ def test_speed_scale_and_the_observation_frame():
 def test_tracks_appear_disappear_and_repeat():
     ctl = deploy.Controller(MODEL, goal=(0.0, 4.0), forget_after=0.5)
     first = ctl.update(0.0, (0.0, -4.0), {"a": (1.0, 0.0)})
-    assert ctl._tracks["a"].velocity.tolist() == [0.0, 0.0]  # new: at rest
+    assert ctl.tracks["a"].velocity.tolist() == [0.0, 0.0]  # new: at rest
     assert ctl.update(0.0, (0.0, -4.0), {"a": (5.0, 5.0)}) == first  # repeated time
     ctl.update(0.25, (0.0, -3.9), {"a": (1.25, 0.0), "b": (2.0, 2.0)})
-    np.testing.assert_allclose(ctl._tracks["a"].velocity, [1.0, 0.0])
+    np.testing.assert_allclose(ctl.tracks["a"].velocity, [1.0, 0.0])
     ctl.update(0.5, (0.0, -3.8), {"b": (2.0, 2.25)})  # a drops out
-    assert "a" in ctl._tracks  # kept for forget_after
+    assert "a" in ctl.tracks  # kept for forget_after
     ctl.update(1.5, (0.0, -3.7), {"b": (2.0, 2.5)})
-    assert "a" not in ctl._tracks
+    assert "a" not in ctl.tracks
     assert ctl.update(2.0, (0.0, -3.6), {}) is not None  # nobody in view: towards the goal
 
 
@@ -57,3 +57,7 @@ def test_bad_input():
     ctl = deploy.Controller(MODEL, goal=(0, 4))
     with pytest.raises(ValueError, match=r"\(k, 2\)"):
         ctl.update(0.0, (0, 0), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="position x = NaN"):
+        ctl.update(0.0, (0, 0), {"a": (float("nan"), 0.0)})
+    with pytest.raises(ValueError, match="smoothing"):
+        deploy.Controller(MODEL, goal=(0, 4), smoothing=1.0)

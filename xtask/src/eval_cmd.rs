@@ -41,6 +41,16 @@ pub(crate) struct Args {
     /// Also write every step of every trial to `trajectories.jsonl`.
     #[arg(long)]
     trajectories: bool,
+    /// Also write every trial as an MCAP file (Foxglove's schemas) into this folder.
+    #[arg(long)]
+    mcap: Option<PathBuf>,
+}
+
+impl Args {
+    /// Whether the trials themselves are kept (for trajectories or recordings).
+    fn keep_trials(&self) -> bool {
+        self.trajectories || self.mcap.is_some()
+    }
 }
 
 /// The trials every evaluating command runs, and the table's columns.
@@ -88,7 +98,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         args.trials.trials,
         args.trials.seed,
         &args.reference,
-        args.trajectories,
+        args.keep_trials(),
     )?;
     let results = serde_json::json!({
         "seed": args.trials.seed,
@@ -147,6 +157,10 @@ fn write_outputs(
         }
         write_atomic(&args.out.join("trajectories.jsonl"), text.as_bytes())?;
     }
+    if let Some(dir) = &args.mcap {
+        let files = groupnav_record::write_trials(dir, all_trials.iter().flatten())?;
+        eprintln!("wrote {} MCAP recordings to {}", files.len(), dir.display());
+    }
     if let Some((_, md)) = tables.first() {
         println!("{md}");
     }
@@ -175,7 +189,7 @@ fn run_scenarios(args: &Args, names: &str, start: Instant) -> Result<()> {
         trials,
         seed,
         &args.reference,
-        args.trajectories,
+        args.keep_trials(),
         &|e| match e {
             eval::Progress::Started(name) => bar.set_message(name),
             eval::Progress::Trial => bar.inc(1),

@@ -19,7 +19,7 @@ use crate::env::{ROW, check_shape};
 /// `results.json`'s `settings` list and, with `trajectories`, every trial as JSON lines
 /// (`trajectories.jsonl`'s, in the same order).
 #[pyfunction]
-#[pyo3(signature = (policies, settings, trials, seed, reference, world="paper", config=None, trajectories=false))]
+#[pyo3(signature = (policies, settings, trials, seed, reference, world="paper", config=None, trajectories=false, mcap=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_named(
     py: Python<'_>,
@@ -31,6 +31,7 @@ pub(crate) fn evaluate_named(
     world: &str,
     config: Option<&str>,
     trajectories: bool,
+    mcap: Option<std::path::PathBuf>,
 ) -> PyResult<(String, Option<String>)> {
     if trials == 0 {
         return Err(PyValueError::new_err("trials = 0: need at least one"));
@@ -50,19 +51,20 @@ pub(crate) fn evaluate_named(
                 trials,
                 seed,
                 reference,
-                trajectories,
+                trajectories || mcap.is_some(),
                 &|_| {},
             )
         })
         .map_err(model_error)?;
-    settings_and_lines(&json, &all, trajectories)
+    settings_and_lines(&json, &all, trajectories, mcap.as_deref())
 }
 
 /// Evaluates named policies on scripted scenarios (suite names or scenario files), the
 /// GIL released: `cargo xtask eval --scenario`'s `settings` list (one entry per scenario)
 /// and, with `trajectories`, every trial as JSON lines.
 #[pyfunction]
-#[pyo3(signature = (policies, scenarios, trials, seed, reference, trajectories=false))]
+#[pyo3(signature = (policies, scenarios, trials, seed, reference, trajectories=false, mcap=None))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn evaluate_scenarios_named(
     py: Python<'_>,
     policies: Vec<String>,
@@ -71,6 +73,7 @@ pub(crate) fn evaluate_scenarios_named(
     seed: u64,
     reference: &str,
     trajectories: bool,
+    mcap: Option<std::path::PathBuf>,
 ) -> PyResult<(String, Option<String>)> {
     if trials == 0 {
         return Err(PyValueError::new_err("trials = 0: need at least one"));
@@ -94,12 +97,12 @@ pub(crate) fn evaluate_scenarios_named(
                 trials,
                 seed,
                 reference,
-                trajectories,
+                trajectories || mcap.is_some(),
                 &|_| {},
             )
         })
         .map_err(model_error)?;
-    settings_and_lines(&json, &all, trajectories)
+    settings_and_lines(&json, &all, trajectories, mcap.as_deref())
 }
 
 /// An evaluation's `settings` JSON and, with `trajectories`, its trials as JSON lines.
@@ -107,6 +110,7 @@ fn settings_and_lines(
     json: &[serde_json::Value],
     all: &[Vec<eval::Trial>],
     trajectories: bool,
+    mcap: Option<std::path::PathBuf>,
 ) -> PyResult<(String, Option<String>)> {
     let lines = if trajectories {
         Some(json_lines(all.iter().flatten())?)
@@ -322,6 +326,13 @@ impl TrialBatch {
     /// Every trial as JSON lines (`trajectories.jsonl`'s format).
     fn trajectories(&self) -> PyResult<String> {
         json_lines(self.trials()?.iter())
+    }
+
+    /// Writes every trial into `dir` as an MCAP recording; returns the files.
+    fn write_mcap(&self, dir: std::path::PathBuf) -> PyResult<Vec<String>> {
+        let files =
+            groupnav_record::write_trials(&dir, self.trials()?.iter()).map_err(value_error)?;
+        Ok(files.iter().map(|p| p.display().to_string()).collect())
     }
 }
 

@@ -12,6 +12,7 @@
 use pyo3::prelude::*;
 
 mod convert;
+mod deploy;
 mod env;
 mod evaluate;
 mod policy;
@@ -31,6 +32,7 @@ fn _groupnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vec_env::VecCore>()?;
     m.add_class::<sf::SimCore>()?;
     m.add_class::<policy::PolicyCore>()?;
+    m.add_class::<deploy::ControllerCore>()?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate_named, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate::evaluate_scenarios_named, m)?)?;
     m.add_function(wrap_pyfunction!(world::scenario_names, m)?)?;

@@ -6,8 +6,7 @@
 use std::path::Path;
 use std::sync::Arc;
 
-use crowdnav::{Action, Env, EnvConfig, Grouping, Scene, Vec2, clip_velocity};
-use eval::Policy as _;
+use crowdnav::{Env, EnvConfig, Vec2};
 use eval::{Agent, Choice};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyReadonlyArray3};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
@@ -21,9 +20,9 @@ use crate::env::{ROW, check_shape};
 /// A loaded model.
 #[pyclass(module = "groupnav._groupnav")]
 pub struct PolicyCore {
-    choice: Choice,
+    pub(crate) choice: Choice,
     agent: Agent,
-    cfg: EnvConfig,
+    pub(crate) cfg: EnvConfig,
     metadata: String,
 }
 
@@ -146,11 +145,7 @@ impl PolicyCore {
         pedestrians: PyReadonlyArray2<'_, f64>,
     ) -> PyResult<(f64, f64)> {
         let env = self.observed_env(robot, goal, pedestrians)?;
-        let v = match self.agent.act(&env) {
-            Action::Discrete(a) => env.action_space().velocity(a).map_err(value_error)?,
-            Action::Velocity(v) => clip_velocity(v, env.config().robot.v_pref)
-                .ok_or_else(|| PyValueError::new_err("the policy gave a non-finite velocity"))?,
-        };
+        let v = groupnav_deploy::command(&mut self.agent, &env).map_err(value_error)?;
         Ok((v.x, v.y))
     }
 
@@ -186,8 +181,8 @@ impl PolicyCore {
         }
     }
 
-    /// An environment in the observed state: k pedestrians, no groups, the robot at its
-    /// position and velocity heading for `goal`.
+    /// An environment in the observed state ([`groupnav_deploy::observed_env`]): k
+    /// pedestrians, no groups, the robot at its position and velocity heading for `goal`.
     fn observed_env(
         &self,
         robot: (f64, f64, f64, f64),
@@ -196,18 +191,6 @@ impl PolicyCore {
     ) -> PyResult<Env> {
         let k = pedestrians.shape()[0];
         check_shape("pedestrians", pedestrians.shape(), &[k, 4])?;
-        if k == 0 {
-            return Err(PyValueError::new_err(
-                "no pedestrians: the shipped networks need at least one (command the goal directly)",
-            ));
-        }
-        if k > self.rows() {
-            return Err(PyValueError::new_err(format!(
-                "{k} pedestrians, but `{}` reads {} rows",
-                self.choice.name(),
-                self.rows()
-            )));
-        }
         let p = pedestrians.as_array();
         let humans: Vec<(Vec2, Vec2)> = (0..k)
             .map(|i| {
@@ -217,28 +200,17 @@ impl PolicyCore {
                 )
             })
             .collect();
-        let mut cfg = self.cfg.clone();
-        cfg.humans.n_humans = k;
-        cfg.humans.grouping = Grouping::None;
-        cfg.humans.max_humans = self.rows();
-        let mut env = Env::new(cfg, 0).map_err(value_error)?;
-        let scene = Scene {
-            starts: humans.iter().map(|h| h.0).collect(),
-            // A tracker knows no goals: each pedestrian heads on along its velocity.
-            goals: humans.iter().map(|h| h.0 + h.1 * 100.0).collect(),
-            groups: (0..k).map(|i| vec![i]).collect(),
-            robot_start: Vec2::new(robot.0, robot.1),
-            robot_goal: Vec2::new(goal.0, goal.1),
-            plan: Vec::new(),
-        };
-        env.reset_to_scene(0, scene).map_err(value_error)?;
-        env.set_observed(
-            Vec2::new(robot.0, robot.1),
-            Vec2::new(robot.2, robot.3),
+        groupnav_deploy::observed_env(
+            &self.cfg,
+            self.rows(),
+            (Vec2::new(robot.0, robot.1), Vec2::new(robot.2, robot.3)),
+            Vec2::new(goal.0, goal.1),
             &humans,
         )
-        .map_err(value_error)?;
-        Ok(env)
+        .map_err(|e| match e {
+            groupnav_deploy::Error::Observation(m) => PyValueError::new_err(m),
+            e => value_error(e),
+        })
     }
 }
 

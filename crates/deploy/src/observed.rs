@@ -1,0 +1,68 @@
+//! A model's command from a world-frame state (what a tracker gives: positions and
+//! velocities, no goals, no groups): an environment put in that state, acted in by the very
+//! code the evaluation acts with.
+
+use crowdnav::{Action, Env, EnvConfig, Grouping, Scene, Vec2, clip_velocity};
+use eval::{Agent, Choice, Policy as _};
+
+use crate::error::{Error, Result};
+
+/// How many pedestrian rows `choice` reads (a built-in robot: the config's).
+pub fn model_rows(choice: &Choice, cfg: &EnvConfig) -> usize {
+    match choice {
+        Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => net.config().max_humans,
+        Choice::Sail { net, .. } => net.config().max_humans,
+        Choice::BuiltIn(_) => cfg.humans.max_humans,
+    }
+}
+
+/// An environment of `cfg` in the observed state: the robot at `robot = (position,
+/// velocity)` heading for `goal`, and one pedestrian per `(position, velocity)` of
+/// `humans` (1 to `rows` of them), each its own group and heading on along its velocity
+/// (a tracker knows no goals).
+pub fn observed_env(
+    cfg: &EnvConfig,
+    rows: usize,
+    robot: (Vec2, Vec2),
+    goal: Vec2,
+    humans: &[(Vec2, Vec2)],
+) -> Result<Env> {
+    let k = humans.len();
+    if k == 0 {
+        return Err(Error::Observation(
+            "no pedestrians: the shipped networks need at least one (command the goal directly)"
+                .to_owned(),
+        ));
+    }
+    if k > rows {
+        return Err(Error::Observation(format!(
+            "{k} pedestrians, but the model reads {rows} rows"
+        )));
+    }
+    let mut cfg = cfg.clone();
+    cfg.humans.n_humans = k;
+    cfg.humans.grouping = Grouping::None;
+    cfg.humans.max_humans = rows;
+    let mut env = Env::new(cfg, 0)?;
+    let scene = Scene {
+        starts: humans.iter().map(|h| h.0).collect(),
+        goals: humans.iter().map(|h| h.0 + h.1 * 100.0).collect(),
+        groups: (0..k).map(|i| vec![i]).collect(),
+        robot_start: robot.0,
+        robot_goal: goal,
+        plan: Vec::new(),
+    };
+    env.reset_to_scene(0, scene)?;
+    env.set_observed(robot.0, robot.1, humans)?;
+    Ok(env)
+}
+
+/// The velocity (m/s, world frame) `agent` commands in `env`: its discrete action's
+/// velocity, or its continuous one clipped to the robot's preferred speed.
+pub fn command(agent: &mut Agent, env: &Env) -> Result<Vec2> {
+    match agent.act(env) {
+        Action::Discrete(a) => Ok(env.action_space().velocity(a)?),
+        Action::Velocity(v) => clip_velocity(v, env.config().robot.v_pref)
+            .ok_or_else(|| Error::Observation("the policy gave a non-finite velocity".to_owned())),
+    }
+}
