@@ -251,6 +251,7 @@ def check_recording(path: Path, peer: Peer, odometry: bool) -> None:
         types = {}
         for schema, channel, _message, decoded in reader.iter_decoded_messages():
             by_topic.setdefault(channel.topic, []).append(decoded)
+            assert schema is not None, channel.topic
             types[channel.topic] = schema.name
     assert types["/cmd_vel"] == "geometry_msgs/msg/Twist"
     assert types["/robot_pose"] == ("nav_msgs/msg/Odometry" if odometry else "geometry_msgs/msg/PoseStamped")

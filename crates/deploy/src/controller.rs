@@ -92,6 +92,15 @@ impl Controller {
         Ok(())
     }
 
+    /// The robot's velocity as the next observation will carry it (world frame, m/s):
+    /// normally the last unscaled command; a measured one (odometry) may replace it, as
+    /// the simulation in the loop does.
+    pub fn set_robot_velocity(&mut self, v: Vec2) -> Result<()> {
+        check_point("robot velocity", v)?;
+        self.robot_velocity = v;
+        Ok(())
+    }
+
     /// The pedestrian tracks.
     pub fn tracker(&self) -> &Tracker {
         &self.tracker

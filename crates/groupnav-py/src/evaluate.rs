@@ -105,13 +105,17 @@ pub(crate) fn evaluate_scenarios_named(
     settings_and_lines(&json, &all, trajectories, mcap.as_deref())
 }
 
-/// An evaluation's `settings` JSON and, with `trajectories`, its trials as JSON lines.
+/// An evaluation's `settings` JSON and, with `trajectories`, its trials as JSON lines;
+/// with `mcap`, every trial written there as an MCAP recording.
 fn settings_and_lines(
     json: &[serde_json::Value],
     all: &[Vec<eval::Trial>],
     trajectories: bool,
-    mcap: Option<std::path::PathBuf>,
+    mcap: Option<&std::path::Path>,
 ) -> PyResult<(String, Option<String>)> {
+    if let Some(dir) = mcap {
+        groupnav_record::write_trials(dir, all.iter().flatten()).map_err(value_error)?;
+    }
     let lines = if trajectories {
         Some(json_lines(all.iter().flatten())?)
     } else {

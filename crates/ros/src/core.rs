@@ -24,6 +24,9 @@ pub struct Safety {
     pub goal_tolerance: f64,
     /// Send (vx, vy) in the world frame instead of the robot's body frame.
     pub world_frame: bool,
+    /// Take the robot's velocity in the observation from odometry (its twist, in the body
+    /// frame) instead of the last unscaled command.
+    pub measured_velocity: bool,
 }
 
 impl Default for Safety {
@@ -33,6 +36,7 @@ impl Default for Safety {
             people_timeout: 0.5,
             goal_tolerance: 0.3,
             world_frame: false,
+            measured_velocity: false,
         }
     }
 }
@@ -53,6 +57,8 @@ struct RobotPose {
     stamp: f64,
     position: Vec2,
     yaw: f64,
+    /// The measured velocity (world frame), from odometry.
+    velocity: Option<Vec2>,
 }
 
 #[derive(Debug, Clone)]
@@ -90,6 +96,8 @@ pub struct NodeCore {
     goal: Option<Vec2>,
     /// Names of `people_msgs` tracks, by id (their index here).
     names: Vec<String>,
+    /// The stamp of the last state answered in lockstep.
+    answered: Option<f64>,
 }
 
 impl NodeCore {
@@ -103,6 +111,7 @@ impl NodeCore {
             seen: None,
             goal,
             names: Vec::new(),
+            answered: None,
         }
     }
 
@@ -113,12 +122,20 @@ impl NodeCore {
 
     /// The robot's pose from a `PoseStamped` arriving at `now` (the node's clock, s).
     pub fn on_pose(&mut self, now: f64, msg: &PoseStamped) -> Result<(), Warning> {
-        self.robot_pose(now, &msg.header, &msg.pose, "pose")
+        self.robot_pose(now, &msg.header, &msg.pose, None, "pose")
     }
 
-    /// The robot's pose from an `Odometry` arriving at `now`.
+    /// The robot's pose (and its velocity, for `measured_velocity`) from an `Odometry`
+    /// arriving at `now`.
     pub fn on_odometry(&mut self, now: f64, msg: &Odometry) -> Result<(), Warning> {
-        self.robot_pose(now, &msg.header, &msg.pose.pose, "odometry")
+        let v = msg.twist.twist.linear;
+        self.robot_pose(
+            now,
+            &msg.header,
+            &msg.pose.pose,
+            Some(Vec2::new(v.x, v.y)),
+            "odometry",
+        )
     }
 
     fn robot_pose(
@@ -126,10 +143,15 @@ impl NodeCore {
         now: f64,
         header: &Header,
         pose: &Pose,
+        body_velocity: Option<Vec2>,
         topic: &str,
     ) -> Result<(), Warning> {
         let (p, q) = (pose.position, pose.orientation);
-        if ![p.x, p.y, q.x, q.y, q.z, q.w].iter().all(|v| v.is_finite()) {
+        let v = body_velocity.unwrap_or(Vec2::ZERO);
+        if ![p.x, p.y, q.x, q.y, q.z, q.w, v.x, v.y]
+            .iter()
+            .all(|v| v.is_finite())
+        {
             return Err(Warning(format!(
                 "{topic} dropped: non-finite value in ({}, {}) / ({}, {}, {}, {})",
                 p.x, p.y, q.x, q.y, q.z, q.w
@@ -144,11 +166,15 @@ impl NodeCore {
                 last.stamp
             )));
         }
+        let yaw = q.yaw();
+        let (s, c) = yaw.sin_cos();
         self.pose = Some(RobotPose {
             arrived: now,
             stamp,
             position: Vec2::new(p.x, p.y),
-            yaw: q.yaw(),
+            yaw,
+            // Body to world: rotate by the yaw.
+            velocity: body_velocity.map(|b| Vec2::new(c * b.x - s * b.y, s * b.x + c * b.y)),
         });
         Ok(())
     }
@@ -230,8 +256,22 @@ impl NodeCore {
         Ok(())
     }
 
+    /// In lockstep (a simulation that waits for each command): whether a state to answer
+    /// is in, i.e. a goal, and a robot pose and a people message with the same stamp, later
+    /// than the last state answered. [`NodeCore::tick`] then answers it.
+    pub fn lockstep_ready(&self) -> bool {
+        if self.goal.is_none() {
+            return false;
+        }
+        match (&self.pose, &self.seen) {
+            (Some(p), Some(s)) => p.stamp == s.stamp && self.answered.is_none_or(|a| s.stamp > a),
+            _ => false,
+        }
+    }
+
     /// The command at `now` (the node's clock, s).
     pub fn tick(&mut self, now: f64) -> Decision {
+        self.answered = self.seen.as_ref().map(|s| s.stamp);
         let stop = |why: String| Decision::Stop(Warning(why));
         let Some(goal) = self.goal else {
             return stop("no goal yet (goal_pose)".to_owned());
@@ -258,6 +298,12 @@ impl NodeCore {
         }
         if (goal - pose.position).length() <= self.safety.goal_tolerance {
             return stop("at the goal".to_owned());
+        }
+        if self.safety.measured_velocity
+            && let Some(v) = pose.velocity
+            && let Err(e) = self.controller.set_robot_velocity(v)
+        {
+            return stop(format!("the robot's velocity: {e}"));
         }
         // The people's stamp is the tracker's time: a tick without a new people message
         // repeats the last command (the controller's rule for repeated timestamps).

@@ -57,6 +57,9 @@ pub struct Wiring {
     pub cmd_vel: String,
     /// Commands per second.
     pub rate_hz: f64,
+    /// Answer each state (a pose and people with one stamp) once, as it comes, instead of
+    /// at the rate: for a simulation that waits for each command (`groupnav-ros sim`).
+    pub lockstep: bool,
 }
 
 enum PoseSub {
@@ -253,7 +256,12 @@ pub fn run(
         for w in ends.take_all(&mut core, &mut rec, wiring, clock()) {
             log::warn!("{w}");
         }
-        if Instant::now() >= next {
+        let due = if wiring.lockstep {
+            core.lockstep_ready()
+        } else {
+            Instant::now() >= next
+        };
+        if due {
             let decision = core.tick(clock());
             match &decision {
                 Decision::Stop(why) if why.0 != last_warning => {

@@ -13,3 +13,4 @@ pub mod core;
 pub mod dds;
 pub mod msgs;
 pub mod record;
+pub mod sim;

@@ -11,9 +11,62 @@ use groupnav_deploy::{Controller, ControllerConfig, TrackerConfig, Vec2};
 use groupnav_ros::core::{NodeCore, Safety};
 use groupnav_ros::dds::{self, PeopleSource, PoseSource, Wiring};
 
-/// Drive a robot with a groupnav model over ROS 2 (no ROS installation needed).
+/// Drive a robot with a groupnav model over ROS 2 (no ROS installation needed); or, with
+/// `sim`, play the robot and its sensors from a groupnav environment.
 #[derive(Debug, Parser)]
-#[command(version)]
+#[command(version, args_conflicts_with_subcommands = true)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+    #[command(flatten)]
+    node: Args,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum Command {
+    /// A groupnav environment on the wire: odometry, people and goal out, `cmd_vel` in
+    /// (run the node with `--lockstep --pose-type odometry --people-type people
+    /// --measured-velocity`).
+    Sim(SimArgs),
+}
+
+#[derive(Debug, clap::Args)]
+struct SimArgs {
+    /// The world: `paper` or `default`, or an environment config file (a scenario file
+    /// included).
+    #[arg(long, default_value = "paper")]
+    world: String,
+    /// The setting, e.g. `single/5` (ignored for a scenario file).
+    #[arg(long, default_value = "single/5")]
+    setting: String,
+    /// Trials (episodes 0..N of the seed).
+    #[arg(long, default_value_t = 3)]
+    trials: u64,
+    /// The master seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// The node's `--scale` (its commands are divided by it).
+    #[arg(long, default_value_t = 0.5)]
+    scale: f64,
+    /// Seconds to wait for a command.
+    #[arg(long, default_value_t = 10.0)]
+    timeout: f64,
+    /// Odometry topic.
+    #[arg(long, default_value = "/robot_pose")]
+    pose_topic: String,
+    /// People topic.
+    #[arg(long, default_value = "/people")]
+    people_topic: String,
+    /// Goal topic.
+    #[arg(long, default_value = "/goal_pose")]
+    goal_topic: String,
+    /// Command topic.
+    #[arg(long, default_value = "/cmd_vel")]
+    cmd_topic: String,
+}
+
+/// The node's flags.
+#[derive(Debug, clap::Args)]
 struct Args {
     /// The model: a shipped model file, or a built-in robot (`orca`, `social-force`,
     /// `straight`).
@@ -76,6 +129,14 @@ struct Args {
     /// Record every message in and out to this MCAP file (ROS 2 messages in CDR).
     #[arg(long)]
     record: Option<PathBuf>,
+    /// Answer each state (pose and people with one stamp) once, as it comes, instead of at
+    /// `--rate` (for `groupnav-ros sim`).
+    #[arg(long)]
+    lockstep: bool,
+    /// Take the robot's velocity in the observation from odometry instead of the last
+    /// command.
+    #[arg(long)]
+    measured_velocity: bool,
 }
 
 fn parse_point(s: &str) -> std::result::Result<Vec2, String> {
@@ -100,7 +161,50 @@ fn world(name: &str) -> Result<EnvConfig> {
 
 fn main() -> Result<()> {
     init_log();
-    let args = Args::parse();
+    let cli = Cli::parse();
+    let domain_id = match std::env::var("ROS_DOMAIN_ID") {
+        Ok(s) if !s.trim().is_empty() => s
+            .trim()
+            .parse()
+            .with_context(|| format!("ROS_DOMAIN_ID = {s:?}: expected a number"))?,
+        _ => 0,
+    };
+    match cli.command {
+        Some(Command::Sim(args)) => sim(args, domain_id),
+        None => node(cli.node, domain_id),
+    }
+}
+
+/// `groupnav-ros sim`: prints one JSON line per trial.
+fn sim(args: SimArgs, domain_id: u16) -> Result<()> {
+    if !(args.scale > 0.0 && args.scale <= 1.0) {
+        bail!("--scale = {}: must be in (0, 1]", args.scale);
+    }
+    let base = world(&args.world)?;
+    let cfg = if base.scenario.is_some() {
+        base
+    } else {
+        eval::Setting::parse(&args.setting)
+            .map_err(|e| anyhow::anyhow!("--setting {e}"))?
+            .config(&base)
+    };
+    let wiring = groupnav_ros::sim::SimWiring {
+        domain_id,
+        odometry: args.pose_topic,
+        people: args.people_topic,
+        goal: args.goal_topic,
+        cmd_vel: args.cmd_topic,
+        scale: args.scale,
+        timeout: args.timeout,
+    };
+    groupnav_ros::sim::run(&cfg, args.seed, args.trials, &wiring, |end| {
+        println!("{}", serde_json::to_string(end).unwrap_or_default());
+    })?;
+    Ok(())
+}
+
+/// The node.
+fn node(args: Args, domain_id: u16) -> Result<()> {
     for (name, value) in [
         ("--rate", args.rate),
         ("--pose-timeout", args.pose_timeout),
@@ -141,13 +245,7 @@ fn main() -> Result<()> {
         people_timeout: args.people_timeout,
         goal_tolerance: args.goal_tolerance,
         world_frame: args.world_frame,
-    };
-    let domain_id = match std::env::var("ROS_DOMAIN_ID") {
-        Ok(s) if !s.trim().is_empty() => s
-            .trim()
-            .parse()
-            .with_context(|| format!("ROS_DOMAIN_ID = {s:?}: expected a number"))?,
-        _ => 0,
+        measured_velocity: args.measured_velocity,
     };
     let wiring = Wiring {
         domain_id,
@@ -158,6 +256,7 @@ fn main() -> Result<()> {
         goal: args.goal_topic,
         cmd_vel: args.cmd_topic,
         rate_hz: args.rate,
+        lockstep: args.lockstep,
     };
     let stop = Arc::new(AtomicBool::new(false));
     {

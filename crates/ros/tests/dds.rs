@@ -39,6 +39,7 @@ fn commands_come_back_and_it_fails_safe() {
         goal: "/goal_pose".to_owned(),
         cmd_vel: "/cmd_vel".to_owned(),
         rate_hz: 20.0,
+        lockstep: false,
     };
     let stop = Arc::new(AtomicBool::new(false));
     let node = {
