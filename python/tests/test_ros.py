@@ -32,6 +32,17 @@ from cyclonedds.topic import Topic  # noqa: E402
 
 MODEL = ROOT / "models/group_aware.safetensors"
 
+# Discovery by unicast on the loopback, multicast off: the test needs no multicast route
+# (a container or CI host may have none). rustdds announces itself to the localhost's
+# well-known discovery ports by default; Cyclone is told to do the same.
+os.environ.setdefault("CYCLONEDDS_URI", (
+    "<CycloneDDS><Domain Id='any'><General><Interfaces>"
+    "<NetworkInterface address='127.0.0.1'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General>"
+    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
+))
+
 
 def binary() -> Path:
     """The node: `$GROUPNAV_ROS`, or the workspace's build (CI builds it first)."""
@@ -300,7 +311,8 @@ def test_the_node_drives_as_the_python_controller_and_fails_safe(odometry, tmp_p
         mark = peer.now()
         peer.run(1.5, with_pose=False)
         late = [c for at, c in peer.received if at > mark + 0.8]
-        assert late and all(c.linear.x == 0.0 and c.linear.y == 0.0 for c in late)
+        assert late and all(c.linear.x == 0.0 and c.linear.y == 0.0 for c in late), [
+            (round(at - mark, 2), c.linear.x) for at, c in peer.received[-10:]]
         # The pose back: driving again; then shut down while driving: zero last.
         mark = peer.now()
         peer.run(10.0, until=lambda: any(at > mark and c.linear.x != 0.0 for at, c in peer.received))

@@ -98,13 +98,15 @@ fn open(wiring: &Wiring) -> Result<Endpoints> {
         )
         .context("creating the node")?;
     // Best effort subscriptions match reliable and best-effort publishers alike (sensor
-    // data is often best effort); the command goes out with ROS's default QoS.
+    // data is often best effort); the command goes out with ROS's default QoS, except that
+    // a full send window (a reader that stopped acknowledging) fails the publish at once
+    // instead of blocking the loop: the node keeps reading its inputs and ticking.
     let sensor = QosProfile::subscription_default()
         .reliability_best_effort()
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 });
     let command_qos = QosProfile::publisher_default()
-        .reliability_reliable(WhenFull::DEFAULT)
+        .reliability_reliable(WhenFull::Fail)
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 });
     let pose = match wiring.pose.1 {
