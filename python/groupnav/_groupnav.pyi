@@ -61,7 +61,8 @@ class SimCore:
     step_width: float
 
 class PolicyCore:
-    def __init__(self, path: str, world: str = "paper", config: Optional[str] = None) -> None: ...
+    def __init__(self, path: str, world: str = "paper", config: Optional[str] = None,
+                 shield: Optional[str] = None) -> None: ...
     name: str
     kind: str
     rows: int

@@ -32,9 +32,19 @@ class Policy:
         self._core = core
 
     @classmethod
-    def load(cls, path: str | os.PathLike, world: str = "paper", config: str | None = None) -> "Policy":
-        """Loads a model file of any shipped kind, to act in ``world`` (or ``config``)."""
-        return cls(PolicyCore(os.fspath(path), world=world, config=None if config is None else str(config)))
+    def load(cls, path: str | os.PathLike, world: str = "paper", config: str | None = None,
+             shield: bool | tuple[float, float] = False) -> "Policy":
+        """Loads a model file of any shipped kind, to act in ``world`` (or ``config``).
+        ``shield``: behind the safety layer (``True``: its defaults; or ``(horizon_s,
+        margin_m)``), which ``command`` applies (``act(obs)`` has no world state to check)."""
+        params = None
+        if shield is True:
+            params = ""
+        elif shield:
+            horizon, margin = shield  # type: ignore[misc]
+            params = f"={float(horizon)},{float(margin)}"
+        return cls(PolicyCore(os.fspath(path), world=world, config=None if config is None else str(config),
+                              shield=params))
 
     @property
     def name(self) -> str:

@@ -12,14 +12,15 @@ import groupnav
 from conftest import ROOT, xtask
 
 
-def replay(tmp_path, model: str, continuous: bool, trials: int = 2):
+def replay(tmp_path, model: str, continuous: bool, trials: int = 2, shield: bool = False):
     """Drives the env by `command` on its own world state over trials of `cargo xtask
     eval --trajectories`, checking each command against the recorded robot velocity."""
-    xtask("eval", "--policy", f"learned={model}", "--config", "configs/paper.toml",
+    spec = f"learned={model}+shield" if shield else f"learned={model}"
+    xtask("eval", "--policy", spec, "--config", "configs/paper.toml",
           "--setting", "single", "--humans", "10", "--trials", str(trials), "--seed", "4",
           "--trajectories", "--out", str(tmp_path))
     recorded = [json.loads(l) for l in (tmp_path / "trajectories.jsonl").read_text().splitlines()]
-    policy = groupnav.Policy.load(ROOT / model)
+    policy = groupnav.Policy.load(ROOT / model, shield=shield)
     env = groupnav.GroupCrossingEnv(setting="single", humans=10,
                                     actions="continuous" if continuous else "discrete")
     table = env.action_velocities()
@@ -42,6 +43,13 @@ def test_the_actor_critic_commands_what_the_evaluation_did(tmp_path):
     policy = replay(tmp_path, "models/group_aware.safetensors", continuous=False)
     assert (policy.name, policy.kind) == ("group-aware", "actor-critic")
     assert policy.config["train_config"]["name"] == "group-aware"
+
+
+def test_a_shielded_policy_commands_what_the_evaluation_did(tmp_path):
+    policy = replay(tmp_path, "models/groupnav.safetensors", continuous=False, trials=4, shield=True)
+    assert policy.name == "groupnav+shield"
+    with pytest.raises(TypeError, match="shield"):
+        policy.act(np.zeros((1, 10, 14), dtype=np.float32))
 
 
 def test_socialnce_commands_what_the_evaluation_did(tmp_path):

@@ -6,7 +6,7 @@
 //! Welch t-tests against the group-aware policy, the paper's numbers beside ours, and the
 //! Fig. 4 pair (SARL and group-aware on one scene, with the distance and speed series).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
@@ -109,11 +109,18 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
-/// The policies of the model files, one row each (names unique).
+/// The policies of the model files, one row each (names unique); `PATH+shield` (or
+/// `PATH+shield=HORIZON,MARGIN`) puts a model behind the safety layer.
 fn load_models(models: &[PathBuf], cfg: &EnvConfig) -> Result<Vec<eval::Choice>> {
     let policies = models
         .iter()
         .map(|m| {
+            let text = m.display().to_string();
+            if let Some(at) = text.rfind("+shield")
+                && Path::new(&text[..at]).exists()
+            {
+                return Ok(eval::Choice::parse(&format!("learned={text}"), cfg)?);
+            }
             if !m.exists() {
                 bail!(
                     "model file {} is missing (train it: see docs/training.md and docs/baselines.md)",

@@ -13,6 +13,7 @@ pub fn model_rows(choice: &Choice, cfg: &EnvConfig) -> usize {
         Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => net.config().max_humans,
         Choice::Sail { net, .. } => net.config().max_humans,
         Choice::BuiltIn(_) => cfg.humans.max_humans,
+        Choice::Shielded { inner, .. } => model_rows(inner, cfg),
     }
 }
 

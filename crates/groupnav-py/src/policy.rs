@@ -38,17 +38,22 @@ fn metadata_of(path: &Path) -> PyResult<String> {
 
 #[pymethods]
 impl PolicyCore {
-    /// Loads `path`, a model file of any shipped kind, to act in `world` (or `config`).
+    /// Loads `path`, a model file of any shipped kind, to act in `world` (or `config`);
+    /// `shield` (`""`, or `"=HORIZON,MARGIN"`) puts it behind the safety layer.
     #[new]
-    #[pyo3(signature = (path, world="paper", config=None))]
-    fn new(path: &str, world: &str, config: Option<&str>) -> PyResult<Self> {
+    #[pyo3(signature = (path, world="paper", config=None, shield=None))]
+    fn new(path: &str, world: &str, config: Option<&str>, shield: Option<&str>) -> PyResult<Self> {
         if !Path::new(path).exists() {
             return Err(PyFileNotFoundError::new_err(format!(
                 "model file {path} does not exist"
             )));
         }
         let cfg = crate::world::base(world, config)?;
-        let choice = Choice::parse(&format!("learned={path}"), &cfg).map_err(value_error)?;
+        let name = match shield {
+            Some(params) => format!("learned={path}+shield{params}"),
+            None => format!("learned={path}"),
+        };
+        let choice = Choice::parse(&name, &cfg).map_err(value_error)?;
         Ok(Self {
             agent: choice.make(),
             metadata: metadata_of(Path::new(path))?,
@@ -66,11 +71,11 @@ impl PolicyCore {
     /// `actor-critic`, `sarl` or `socialnce`.
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.choice {
+        match self.choice.unshielded() {
             Choice::Learned { .. } => "actor-critic",
             Choice::Lookahead { .. } => "sarl",
             Choice::Sail { .. } => "socialnce",
-            Choice::BuiltIn(_) => "built-in",
+            Choice::BuiltIn(_) | Choice::Shielded { .. } => "built-in",
         }
     }
 
@@ -82,11 +87,7 @@ impl PolicyCore {
     /// Pedestrian rows the network reads.
     #[getter]
     fn rows(&self) -> usize {
-        match &self.choice {
-            Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => net.config().max_humans,
-            Choice::Sail { net, .. } => net.config().max_humans,
-            Choice::BuiltIn(_) => self.cfg.humans.max_humans,
-        }
+        groupnav_deploy::model_rows(&self.choice, &self.cfg)
     }
 
     /// The attention network's outputs for a batch of observations `(B, rows, 14)`:
@@ -118,6 +119,12 @@ impl PolicyCore {
         py: Python<'py>,
         obs: PyReadonlyArray3<'_, f32>,
     ) -> PyResult<Bound<'py, PyArray1<i64>>> {
+        if matches!(self.choice, Choice::Shielded { .. }) {
+            return Err(PyTypeError::new_err(format!(
+                "act(obs) cannot apply the shield of `{}`: it needs the world state; use command(robot, goal, pedestrians)",
+                self.choice.name()
+            )));
+        }
         let Choice::Learned { net, flat, .. } = &self.choice else {
             return Err(PyTypeError::new_err(format!(
                 "act(obs) needs an actor-critic; `{}` is a {} model, which acts from the world state: use command(robot, goal, pedestrians)",
@@ -169,7 +176,7 @@ impl PolicyCore {
     /// The attention network and its parameters (the actor-critic's or SARL's), for
     /// `what`, which needs them.
     fn attention_net(&self, what: &str) -> PyResult<(&Arc<AttentionNet>, &Arc<Vec<f32>>)> {
-        match &self.choice {
+        match self.choice.unshielded() {
             Choice::Learned { net, flat, .. } | Choice::Lookahead { net, flat, .. } => {
                 Ok((net, flat))
             }

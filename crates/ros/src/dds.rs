@@ -328,13 +328,11 @@ pub fn ros_name(name: &str) -> Result<Name> {
 
 /// Every message waiting on `sub` through `handle`; a message that cannot be read or is
 /// dropped adds a warning.
-fn drain<M: 'static>(
+fn drain<M: DeserializeOwned + 'static>(
     sub: &Subscription<M>,
     mut handle: impl FnMut(M) -> Result<(), crate::core::Warning>,
     warnings: &mut Vec<String>,
-) where
-    M: DeserializeOwned,
-{
+) {
     loop {
         match sub.take() {
             Ok(Some((m, _))) => {

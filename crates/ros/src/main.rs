@@ -137,6 +137,16 @@ struct Args {
     /// command.
     #[arg(long)]
     measured_velocity: bool,
+    /// Put the model behind the safety layer: the people predicted at constant velocity
+    /// for `--shield-horizon` s, the most preferred action that stays clear of them.
+    #[arg(long)]
+    shield: bool,
+    /// The shield's horizon (s; chosen on validation scenes, docs/deploy.md).
+    #[arg(long, default_value_t = 0.5)]
+    shield_horizon: f64,
+    /// The shield's extra gap (m).
+    #[arg(long, default_value_t = 0.05)]
+    shield_margin: f64,
 }
 
 fn parse_point(s: &str) -> std::result::Result<Vec2, String> {
@@ -225,6 +235,14 @@ fn node(args: Args, domain_id: u16) -> Result<()> {
             bail!("--model {}: no such file", args.model);
         }
         format!("learned={}", args.model)
+    };
+    let name = if args.shield {
+        format!(
+            "{name}+shield={},{}",
+            args.shield_horizon, args.shield_margin
+        )
+    } else {
+        name
     };
     let choice =
         eval::Choice::parse(&name, &env).with_context(|| format!("--model {}", args.model))?;

@@ -86,7 +86,10 @@ impl Recorder {
     }
 }
 
-/// The wall clock in nanoseconds since the Unix epoch (0 before it).
+/// The wall clock in nanoseconds since the Unix epoch (0 before it): a recording's log
+/// time, as rosbag2 stamps it (no result depends on it; the node's rules run on its own
+/// monotonic clock and the messages' stamps).
+#[allow(clippy::disallowed_methods)]
 pub fn now_ns() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

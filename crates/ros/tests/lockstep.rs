@@ -76,5 +76,8 @@ fn node_and_sim_in_lockstep_give_the_evaluations_trials() {
     // Whole episodes, not a loop that ended at once.
     assert_eq!(got.len(), trials as usize);
     assert!(got.iter().all(|e| e.steps > 10), "{got:?}");
-    assert!(got.iter().any(|e| e.outcome == crowdnav::Outcome::Success), "{got:?}");
+    assert!(
+        got.iter().any(|e| e.outcome == crowdnav::Outcome::Success),
+        "{got:?}"
+    );
 }

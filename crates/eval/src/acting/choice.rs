@@ -10,6 +10,7 @@ use crowdnav::{Action, Env, EnvConfig};
 use policy::AttentionNet;
 use policy::sail::SailNet;
 
+use crate::acting::shield::{ShieldConfig, Shielded};
 use crate::{BuiltIn, Error, Learned, LookaheadRule, Policy, Result, SailPolicy, ValueLookahead};
 
 fn model_error(path: &Path, message: impl std::fmt::Display) -> Error {
@@ -57,6 +58,15 @@ pub enum Choice {
         /// The network.
         net: Arc<SailNet>,
     },
+    /// Another choice behind the safety layer (`NAME+shield`).
+    Shielded {
+        /// The row name: the inner one's with `+shield`.
+        name: String,
+        /// The policy behind the shield.
+        inner: Box<Choice>,
+        /// The shield's parameters.
+        shield: ShieldConfig,
+    },
 }
 
 /// One acting policy made from a [`Choice`].
@@ -66,6 +76,7 @@ pub enum Agent {
     Learned(Box<Learned>),
     Lookahead(Box<ValueLookahead>),
     Sail(Box<SailPolicy>),
+    Shielded(Box<Shielded<Agent>>),
 }
 
 impl Policy for Agent {
@@ -75,6 +86,7 @@ impl Policy for Agent {
             Agent::Learned(l) => l.act(env),
             Agent::Lookahead(l) => l.act(env),
             Agent::Sail(l) => l.act(env),
+            Agent::Shielded(l) => l.act(env),
         }
     }
 
@@ -83,6 +95,7 @@ impl Policy for Agent {
             Agent::BuiltIn(_) | Agent::Sail(_) => None,
             Agent::Learned(l) => l.attention(),
             Agent::Lookahead(l) => l.attention(),
+            Agent::Shielded(l) => l.attention(),
         }
     }
 
@@ -91,6 +104,7 @@ impl Policy for Agent {
             Agent::BuiltIn(_) | Agent::Sail(_) => None,
             Agent::Learned(l) => l.outputs(),
             Agent::Lookahead(l) => l.outputs(),
+            Agent::Shielded(l) => l.outputs(),
         }
     }
 }
@@ -98,6 +112,14 @@ impl Policy for Agent {
 impl Choice {
     /// Parses a name; a model must fit `env` (rows, features, actions).
     pub fn parse(name: &str, env: &EnvConfig) -> Result<Self> {
+        if let Some((inner, shield)) = split_shield(name)? {
+            let inner = Choice::parse(inner, env)?;
+            return Ok(Choice::Shielded {
+                name: format!("{}+shield", inner.name()),
+                inner: Box::new(inner),
+                shield,
+            });
+        }
         if let Some(path) = name.strip_prefix("learned=") {
             let path = Path::new(path);
             let format = policy::sail::file::format_of(path).map_err(|e| model_error(path, e))?;
@@ -184,6 +206,7 @@ impl Choice {
         }
         match self {
             Choice::BuiltIn(_) => Ok(()),
+            Choice::Shielded { inner, .. } => inner.check_fits(env),
             Choice::Learned { net, path, .. } | Choice::Lookahead { net, path, .. } => {
                 crate::acting::learned::check_fits(net.config(), env)
                     .map_err(|_| misfit(path, net.config().max_humans))
@@ -202,6 +225,7 @@ impl Choice {
     pub fn model_path(&self) -> Option<&Path> {
         match self {
             Choice::BuiltIn(_) => None,
+            Choice::Shielded { inner, .. } => inner.model_path(),
             Choice::Learned { path, .. }
             | Choice::Lookahead { path, .. }
             | Choice::Sail { path, .. } => Some(path),
@@ -214,7 +238,8 @@ impl Choice {
             Choice::BuiltIn(b) => b.name(),
             Choice::Learned { name, .. }
             | Choice::Lookahead { name, .. }
-            | Choice::Sail { name, .. } => name,
+            | Choice::Sail { name, .. }
+            | Choice::Shielded { name, .. } => name,
         }
     }
 
@@ -233,6 +258,51 @@ impl Choice {
                 rule.clone(),
             ))),
             Choice::Sail { net, .. } => Agent::Sail(Box::new(SailPolicy::new(net.clone()))),
+            Choice::Shielded { inner, shield, .. } => {
+                Agent::Shielded(Box::new(Shielded::new(inner.make(), *shield)))
+            }
         }
     }
+
+    /// The choice behind any shield.
+    pub fn unshielded(&self) -> &Choice {
+        match self {
+            Choice::Shielded { inner, .. } => inner.unshielded(),
+            other => other,
+        }
+    }
+}
+
+/// `NAME+shield` or `NAME+shield=HORIZON,MARGIN` (seconds, metres): the inner name and the
+/// shield; `None` for a name without one.
+fn split_shield(name: &str) -> Result<Option<(&str, ShieldConfig)>> {
+    let Some(at) = name.rfind("+shield") else {
+        return Ok(None);
+    };
+    let (inner, rest) = (&name[..at], &name[at + "+shield".len()..]);
+    let bad = |why: String| Error::UnknownPolicy {
+        name: format!("{name} ({why})"),
+    };
+    let shield = match rest {
+        "" => ShieldConfig::default(),
+        _ => {
+            let params = rest
+                .strip_prefix('=')
+                .ok_or_else(|| bad("expected +shield or +shield=HORIZON,MARGIN".to_owned()))?;
+            let (h, m) = params
+                .split_once(',')
+                .ok_or_else(|| bad("expected +shield=HORIZON,MARGIN".to_owned()))?;
+            let num = |s: &str| {
+                s.trim()
+                    .parse::<f64>()
+                    .map_err(|_| bad(format!("`{s}` is not a number")))
+            };
+            ShieldConfig {
+                horizon: num(h)?,
+                margin: num(m)?,
+            }
+        }
+    };
+    shield.validate().map_err(bad)?;
+    Ok(Some((inner, shield)))
 }

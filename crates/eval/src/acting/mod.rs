@@ -2,14 +2,16 @@
 //! robots ([`BuiltIn`]: `straight`, ORCA and the social-force robot of `crowdnav::policies`),
 //! the actor-critic acting by the argmax of its logits ([`learned`]), SARL's one-step value
 //! lookahead by the rule its model file records ([`lookahead`]) and SocialNCE's student
-//! acting by its velocity output ([`sail`]); [`Choice`] parses a policy's name or model
-//! file and makes one [`Agent`] per trial. The harness (`runner`), the trainers'
+//! acting by its velocity output ([`sail`]), any of them behind the safety layer
+//! ([`shield`], `NAME+shield`); [`Choice`] parses a policy's name or model file and makes
+//! one [`Agent`] per trial. The harness (`runner`), the trainers'
 //! validations and the Python policy all act through here.
 
 pub mod choice;
 pub mod learned;
 pub mod lookahead;
 pub mod sail;
+pub mod shield;
 
 use crowdnav::{Action, Env};
 
