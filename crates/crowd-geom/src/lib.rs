@@ -31,7 +31,7 @@ pub use grid::{GridScratch, SegmentGrid};
 pub use hull::{ConvexHull, area_polygon, distance_point_polygon, point_in_polygon};
 pub use segment::{
     Segment, closest_point_segment, distance_point_segment, distance_segment_segment,
-    intersect_segment_segment, sample_segment_pysocialforce,
+    intersect_segment_segment, sample_count_pysocialforce, sample_segment_pysocialforce,
 };
 pub use swept::{closest_approach_discs, min_distance_moving_points};
 

@@ -102,12 +102,18 @@ pub fn distance_segment_segment(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> Real 
 /// `1/resolution`, which crashes the package) this returns the single point `start`,
 /// so that every segment is seen by the obstacle force.
 pub fn sample_segment_pysocialforce(segment: &Segment, resolution: Real) -> Vec<Vec2> {
-    let d = segment.start - segment.end;
-    let length = d.y.mul_add(d.y, d.x * d.x).sqrt();
-    let count = ((length * resolution) as usize).max(1);
+    let count = (sample_count_pysocialforce(segment, resolution) as usize).max(1);
     let xs = linspace(segment.start.x, segment.end.x, count);
     let ys = linspace(segment.start.y, segment.end.y, count);
     xs.zip(ys).map(|(x, y)| Vec2::new(x, y)).collect()
+}
+
+/// How many points [`sample_segment_pysocialforce`] makes of `segment`, before the floor of
+/// one, as a real number (`L · resolution`, truncated): what a caller bounds before sampling.
+pub fn sample_count_pysocialforce(segment: &Segment, resolution: Real) -> Real {
+    let d = segment.start - segment.end;
+    let length = d.y.mul_add(d.y, d.x * d.x).sqrt();
+    (length * resolution).trunc()
 }
 
 /// numpy's `linspace(start, stop, num)` with `endpoint=True`.

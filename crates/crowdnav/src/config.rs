@@ -410,6 +410,16 @@ impl EnvConfig {
                 });
             }
         }
+        if !s.walls.is_empty() {
+            let segments: Vec<_> = s.walls.iter().flat_map(|w| w.segments()).collect();
+            let resolution = self.sim_config().scene.resolution;
+            if let Err(e) = socialforce::check_obstacles(&segments, resolution) {
+                return Err(Error::Scenario {
+                    field: "scene.walls".to_owned(),
+                    message: e.to_string(),
+                });
+            }
+        }
         if let Some(spec) = &self.scenario {
             self.sim_config().validate()?;
             return crate::scripted::check_scenario(self, spec);

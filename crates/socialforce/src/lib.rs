@@ -39,4 +39,4 @@ pub use config::{
 pub use crowd_geom::{Real, Segment, Vec2};
 pub use error::{Error, Result};
 pub use replay::{ReplayInputs, ReplayScenario};
-pub use sim::{Agent, Forces, Sim, social_force_pair};
+pub use sim::{Agent, Forces, MAX_WALL_POINTS, Sim, check_obstacles, social_force_pair};

@@ -2,7 +2,7 @@
 
 use std::ops::Range;
 
-use crowd_geom::{Segment, SegmentGrid, sample_segment_pysocialforce};
+use crowd_geom::{Segment, SegmentGrid, sample_count_pysocialforce, sample_segment_pysocialforce};
 use serde::{Deserialize, Serialize};
 
 use crate::config::{Profile, SocialForceConfig};
@@ -734,9 +734,15 @@ fn validate_agents(agents: &[Agent]) -> Result<()> {
 }
 
 /// Validates the walls and samples each into PySocialForce's points.
-fn build_walls(obstacles: &[Segment], resolution: Real) -> Result<(Vec<Wall>, Vec<Vec2>)> {
-    let mut walls = Vec::with_capacity(obstacles.len());
-    let mut wall_points = Vec::new();
+/// The most sample points the walls may make in all (PySocialForce's sampling; 160 MB).
+pub const MAX_WALL_POINTS: usize = 10_000_000;
+
+/// Checks walls before a simulator is built on them: finite end points, no zero-length
+/// segment, and at most [`MAX_WALL_POINTS`] sample points at `resolution` (points per m) in
+/// all, so that a long wall at a fine resolution is an error, not an allocation the machine
+/// cannot make. [`Sim::new`] runs it; a config check can run it first.
+pub fn check_obstacles(obstacles: &[Segment], resolution: Real) -> Result<()> {
+    let mut total = 0.0;
     for (o, seg) in obstacles.iter().enumerate() {
         if !(seg.start.is_finite() && seg.end.is_finite()) {
             return Err(Error::BadObstacle {
@@ -750,6 +756,24 @@ fn build_walls(obstacles: &[Segment], resolution: Real) -> Result<(Vec<Wall>, Ve
                 reason: format!("zero length at {:?}", seg.start),
             });
         }
+        total += sample_count_pysocialforce(seg, resolution).max(1.0);
+        if !(total <= MAX_WALL_POINTS as Real) {
+            return Err(Error::BadObstacle {
+                obstacle: o,
+                reason: format!(
+                    "{seg:?} at scene.resolution {resolution} points/m takes the walls past {MAX_WALL_POINTS} sample points in all: shorten the walls or lower the resolution"
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+fn build_walls(obstacles: &[Segment], resolution: Real) -> Result<(Vec<Wall>, Vec<Vec2>)> {
+    check_obstacles(obstacles, resolution)?;
+    let mut walls = Vec::with_capacity(obstacles.len());
+    let mut wall_points = Vec::new();
+    for seg in obstacles {
         let start = wall_points.len();
         wall_points.extend(sample_segment_pysocialforce(seg, resolution));
         walls.push(Wall {
