@@ -438,24 +438,10 @@ fn run_train(args: &Args) -> Result<()> {
     let median = per_iter[timed / 2];
     // Acting latency: one robot, 10 pedestrians, observation written and the argmax taken,
     // on the calling thread.
-    let act_us = {
-        use eval::Policy;
-        // (The reward does not enter acting.)
-        let mut e = crowdnav::Env::new(eval::Setting::PAPER[1].config(&env), 0)?;
-        e.reset(0)?;
-        let net = std::sync::Arc::new(trainer.network().clone());
-        let mut learned = eval::Learned::new(net)?;
-        let mut samples = Vec::new();
-        for _ in 0..50 {
-            let t = std::time::Instant::now();
-            for _ in 0..100 {
-                std::hint::black_box(learned.act(&e));
-            }
-            samples.push(t.elapsed().as_secs_f64() / 100.0 * 1e6);
-        }
-        samples.sort_by(f64::total_cmp);
-        samples[samples.len() / 2]
-    };
+    // The same behind the shield (its defaults: the policy's action checked once), and its
+    // worst case (a margin no action keeps: all 81 ranked and checked), side by side.
+    let (act_us, shield_us, shield_worst_us) =
+        acting_latencies(std::sync::Arc::new(trainer.network().clone()), &env)?;
     let steps = (cfg.ppo.n_envs * cfg.ppo.n_steps) as f64;
     let report = serde_json::json!({
         "iterations": timed,
@@ -479,12 +465,14 @@ fn run_train(args: &Args) -> Result<()> {
         "fused_pass_thread_s_per_iteration": layers,
         "minutes_for_7000_iterations": 7000.0 * median / 60.0,
         "act_latency_batch1_10_pedestrians_us": act_us,
+        "act_latency_shield_batch1_10_pedestrians_us": shield_us,
+        "act_latency_shield_worst_case_batch1_10_pedestrians_us": shield_worst_us,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s (gather {:.3}, forward {:.3}, losses {:.3}, backward {:.3}, optimiser {:.3}); 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs",
+            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s (gather {:.3}, forward {:.3}, losses {:.3}, backward {:.3}, optimiser {:.3}); 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs, behind the shield {:.1} µs (worst case, all 81 checked: {:.1} µs)",
             median,
             steps / median,
             sim / timed as f64,
@@ -496,10 +484,56 @@ fn run_train(args: &Args) -> Result<()> {
             parts.backward_s / timed as f64,
             parts.optimizer_s / timed as f64,
             7000.0 * median / 60.0,
-            act_us
+            act_us,
+            shield_us,
+            shield_worst_us
         );
     }
     Ok(())
+}
+
+/// Acting latency at batch 1 (10 pedestrians, µs, medians of 50 × 100 calls on the calling
+/// thread): bare, behind the shield, and behind a shield no action satisfies (all 81 ranked
+/// and checked), interleaved.
+fn acting_latencies(
+    net: std::sync::Arc<policy::AttentionNet>,
+    env: &crowdnav::EnvConfig,
+) -> Result<(f64, f64, f64)> {
+    use eval::Policy;
+    use eval::acting::shield::{ShieldConfig, Shielded};
+    // (The reward does not enter acting.)
+    let mut e = crowdnav::Env::new(eval::Setting::PAPER[1].config(env), 0)?;
+    e.reset(0)?;
+    let mut learned = eval::Learned::new(net.clone())?;
+    let mut shielded = Shielded::new(eval::Learned::new(net.clone())?, ShieldConfig::default());
+    let worst = ShieldConfig {
+        margin: 1e3,
+        ..ShieldConfig::default()
+    };
+    let mut shielded_worst = Shielded::new(eval::Learned::new(net)?, worst);
+    let mut samples = [Vec::new(), Vec::new(), Vec::new()];
+    for _ in 0..50 {
+        for (k, p) in [
+            &mut learned as &mut dyn Policy,
+            &mut shielded,
+            &mut shielded_worst,
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let t = std::time::Instant::now();
+            for _ in 0..100 {
+                std::hint::black_box(p.act(&e));
+            }
+            samples[k].push(t.elapsed().as_secs_f64() / 100.0 * 1e6);
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let [a, b, c] = &mut samples;
+    Ok((median(a), median(b), median(c)))
 }
 
 /// The machine's matrix speed: a 512³ f32 product through candle, median of 20 (FLOP/s).

@@ -757,7 +757,7 @@ pub fn check_obstacles(obstacles: &[Segment], resolution: Real) -> Result<()> {
             });
         }
         total += sample_count_pysocialforce(seg, resolution).max(1.0);
-        if !(total <= MAX_WALL_POINTS as Real) {
+        if total.is_nan() || total > MAX_WALL_POINTS as Real {
             return Err(Error::BadObstacle {
                 obstacle: o,
                 reason: format!(

@@ -177,5 +177,8 @@ fn walls_too_finely_sampled_are_refused_when_read() {
     let text = "[socialforce.scene]\nresolution = 1e9\n\n[[scene.walls]]\npoints = [[0.0, 0.0], [30.0, 0.0]]\n";
     let e = EnvConfig::from_toml_str(text, std::path::Path::new("fine.toml")).unwrap_err();
     let msg = e.to_string();
-    assert!(msg.contains("scene.walls") && msg.contains("1000000000"), "{msg}");
+    assert!(
+        msg.contains("scene.walls") && msg.contains("1000000000"),
+        "{msg}"
+    );
 }
