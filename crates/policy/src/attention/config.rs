@@ -15,6 +15,12 @@ use crate::{Error, Result};
 /// attention-weighted sum of interaction vectors, after the robot's own state, goes
 /// through MLP4 (`mlp4`, ReLU after every layer) to the policy head (`n_actions` logits)
 /// and the value head (1).
+///
+/// A wall-aware network (`max_walls > 0`) reads `max_walls` more rows after the pedestrian
+/// rows, one per wall piece in sensing range, of the same width: they go through their own
+/// embedding MLP (`mlp_walls`, ReLU after every layer, ending at MLP1's width) and then into
+/// the same attention pool as the pedestrians' embeddings. With `max_walls = 0` (the
+/// default) it is the paper's network, and neither field is written to a model file.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct NetConfig {
@@ -34,6 +40,17 @@ pub struct NetConfig {
     pub mlp4: Vec<usize>,
     /// Discrete actions, the policy head's width (default: 81).
     pub n_actions: usize,
+    /// Wall rows per observation, after the pedestrian rows (default: 0, no walls).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub max_walls: usize,
+    /// The wall rows' embedding MLP widths, the last equal to MLP1's (default: none; needed
+    /// when `max_walls > 0`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mlp_walls: Vec<usize>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for NetConfig {
@@ -47,6 +64,8 @@ impl Default for NetConfig {
             mlp3: vec![100, 100],
             mlp4: vec![150, 100, 100],
             n_actions: 81,
+            max_walls: 0,
+            mlp_walls: Vec::new(),
         }
     }
 }
@@ -86,6 +105,32 @@ impl NetConfig {
         if self.n_actions < 2 {
             return bad("n_actions", format!("{}: needs at least 2", self.n_actions));
         }
+        if self.max_walls > 0 {
+            if self.mlp_walls.is_empty() || self.mlp_walls.contains(&0) {
+                return bad(
+                    "mlp_walls",
+                    format!(
+                        "{:?}: a network with max_walls = {} needs at least one layer, none of width 0",
+                        self.mlp_walls, self.max_walls
+                    ),
+                );
+            }
+            if self.mlp_walls.last() != self.mlp1.last() {
+                return bad(
+                    "mlp_walls",
+                    format!(
+                        "{:?} must end at MLP1's width {} (walls and pedestrians share one attention pool)",
+                        self.mlp_walls,
+                        self.embed()
+                    ),
+                );
+            }
+        } else if !self.mlp_walls.is_empty() {
+            return bad(
+                "mlp_walls",
+                format!("{:?} is set but max_walls = 0", self.mlp_walls),
+            );
+        }
         Ok(())
     }
 
@@ -104,9 +149,19 @@ impl NetConfig {
         *self.mlp4.last().expect("validated: mlp4 has a layer")
     }
 
+    /// Rows per observation: the pedestrian rows, then the wall rows.
+    pub fn rows(&self) -> usize {
+        self.max_humans + self.max_walls
+    }
+
+    /// Whether the network reads wall rows.
+    pub fn sees_walls(&self) -> bool {
+        self.max_walls > 0
+    }
+
     /// Width of one output row: logits, value, then the attention weight of every slot.
     pub fn output_width(&self) -> usize {
-        self.n_actions + 1 + self.max_humans
+        self.n_actions + 1 + self.rows()
     }
 
     /// Width of one input row: the features and the mask.

@@ -47,21 +47,43 @@ fn is_default_observation(o: &str) -> bool {
     o == DEFAULT_OBSERVATION
 }
 
-/// The file's bytes for `net` named `name`.
+/// The file's bytes for `net` named `name`, reading the paper's input.
 pub fn to_bytes(net: &AttentionNet, name: &str, extra: serde_json::Value) -> Result<Vec<u8>> {
+    to_bytes_reading(net, name, DEFAULT_OBSERVATION, extra)
+}
+
+/// The file's bytes for `net` named `name`, reading the input layout `observation`.
+pub fn to_bytes_reading(
+    net: &AttentionNet,
+    name: &str,
+    observation: &str,
+    extra: serde_json::Value,
+) -> Result<Vec<u8>> {
     let info = ModelInfo {
         format: FORMAT.to_owned(),
         name: name.to_owned(),
         net: net.config().clone(),
-        observation: default_observation(),
+        observation: observation.to_owned(),
         extra,
     };
     model_bytes(&net.flat()?, &net.layout().params, &info, Path::new(name))
 }
 
-/// Writes `net` to `path` atomically (a temporary sibling, then a rename).
+/// Writes `net` (reading the paper's input) to `path` atomically (a temporary sibling,
+/// then a rename).
 pub fn save(net: &AttentionNet, name: &str, extra: serde_json::Value, path: &Path) -> Result<()> {
-    let bytes = to_bytes(net, name, extra)?;
+    save_reading(net, name, DEFAULT_OBSERVATION, extra, path)
+}
+
+/// [`save`] for a network reading the input layout `observation`.
+pub fn save_reading(
+    net: &AttentionNet,
+    name: &str,
+    observation: &str,
+    extra: serde_json::Value,
+    path: &Path,
+) -> Result<()> {
+    let bytes = to_bytes_reading(net, name, observation, extra)?;
     write_atomic(path, &bytes).map_err(|e| file_error(path, e.to_string()))
 }
 

@@ -8,9 +8,11 @@
 //! once per sample instead of once per row. `reference.rs` builds the same network from
 //! candle-nn layers; the tests hold the two (values and gradients) together.
 //!
-//! Input: `b` samples of `n` rows of `f + 1` values (the `f` features, then the mask).
+//! Input: `b` samples of `n` rows of `f + 1` values (the `f` features, then the mask):
+//! `max_humans` pedestrian rows, then `max_walls` wall rows (none in the paper's network).
 //! Output: per sample `n_actions` logits, the value, then the attention weight of each of
-//! the `n` rows (0 for masked rows).
+//! the `n` rows (0 for masked rows). A wall row's embedding comes from the walls' own MLP;
+//! from there on every real row of a sample is one member of the same attention pool.
 
 use crate::NetConfig;
 use crate::attention::Layout;
@@ -32,6 +34,14 @@ pub(crate) struct Activations {
     x: Vec<f32>,
     selfs: Vec<f32>,
     embedding: Vec<Vec<f32>>,
+    /// Wall rows only: the compacted rows that are pedestrians and walls (indices into the
+    /// rows above), the wall rows' features and their embedding chain, and every row's
+    /// embedding in row order.
+    ped_rows: Vec<usize>,
+    wall_rows: Vec<usize>,
+    xw: Vec<f32>,
+    wall_embedding: Vec<Vec<f32>>,
+    joined: Vec<f32>,
     mean: Vec<f32>,
     mean_proj: Vec<f32>,
     attention: Vec<Vec<f32>>,
@@ -43,6 +53,17 @@ pub(crate) struct Activations {
     pub(crate) out: Vec<f32>,
 }
 
+impl Activations {
+    /// Every real row's embedding, in row order (pedestrians', then walls', per sample).
+    fn e(&self) -> &[f32] {
+        if self.wall_rows.is_empty() {
+            self.embedding.last().expect("mlp1 has a layer")
+        } else {
+            &self.joined
+        }
+    }
+}
+
 /// The forward pass; `input` holds `b × n × (f + 1)` values.
 pub(crate) fn forward(
     cfg: &NetConfig,
@@ -51,7 +72,12 @@ pub(crate) fn forward(
     input: &[f32],
     b: usize,
 ) -> Activations {
-    let (n, f, s) = (cfg.max_humans, cfg.row_features, cfg.self_features);
+    let (nh, n, f, s) = (
+        cfg.max_humans,
+        cfg.rows(),
+        cfg.row_features,
+        cfg.self_features,
+    );
     let width = f + 1;
     assert_eq!(input.len(), b * n * width, "input length");
     assert_eq!(params.len(), layout.size, "parameter count");
@@ -69,9 +95,15 @@ pub(crate) fn forward(
         for slot in 0..n {
             let row = &input[base + slot * width..base + (slot + 1) * width];
             if row[f] > 0.5 {
+                if slot < nh {
+                    fw.ped_rows.push(fw.row_sample.len());
+                    fw.x.extend_from_slice(&row[..f]);
+                } else {
+                    fw.wall_rows.push(fw.row_sample.len());
+                    fw.xw.extend_from_slice(&row[..f]);
+                }
                 fw.row_sample.push(sample);
                 fw.row_slot.push(slot);
-                fw.x.extend_from_slice(&row[..f]);
             }
         }
         fw.seg.push((start, fw.row_sample.len()));
@@ -81,14 +113,42 @@ pub(crate) fn forward(
     laps.lap(0);
     chain(
         &fw.x,
-        rows,
+        fw.ped_rows.len(),
         &layout.embedding,
         params,
         false,
         &mut fw.embedding,
     );
+    if !fw.wall_rows.is_empty() {
+        chain(
+            &fw.xw,
+            fw.wall_rows.len(),
+            &layout.walls,
+            params,
+            false,
+            &mut fw.wall_embedding,
+        );
+        fw.joined = vec![0.0; rows * d];
+        let parts = [
+            (&fw.ped_rows, fw.embedding.last().expect("mlp1 has a layer")),
+            (
+                &fw.wall_rows,
+                fw.wall_embedding.last().expect("walls have a layer"),
+            ),
+        ];
+        for (at, e) in parts {
+            for (k, &r) in at.iter().enumerate() {
+                fw.joined[r * d..(r + 1) * d].copy_from_slice(&e[k * d..(k + 1) * d]);
+            }
+        }
+    }
     laps.lap(1);
-    let e = fw.embedding.last().expect("mlp1 has a layer");
+    // As `Activations::e`, field by field (the fields below are written while it is read).
+    let e: &[f32] = if fw.wall_rows.is_empty() {
+        fw.embedding.last().expect("mlp1 has a layer")
+    } else {
+        &fw.joined
+    };
     // Mean embedding per sample (zero for a sample without pedestrians).
     fw.mean = vec![0.0; b * d];
     for (sample, &(lo, hi)) in fw.seg.iter().enumerate() {
@@ -210,7 +270,7 @@ pub(crate) fn backward(
     grad_out: &[f32],
 ) -> Vec<f32> {
     let (b, a, ow) = (fw.b, cfg.n_actions, cfg.output_width());
-    assert_eq!(fw.n, cfg.max_humans);
+    assert_eq!(fw.n, cfg.rows());
     assert_eq!(grad_out.len(), b * ow, "output gradient length");
     let mut laps = Laps::start();
     let mut grads = vec![0f32; layout.size];
@@ -291,7 +351,7 @@ pub(crate) fn backward(
     }
     laps.lap(6);
     // MLP2 (interaction) on e: its chain backward gives the first part of d_e.
-    let e = fw.embedding.last().expect("mlp1 has a layer");
+    let e = fw.e();
     let mut de = chain_back(
         e,
         rows,
@@ -392,10 +452,33 @@ pub(crate) fn backward(
         }
     }
     laps.lap(8);
-    // MLP1 (embedding) on the rows' features: nothing flows further back.
+    // MLP1 (embedding) on the rows' features (and the walls' own on theirs): nothing flows
+    // further back.
+    let de = if fw.wall_rows.is_empty() {
+        de
+    } else {
+        let gather = |at: &[usize]| -> Vec<f32> {
+            at.iter()
+                .flat_map(|&r| de[r * d..(r + 1) * d].iter().copied())
+                .collect()
+        };
+        let de_walls = gather(&fw.wall_rows);
+        chain_back(
+            &fw.xw,
+            fw.wall_rows.len(),
+            &layout.walls,
+            params,
+            false,
+            &fw.wall_embedding,
+            de_walls,
+            &mut grads,
+            false,
+        );
+        gather(&fw.ped_rows)
+    };
     chain_back(
         &fw.x,
-        rows,
+        fw.ped_rows.len(),
         &layout.embedding,
         params,
         false,
@@ -425,7 +508,7 @@ pub(crate) fn forward_split(
         return vec![forward(cfg, layout, params, input, b)];
     }
     let half = b / 2;
-    let at = half * cfg.max_humans * cfg.input_width();
+    let at = half * cfg.rows() * cfg.input_width();
     let (lo, hi) = input.split_at(at);
     let (a, c) = rayon::join(
         || forward(cfg, layout, params, lo, half),

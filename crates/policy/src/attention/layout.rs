@@ -20,6 +20,8 @@ pub struct Layout {
     pub(crate) joint: Vec<Linear>,
     pub(crate) policy: Linear,
     pub(crate) value: Linear,
+    /// The wall rows' embedding MLP (empty for the paper's network).
+    pub(crate) walls: Vec<Linear>,
     /// Total number of parameters.
     pub size: usize,
 }
@@ -41,7 +43,7 @@ impl Layout {
         let embed = cfg.embed();
         let mut attention_widths = cfg.mlp3.clone();
         attention_widths.push(1);
-        let groups: Vec<(&str, Vec<(usize, usize)>)> = vec![
+        let mut groups: Vec<(&str, Vec<(usize, usize)>)> = vec![
             ("attention", chain(2 * embed, &attention_widths)),
             ("embedding", chain(cfg.row_features, &cfg.mlp1)),
             ("interaction", chain(embed, &cfg.mlp2)),
@@ -52,6 +54,9 @@ impl Layout {
             ("policy", vec![(cfg.joint(), cfg.n_actions)]),
             ("value", vec![(cfg.joint(), 1)]),
         ];
+        if cfg.sees_walls() {
+            groups.push(("walls", chain(cfg.row_features, &cfg.mlp_walls)));
+        }
         // Names first, then sorted, then offsets: the flat vector is in name order.
         let mut named: Vec<(String, Vec<usize>)> = Vec::new();
         for (group, dims) in &groups {
@@ -75,6 +80,14 @@ impl Layout {
             joint: mlp("joint", cfg.mlp4.len()),
             policy: linear("policy"),
             value: linear("value"),
+            walls: mlp(
+                "walls",
+                if cfg.sees_walls() {
+                    cfg.mlp_walls.len()
+                } else {
+                    0
+                },
+            ),
             size,
             params,
         }
@@ -83,6 +96,7 @@ impl Layout {
     /// Multiply-add FLOPs of one forward pass for one sample with `rows` real pedestrians,
     /// as the fused pass computes it: the per-row layers for every row, the mean
     /// embedding's half of the attention's first layer, MLP4 and the heads once per sample.
+    /// (A wall row costs the same, with the walls' embedding in place of MLP1's.)
     pub fn forward_flops(&self, rows: f64) -> f64 {
         let flops = |l: &Linear| 2.0 * (l.input * l.output) as f64;
         let first = self.attention[0];
@@ -122,7 +136,9 @@ impl Layout {
             .chain(self.embedding.iter().map(|l| (*l, 2f64.sqrt())))
             .chain(self.interaction.iter().map(|l| (*l, 2f64.sqrt())))
             .chain(self.joint.iter().map(|l| (*l, 2f64.sqrt())))
-            .chain([(self.policy, 0.01), (self.value, 1.0)]);
+            .chain([(self.policy, 0.01), (self.value, 1.0)])
+            // Drawn last, so that a wall-aware network's shared layers start as the paper's.
+            .chain(self.walls.iter().map(|l| (*l, 2f64.sqrt())));
         for (layer, gain) in layers {
             let w = orthogonal(layer.output, layer.input, gain, &mut rng);
             flat[layer.w..layer.w + w.len()].copy_from_slice(&w);

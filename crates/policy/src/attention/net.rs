@@ -25,7 +25,7 @@ pub struct Output {
     pub logits: Vec<f32>,
     /// `b` values.
     pub values: Vec<f32>,
-    /// `b × max_humans` attention weights (0 for masked rows).
+    /// `b × rows` attention weights, pedestrian slots then wall slots (0 for masked rows).
     pub attention: Vec<f32>,
 }
 
@@ -93,17 +93,18 @@ impl AttentionNet {
     }
 
     /// The forward pass as a candle op with a backward pass into [`AttentionNet::params`]:
-    /// `input (b, max_humans, row_features + 1)` (features, then the mask) gives
-    /// `(b, n_actions + 1 + max_humans)`: logits, value, attention weights.
+    /// `input (b, rows, row_features + 1)` (features, then the mask; `rows` =
+    /// [`NetConfig::rows`]) gives `(b, n_actions + 1 + rows)`: logits, value, attention
+    /// weights.
     pub fn forward(&self, input: &Tensor) -> Result<Tensor> {
         let op = AttentionOp::new(self.cfg.clone(), self.layout.clone());
         Ok(input.apply_op2(self.params.as_tensor(), op)?)
     }
 
     /// The same forward pass without a candle graph, for acting: `input` holds
-    /// `b × max_humans × (row_features + 1)` values.
+    /// `b × rows × (row_features + 1)` values.
     pub fn forward_values(&self, input: &[f32], b: usize) -> Result<Output> {
-        let want = b * self.cfg.max_humans * self.cfg.input_width();
+        let want = b * self.cfg.rows() * self.cfg.input_width();
         if input.len() != want {
             return Err(Error::Shape {
                 what: "network input",
@@ -119,11 +120,7 @@ impl AttentionNet {
     pub fn forward_with(&self, flat: &[f32], input: &[f32], b: usize) -> Output {
         let parts = fused::forward_split(&self.cfg, &self.layout, flat, input, b);
         let rows = fused::joined_output(&parts);
-        let (a, ow, n) = (
-            self.cfg.n_actions,
-            self.cfg.output_width(),
-            self.cfg.max_humans,
-        );
+        let (a, ow, n) = (self.cfg.n_actions, self.cfg.output_width(), self.cfg.rows());
         let mut out = Output {
             logits: Vec::with_capacity(b * a),
             values: Vec::with_capacity(b),

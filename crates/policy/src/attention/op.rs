@@ -43,7 +43,7 @@ impl CustomOp2 for AttentionOp {
         let input = contiguous(s1, l1, "groupnav network: input")?;
         let params = contiguous(s2, l2, "groupnav network: parameters")?;
         let dims = l1.dims();
-        let (n, w) = (self.cfg.max_humans, self.cfg.input_width());
+        let (n, w) = (self.cfg.rows(), self.cfg.input_width());
         if dims.len() != 3 || dims[1] != n || dims[2] != w {
             return Err(candle_core::Error::Msg(format!(
                 "groupnav network: input shape {dims:?}, expected (batch, {n}, {w})"

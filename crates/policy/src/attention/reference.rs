@@ -49,10 +49,12 @@ impl Module for Mlp {
 }
 
 /// The network (Table II): MLP1 `embedding`, MLP2 `interaction`, MLP3 `attention` (to one
-/// score), MLP4 `joint`, and the `policy` and `value` heads.
+/// score), MLP4 `joint`, and the `policy` and `value` heads; a wall-aware network also has
+/// the wall rows' embedding `walls`.
 pub struct AttentionReference {
     cfg: NetConfig,
     embedding: Mlp,
+    walls: Option<Mlp>,
     interaction: Mlp,
     attention: Mlp,
     joint: Mlp,
@@ -68,6 +70,16 @@ impl AttentionReference {
         scores.push(1);
         Ok(Self {
             embedding: Mlp::new(cfg.row_features, &cfg.mlp1, false, vb.pp("embedding"))?,
+            walls: if cfg.sees_walls() {
+                Some(Mlp::new(
+                    cfg.row_features,
+                    &cfg.mlp_walls,
+                    false,
+                    vb.pp("walls"),
+                )?)
+            } else {
+                None
+            },
             interaction: Mlp::new(e, &cfg.mlp2, true, vb.pp("interaction"))?,
             attention: Mlp::new(2 * e, &scores, true, vb.pp("attention"))?,
             joint: Mlp::new(
@@ -82,13 +94,22 @@ impl AttentionReference {
         })
     }
 
-    /// `input (b, n, f + 1)` (the features of every row, then its mask) to the output rows
-    /// `(b, n_actions + 1 + n)`: logits, value, attention weights.
+    /// `input (b, n, f + 1)` (the features of every row, then its mask; the pedestrian rows,
+    /// then the wall rows) to the output rows `(b, n_actions + 1 + n)`: logits, value,
+    /// attention weights.
     pub fn forward(&self, input: &Tensor) -> Result<Tensor> {
         let (f, s) = (self.cfg.row_features, self.cfg.self_features);
+        let (nh, nw) = (self.cfg.max_humans, self.cfg.max_walls);
         let x = input.narrow(2, 0, f)?; // (b, n, f)
         let mask = input.narrow(2, f, 1)?; // (b, n, 1)
-        let e = self.embedding.forward(&x)?; // (b, n, e)
+        let e = match &self.walls {
+            None => self.embedding.forward(&x)?, // (b, n, e)
+            Some(walls) => {
+                let people = self.embedding.forward(&x.narrow(1, 0, nh)?)?; // (b, nh, e)
+                let walls = walls.forward(&x.narrow(1, nh, nw)?)?; // (b, nw, e)
+                Tensor::cat(&[&people, &walls], 1)? // (b, n, e)
+            }
+        };
         let count = mask.sum_keepdim(1)?.maximum(1.0)?; // (b, 1, 1)
         let mean = e
             .broadcast_mul(&mask)?

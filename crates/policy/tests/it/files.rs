@@ -60,3 +60,44 @@ fn bad_files_are_errors_that_name_the_file() {
         .to_string();
     assert!(err.contains("nope/none.safetensors"), "{err}");
 }
+
+#[test]
+fn a_wall_aware_model_round_trips_with_its_input_and_paper_files_say_nothing_of_walls() {
+    let cfg = NetConfig {
+        max_walls: 12,
+        mlp_walls: vec![150, 100],
+        ..NetConfig::default()
+    };
+    let net = AttentionNet::new(cfg.clone(), 4).unwrap();
+    let path = tmp("walls.safetensors");
+    file::save_reading(
+        &net,
+        "groupnav-walls",
+        "wall-rows/1",
+        serde_json::Value::Null,
+        &path,
+    )
+    .unwrap();
+    let (back, info) = file::load(&path).unwrap();
+    assert_eq!(info.net, cfg);
+    assert_eq!(info.observation, "wall-rows/1");
+    assert_eq!(back.flat().unwrap(), net.flat().unwrap());
+    assert!(
+        back.layout()
+            .params
+            .iter()
+            .any(|p| p.name == "walls.1.weight")
+    );
+    // The paper's network writes neither wall field (its files keep their bytes).
+    let paper = AttentionNet::new(NetConfig::default(), 4).unwrap();
+    let bytes = file::to_bytes(&paper, "m", serde_json::Value::Null).unwrap();
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(!text.contains("max_walls") && !text.contains("mlp_walls"));
+    // A wall MLP that does not end at MLP1's width is refused by name.
+    let bad = NetConfig {
+        mlp_walls: vec![150, 90],
+        ..cfg
+    };
+    let err = AttentionNet::new(bad, 1).unwrap_err().to_string();
+    assert!(err.contains("mlp_walls") && err.contains("100"), "{err}");
+}

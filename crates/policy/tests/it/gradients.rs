@@ -6,17 +6,24 @@ use policy::{AttentionNet, Layout, NetConfig, reference_forward};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// `b` samples with between 1 and all rows real (real rows first, as the environment
-/// writes them), features in [−2, 2], and the same robot features in every row.
+/// `b` samples with between 1 and all pedestrian rows real and between 0 and all wall rows
+/// real (real rows first in each part, as the environment writes them), features in
+/// [−2, 2], and the same robot features in every row.
 fn batch(cfg: &NetConfig, b: usize, seed: u64) -> Vec<f32> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let (n, f, s) = (cfg.max_humans, cfg.row_features, cfg.self_features);
-    let mut out = Vec::with_capacity(b * n * (f + 1));
+    let mut out = Vec::with_capacity(b * cfg.rows() * (f + 1));
     for k in 0..b {
         let real = 1 + (k * 7 + 3) % n;
+        let walls = (k * 5 + 1) % (cfg.max_walls + 1);
         let me: Vec<f32> = (0..s).map(|_| rng.random_range(-2.0..2.0)).collect();
-        for slot in 0..n {
-            if slot < real {
+        for slot in 0..cfg.rows() {
+            let is_real = if slot < n {
+                slot < real
+            } else {
+                slot - n < walls
+            };
+            if is_real {
                 out.extend_from_slice(&me);
                 out.extend((s..f).map(|_| rng.random_range(-2.0f32..2.0)));
                 out.push(1.0);
@@ -38,6 +45,25 @@ fn tiny() -> NetConfig {
         mlp3: vec![4, 3],
         mlp4: vec![7, 6, 5],
         n_actions: 4,
+        ..NetConfig::default()
+    }
+}
+
+/// [`tiny`] with four wall rows and their own two-layer embedding.
+fn tiny_walls() -> NetConfig {
+    NetConfig {
+        max_walls: 4,
+        mlp_walls: vec![5, 4],
+        ..tiny()
+    }
+}
+
+/// The paper's network with 12 wall rows.
+fn paper_walls() -> NetConfig {
+    NetConfig {
+        max_walls: 12,
+        mlp_walls: vec![150, 100],
+        ..NetConfig::default()
     }
 }
 
@@ -70,10 +96,14 @@ fn max_rel(a: &[f32], b: &[f32]) -> f32 {
 
 fn check_against_reference(cfg: NetConfig, b: usize) {
     let net = AttentionNet::new(cfg.clone(), 5).unwrap();
+    // Biases off zero: a layer whose inputs all died would otherwise sit exactly on ReLU's
+    // kink, where candle and the fused pass take different one-sided derivatives.
+    let shifted: Vec<f32> = net.flat().unwrap().iter().map(|v| v + 0.01).collect();
+    net.set_flat(&shifted).unwrap();
     let input = batch(&cfg, b, 9);
     let x = Tensor::from_vec(
         input.clone(),
-        (b, cfg.max_humans, cfg.input_width()),
+        (b, cfg.rows(), cfg.input_width()),
         &Device::Cpu,
     )
     .unwrap();
@@ -119,14 +149,69 @@ fn fused_equals_candle_ops_paper_network() {
 }
 
 #[test]
+fn wall_aware_fused_equals_candle_ops() {
+    check_against_reference(tiny_walls(), 7);
+    check_against_reference(paper_walls(), 33);
+}
+
+#[test]
+fn without_wall_rows_a_wall_aware_network_is_the_paper_network() {
+    // The shared layers start as the paper network's for the same seed (the walls' own
+    // are drawn last), so with every wall row masked the two give the same bits.
+    let (paper, walls) = (NetConfig::default(), paper_walls());
+    let (a, b) = (
+        AttentionNet::new(paper.clone(), 4).unwrap(),
+        AttentionNet::new(walls.clone(), 4).unwrap(),
+    );
+    let flat_a = a.flat().unwrap();
+    let flat_b = b.flat().unwrap();
+    for p in &a.layout().params {
+        let q = b.layout().params.iter().find(|q| q.name == p.name).unwrap();
+        assert_eq!(
+            flat_a[p.offset..p.offset + p.len()],
+            flat_b[q.offset..q.offset + q.len()],
+            "{}",
+            p.name
+        );
+    }
+    let n = 5;
+    let input = batch(&paper, n, 3);
+    let w = paper.input_width();
+    let mut padded = Vec::new();
+    for sample in input.chunks_exact(paper.rows() * w) {
+        padded.extend_from_slice(sample);
+        padded.extend(std::iter::repeat_n(0.0, walls.max_walls * w));
+    }
+    let (x, y) = (
+        a.forward_values(&input, n).unwrap(),
+        b.forward_values(&padded, n).unwrap(),
+    );
+    assert_eq!(x.logits, y.logits);
+    assert_eq!(x.values, y.values);
+    // A real wall row changes the output.
+    padded[paper.rows() * w..paper.rows() * w + w].fill(0.5);
+    padded[paper.rows() * w + paper.row_features] = 1.0;
+    let z = b.forward_values(&padded, n).unwrap();
+    assert_ne!(z.logits[..paper.n_actions], y.logits[..paper.n_actions]);
+}
+
+#[test]
 fn reference_gradients_equal_finite_differences_in_f64() {
+    finite_differences(tiny());
+}
+
+#[test]
+fn wall_aware_reference_gradients_equal_finite_differences_in_f64() {
+    finite_differences(tiny_walls());
+}
+
+fn finite_differences(cfg: NetConfig) {
     // The reference network in f64: autograd against central differences, every parameter.
-    let cfg = tiny();
     let layout = Layout::new(&cfg);
     let b = 4;
     let x = Tensor::from_vec(
         batch(&cfg, b, 2),
-        (b, cfg.max_humans, cfg.input_width()),
+        (b, cfg.rows(), cfg.input_width()),
         &Device::Cpu,
     )
     .unwrap()
@@ -171,14 +256,24 @@ fn reference_gradients_equal_finite_differences_in_f64() {
 
 #[test]
 fn fused_gradients_equal_the_f64_reference() {
+    against_f64_reference(tiny());
+}
+
+#[test]
+fn wall_aware_fused_gradients_equal_the_f64_reference() {
+    against_f64_reference(tiny_walls());
+}
+
+fn against_f64_reference(cfg: NetConfig) {
     // The fused f32 op against the f64 reference's autograd (itself checked above).
-    let cfg = tiny();
     let layout = Layout::new(&cfg);
     let b = 6;
     let input = batch(&cfg, b, 4);
     let net = AttentionNet::new(cfg.clone(), 3).unwrap();
-    let x32 =
-        Tensor::from_vec(input, (b, cfg.max_humans, cfg.input_width()), &Device::Cpu).unwrap();
+    // Off ReLU's kink, as in `check_against_reference`.
+    let shifted: Vec<f32> = net.flat().unwrap().iter().map(|v| v + 0.01).collect();
+    net.set_flat(&shifted).unwrap();
+    let x32 = Tensor::from_vec(input, (b, cfg.rows(), cfg.input_width()), &Device::Cpu).unwrap();
     let g32: Vec<f32> = loss(
         &net.forward(&x32).unwrap(),
         &coefficients(&cfg, b, DType::F32),
@@ -222,7 +317,7 @@ fn same_results_on_one_and_two_threads() {
             let net = AttentionNet::new(cfg.clone(), 11).unwrap();
             let x = Tensor::from_vec(
                 input.clone(),
-                (b, cfg.max_humans, cfg.input_width()),
+                (b, cfg.rows(), cfg.input_width()),
                 &Device::Cpu,
             )
             .unwrap();
@@ -244,7 +339,15 @@ fn same_results_on_one_and_two_threads() {
 
 #[test]
 fn masked_rows_change_nothing() {
-    let cfg = NetConfig::default();
+    masked_rows(NetConfig::default());
+}
+
+#[test]
+fn masked_wall_rows_change_nothing() {
+    masked_rows(paper_walls());
+}
+
+fn masked_rows(cfg: NetConfig) {
     let net = AttentionNet::new(cfg.clone(), 2).unwrap();
     let mut input = batch(&cfg, 4, 6);
     let before = net.forward_values(&input, 4).unwrap();
@@ -258,7 +361,7 @@ fn masked_rows_change_nothing() {
     let after = net.forward_values(&input, 4).unwrap();
     assert_eq!(before, after);
     for k in 0..4 {
-        let s: f32 = before.attention[k * cfg.max_humans..(k + 1) * cfg.max_humans]
+        let s: f32 = before.attention[k * cfg.rows()..(k + 1) * cfg.rows()]
             .iter()
             .sum();
         assert!((s - 1.0).abs() < 1e-5);
