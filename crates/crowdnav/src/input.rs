@@ -2,13 +2,16 @@
 //! ([`InputLayout`]) that model files record and every reader (the evaluation, the trainers,
 //! the Python environments) writes through this one function.
 //!
-//! `rotated-rows/1` (the only layout so far): `rows` rows of the 13 features of
-//! [`crate::rotate`] (SARL's robot-centric joint state), then a mask value (1 for a real
-//! pedestrian, 0 for a padding row of zeros). Real pedestrians come first, in index order.
+//! - `rotated-rows/1` (the paper's): `rows` rows of the 13 features of [`crate::rotate`]
+//!   (SARL's robot-centric joint state), then a mask value (1 for a real pedestrian, 0 for
+//!   a padding row of zeros). Real pedestrians come first, in index order.
+//! - `wall-rows/1` (a wall-aware network's): `rows` pedestrian rows (the nearest
+//!   pedestrians), then `walls` wall rows, each 13 features and a mask, in the frame along
+//!   the way round the walls ([`Env::write_wall_rows`], `crate::sensing`).
 
 use std::fmt;
 
-use crate::{Env, EnvConfig, JOINT_STATE_LEN};
+use crate::{Env, EnvConfig, JOINT_STATE_LEN, SensingScratch};
 
 /// Width of one row of `rotated-rows/1`: the 13 rotated features, then the mask.
 pub const ROTATED_ROW: usize = JOINT_STATE_LEN + 1;
@@ -18,6 +21,8 @@ pub const ROTATED_ROW: usize = JOINT_STATE_LEN + 1;
 pub enum InputKind {
     /// One row per pedestrian slot: [`crate::rotate`]'s 13 features and a mask.
     RotatedRows,
+    /// Pedestrian rows, then wall rows ([`Env::write_wall_rows`]).
+    WallRows,
 }
 
 impl InputKind {
@@ -25,6 +30,7 @@ impl InputKind {
     pub fn name(self) -> &'static str {
         match self {
             Self::RotatedRows => "rotated-rows",
+            Self::WallRows => "wall-rows",
         }
     }
 }
@@ -38,17 +44,38 @@ pub struct InputLayout {
     pub version: u32,
     /// Pedestrian rows, real ones first, the rest masked.
     pub rows: usize,
+    /// Wall rows after them (0 for `rotated-rows`).
+    pub walls: usize,
 }
 
 impl fmt::Display for InputLayout {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{} × {} rows", self.name(), self.rows)
+        if self.walls > 0 {
+            write!(
+                f,
+                "{} × {} pedestrian and {} wall rows",
+                self.name(),
+                self.rows,
+                self.walls
+            )
+        } else {
+            write!(f, "{} × {} rows", self.name(), self.rows)
+        }
     }
+}
+
+/// Scratch space of [`InputLayout::write`], kept between calls (or a fresh default).
+#[derive(Debug, Clone, Default)]
+pub struct InputScratch {
+    rows: Vec<f32>,
+    sensing: SensingScratch,
 }
 
 impl InputLayout {
     /// The name a model file records for the paper's input (files that record none mean it).
     pub const ROTATED_ROWS_V1: &'static str = "rotated-rows/1";
+    /// The name of a wall-aware network's input.
+    pub const WALL_ROWS_V1: &'static str = "wall-rows/1";
 
     /// The paper's input with `rows` pedestrian rows.
     pub fn rotated_rows(rows: usize) -> Self {
@@ -56,13 +83,34 @@ impl InputLayout {
             kind: InputKind::RotatedRows,
             version: 1,
             rows,
+            walls: 0,
         }
     }
 
-    /// The layout a model file names (`kind/version`), with `rows` rows; `None` for a name
-    /// this version of groupnav does not know.
-    pub fn parse(name: &str, rows: usize) -> Option<Self> {
-        (name == Self::ROTATED_ROWS_V1).then(|| Self::rotated_rows(rows))
+    /// A wall-aware input: `rows` pedestrian rows, then `walls` wall rows.
+    pub fn wall_rows(rows: usize, walls: usize) -> Self {
+        Self {
+            kind: InputKind::WallRows,
+            version: 1,
+            rows,
+            walls,
+        }
+    }
+
+    /// The layout a model file names (`kind/version`), with `rows` pedestrian rows and
+    /// `walls` wall rows; `None` for a name this version of groupnav does not know (or
+    /// wall rows where the layout has none).
+    pub fn parse(name: &str, rows: usize, walls: usize) -> Option<Self> {
+        match name {
+            Self::ROTATED_ROWS_V1 if walls == 0 => Some(Self::rotated_rows(rows)),
+            Self::WALL_ROWS_V1 => Some(Self::wall_rows(rows, walls)),
+            _ => None,
+        }
+    }
+
+    /// Whether the input shows walls.
+    pub fn sees_walls(&self) -> bool {
+        self.kind == InputKind::WallRows
     }
 
     /// The environment's own observation: `humans.max_humans` rows.
@@ -85,20 +133,30 @@ impl InputLayout {
         ROTATED_ROW
     }
 
+    /// Rows in one input (pedestrian and wall rows).
+    pub fn total_rows(&self) -> usize {
+        self.rows + self.walls
+    }
+
     /// Values in one input.
     pub fn len(&self) -> usize {
-        self.rows * self.row_width()
+        self.total_rows() * self.row_width()
     }
 
     /// Whether the input holds nothing (no rows).
     pub fn is_empty(&self) -> bool {
-        self.rows == 0
+        self.total_rows() == 0
     }
 
     /// Writes the input of `env` into `out` ([`Self::len`] values); `scratch` is reused
     /// between calls.
-    pub fn write(&self, env: &Env, scratch: &mut Vec<f32>, out: &mut [f32]) {
+    pub fn write(&self, env: &Env, scratch: &mut InputScratch, out: &mut [f32]) {
+        if self.kind == InputKind::WallRows {
+            env.write_wall_rows(self.rows, self.walls, &mut scratch.sensing, out);
+            return;
+        }
         let n = self.rows;
+        let scratch = &mut scratch.rows;
         scratch.resize(n * JOINT_STATE_LEN + n, 0.0);
         let (rows, mask) = scratch.split_at_mut(n * JOINT_STATE_LEN);
         env.write_joint_state(rows, mask);
@@ -120,10 +178,9 @@ impl InputLayout {
         env: &EnvConfig,
     ) -> Result<(), String> {
         let actions = 1 + env.actions.speed_samples * env.actions.rotation_samples;
-        if row_features != self.row_features()
-            || self.rows != env.humans.max_humans
-            || n_actions != actions
-        {
+        // Wall rows hold the nearest pedestrians: any number of them fits.
+        let rows_fit = self.sees_walls() || self.rows == env.humans.max_humans;
+        if row_features != self.row_features() || !rows_fit || n_actions != actions {
             return Err(format!(
                 "the network reads {} rows of {} features and has {} actions; the environment writes {} rows of {} and has {} actions",
                 self.rows,
@@ -149,7 +206,7 @@ mod tests {
         let env = Env::new(cfg.clone(), 0).unwrap();
         let layout = InputLayout::of_env(&cfg);
         let mut out = vec![0f32; layout.len()];
-        layout.write(&env, &mut Vec::new(), &mut out);
+        layout.write(&env, &mut InputScratch::default(), &mut out);
         let masks: Vec<f32> = out.chunks_exact(ROTATED_ROW).map(|r| r[13]).collect();
         assert_eq!(masks, [1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
         // Feature 0 is the robot's distance to its goal (8 m at the start), in every real row.
@@ -165,9 +222,14 @@ mod tests {
     fn a_layout_round_trips_through_its_name_and_unknown_names_are_refused() {
         let l = InputLayout::rotated_rows(10);
         assert_eq!(l.name(), InputLayout::ROTATED_ROWS_V1);
-        assert_eq!(InputLayout::parse(&l.name(), 10), Some(l));
-        assert_eq!(InputLayout::parse("rotated-rows/2", 10), None);
-        assert_eq!(InputLayout::parse("walls/1", 10), None);
+        assert_eq!(InputLayout::parse(&l.name(), 10, 0), Some(l));
+        assert_eq!(InputLayout::parse("rotated-rows/2", 10, 0), None);
+        assert_eq!(InputLayout::parse("walls/1", 10, 0), None);
+        assert_eq!(InputLayout::parse(&l.name(), 10, 4), None);
+        let w = InputLayout::wall_rows(10, 16);
+        assert_eq!(w.name(), InputLayout::WALL_ROWS_V1);
+        assert_eq!(InputLayout::parse(&w.name(), 10, 16), Some(w));
+        assert_eq!(w.len(), 26 * ROTATED_ROW);
     }
 
     #[test]

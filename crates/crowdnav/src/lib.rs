@@ -37,6 +37,7 @@ mod reward;
 mod scenario;
 mod scripted;
 pub mod seed;
+pub mod sensing;
 pub mod suite;
 mod traffic;
 mod vec_env;
@@ -50,7 +51,7 @@ pub use config::{
 pub use crowd_geom::{Real, Vec2};
 pub use env::{Env, Hit, Outcome, Step};
 pub use error::{Error, Result};
-pub use input::{InputKind, InputLayout};
+pub use input::{InputKind, InputLayout, InputScratch};
 pub use lookahead::{Lookahead, Propagation};
 pub use obs::{
     HUMAN_STATE_LEN, JOINT_STATE_LEN, ROBOT_STATE_LEN, RobotFrame, RobotState, SELF_STATE_LEN,
@@ -60,5 +61,6 @@ pub use record::StepRecord;
 pub use reward::RewardTerms;
 pub use scenario::{PedPlan, Scene, sample_group_sizes, sample_scene};
 pub use scripted::{PedestrianEntry, Place, RobotPlan, ScenarioSpec};
+pub use sensing::{SensedPiece, SensingScratch, WALL_PIECE, WALL_RANGE};
 pub use vec_env::{Autoreset, Transition, VecEnv};
 pub use walls::{WallConfig, Walls};

@@ -75,8 +75,19 @@ impl RobotFrame {
         }
     }
 
+    /// The frame of `robot` with its x-axis along the unit vector `direction` (a way round
+    /// the walls, [`crate::Env::guided_frame`]) and the paper's goal distance.
+    pub fn along(robot: &RobotState, direction: Vec2) -> Self {
+        Self {
+            cos: direction.x,
+            sin: direction.y,
+            goal_dist: (robot.goal - robot.position).length(),
+        }
+    }
+
+    /// `v` (a world-frame vector) in this frame.
     #[inline]
-    fn turn(&self, v: Vec2) -> Vec2 {
+    pub(crate) fn turn(&self, v: Vec2) -> Vec2 {
         Vec2::new(
             v.x * self.cos + v.y * self.sin,
             v.y * self.cos - v.x * self.sin,

@@ -169,7 +169,9 @@ impl VecEnv {
     pub fn write_inputs(&self, layout: &InputLayout, out: &mut [f32]) {
         out.par_chunks_mut(layout.len())
             .zip(self.envs.par_iter())
-            .for_each_init(Vec::new, |scratch, (o, env)| layout.write(env, scratch, o));
+            .for_each_init(crate::InputScratch::default, |scratch, (o, env)| {
+                layout.write(env, scratch, o)
+            });
     }
 }
 

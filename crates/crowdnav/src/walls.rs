@@ -105,6 +105,11 @@ impl Walls {
         self.grid.segments()
     }
 
+    /// The segments' spatial index.
+    pub(crate) fn grid(&self) -> &SegmentGrid {
+        &self.grid
+    }
+
     /// The wall entry that segment `segment` belongs to.
     pub fn owner(&self, segment: usize) -> usize {
         self.owner[segment]

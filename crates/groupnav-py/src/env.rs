@@ -46,7 +46,7 @@ pub struct EnvCore {
     setting: String,
     env: Env,
     seed: u64,
-    scratch: Vec<f32>,
+    scratch: crowdnav::InputScratch,
     trial: Option<TrialRecorder>,
     last: Option<Step>,
 }
@@ -77,7 +77,7 @@ impl EnvCore {
             setting,
             env,
             seed,
-            scratch: Vec::new(),
+            scratch: Default::default(),
             trial: None,
             last: None,
         })

@@ -189,7 +189,7 @@ fn model_error(e: eval::Error) -> PyErr {
 struct Running {
     env: Env,
     trial: TrialRecorder,
-    scratch: Vec<f32>,
+    scratch: crowdnav::InputScratch,
 }
 
 /// The `trials` trials of one setting, stepped together for a Python policy.
@@ -257,7 +257,7 @@ impl TrialBatch {
                 Ok(Some(Running {
                     env,
                     trial,
-                    scratch: Vec::new(),
+                    scratch: Default::default(),
                 }))
             })
             .collect::<PyResult<Vec<_>>>()?;

@@ -167,7 +167,11 @@ impl PolicyCore {
         let env = self.observed_env(robot, goal, pedestrians)?;
         let (net, flat) = self.attention_net("value()")?;
         let mut input = vec![0f32; net.config().max_humans * net.config().input_width()];
-        eval::acting::learned::layout(net.config()).write(&env, &mut Vec::new(), &mut input);
+        eval::acting::learned::layout(net.config()).write(
+            &env,
+            &mut Default::default(),
+            &mut input,
+        );
         Ok(net.forward_with(flat, &input, 1).values[0] as f64)
     }
 }

@@ -77,8 +77,9 @@ impl Default for PpoConfig {
     }
 }
 
-/// Where training runs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+/// Where training runs. Two are equal when what a config file says is (the scenarios'
+/// configs read from their files are not compared, as `env_config`'s are not).
+#[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldConfig {
     /// Environment config file, relative to the workspace root (default:
@@ -99,6 +100,46 @@ pub struct WorldConfig {
     /// Settings the environments cycle through, e.g. `stochastic/10` (default: the paper's
     /// four; environment k runs setting k mod 4).
     pub settings: Vec<String>,
+    /// Scenarios of the suite the environments cycle through after the settings, by name
+    /// (`configs/scenarios/NAME.toml`; default: none). Each runs with its own walls and
+    /// pedestrians and this run's reward terms; only a wall-aware network (`net.max_walls`
+    /// > 0) can train on them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub scenarios: Vec<String>,
+    /// The scenarios' configs, in `scenarios`' order: read by whoever reads this config
+    /// (`train`, from the checkout's `configs/scenarios/`), never written.
+    #[serde(skip)]
+    pub scenario_configs: Vec<crowdnav::EnvConfig>,
+}
+
+impl PartialEq for WorldConfig {
+    fn eq(&self, other: &Self) -> bool {
+        // Every field named, so that a new one cannot be left out by mistake.
+        let Self {
+            env_config,
+            group_reward,
+            group_distance,
+            collision_reward,
+            settings,
+            scenarios,
+            scenario_configs: _,
+        } = self;
+        (
+            env_config,
+            group_reward,
+            group_distance,
+            collision_reward,
+            settings,
+            scenarios,
+        ) == (
+            &other.env_config,
+            &other.group_reward,
+            &other.group_distance,
+            &other.collision_reward,
+            &other.settings,
+            &other.scenarios,
+        )
+    }
 }
 
 impl Default for WorldConfig {
@@ -111,6 +152,8 @@ impl Default for WorldConfig {
             settings: ["single/5", "single/10", "stochastic/5", "stochastic/10"]
                 .map(String::from)
                 .to_vec(),
+            scenarios: Vec::new(),
+            scenario_configs: Vec::new(),
         }
     }
 }

@@ -45,7 +45,7 @@ impl Track {
             Some(outcome) => {
                 let final_input = (outcome == Outcome::Timeout).then(|| {
                     let mut o = vec![0f32; layout.len()];
-                    layout.write(t.env, &mut Vec::new(), &mut o);
+                    layout.write(t.env, &mut Default::default(), &mut o);
                     o
                 });
                 ended = Some(Ended {
@@ -110,7 +110,7 @@ pub(crate) struct Timings {
 #[derive(Debug, Clone)]
 pub(crate) struct Rollout {
     pub(crate) n_envs: usize,
-    /// Input width of one sample (`max_humans × (row_features + 1)`).
+    /// Input width of one sample (`rows × (row_features + 1)`).
     pub(crate) width: usize,
     pub(crate) obs: Vec<f32>,
     pub(crate) actions: Vec<u32>,
@@ -153,7 +153,7 @@ impl Rollout {
 impl Trainer {
     /// The input layout of the trained network.
     pub(crate) fn layout(&self) -> InputLayout {
-        InputLayout::rotated_rows(self.cfg.net.max_humans)
+        eval::acting::learned::layout(&self.cfg.net)
     }
 
     /// Runs `n_steps` steps of every environment, sampling actions from the policy with

@@ -8,11 +8,11 @@ use std::time::Instant;
 use crowdnav::{Autoreset, Env, EnvConfig, VecEnv};
 use policy::AttentionNet;
 
-use crate::Result;
 use crate::adam::Adam;
 use crate::config::TrainConfig;
 use crate::rollout::{Episodes, Timings, Track};
 use crate::update::{UpdateParts, UpdateStats};
+use crate::{Error, Result};
 
 /// What one iteration did.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -105,17 +105,38 @@ impl std::fmt::Debug for Trainer {
     }
 }
 
-/// The environment configs of a run: `base` with the run's C_group, one per setting.
+/// The environment configs of a run: `base` with the run's reward terms, one per setting,
+/// then each of `world.scenarios` with the same reward terms.
 pub fn setting_configs(cfg: &TrainConfig, base: &EnvConfig) -> Result<Vec<EnvConfig>> {
-    let mut base = base.clone();
-    base.reward.group = cfg.world.group_reward;
-    if let Some(d) = cfg.world.group_distance {
-        base.reward.d_group = d;
+    let with_reward = |c: &EnvConfig| {
+        let mut c = c.clone();
+        c.reward.group = cfg.world.group_reward;
+        if let Some(d) = cfg.world.group_distance {
+            c.reward.d_group = d;
+        }
+        if let Some(x) = cfg.world.collision_reward {
+            c.reward.collision = x;
+        }
+        c
+    };
+    let mut out = trainer::setting_configs(&cfg.world.settings, &cfg.net, &with_reward(base))?;
+    let world = &cfg.world;
+    if world.scenario_configs.len() != world.scenarios.len() {
+        return Err(Error::Config {
+            path: "world.scenarios".into(),
+            message: format!(
+                "{} scenarios named, {} read (the trainer's caller reads their files)",
+                world.scenarios.len(),
+                world.scenario_configs.len()
+            ),
+        });
     }
-    if let Some(c) = cfg.world.collision_reward {
-        base.reward.collision = c;
+    for (name, c) in world.scenarios.iter().zip(&world.scenario_configs) {
+        let c = with_reward(c);
+        trainer::scenario_fits(name, &cfg.net, &c)?;
+        out.push(c);
     }
-    trainer::setting_configs(&cfg.world.settings, &cfg.net, &base)
+    Ok(out)
 }
 
 impl Trainer {
@@ -255,7 +276,8 @@ impl Trainer {
 
     /// Writes the current parameters as a model file named by the config.
     pub fn save_model(&self, path: &Path, extra: serde_json::Value) -> Result<()> {
-        policy::file::save(&self.net, &self.cfg.name, extra, path)?;
+        let observation = self.layout().name();
+        policy::file::save_reading(&self.net, &self.cfg.name, &observation, extra, path)?;
         Ok(())
     }
 }

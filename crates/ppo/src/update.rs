@@ -216,7 +216,7 @@ impl Trainer {
 
         // Forward: logits, value, log-probabilities.
         let clock = Instant::now();
-        let shape = (m, net_cfg.max_humans, net_cfg.input_width());
+        let shape = (m, net_cfg.rows(), net_cfg.input_width());
         let x = Tensor::from_vec(mb.obs.clone(), shape, &dev)?;
         let out = self.net.forward(&x)?;
         parts.forward_s += clock.elapsed().as_secs_f64();

@@ -12,4 +12,4 @@ mod settings;
 
 pub use error::{Error, Result, invalid};
 pub use saves::{Resumes, Saves};
-pub use settings::setting_configs;
+pub use settings::{scenario_fits, setting_configs};

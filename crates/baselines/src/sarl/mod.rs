@@ -441,7 +441,7 @@ fn run_episode(
         rewards: Vec::new(),
         outcome: Outcome::Timeout,
     };
-    let mut scratch = Vec::new();
+    let mut scratch = crowdnav::InputScratch::default();
     loop {
         let at = trace.inputs.len();
         trace.inputs.resize(at + width, 0.0);

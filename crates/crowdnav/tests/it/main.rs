@@ -6,4 +6,5 @@ mod golden;
 mod lookahead;
 mod properties;
 mod scenes;
+mod sensing;
 mod walls;

@@ -143,15 +143,19 @@ impl Choice {
                 });
             }
             let (net, info) = policy::file::load(path).map_err(|e| model_error(path, e))?;
-            if crowdnav::InputLayout::parse(&info.observation, net.config().max_humans)
-                != Some(crate::acting::learned::layout(net.config()))
+            let wants = crate::acting::learned::layout(net.config());
+            if crowdnav::InputLayout::parse(
+                &info.observation,
+                net.config().max_humans,
+                net.config().max_walls,
+            ) != Some(wants)
             {
                 return Err(model_error(
                     path,
                     format!(
-                        "the model reads the input `{}`, which this evaluation cannot build (it builds `{}`)",
+                        "the model reads the input `{}`, which this evaluation cannot build for its network (it builds `{}`)",
                         info.observation,
-                        crowdnav::InputLayout::ROTATED_ROWS_V1
+                        wants.name()
                     ),
                 ));
             }
@@ -194,6 +198,7 @@ impl Choice {
             ),
         };
         if env.has_walls()
+            && !self.sees_walls()
             && let Some(path) = self.model_path()
         {
             return Err(Error::Model {
@@ -218,6 +223,18 @@ impl Choice {
                     Ok(())
                 }
             }
+        }
+    }
+
+    /// Whether the policy sees walls: every built-in robot, and a wall-aware network.
+    pub fn sees_walls(&self) -> bool {
+        match self {
+            Choice::BuiltIn(_) => true,
+            Choice::Shielded { inner, .. } => inner.sees_walls(),
+            Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => {
+                net.config().sees_walls()
+            }
+            Choice::Sail { .. } => false,
         }
     }
 

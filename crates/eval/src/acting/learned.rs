@@ -8,9 +8,14 @@ use policy::{AttentionNet, NetConfig};
 
 use crate::Policy;
 
-/// The input layout a network reads: `rotated-rows/1` with its `max_humans` rows.
+/// The input layout a network reads: `rotated-rows/1` with its `max_humans` rows, or for a
+/// wall-aware network `wall-rows/1` with its `max_humans` and `max_walls` rows.
 pub fn layout(cfg: &NetConfig) -> InputLayout {
-    InputLayout::rotated_rows(cfg.max_humans)
+    if cfg.sees_walls() {
+        InputLayout::wall_rows(cfg.max_humans, cfg.max_walls)
+    } else {
+        InputLayout::rotated_rows(cfg.max_humans)
+    }
 }
 
 /// Whether a network fits an environment configuration ([`InputLayout::check_fits`]).
@@ -24,8 +29,8 @@ pub struct Learned {
     net: Arc<AttentionNet>,
     flat: Arc<Vec<f32>>,
     input: Vec<f32>,
-    scratch: Vec<f32>,
-    /// The attention weights of the last action (one per pedestrian slot).
+    scratch: crowdnav::InputScratch,
+    /// The attention weights of the last action (one per pedestrian slot, then per wall slot).
     pub attention: Vec<f32>,
     /// The logits behind the last action.
     pub logits: Vec<f32>,
@@ -40,12 +45,12 @@ impl Learned {
 
     /// A policy sharing already-read parameters (cheap to clone per trial).
     pub fn with_flat(net: Arc<AttentionNet>, flat: Arc<Vec<f32>>) -> Self {
-        let n = net.config().max_humans * net.config().input_width();
+        let n = net.config().rows() * net.config().input_width();
         Self {
             net,
             flat,
             input: vec![0.0; n],
-            scratch: Vec::new(),
+            scratch: Default::default(),
             attention: Vec::new(),
             logits: Vec::new(),
         }
