@@ -229,6 +229,31 @@ impl groupnav_files::TomlConfig for TrainConfig {
 }
 
 impl TrainConfig {
+    /// Reads `world.scenarios`' configs from `configs/scenarios/NAME.toml` under
+    /// `configs` (a checkout's `configs/` folder) into `world.scenario_configs`; `origin`
+    /// names this config in errors (a name not in the suite, a file that does not read).
+    pub fn read_scenarios(&mut self, configs: &Path, origin: &Path) -> Result<()> {
+        let names: Vec<&str> = crowdnav::suite::names().collect();
+        self.world.scenario_configs = self
+            .world
+            .scenarios
+            .iter()
+            .map(|name| {
+                if !names.contains(&name.as_str()) {
+                    return Err(invalid(
+                        origin,
+                        "world.scenarios",
+                        format!("`{name}` is not in the suite ({})", names.join(", ")),
+                    ));
+                }
+                let file = crowdnav::suite::path(configs, name);
+                crowdnav::EnvConfig::from_toml_file(&file)
+                    .map_err(|e| invalid(origin, "world.scenarios", format!("`{name}`: {e}")))
+            })
+            .collect::<Result<_>>()?;
+        Ok(())
+    }
+
     /// Checks every value; `origin` names the config in errors.
     pub fn validate(&self, origin: &Path) -> Result<()> {
         let p = &self.ppo;

@@ -26,25 +26,11 @@ pub fn resolve(spec: &RunSpec) -> Result<(TrainConfig, crowdnav::EnvConfig)> {
     }
     cfg.validate(&path)?;
     let env = crate::env_config(spec, &cfg.world.env_config, &path)?;
-    cfg.world.scenario_configs = cfg
-        .world
-        .scenarios
-        .iter()
-        .map(|name| {
-            if !crowdnav::suite::names().any(|n| n == name) {
-                let names: Vec<&str> = crowdnav::suite::names().collect();
-                return Err(crate::error::config(
-                    path.clone(),
-                    format!(
-                        "world.scenarios: `{name}` is not in the suite ({})",
-                        names.join(", ")
-                    ),
-                ));
-            }
-            let file = crowdnav::suite::path(std::path::Path::new("configs"), name);
-            crate::env_config(spec, &file, &path)
-        })
-        .collect::<Result<_>>()?;
+    if !cfg.world.scenarios.is_empty() {
+        let scenarios = spec.resolve_in_config(Path::new("configs/scenarios"));
+        let configs = scenarios.parent().unwrap_or(Path::new("configs"));
+        cfg.read_scenarios(configs, &path)?;
+    }
     Ok((cfg, env))
 }
 

@@ -75,7 +75,8 @@ fn every_shipped_training_config_parses() {
             {
                 continue;
             }
-            let cfg = TrainConfig::from_toml_file(&path).unwrap();
+            let mut cfg = TrainConfig::from_toml_file(&path).unwrap();
+            cfg.read_scenarios(&root().join("configs"), &path).unwrap();
             ppo::setting_configs(&cfg, &EnvConfig::paper()).unwrap();
             n += 1;
         }
@@ -295,4 +296,40 @@ fn the_run_sets_the_collision_penalty_in_every_setting() {
     }
     let shipped = ppo::setting_configs(&TrainConfig::default(), &base).unwrap();
     assert!(shipped.iter().all(|s| s.reward.collision == 0.25));
+}
+
+#[test]
+fn scenarios_train_only_a_wall_aware_network_and_must_be_in_the_suite() {
+    let configs = root().join("configs");
+    let origin = Path::new("configs/train/x.toml");
+    let mut cfg =
+        TrainConfig::from_toml_str("[world]\nscenarios = [\"narrow_doorway\"]\n", origin).unwrap();
+    // Named but not read: the caller must read them.
+    let err = ppo::setting_configs(&cfg, &EnvConfig::paper()).unwrap_err();
+    assert!(err.to_string().contains("world.scenarios"), "{err}");
+    cfg.read_scenarios(&configs, origin).unwrap();
+    let err = ppo::setting_configs(&cfg, &EnvConfig::paper())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("world.scenarios")
+            && err.contains("narrow_doorway")
+            && err.contains("max_walls"),
+        "{err}"
+    );
+    cfg.net.max_walls = 12;
+    cfg.net.mlp_walls = vec![150, 100];
+    let settings = ppo::setting_configs(&cfg, &EnvConfig::paper()).unwrap();
+    assert_eq!(settings.len(), 5);
+    assert!(settings[4].has_walls());
+    assert_eq!(settings[4].reward.group, cfg.world.group_reward);
+    cfg.world.scenarios = vec!["narrow_door".into()];
+    let err = cfg
+        .read_scenarios(&configs, origin)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("narrow_door") && err.contains("not in the suite"),
+        "{err}"
+    );
 }
