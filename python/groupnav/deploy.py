@@ -34,7 +34,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from ._groupnav import ControllerCore
-from .policy import Policy
+from .policy import Policy, polylines
 
 
 @dataclass(frozen=True)
@@ -60,6 +60,7 @@ class Controller:
         smoothing: float = 0.0,
         forget_after: float = 1.0,
         world: str = "paper",
+        walls=None,
     ) -> None:
         self.policy = model if isinstance(model, Policy) else Policy.load(model, world=world)
         goal = np.asarray(goal, dtype=np.float64).reshape(2)
@@ -68,6 +69,8 @@ class Controller:
             float(smoothing), float(forget_after),
         )
         self._ids: dict[Any, int] = {}
+        if walls is not None:
+            self.set_walls(walls)
 
     def update(self, t: float, robot_pose, pedestrian_poses) -> tuple[float, float]:
         """The command for the poses seen at time ``t`` (s): the robot's ``(x, y)`` or
@@ -85,6 +88,11 @@ class Controller:
         """A new goal; tracks and the robot's velocity stay."""
         g = np.asarray(goal, dtype=np.float64).reshape(2)
         self._core.set_goal((float(g[0]), float(g[1])))
+
+    def set_walls(self, walls) -> None:
+        """The static map in the world frame (``Policy.command``'s ``walls``: segments or
+        polylines), for a model that sees walls."""
+        self._core.set_walls(polylines(walls))
 
     @property
     def tracks(self) -> dict[Any, Track]:

@@ -3,12 +3,17 @@
 Every kind loads: the attention actor-critic (``kind == "actor-critic"``), SARL
 (``"sarl"``) and SocialNCE's students (``"socialnce"``).
 
-- ``act(obs)``: greedy discrete actions of the actor-critic for a batch ``(B, 10, 14)``.
-- ``forward(obs)``: its ``(logits (B, 81), values (B,), attention (B, 10))``.
-- ``command(robot, goal, pedestrians)``: the velocity command ``(vx, vy)`` in m/s for a
-  world-frame state: the robot's ``(px, py, vx, vy)``, its goal and each pedestrian's
-  ``(px, py, vx, vy)`` (``(k, 4)``, what a tracker gives); for every kind, by the code the
-  evaluation acts with, so it equals the environment's action in the same state.
+- ``act(obs)``: greedy discrete actions of the actor-critic for a batch ``(B, rows, 14)``
+  (``rows + wall_rows`` rows for a wall-aware model).
+- ``forward(obs)``: its ``(logits (B, 81), values (B,), attention (B, rows))``.
+- ``command(robot, goal, pedestrians, walls=None)``: the velocity command ``(vx, vy)`` in
+  m/s for a world-frame state: the robot's ``(px, py, vx, vy)``, its goal and each
+  pedestrian's ``(px, py, vx, vy)`` (``(k, 4)``, what a tracker gives), and for a model
+  that sees walls (``sees_walls``: ``groupnav-walls``, or a built-in robot) the static map
+  (``walls``: an ``(n, 4)`` array of segments ``[x1, y1, x2, y2]`` as the environment's
+  ``info["walls"]``, or a list of polylines, each an ``(m, 2)`` array or
+  ``{"points": ..., "closed": bool}``); for every kind, by the code the evaluation acts
+  with, so it equals the environment's action in the same state.
   SARL's lookahead propagates pedestrians as its model file records: at constant velocity
   (the authors' fork, exact from a tracker) or, for models trained with the simulator's
   propagation, by the simulator with goals straight ahead (a tracker knows no goals).
@@ -61,22 +66,59 @@ class Policy:
         """The file's metadata: the training config and how the model acts."""
         return json.loads(self._core.metadata_json())
 
+    @property
+    def rows(self) -> int:
+        """Pedestrian rows the network reads."""
+        return self._core.rows
+
+    @property
+    def wall_rows(self) -> int:
+        """Wall rows it reads after them (0: it cannot see walls)."""
+        return self._core.wall_rows
+
+    @property
+    def sees_walls(self) -> bool:
+        """Whether it sees walls (a wall-aware network, or a built-in robot)."""
+        return self._core.sees_walls
+
     def act(self, obs: np.ndarray) -> np.ndarray:
-        """Greedy discrete actions for a batch of observations ``(B, rows, 14)``."""
+        """Greedy discrete actions for a batch of observations ``(B, rows + wall_rows, 14)``."""
         return self._core.act(_batch(obs))
 
     def forward(self, obs: np.ndarray):
-        """``(logits, values, attention)`` of the attention network for ``(B, rows, 14)``."""
+        """``(logits, values, attention)`` of the attention network for
+        ``(B, rows + wall_rows, 14)``."""
         return self._core.forward(_batch(obs))
 
-    def command(self, robot, goal, pedestrians) -> tuple[float, float]:
+    def command(self, robot, goal, pedestrians, walls=None) -> tuple[float, float]:
         """The velocity command for a world-frame state (see the module doc)."""
-        return self._core.command(*_world(robot, goal, pedestrians))
+        return self._core.command(*_world(robot, goal, pedestrians), polylines(walls))
 
-    def value(self, robot, goal, pedestrians) -> float:
+    def value(self, robot, goal, pedestrians, walls=None) -> float:
         """V(s) of the value head (the actor-critic's critic, SARL's value network) for a
         world-frame state (``command``'s arguments)."""
-        return self._core.value(*_world(robot, goal, pedestrians))
+        return self._core.value(*_world(robot, goal, pedestrians), polylines(walls))
+
+
+def polylines(walls) -> list[tuple[list[tuple[float, float]], bool]]:
+    """A static map as ``(points, closed)`` polylines: ``None`` (no walls), an ``(n, 4)``
+    array of segments ``[x1, y1, x2, y2]``, or a list of polylines (``(m, 2)`` arrays, or
+    ``{"points": ..., "closed": bool}`` as a ``[[scene.walls]]`` entry)."""
+    if walls is None:
+        return []
+    if isinstance(walls, np.ndarray) and walls.ndim == 2 and walls.shape[1] == 4:
+        return [([(float(a), float(b)), (float(c), float(d))], False) for a, b, c, d in walls]
+    out = []
+    for k, wall in enumerate(walls):
+        closed = False
+        if isinstance(wall, dict):
+            closed = bool(wall.get("closed", False))
+            wall = wall["points"]
+        pts = np.asarray(wall, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ValueError(f"walls[{k}] has shape {pts.shape}, expected (m, 2) points")
+        out.append(([(float(x), float(y)) for x, y in pts], closed))
+    return out
 
 
 def _world(robot, goal, pedestrians):

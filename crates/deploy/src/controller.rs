@@ -2,11 +2,11 @@
 //! out (Section V: poses from motion capture, velocities by finite differences, the
 //! policy's `(vx, vy)` times a speed scale).
 
-use crowdnav::{EnvConfig, Vec2};
+use crowdnav::{EnvConfig, Vec2, WallConfig};
 use eval::{Agent, Choice};
 
 use crate::error::{Error, Result};
-use crate::observed::{command, model_rows, observed_env};
+use crate::observed::{command, model_rows, observed_env, reads_nearest};
 use crate::tracker::{Detection, Track, Tracker, TrackerConfig};
 
 /// A controller's parameters (`docs/deploy.md`).
@@ -32,13 +32,16 @@ impl Default for ControllerConfig {
 /// The observation the policy reads is built as in training: the robot's own velocity is
 /// its last *unscaled* command (the holonomic robot moves at its action), whatever speed
 /// scale the robot runs at; when more pedestrians are in view than the model reads, the
-/// nearest ones (ties by the order given), in the order given; with nobody in view it heads
-/// for the goal at up to 1 m/s (the networks need a pedestrian).
+/// nearest ones (ties by the order given), in the order given; with nobody in view the
+/// paper's networks head for the goal at up to 1 m/s (they need a pedestrian), while a
+/// wall-aware network or a built-in robot acts on the empty view. Walls come as a static
+/// map ([`Controller::set_walls`], world frame), seen only by a model that sees walls.
 pub struct Controller {
     choice: Choice,
     agent: Agent,
     env: EnvConfig,
     rows: usize,
+    nearest: bool,
     goal: Vec2,
     speed_scale: f64,
     tracker: Tracker,
@@ -57,8 +60,16 @@ impl Controller {
             });
         }
         check_point("goal", goal)?;
+        if env.has_walls() && !choice.sees_walls() {
+            return Err(Error::Observation(format!(
+                "`{}` cannot see walls and the world has {} of them; give it a world without walls, or use a wall-aware model",
+                choice.name(),
+                env.scene.walls.len()
+            )));
+        }
         Ok(Self {
             rows: model_rows(&choice, &env),
+            nearest: reads_nearest(&choice),
             agent: choice.make(),
             choice,
             env,
@@ -92,6 +103,27 @@ impl Controller {
         Ok(())
     }
 
+    /// The static map: walls as polylines in the world frame (replacing the world's own).
+    /// A model that cannot see walls refuses a map with any; a bad wall is an error that
+    /// names it, and changes nothing.
+    pub fn set_walls(&mut self, walls: Vec<WallConfig>) -> Result<()> {
+        if !walls.is_empty() && !self.choice.sees_walls() {
+            return Err(Error::Observation(format!(
+                "`{}` cannot see walls (it reads pedestrian rows only); give it no map, or use a wall-aware model",
+                self.choice.name()
+            )));
+        }
+        if let Some((k, why)) = walls
+            .iter()
+            .enumerate()
+            .find_map(|(k, w)| w.problem().map(|p| (k, p)))
+        {
+            return Err(Error::Observation(format!("wall {k} {why}")));
+        }
+        self.env.scene.walls = walls;
+        Ok(())
+    }
+
     /// The robot's velocity as the next observation will carry it (world frame, m/s):
     /// normally the last unscaled command; a measured one (odometry) may replace it, as
     /// the simulation in the loop does.
@@ -122,7 +154,7 @@ impl Controller {
         let Some(tracks) = self.tracker.update(t, seen)? else {
             return Ok(self.last);
         };
-        let v = if tracks.is_empty() {
+        let v = if tracks.is_empty() && !self.nearest {
             let d = self.goal - robot;
             let n = (d.x * d.x + d.y * d.y).sqrt();
             if n > 0.0 {
@@ -135,6 +167,7 @@ impl Controller {
             let env = observed_env(
                 &self.env,
                 self.rows,
+                self.nearest,
                 (robot, self.robot_velocity),
                 self.goal,
                 &humans,
@@ -238,6 +271,7 @@ mod tests {
             let probe = observed_env(
                 &EnvConfig::paper(),
                 5,
+                false,
                 (r.position, r.velocity),
                 r.goal,
                 &obs,

@@ -2,7 +2,7 @@
 //! velocities, no goals, no groups): an environment put in that state, acted in by the very
 //! code the evaluation acts with.
 
-use crowdnav::{Action, Env, EnvConfig, Grouping, Scene, Vec2, clip_velocity};
+use crowdnav::{Action, Env, EnvConfig, Grouping, PedPlan, Scene, Vec2, clip_velocity};
 use eval::{Agent, Choice, Policy as _};
 
 use crate::error::{Error, Result};
@@ -17,44 +17,82 @@ pub fn model_rows(choice: &Choice, cfg: &EnvConfig) -> usize {
     }
 }
 
-/// An environment of `cfg` in the observed state: the robot at `robot = (position,
-/// velocity)` heading for `goal`, and one pedestrian per `(position, velocity)` of
-/// `humans` (1 to `rows` of them), each its own group and heading on along its velocity
-/// (a tracker knows no goals).
+/// Whether `choice` reads the nearest pedestrians of any number, none included (a
+/// wall-aware network, or a built-in robot), rather than exactly its rows.
+pub fn reads_nearest(choice: &Choice) -> bool {
+    match choice {
+        Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => net.config().sees_walls(),
+        Choice::Sail { .. } => false,
+        Choice::BuiltIn(_) => true,
+        Choice::Shielded { inner, .. } => reads_nearest(inner),
+    }
+}
+
+/// An environment of `cfg` (its walls the static map) in the observed state: the robot at
+/// `robot = (position, velocity)` heading for `goal`, and one pedestrian per `(position,
+/// velocity)` of `humans`, each its own group and heading on along its velocity (a tracker
+/// knows no goals). A model reading exactly `rows` rows takes 1 to `rows` pedestrians; one
+/// that reads the nearest (`nearest`, [`reads_nearest`]) any number, none included.
 pub fn observed_env(
     cfg: &EnvConfig,
     rows: usize,
+    nearest: bool,
     robot: (Vec2, Vec2),
     goal: Vec2,
     humans: &[(Vec2, Vec2)],
 ) -> Result<Env> {
     let k = humans.len();
-    if k == 0 {
+    if k == 0 && !nearest {
         return Err(Error::Observation(
-            "no pedestrians: the shipped networks need at least one (command the goal directly)"
+            "no pedestrians: the paper's networks need at least one (command the goal directly)"
                 .to_owned(),
         ));
     }
-    if k > rows {
+    if k > rows && !nearest {
         return Err(Error::Observation(format!(
             "{k} pedestrians, but the model reads {rows} rows"
         )));
     }
     let mut cfg = cfg.clone();
-    cfg.humans.n_humans = k;
+    // Nobody in view: one slot that never enters the scene.
+    let slots = k.max(1);
+    cfg.humans.n_humans = slots;
     cfg.humans.grouping = Grouping::None;
-    cfg.humans.max_humans = rows;
+    cfg.humans.max_humans = rows.max(slots);
     let mut env = Env::new(cfg, 0)?;
-    let scene = Scene {
-        starts: humans.iter().map(|h| h.0).collect(),
-        goals: humans.iter().map(|h| h.0 + h.1 * 100.0).collect(),
-        groups: (0..k).map(|i| vec![i]).collect(),
-        robot_start: robot.0,
-        robot_goal: goal,
-        plan: Vec::new(),
+    let scene = if k == 0 {
+        Scene {
+            starts: vec![goal],
+            goals: vec![goal],
+            groups: vec![vec![0]],
+            robot_start: robot.0,
+            robot_goal: goal,
+            plan: vec![PedPlan {
+                waypoints: Vec::new(),
+                start_time: 0.0,
+                standing: true,
+                reenter: false,
+                present: false,
+                speed: 1.0,
+            }],
+        }
+    } else {
+        Scene {
+            starts: humans.iter().map(|h| h.0).collect(),
+            goals: humans.iter().map(|h| h.0 + h.1 * 100.0).collect(),
+            groups: (0..k).map(|i| vec![i]).collect(),
+            robot_start: robot.0,
+            robot_goal: goal,
+            plan: Vec::new(),
+        }
     };
     env.reset_to_scene(0, scene)?;
-    env.set_observed(robot.0, robot.1, humans)?;
+    if k == 0 {
+        let parked = (env.sim().positions()[0], Vec2::ZERO);
+        env.set_observed(robot.0, robot.1, &[parked])?;
+    } else {
+        env.set_observed(robot.0, robot.1, humans)?;
+    }
     Ok(env)
 }
 

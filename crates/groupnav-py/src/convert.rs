@@ -1,4 +1,4 @@
-//! Conversions between Rust values and Python ones: outcomes, reward terms, errors.
+//! Conversions between Rust values and Python ones: outcomes, reward terms, errors, walls.
 
 use crowdnav::{Action, Outcome, RewardTerms};
 use pyo3::exceptions::PyValueError;
@@ -73,6 +73,20 @@ pub(crate) fn discrete_actions(actions: &[i64], n: usize) -> PyResult<Vec<Action
                 )));
             }
             Ok(Action::Discrete(a as usize))
+        })
+        .collect()
+}
+
+/// A static map from Python: `(points, closed)` polylines as walls.
+pub(crate) type Polylines = Vec<(Vec<(f64, f64)>, bool)>;
+
+/// The walls of `Polylines`.
+pub(crate) fn wall_configs(walls: Polylines) -> Vec<crowdnav::WallConfig> {
+    walls
+        .into_iter()
+        .map(|(points, closed)| crowdnav::WallConfig {
+            points: points.into_iter().map(|(x, y)| [x, y]).collect(),
+            closed,
         })
         .collect()
 }

@@ -77,6 +77,13 @@ impl ControllerCore {
             .map_err(py_error)
     }
 
+    /// The static map: `(points, closed)` polylines in the world frame.
+    fn set_walls(&mut self, walls: crate::convert::Polylines) -> PyResult<()> {
+        self.inner
+            .set_walls(crate::convert::wall_configs(walls))
+            .map_err(py_error)
+    }
+
     /// The kept tracks: `(id, t, x, y, vx, vy)` by id.
     fn tracks(&self) -> Vec<(u64, f64, f64, f64, f64, f64)> {
         self.inner

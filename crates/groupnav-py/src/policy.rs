@@ -90,8 +90,23 @@ impl PolicyCore {
         groupnav_deploy::model_rows(&self.choice, &self.cfg)
     }
 
-    /// The attention network's outputs for a batch of observations `(B, rows, 14)`:
-    /// logits `(B, 81)`, values `(B,)`, attention `(B, rows)`.
+    /// Wall rows the network reads after the pedestrian rows (0: it cannot see walls).
+    #[getter]
+    fn wall_rows(&self) -> usize {
+        match self.choice.unshielded() {
+            Choice::Learned { net, .. } | Choice::Lookahead { net, .. } => net.config().max_walls,
+            _ => 0,
+        }
+    }
+
+    /// Whether the policy sees walls (a wall-aware network, or a built-in robot).
+    #[getter]
+    fn sees_walls(&self) -> bool {
+        self.choice.sees_walls()
+    }
+
+    /// The attention network's outputs for a batch of observations `(B, rows + wall_rows,
+    /// 14)`: logits `(B, 81)`, values `(B,)`, attention `(B, rows + wall_rows)`.
     #[allow(clippy::type_complexity)]
     fn forward<'py>(
         &self,
@@ -105,7 +120,7 @@ impl PolicyCore {
         let (net, flat) = self.attention_net("forward()")?;
         let (b, out) = forward_batch(py, net, flat, &obs)?;
         let a = net.config().n_actions;
-        let m = net.config().max_humans;
+        let m = net.config().rows();
         Ok((
             PyArray1::from_vec(py, out.logits).reshape([b, a])?,
             PyArray1::from_vec(py, out.values),
@@ -143,30 +158,36 @@ impl PolicyCore {
     }
 
     /// The robot's velocity command (vx, vy) in m/s for the world-frame state: the robot's
-    /// `(px, py, vx, vy)`, its goal `(gx, gy)` and each pedestrian's `(px, py, vx, vy)`
-    /// (`(k, 4)`, k ≤ rows); what the environment's evaluation would do in that state.
+    /// `(px, py, vx, vy)`, its goal `(gx, gy)`, each pedestrian's `(px, py, vx, vy)`
+    /// (`(k, 4)`; k ≤ rows, or any number for a model that sees walls) and the static map's
+    /// walls (polylines of `(x, y)` points, each with whether it is closed); what the
+    /// environment's evaluation would do in that state.
+    #[pyo3(signature = (robot, goal, pedestrians, walls=Vec::new()))]
     fn command(
         &mut self,
         robot: (f64, f64, f64, f64),
         goal: (f64, f64),
         pedestrians: PyReadonlyArray2<'_, f64>,
+        walls: crate::convert::Polylines,
     ) -> PyResult<(f64, f64)> {
-        let env = self.observed_env(robot, goal, pedestrians)?;
+        let env = self.observed_env(robot, goal, pedestrians, walls)?;
         let v = groupnav_deploy::command(&mut self.agent, &env).map_err(value_error)?;
         Ok((v.x, v.y))
     }
 
     /// The value head's V(s) for the world-frame state (`command`'s arguments): the
     /// actor-critic's critic or SARL's value network.
+    #[pyo3(signature = (robot, goal, pedestrians, walls=Vec::new()))]
     fn value(
         &mut self,
         robot: (f64, f64, f64, f64),
         goal: (f64, f64),
         pedestrians: PyReadonlyArray2<'_, f64>,
+        walls: crate::convert::Polylines,
     ) -> PyResult<f64> {
-        let env = self.observed_env(robot, goal, pedestrians)?;
+        let env = self.observed_env(robot, goal, pedestrians, walls)?;
         let (net, flat) = self.attention_net("value()")?;
-        let mut input = vec![0f32; net.config().max_humans * net.config().input_width()];
+        let mut input = vec![0f32; net.config().rows() * net.config().input_width()];
         eval::acting::learned::layout(net.config()).write(
             &env,
             &mut Default::default(),
@@ -199,7 +220,27 @@ impl PolicyCore {
         robot: (f64, f64, f64, f64),
         goal: (f64, f64),
         pedestrians: PyReadonlyArray2<'_, f64>,
+        walls: crate::convert::Polylines,
     ) -> PyResult<Env> {
+        let mut cfg = self.cfg.clone();
+        if !walls.is_empty() {
+            if !self.choice.sees_walls() {
+                return Err(PyValueError::new_err(format!(
+                    "`{}` cannot see walls (it reads pedestrian rows only): pass no walls, or load a wall-aware model",
+                    self.choice.name()
+                )));
+            }
+            cfg.scene.walls = crate::convert::wall_configs(walls);
+            if let Some((k, why)) = cfg
+                .scene
+                .walls
+                .iter()
+                .enumerate()
+                .find_map(|(k, w)| w.problem().map(|p| (k, p)))
+            {
+                return Err(PyValueError::new_err(format!("walls[{k}] {why}")));
+            }
+        }
         let k = pedestrians.shape()[0];
         check_shape("pedestrians", pedestrians.shape(), &[k, 4])?;
         let p = pedestrians.as_array();
@@ -212,8 +253,9 @@ impl PolicyCore {
             })
             .collect();
         groupnav_deploy::observed_env(
-            &self.cfg,
+            &cfg,
             self.rows(),
+            groupnav_deploy::reads_nearest(&self.choice),
             (Vec2::new(robot.0, robot.1), Vec2::new(robot.2, robot.3)),
             Vec2::new(goal.0, goal.1),
             &humans,
@@ -233,10 +275,10 @@ fn forward_batch(
     obs: &PyReadonlyArray3<'_, f32>,
 ) -> PyResult<(usize, policy::Output)> {
     let b = obs.shape()[0];
-    check_shape("obs", obs.shape(), &[b, net.config().max_humans, ROW])?;
+    check_shape("obs", obs.shape(), &[b, net.config().rows(), ROW])?;
     let input = obs.as_slice().map_err(value_error)?;
     if let Some(at) = input.iter().position(|x| !x.is_finite()) {
-        let (w, rows) = (ROW, net.config().max_humans);
+        let (w, rows) = (ROW, net.config().rows());
         return Err(PyValueError::new_err(format!(
             "obs[{}, {}, {}] = {}: observations must be finite",
             at / (w * rows),

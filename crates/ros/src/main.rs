@@ -147,6 +147,11 @@ struct Args {
     /// The shield's extra gap (m).
     #[arg(long, default_value_t = 0.05)]
     shield_margin: f64,
+    /// The static map: a TOML file whose `[[scene.walls]]` polylines (world frame, m) the
+    /// model sees as walls (any scenario file of the suite is one); only a model that sees
+    /// walls takes one.
+    #[arg(long)]
+    map: Option<PathBuf>,
 }
 
 fn parse_point(s: &str) -> std::result::Result<Vec2, String> {
@@ -246,7 +251,7 @@ fn node(args: Args, domain_id: u16) -> Result<()> {
     };
     let choice =
         eval::Choice::parse(&name, &env).with_context(|| format!("--model {}", args.model))?;
-    let controller = Controller::new(
+    let mut controller = Controller::new(
         choice,
         env,
         args.goal.unwrap_or(Vec2::ZERO),
@@ -258,6 +263,18 @@ fn node(args: Args, domain_id: u16) -> Result<()> {
             },
         },
     )?;
+    if let Some(map) = &args.map {
+        let walls = EnvConfig::from_toml_file(map)
+            .with_context(|| format!("--map {}", map.display()))?
+            .scene
+            .walls;
+        if walls.is_empty() {
+            bail!("--map {}: no [[scene.walls]] in it", map.display());
+        }
+        controller
+            .set_walls(walls)
+            .with_context(|| format!("--map {}", map.display()))?;
+    }
     let safety = Safety {
         pose_timeout: args.pose_timeout,
         people_timeout: args.people_timeout,
