@@ -106,8 +106,12 @@ def polylines(walls) -> list[tuple[list[tuple[float, float]], bool]]:
     ``{"points": ..., "closed": bool}`` as a ``[[scene.walls]]`` entry)."""
     if walls is None:
         return []
-    if isinstance(walls, np.ndarray) and walls.ndim == 2 and walls.shape[1] == 4:
-        return [([(float(a), float(b)), (float(c), float(d))], False) for a, b, c, d in walls]
+    try:
+        table = np.asarray(walls, dtype=np.float64)
+    except (ValueError, TypeError):  # ragged polylines, or dicts
+        table = None
+    if table is not None and table.ndim == 2 and table.shape[1] == 4:
+        return [([(float(a), float(b)), (float(c), float(d))], False) for a, b, c, d in table]
     out = []
     for k, wall in enumerate(walls):
         closed = False

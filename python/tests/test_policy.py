@@ -10,6 +10,8 @@ import pytest
 
 import groupnav
 from conftest import ROOT, xtask
+from groupnav.deploy import Controller
+from groupnav.policy import polylines
 
 
 def replay(tmp_path, model: str, continuous: bool, trials: int = 2, shield: bool = False):
@@ -142,3 +144,23 @@ def test_a_non_finite_observation_is_refused_by_name():
         with pytest.raises(ValueError, match=r"obs\[1, 3, 5\] = NaN"):
             call(obs)
     assert policy.act(obs[:1]).shape == (1,)
+
+
+def test_walls_reach_only_a_model_that_sees_them():
+    env = groupnav.GroupCrossingEnv(scenario="narrow_doorway", observation="raw")
+    _, info = env.reset(seed=0)
+    robot, goal, peds = env.unwrapped._core.world_state()
+    segments = info["walls"]
+    policy = groupnav.Policy.load(ROOT / "models/groupnav.safetensors")
+    assert (policy.rows, policy.wall_rows, policy.sees_walls) == (10, 0, False)
+    with pytest.raises(ValueError, match="cannot see walls"):
+        policy.command(robot, goal, peds, walls=segments)
+    with pytest.raises(ValueError, match="cannot see walls"):
+        Controller(policy, goal, walls=segments)
+    # Every form of a map is the same walls.
+    as_segments = polylines(segments)
+    as_polylines = polylines([np.asarray(p) for p, _ in as_segments])
+    as_dicts = polylines([{"points": p, "closed": c} for p, c in as_segments])
+    assert as_segments == as_polylines == as_dicts and len(as_segments) == len(segments)
+    with pytest.raises(ValueError, match=r"walls\[0\] has shape"):
+        polylines([[1.0, 2.0, 3.0]])

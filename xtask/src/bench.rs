@@ -440,7 +440,7 @@ fn run_train(args: &Args) -> Result<()> {
     // on the calling thread.
     // The same behind the shield (its defaults: the policy's action checked once), and its
     // worst case (a margin no action keeps: all 81 ranked and checked), side by side.
-    let (act_us, shield_us, shield_worst_us) =
+    let (act_us, shield_us, shield_worst_us, walls_us) =
         acting_latencies(std::sync::Arc::new(trainer.network().clone()), &env)?;
     let steps = (cfg.ppo.n_envs * cfg.ppo.n_steps) as f64;
     let report = serde_json::json!({
@@ -467,12 +467,13 @@ fn run_train(args: &Args) -> Result<()> {
         "act_latency_batch1_10_pedestrians_us": act_us,
         "act_latency_shield_batch1_10_pedestrians_us": shield_us,
         "act_latency_shield_worst_case_batch1_10_pedestrians_us": shield_worst_us,
+        "act_latency_walls_batch1_10_pedestrians_12_walls_us": walls_us,
     });
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         println!(
-            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s (gather {:.3}, forward {:.3}, losses {:.3}, backward {:.3}, optimiser {:.3}); 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs, behind the shield {:.1} µs (worst case, all 81 checked: {:.1} µs)",
+            "PPO iteration (64 x 16 steps, 3 x 4 minibatches of 256): median {:.3} s = {:.0} env steps/s; per iteration: simulation {:.3} s, rollout network {:.3} s, update {:.3} s (gather {:.3}, forward {:.3}, losses {:.3}, backward {:.3}, optimiser {:.3}); 7000 iterations ≈ {:.1} min; acting (batch 1, 10 pedestrians): {:.1} µs, behind the shield {:.1} µs (worst case, all 81 checked: {:.1} µs), wall-aware with 12 wall rows {:.1} µs",
             median,
             steps / median,
             sim / timed as f64,
@@ -486,19 +487,21 @@ fn run_train(args: &Args) -> Result<()> {
             7000.0 * median / 60.0,
             act_us,
             shield_us,
-            shield_worst_us
+            shield_worst_us,
+            walls_us
         );
     }
     Ok(())
 }
 
 /// Acting latency at batch 1 (10 pedestrians, µs, medians of 50 × 100 calls on the calling
-/// thread): bare, behind the shield, and behind a shield no action satisfies (all 81 ranked
-/// and checked), interleaved.
+/// thread): bare, behind the shield, behind a shield no action satisfies (all 81 ranked
+/// and checked), and a wall-aware network of the same layers with 12 wall rows, every one
+/// real (the robot in a corridor; guide, sensing and observation included), interleaved.
 fn acting_latencies(
     net: std::sync::Arc<policy::AttentionNet>,
     env: &crowdnav::EnvConfig,
-) -> Result<(f64, f64, f64)> {
+) -> Result<(f64, f64, f64, f64)> {
     use eval::Policy;
     use eval::acting::shield::{ShieldConfig, Shielded};
     // (The reward does not enter acting.)
@@ -510,30 +513,53 @@ fn acting_latencies(
         margin: 1e3,
         ..ShieldConfig::default()
     };
+    let walls_cfg = policy::NetConfig {
+        max_walls: 12,
+        mlp_walls: vec![150, 100],
+        ..net.config().clone()
+    };
+    let mut walls = eval::Learned::new(std::sync::Arc::new(policy::AttentionNet::new(
+        walls_cfg, 1,
+    )?))?;
+    let mut corridor = eval::Setting::PAPER[1].config(env);
+    for x in [-1.5, 1.5] {
+        corridor.scene.walls.push(crowdnav::WallConfig {
+            points: vec![[x, -8.0], [x, 8.0]],
+            closed: false,
+        });
+    }
+    let mut w = crowdnav::Env::new(corridor, 0)?;
+    w.reset(0)?;
     let mut shielded_worst = Shielded::new(eval::Learned::new(net)?, worst);
-    let mut samples = [Vec::new(), Vec::new(), Vec::new()];
+    let mut samples = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     for _ in 0..50 {
-        for (k, p) in [
-            &mut learned as &mut dyn Policy,
-            &mut shielded,
-            &mut shielded_worst,
+        for (k, (p, e)) in [
+            (&mut learned as &mut dyn Policy, &e),
+            (&mut shielded, &e),
+            (&mut shielded_worst, &e),
+            (&mut walls, &w),
         ]
         .into_iter()
         .enumerate()
         {
             let t = std::time::Instant::now();
             for _ in 0..100 {
-                std::hint::black_box(p.act(&e));
+                std::hint::black_box(p.act(e));
             }
             samples[k].push(t.elapsed().as_secs_f64() / 100.0 * 1e6);
         }
     }
+    let seen = walls.attention[10..].iter().filter(|a| **a > 0.0).count();
+    anyhow::ensure!(
+        seen == 12,
+        "the corridor case sees {seen} wall rows, not 12"
+    );
     let median = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2]
     };
-    let [a, b, c] = &mut samples;
-    Ok((median(a), median(b), median(c)))
+    let [a, b, c, d] = &mut samples;
+    Ok((median(a), median(b), median(c), median(d)))
 }
 
 /// The machine's matrix speed: a 512³ f32 product through candle, median of 20 (FLOP/s).
