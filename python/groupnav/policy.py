@@ -92,12 +92,14 @@ class Policy:
 
     def command(self, robot, goal, pedestrians, walls=None) -> tuple[float, float]:
         """The velocity command for a world-frame state (see the module doc)."""
-        return self._core.command(*_world(robot, goal, pedestrians), polylines(walls))
+        r, g, p = _world(robot, goal, pedestrians)
+        return self._core.command(r, g, p, polylines(walls))
 
     def value(self, robot, goal, pedestrians, walls=None) -> float:
         """V(s) of the value head (the actor-critic's critic, SARL's value network) for a
         world-frame state (``command``'s arguments)."""
-        return self._core.value(*_world(robot, goal, pedestrians), polylines(walls))
+        r, g, p = _world(robot, goal, pedestrians)
+        return self._core.value(r, g, p, polylines(walls))
 
 
 def polylines(walls) -> list[tuple[list[tuple[float, float]], bool]]:
