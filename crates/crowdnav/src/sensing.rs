@@ -90,7 +90,7 @@ impl Walls {
 pub struct SensingScratch {
     candidates: Vec<u32>,
     pieces: Vec<SensedPiece>,
-    people: Vec<(Real, usize)>,
+    people: Vec<usize>,
 }
 
 impl Env {
@@ -102,6 +102,24 @@ impl Env {
             Some(d) if d.length_squared() > 0.0 => RobotFrame::along(robot, d),
             _ => RobotFrame::new(robot),
         }
+    }
+
+    /// The nearest `k` present pedestrians (ties by index), in index order: whom a
+    /// wall-aware observation's pedestrian rows hold, row by row.
+    pub fn nearest_present(&self, k: usize, out: &mut Vec<usize>) {
+        let robot = self.robot().position;
+        let pos = self.sim().positions();
+        let mut people: Vec<(Real, usize)> = self
+            .present()
+            .map(|i| ((pos[i] - robot).length_squared(), i))
+            .collect();
+        if people.len() > k {
+            people.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            people.truncate(k);
+        }
+        out.clear();
+        out.extend(people.iter().map(|p| p.1));
+        out.sort_unstable();
     }
 
     /// Writes `humans + walls` rows of 14 values (13 features, then a mask) into `out`:
@@ -122,17 +140,8 @@ impl Env {
         let robot = self.robot();
         let frame = self.guided_frame();
         let (pos, vel) = (self.sim().positions(), self.sim().velocities());
-        let people = &mut scratch.people;
-        people.clear();
-        people.extend(
-            self.present()
-                .map(|i| ((pos[i] - robot.position).length_squared(), i)),
-        );
-        if people.len() > humans {
-            people.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            people.truncate(humans);
-        }
-        people.sort_by_key(|p| p.1);
+        self.nearest_present(humans, &mut scratch.people);
+        let people = &scratch.people;
         let mut own = [0f32; JOINT_STATE_LEN];
         rotate_in(&frame, robot, robot.position, Vec2::ZERO, 0.0, &mut own);
         let pad = |row: &mut [f32]| {
@@ -142,7 +151,7 @@ impl Env {
         let (people_rows, wall_rows) = out[..(humans + walls) * W].split_at_mut(humans * W);
         for (slot, row) in people_rows.chunks_exact_mut(W).enumerate() {
             match people.get(slot) {
-                Some(&(_, i)) => {
+                Some(&i) => {
                     rotate_in(
                         &frame,
                         robot,

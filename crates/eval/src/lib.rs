@@ -32,7 +32,7 @@ mod validation;
 pub use acting::learned::Learned;
 pub use acting::lookahead::{Bootstrap, LookaheadMode, LookaheadRule, Score, ValueLookahead};
 pub use acting::sail::SailPolicy;
-pub use acting::{Agent, BuiltIn, Choice, Outputs, Policy};
+pub use acting::{Agent, AttentionRows, BuiltIn, Choice, Outputs, Policy};
 pub use error::{Error, Result};
 pub use evaluate::{Evaluated, Progress, evaluate, evaluate_scenarios, report_json};
 pub use metrics::{Metric, trial_metrics};
@@ -44,7 +44,7 @@ pub use runner::{
     Setting, TrialRecorder, run_config_recording, run_setting, run_setting_recording, run_trial,
     run_trial_recording,
 };
-pub use trial::Trial;
+pub use trial::{Trial, WallWeight};
 pub use validation::{ValidationRow, validate};
 
 /// The scalar type (`f64`, from `crowd-geom`).

@@ -4,7 +4,7 @@
 use crowdnav::{Action, Env, EnvConfig, Grouping};
 use rayon::prelude::*;
 
-use crate::{Outputs, Policy, Result, Trial};
+use crate::{AttentionRows, Outputs, Policy, Result, Trial, WallWeight};
 
 /// One of the paper's four settings (or any other grouping and count).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -184,7 +184,7 @@ pub fn run_trial_recording(
         }
         // Stepping the environment leaves the policy as it acted.
         let step = env.step(action)?;
-        trial.push(&env, action, policy.attention());
+        trial.push_rows(&env, action, policy.attention(), policy.attention_rows());
         if let Some(outcome) = step.outcome {
             return Ok(trial.finish(outcome));
         }
@@ -225,6 +225,7 @@ impl TrialRecorder {
                 walls: cfg.scene.walls.clone(),
                 steps: Vec::with_capacity(100),
                 attention: Vec::new(),
+                wall_attention: Vec::new(),
                 actions: Vec::new(),
                 logits: Vec::new(),
                 action_values: Vec::new(),
@@ -246,11 +247,40 @@ impl TrialRecorder {
     /// Adds the step `env` just took under `action` (its record), with the policy's
     /// attention weights behind it, if it has them.
     pub fn push(&mut self, env: &Env, action: Action, attention: Option<&[f32]>) {
+        self.push_rows(env, action, attention, None);
+    }
+
+    /// [`TrialRecorder::push`] for a policy whose attention rows are not the present
+    /// pedestrians in order (a wall-aware network): `rows` says whom each row held, so
+    /// pedestrian weights go back to their slots and wall rows to their pieces.
+    pub fn push_rows(
+        &mut self,
+        env: &Env,
+        action: Action,
+        attention: Option<&[f32]>,
+        rows: Option<&AttentionRows>,
+    ) {
         self.trial.actions.push(match action {
             Action::Discrete(a) => Some(a),
             Action::Velocity(_) => None,
         });
-        if let Some(w) = attention {
+        if let (Some(w), Some(rows)) = (attention, rows) {
+            let mut slots = vec![0.0; env.config().humans.n_humans];
+            for (k, &i) in rows.people.iter().enumerate() {
+                if let (Some(slot), Some(&weight)) = (slots.get_mut(i), w.get(k)) {
+                    *slot = weight;
+                }
+            }
+            self.trial.attention.push(slots);
+            // Wall rows follow the pedestrian rows the network has room for.
+            let walls = rows
+                .walls
+                .iter()
+                .zip(w.iter().skip(rows.first_wall_row))
+                .map(|(&[a, b], &weight)| WallWeight { a, b, weight })
+                .collect();
+            self.trial.wall_attention.push(walls);
+        } else if let Some(w) = attention {
             let n = env.config().humans.n_humans.min(w.len());
             if env.has_plan() {
                 // Rows hold the pedestrians present before the step, in order: back to slots.

@@ -47,6 +47,10 @@ pub struct Trial {
     /// action taken at the start of that step (empty otherwise).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub attention: Vec<Vec<f32>>,
+    /// For wall-aware networks: per step, the wall pieces their rows held behind that
+    /// step's action, with their attention weights (empty otherwise).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub wall_attention: Vec<Vec<WallWeight>>,
     /// Per step, the discrete action index the policy chose (`null` for a velocity
     /// command).
     pub actions: Vec<Option<usize>>,
@@ -65,4 +69,15 @@ impl Trial {
     pub fn duration(&self) -> Real {
         self.steps.last().map_or(0.0, |s| s.time)
     }
+}
+
+/// One wall piece a wall-aware network saw, and its attention weight.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct WallWeight {
+    /// One end (m, world frame).
+    pub a: Vec2,
+    /// The other end.
+    pub b: Vec2,
+    /// Its attention weight.
+    pub weight: f32,
 }

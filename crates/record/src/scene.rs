@@ -21,6 +21,8 @@ pub(crate) struct Instant<'a> {
     pub(crate) active: &'a [bool],
     /// The attention weight of each pedestrian behind the next action, if any.
     pub(crate) attention: Option<&'a [f32]>,
+    /// A wall-aware network's wall pieces and their weights behind the next action.
+    pub(crate) wall_attention: Option<&'a [eval::WallWeight]>,
 }
 
 impl Instant<'_> {
@@ -181,6 +183,35 @@ pub(crate) fn scene_update(trial: &Trial, at: &Instant<'_>) -> Value {
     ];
     if !walls.is_empty() {
         entities.push(entity("walls", t, json!({"lines": walls})));
+    }
+    if let Some(pieces) = at.wall_attention {
+        // Each sensed piece in orange, as opaque as its weight, with the weight above it.
+        let lines: Vec<Value> = pieces
+            .iter()
+            .map(|p| {
+                line(
+                    &[p.a, p.b],
+                    false,
+                    0.15,
+                    rgba([0.9, 0.47, 0.0], 0.2 + 0.8 * f64::from(p.weight)),
+                )
+            })
+            .collect();
+        let labels: Vec<Value> = pieces
+            .iter()
+            .map(|p| {
+                json!({
+                    "pose": pose_at((p.a + p.b) * 0.5, 0.4), "billboard": true,
+                    "font_size": 12.0, "scale_invariant": true,
+                    "color": rgba([0.6, 0.3, 0.0], 1.0), "text": format!("{:.2}", p.weight),
+                })
+            })
+            .collect();
+        entities.push(entity(
+            "wall_attention",
+            t,
+            json!({"lines": lines, "texts": labels}),
+        ));
     }
     json!({"deletions": [], "entities": entities})
 }

@@ -103,6 +103,7 @@ fn encode(trial: &Trial) -> Result<Vec<u8>, mcap::McapError> {
         humans: &trial.human_starts,
         active: trial.steps.first().map_or(&[][..], |s| &s.human_active[..]),
         attention: trial.attention.first().map(|a| &a[..]),
+        wall_attention: trial.wall_attention.first().map(|a| &a[..]),
     };
     write(&mut w, scene_ch, 0.0, &scene::scene_update(trial, &start))?;
     write(&mut w, robot_ch, 0.0, &scene::robot_pose(&start))?;
@@ -114,6 +115,7 @@ fn encode(trial: &Trial) -> Result<Vec<u8>, mcap::McapError> {
             humans: &step.human_positions,
             active: &step.human_active,
             attention: trial.attention.get(k + 1).map(|a| &a[..]),
+            wall_attention: trial.wall_attention.get(k + 1).map(|a| &a[..]),
         };
         write(
             &mut w,
@@ -204,5 +206,44 @@ mod tests {
         }
         assert_eq!(scenes, trial.steps.len() + 1);
         assert_eq!(file_name(&trial), "orca_single_5_trial1.mcap");
+    }
+
+    #[test]
+    fn wall_attention_is_drawn_piece_by_piece() {
+        let mut trial = trial();
+        let piece = |x: f64, weight: f32| eval::WallWeight {
+            a: crowdnav::Vec2::new(x, 1.0),
+            b: crowdnav::Vec2::new(x + 1.0, 1.0),
+            weight,
+        };
+        trial.wall_attention = (0..=trial.steps.len())
+            .map(|k| (0..k % 3).map(|j| piece(j as f64, 0.1)).collect())
+            .collect();
+        let bytes = encode(&trial).unwrap();
+        let mut seen = Vec::new();
+        for m in mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            if m.channel.topic != "/scene" {
+                continue;
+            }
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            let walls = v["entities"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|e| e["id"] == "wall_attention")
+                .expect("a wall_attention entity");
+            let lines = walls["lines"].as_array().unwrap();
+            assert_eq!(lines.len(), walls["texts"].as_array().unwrap().len());
+            assert!(
+                lines
+                    .iter()
+                    .all(|l| l["points"].as_array().unwrap().len() == 2)
+            );
+            seen.push(lines.len());
+        }
+        // The instant at step k shows the pieces behind the next action (k + 1).
+        let expected: Vec<usize> = (0..=trial.steps.len()).map(|k| k % 3).collect();
+        assert_eq!(seen, expected);
     }
 }

@@ -99,6 +99,15 @@ impl Policy for Agent {
         }
     }
 
+    fn attention_rows(&self) -> Option<&crate::acting::AttentionRows> {
+        match self {
+            Agent::BuiltIn(_) | Agent::Sail(_) => None,
+            Agent::Learned(l) => l.attention_rows(),
+            Agent::Lookahead(l) => l.attention_rows(),
+            Agent::Shielded(l) => l.attention_rows(),
+        }
+    }
+
     fn outputs(&self) -> Option<crate::Outputs<'_>> {
         match self {
             Agent::BuiltIn(_) | Agent::Sail(_) => None,

@@ -34,6 +34,11 @@ pub struct Learned {
     pub attention: Vec<f32>,
     /// The logits behind the last action.
     pub logits: Vec<f32>,
+    /// A wall-aware network's rows behind the last action.
+    rows: Option<crate::acting::AttentionRows>,
+    people: Vec<usize>,
+    pieces: Vec<crowdnav::SensedPiece>,
+    candidates: Vec<u32>,
 }
 
 impl Learned {
@@ -53,6 +58,10 @@ impl Learned {
             scratch: Default::default(),
             attention: Vec::new(),
             logits: Vec::new(),
+            rows: None,
+            people: Vec::new(),
+            pieces: Vec::new(),
+            candidates: Vec::new(),
         }
     }
 }
@@ -64,11 +73,32 @@ impl Policy for Learned {
         self.attention.clone_from(&out.attention);
         let action = policy::act::argmax(&out.logits);
         self.logits = out.logits;
+        let cfg = self.net.config();
+        if cfg.sees_walls() {
+            // The rows as `wall-rows/1` wrote them; the weights back in slot order.
+            env.nearest_present(cfg.max_humans, &mut self.people);
+            let position = env.robot().position;
+            env.walls().sensed(
+                position,
+                cfg.max_walls,
+                &mut self.candidates,
+                &mut self.pieces,
+            );
+            let rows = self.rows.get_or_insert_with(Default::default);
+            rows.people.clone_from(&self.people);
+            rows.first_wall_row = cfg.max_humans;
+            rows.walls.clear();
+            rows.walls.extend(self.pieces.iter().map(|p| [p.a, p.b]));
+        }
         Action::Discrete(action)
     }
 
     fn attention(&self) -> Option<&[f32]> {
         Some(&self.attention)
+    }
+
+    fn attention_rows(&self) -> Option<&crate::acting::AttentionRows> {
+        self.rows.as_ref()
     }
 
     fn outputs(&self) -> Option<crate::Outputs<'_>> {

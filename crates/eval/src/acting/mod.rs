@@ -30,11 +30,30 @@ pub trait Policy: Send {
         None
     }
 
+    /// Whom the attention's rows hold, for policies whose rows are not the present
+    /// pedestrians in index order (a wall-aware network: the nearest pedestrians, then
+    /// wall pieces); `None`: the present pedestrians in order.
+    fn attention_rows(&self) -> Option<&AttentionRows> {
+        None
+    }
+
     /// What the policy computed for the last action (recorded in [`crate::Trial::logits`] or
     /// [`crate::Trial::action_values`] when asked for).
     fn outputs(&self) -> Option<Outputs<'_>> {
         None
     }
+}
+
+/// Whom a network's attention rows held behind one action: the pedestrian of each
+/// pedestrian row (by index), then the wall piece of each wall row (its two ends).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AttentionRows {
+    /// Pedestrian index per real pedestrian row.
+    pub people: Vec<usize>,
+    /// The index of the first wall row (the network's pedestrian rows come first).
+    pub first_wall_row: usize,
+    /// The wall piece per real wall row (world frame).
+    pub walls: Vec<[crowdnav::Vec2; 2]>,
 }
 
 /// A policy's outputs behind one action.

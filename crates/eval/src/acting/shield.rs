@@ -182,6 +182,10 @@ impl<P: Policy> Policy for Shielded<P> {
         self.inner.attention()
     }
 
+    fn attention_rows(&self) -> Option<&crate::acting::AttentionRows> {
+        self.inner.attention_rows()
+    }
+
     fn outputs(&self) -> Option<Outputs<'_>> {
         self.inner.outputs()
     }

@@ -52,6 +52,7 @@ fn turning(outcome: Outcome) -> Trial {
         walls: Vec::new(),
         steps,
         attention: Vec::new(),
+        wall_attention: Vec::new(),
         actions: Vec::new(),
         logits: Vec::new(),
         action_values: Vec::new(),

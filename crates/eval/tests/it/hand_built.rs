@@ -64,6 +64,7 @@ fn trial(outcome: Outcome) -> Trial {
         walls: Vec::new(),
         steps,
         attention: Vec::new(),
+        wall_attention: Vec::new(),
         actions: Vec::new(),
         logits: Vec::new(),
         action_values: Vec::new(),

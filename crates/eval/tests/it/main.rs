@@ -5,3 +5,4 @@ mod end_to_end;
 mod field_metrics;
 mod fits;
 mod hand_built;
+mod wall_attention;
