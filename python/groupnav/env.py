@@ -32,8 +32,12 @@ scenario file): the scene's own pedestrians (``setting`` and ``humans`` do not a
 pedestrians not in the scene yet (late starts, empty slots) are left out of the rows;
 ``observation="raw"`` adds ``walls``, the ``(n, 4)`` wall segments ``[x1, y1, x2, y2]``;
 ``reset()``'s info carries ``walls`` too, and a collision's info says what was ``hit``
-(``pedestrian`` or ``wall``). The joint observation holds no walls: the shipped networks
-cannot see them (``docs/scenarios.md``).
+(``pedestrian`` or ``wall``). By default the joint observation holds no walls: the paper's
+networks cannot see them (``docs/scenarios.md``). ``max_walls=K`` (``K > 0``) makes it
+``wall-rows/1``, what a wall-aware network (``groupnav-walls``) reads: ``max_humans`` rows
+of the nearest present pedestrians (they may be fewer than the scene's), then ``K`` rows
+of the nearest 1 m wall pieces within 4 m, ``Box(max_humans + K, 14)`` in all
+(``docs/policy.md``); :meth:`groupnav.Policy.act` takes it as it is.
 
 An environment pickles as its constructor's arguments and its place in its seed's
 episodes (``AsyncVectorEnv``, ``SubprocVecEnv``): the copy must be ``reset()`` before it
@@ -88,6 +92,7 @@ class GroupCrossingEnv(gym.Env):
         max_humans: int | None = None,
         render_mode: str | None = None,
         scenario: str | None = None,
+        max_walls: int = 0,
     ) -> None:
         if setting not in _SETTINGS:
             raise ValueError(f"setting = {setting!r}: expected one of {_SETTINGS}")
@@ -101,7 +106,7 @@ class GroupCrossingEnv(gym.Env):
         self._kwargs = dict(
             setting=setting, humans=humans, world=world, config=config, actions=actions,
             observation=observation, max_humans=max_humans, render_mode=render_mode,
-            scenario=scenario,
+            scenario=scenario, max_walls=max_walls,
         )
         if scenario is not None and not isinstance(scenario, (str, os.PathLike)):
             raise TypeError(f"scenario = {scenario!r}: expected a suite name or a .toml path")
@@ -112,11 +117,13 @@ class GroupCrossingEnv(gym.Env):
             humans=None if scenario is not None else _count("humans", humans),
             max_humans=None if max_humans is None else _count("max_humans", max_humans),
             scenario=None if scenario is None else os.fspath(scenario),
+            max_walls=_count("max_walls", max_walls),
         )
         self._walls = self._core.walls()
         self._observation = observation
         self._discrete = actions == "discrete"
-        rows = self._core.rows
+        rows = self._core.rows + self._core.wall_rows
+        slots = self._core.slots
         v = self._core.v_pref
         if self._discrete:
             self.action_space = spaces.Discrete(self._core.n_actions)
@@ -129,7 +136,7 @@ class GroupCrossingEnv(gym.Env):
         else:
             parts: dict[str, spaces.Space[Any]] = {
                 "robot": spaces.Box(-BOUND, BOUND, shape=(ROBOT_STATE_LEN,), dtype=np.float32),
-                "humans": spaces.Box(-BOUND, BOUND, shape=(rows, HUMAN_STATE_LEN), dtype=np.float32),
+                "humans": spaces.Box(-BOUND, BOUND, shape=(slots, HUMAN_STATE_LEN), dtype=np.float32),
             }
             if len(self._walls):
                 parts["walls"] = spaces.Box(-BOUND, BOUND, shape=self._walls.shape, dtype=np.float32)
@@ -180,11 +187,11 @@ class GroupCrossingEnv(gym.Env):
 
     def _obs(self) -> Any:
         if self._observation != "raw":
-            out = np.empty((self._core.rows, ROW), dtype=np.float32)
+            out = np.empty((self._core.rows + self._core.wall_rows, ROW), dtype=np.float32)
             self._core.observe(out)
             return out if self._observation == "joint" else out.reshape(-1)
         robot = np.empty(ROBOT_STATE_LEN, dtype=np.float32)
-        humans = np.empty((self._core.rows, HUMAN_STATE_LEN), dtype=np.float32)
+        humans = np.empty((self._core.slots, HUMAN_STATE_LEN), dtype=np.float32)
         self._core.observe_raw(robot, humans)
         if len(self._walls):
             return {"robot": robot, "humans": humans, "walls": self._walls.copy()}
@@ -252,10 +259,11 @@ class ScenarioEnv(GroupCrossingEnv):
         observation: str = "joint",
         max_humans: int | None = None,
         render_mode: str | None = None,
+        max_walls: int = 0,
     ) -> None:
         super().__init__(
             actions=actions, observation=observation, max_humans=max_humans,
-            render_mode=render_mode, scenario=scenario,
+            render_mode=render_mode, scenario=scenario, max_walls=max_walls,
         )
 
     def __setstate__(self, state: dict[str, Any]) -> None:

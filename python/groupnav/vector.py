@@ -58,6 +58,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         metrics: bool = True,
         observation: str = "joint",
         scenario: str | None = None,
+        max_walls: int = 0,
     ) -> None:
         from .env import GroupCrossingEnv, _config_path, _count
 
@@ -68,7 +69,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         self._kwargs = dict(
             num_envs=num_envs, setting=setting, humans=humans, world=world, config=config,
             actions=actions, max_humans=max_humans, copy=copy, metrics=metrics,
-            observation=observation, scenario=scenario,
+            observation=observation, scenario=scenario, max_walls=max_walls,
         )
         if _count("num_envs", num_envs) < 1:
             raise ValueError(f"num_envs = {num_envs!r}: need at least one environment")
@@ -81,11 +82,13 @@ class GroupCrossingVectorEnv(VectorEnv):
             max_humans=None if max_humans is None else _count("max_humans", max_humans),
             metrics=bool(metrics),
             scenario=None if scenario is None else os.fspath(scenario),
+            max_walls=_count("max_walls", max_walls),
         )
 
         template = GroupCrossingEnv(
             setting=setting, humans=humans, world=world, config=config, actions=actions,
             max_humans=max_humans, observation=observation, scenario=scenario,
+            max_walls=max_walls,
         )
         self.num_envs = int(num_envs)
         self.single_observation_space = template.observation_space
@@ -94,7 +97,7 @@ class GroupCrossingVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self._discrete = isinstance(self.single_action_space, spaces.Discrete)
         self._copy = copy
-        n, rows = self.num_envs, self._core.rows
+        n, rows = self.num_envs, self._core.rows + self._core.wall_rows
         self._obs = np.zeros((n, rows, ROW), dtype=np.float32)
         # What the caller sees: the core's array itself, or a flat view of it (no copy).
         self._view = self._obs if observation == "joint" else self._obs.reshape(n, rows * ROW)
@@ -105,7 +108,10 @@ class GroupCrossingVectorEnv(VectorEnv):
         self._reset_done = False
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)  # type: ignore[arg-type]  # a list of seeds, as SyncVectorEnv takes
+        # Gymnasium's own seeding takes one integer: a list (one seed per environment, as
+        # SyncVectorEnv takes) seeds it with its first.
+        first = seed if seed is None or isinstance(seed, int) else (int(seed[0]) if len(seed) else None)
+        super().reset(seed=first)
         if options:
             raise ValueError(f"unknown reset options {sorted(options)}")
         if seed is None:

@@ -92,3 +92,31 @@ def test_scenario_envs_pickle_and_run_in_async_vectors():
         assert obs.shape[0] == 2 and np.isfinite(obs).all()
     finally:
         venv.close()
+
+
+def test_wall_rows_in_the_observation():
+    # wall-rows/1: the nearest pedestrians' rows, then wall pieces within 4 m, with masks.
+    env = groupnav.ScenarioEnv(scenario="group_in_corridor", max_walls=12, max_humans=4)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=2)
+    assert obs.shape == (16, 14) and env.observation_space.shape == (16, 14)
+    walls = obs[4:]
+    real = walls[:, 13] == 1.0
+    assert real.any(), "a 2.5 m corridor has walls within 4 m"
+    # A wall row's clearance (its 13th feature) is within the sensing range.
+    assert (walls[real, 12] <= 4.0 + 1e-5).all()
+    # The raw observation keeps every pedestrian slot.
+    raw = groupnav.ScenarioEnv(scenario="group_in_corridor", observation="raw", max_walls=12, max_humans=4)
+    robs, _ = raw.reset(seed=2)
+    assert robs["humans"].shape[0] == raw._core.slots
+    plain, _ = groupnav.ScenarioEnv(scenario="group_in_corridor").reset(seed=2)
+    assert plain.shape[0] == raw._core.slots
+
+
+def test_vector_wall_rows_match_the_single_environment():
+    venv = groupnav.make_vec(2, scenario="narrow_doorway", max_walls=12)
+    obs, _ = venv.reset(seed=[4, 5])
+    assert obs.shape == (2, 22, 14)
+    for k, seed in enumerate([4, 5]):
+        one, _ = groupnav.ScenarioEnv(scenario="narrow_doorway", max_walls=12).reset(seed=seed)
+        assert np.array_equal(obs[k], one)

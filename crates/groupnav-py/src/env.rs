@@ -47,6 +47,8 @@ pub struct EnvCore {
     env: Env,
     seed: u64,
     scratch: crowdnav::InputScratch,
+    /// What `observe` writes: the paper's rows, or wall rows after them (`max_walls > 0`).
+    layout: crowdnav::InputLayout,
     trial: Option<TrialRecorder>,
     last: Option<Step>,
 }
@@ -54,9 +56,12 @@ pub struct EnvCore {
 #[pymethods]
 impl EnvCore {
     /// `world` (`paper` or `default`) or `config` (a TOML file), then the setting's
-    /// grouping and pedestrian count (None keeps the config's) and the observation's rows.
+    /// grouping and pedestrian count (None keeps the config's) and the observation's rows;
+    /// `max_walls > 0` adds that many wall rows (`wall-rows/1`, what a wall-aware network
+    /// reads: the nearest `max_humans` pedestrians, then the nearest wall pieces).
     #[new]
-    #[pyo3(signature = (world="paper", config=None, setting=None, humans=None, max_humans=None, seed=0, scenario=None))]
+    #[pyo3(signature = (world="paper", config=None, setting=None, humans=None, max_humans=None, seed=0, scenario=None, max_walls=0))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         world: &str,
         config: Option<&str>,
@@ -65,14 +70,18 @@ impl EnvCore {
         max_humans: Option<i64>,
         seed: u64,
         scenario: Option<&str>,
+        max_walls: i64,
     ) -> PyResult<Self> {
         let humans = crate::world::count("humans", humans)?;
         let max_humans = crate::world::count("max_humans", max_humans)?;
-        let (cfg, setting) =
-            crate::world::resolve(world, config, scenario, setting, humans, max_humans)?;
+        let max_walls = crate::world::count("max_walls", Some(max_walls))?.unwrap_or(0);
+        let (cfg, setting, layout) = crate::world::resolve_rows(
+            world, config, scenario, setting, humans, max_humans, max_walls,
+        )?;
         let mut env = Env::new(cfg.clone(), seed).map_err(value_error)?;
         env.reset(0).map_err(value_error)?;
         Ok(Self {
+            layout,
             cfg,
             setting,
             env,
@@ -111,9 +120,9 @@ impl EnvCore {
 
     /// Writes the observation (rows × 14, float32, C order) into `out`.
     fn observe(&mut self, mut out: PyReadwriteArray2<'_, f32>) -> PyResult<()> {
-        check_shape("out", out.shape(), &[self.rows(), ROW])?;
+        check_shape("out", out.shape(), &[self.layout.total_rows(), ROW])?;
         let slice = out.as_slice_mut().map_err(value_error)?;
-        crowdnav::InputLayout::of_env(self.env.config()).write(&self.env, &mut self.scratch, slice);
+        self.layout.write(&self.env, &mut self.scratch, slice);
         Ok(())
     }
 
@@ -129,7 +138,7 @@ impl EnvCore {
         check_shape(
             "humans",
             humans.shape(),
-            &[self.rows(), crowdnav::HUMAN_STATE_LEN],
+            &[self.slots(), crowdnav::HUMAN_STATE_LEN],
         )?;
         self.env.write_raw(
             robot.as_slice_mut().map_err(value_error)?,
@@ -258,10 +267,22 @@ impl EnvCore {
         serde_json::to_string(&self.cfg).map_err(value_error)
     }
 
-    /// Observation rows (pedestrian slots).
+    /// Observation rows for pedestrians (their slots; with wall rows, the nearest).
     #[getter]
     fn rows(&self) -> usize {
+        self.layout.rows
+    }
+
+    /// Pedestrian slots of the raw observation.
+    #[getter]
+    fn slots(&self) -> usize {
         self.cfg.humans.max_humans
+    }
+
+    /// Wall rows after them (0: the paper's observation).
+    #[getter]
+    fn wall_rows(&self) -> usize {
+        self.layout.walls
     }
 
     /// Real pedestrians.

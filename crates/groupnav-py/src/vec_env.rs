@@ -64,6 +64,8 @@ pub struct VecCore {
     cfg: EnvConfig,
     setting: String,
     venv: VecEnv,
+    /// What every observation is: the paper's rows, or wall rows after them.
+    layout: InputLayout,
     tracks: Vec<Track>,
     seeds: Vec<u64>,
     metrics: bool,
@@ -76,7 +78,7 @@ impl VecCore {
     /// With `metrics`, every environment records its trial, and an ended episode's
     /// `info()` holds the trial's metrics (as the single environment's does).
     #[new]
-    #[pyo3(signature = (n_envs, world="paper", config=None, setting=None, humans=None, max_humans=None, metrics=true, scenario=None))]
+    #[pyo3(signature = (n_envs, world="paper", config=None, setting=None, humans=None, max_humans=None, metrics=true, scenario=None, max_walls=0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         n_envs: i64,
@@ -87,6 +89,7 @@ impl VecCore {
         max_humans: Option<i64>,
         metrics: bool,
         scenario: Option<&str>,
+        max_walls: i64,
     ) -> PyResult<Self> {
         if n_envs < 1 {
             return Err(PyValueError::new_err(format!(
@@ -95,8 +98,10 @@ impl VecCore {
         }
         let humans = crate::world::count("humans", humans)?;
         let max_humans = crate::world::count("max_humans", max_humans)?;
-        let (cfg, setting) =
-            crate::world::resolve(world, config, scenario, setting, humans, max_humans)?;
+        let max_walls = crate::world::count("max_walls", Some(max_walls))?.unwrap_or(0);
+        let (cfg, setting, layout) = crate::world::resolve_rows(
+            world, config, scenario, setting, humans, max_humans, max_walls,
+        )?;
         let envs = (0..n_envs as u64)
             .map(|k| Env::new(cfg.clone(), k).map_err(value_error))
             .collect::<PyResult<Vec<_>>>()?;
@@ -105,6 +110,7 @@ impl VecCore {
             cfg,
             setting,
             venv: VecEnv::from_envs(envs, 1, Autoreset::NextStep),
+            layout,
             tracks: (0..n).map(|_| Track::default()).collect(),
             seeds: (0..n as u64).collect(),
             metrics,
@@ -127,9 +133,9 @@ impl VecCore {
                 seeds.len()
             )));
         }
-        check_shape("obs", obs.shape(), &[n, self.rows(), ROW])?;
+        check_shape("obs", obs.shape(), &[n, self.layout.total_rows(), ROW])?;
         let obs = obs.as_slice_mut().map_err(value_error)?;
-        let (cfg, layout) = (&self.cfg, InputLayout::of_env(&self.cfg));
+        let (cfg, layout) = (&self.cfg, self.layout);
         let (setting, metrics) = (self.setting.as_str(), self.metrics);
         let venv = &mut self.venv;
         let tracks = &mut self.tracks;
@@ -219,10 +225,16 @@ impl VecCore {
         self.venv.len()
     }
 
-    /// Observation rows per environment.
+    /// Observation rows per environment for pedestrians.
     #[getter]
     fn rows(&self) -> usize {
-        self.cfg.humans.max_humans
+        self.layout.rows
+    }
+
+    /// Wall rows after them (0: the paper's observation).
+    #[getter]
+    fn wall_rows(&self) -> usize {
+        self.layout.walls
     }
 
     /// The episode each environment is in.
@@ -247,7 +259,7 @@ impl VecCore {
             return Err(PyRuntimeError::new_err("call reset() before step()"));
         }
         let n = self.venv.len();
-        let rows = self.rows();
+        let rows = self.layout.total_rows();
         check_shape("obs", obs.shape(), &[n, rows, ROW])?;
         for (name, shape) in [
             ("rewards", rewards.shape().to_vec()),
@@ -264,7 +276,7 @@ impl VecCore {
             truncated: truncated.as_slice_mut().map_err(value_error)?,
             outcomes: outcomes.as_slice_mut().map_err(value_error)?,
         };
-        let layout = InputLayout::of_env(&self.cfg);
+        let layout = self.layout;
         let (setting, metrics) = (self.setting.as_str(), self.metrics);
         let (venv, tracks) = (&mut self.venv, &mut self.tracks);
         py.detach(|| -> crowdnav::Result<()> {

@@ -145,6 +145,29 @@ pub(crate) fn resolve(
     Ok((cfg, label))
 }
 
+/// [`resolve`] for an observation of `max_walls` wall rows: with walls (`wall-rows/1`) the
+/// pedestrian rows read the nearest `max_humans`, so the rows may be fewer than the
+/// pedestrians and the config keeps its own slots; without, exactly [`resolve`].
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn resolve_rows(
+    world: &str,
+    config: Option<&str>,
+    scenario_name: Option<&str>,
+    setting: Option<&str>,
+    humans: Option<usize>,
+    max_humans: Option<usize>,
+    max_walls: usize,
+) -> PyResult<(EnvConfig, String, crowdnav::InputLayout)> {
+    if max_walls == 0 {
+        let (cfg, name) = resolve(world, config, scenario_name, setting, humans, max_humans)?;
+        let layout = crowdnav::InputLayout::of_env(&cfg);
+        return Ok((cfg, name, layout));
+    }
+    let (cfg, name) = resolve(world, config, scenario_name, setting, humans, None)?;
+    let rows = max_humans.unwrap_or(cfg.humans.max_humans);
+    Ok((cfg, name, crowdnav::InputLayout::wall_rows(rows, max_walls)))
+}
+
 /// The scenario suite's names, in the suite's order (Francis et al.'s, then the group
 /// stressors).
 #[pyfunction]
