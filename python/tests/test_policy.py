@@ -164,3 +164,24 @@ def test_walls_reach_only_a_model_that_sees_them():
     assert as_segments == as_polylines == as_dicts and len(as_segments) == len(segments)
     with pytest.raises(ValueError, match=r"walls\[0\] has shape"):
         polylines([[1.0, 2.0, 3.0]])
+
+
+def test_the_wall_model_acts_alike_from_rows_and_from_a_map():
+    # groupnav-walls on the environment's wall-rows/1 observation, and from world-frame
+    # states with the scene's walls as a static map: the same action at every step.
+    policy = groupnav.Policy.load(groupnav.shipped.model("groupnav_walls"))
+    assert (policy.name, policy.rows, policy.wall_rows, policy.sees_walls) == ("groupnav-walls", 10, 12, True)
+    env = groupnav.ScenarioEnv(scenario="group_at_doorway", max_walls=12)
+    obs, _ = env.reset(seed=3)
+    velocities = env.action_velocities()
+    steps = 0
+    for _ in range(60):
+        action = int(policy.act(obs[None])[0])
+        robot, goal, peds = env.world_state()
+        command = policy.command(robot, goal, peds, walls=env.walls)
+        assert np.allclose(command, velocities[action], atol=1e-9), steps
+        obs, _, terminated, truncated, _ = env.step(action)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert steps > 10

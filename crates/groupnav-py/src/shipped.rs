@@ -1,5 +1,5 @@
-//! The shipped configs (the scenario suite's included) and Table I's models, embedded in the extension so that an installed
-//! package reaches them from any directory (`groupnav.shipped` writes them once into a
+//! The shipped configs (the scenario suite's included), Table I's models and the wall-aware
+//! model, embedded in the extension so that an installed package reaches them from any directory (`groupnav.shipped` writes them once into a
 //! cache folder with the checkout's layout, so the paths inside the configs resolve).
 //! A test holds every embedded file to the checkout's bytes.
 
@@ -141,6 +141,10 @@ pub(crate) const FILES: &[(&str, &[u8])] = &[
         include_bytes!("../../../configs/train/groupnav.toml"),
     ),
     (
+        "configs/train/groupnav_walls.toml",
+        include_bytes!("../../../configs/train/groupnav_walls.toml"),
+    ),
+    (
         "configs/train/sarl.toml",
         include_bytes!("../../../configs/train/sarl.toml"),
     ),
@@ -175,6 +179,10 @@ pub(crate) const FILES: &[(&str, &[u8])] = &[
     (
         "models/group_unaware.safetensors",
         include_bytes!("../../../models/group_unaware.safetensors"),
+    ),
+    (
+        "models/groupnav_walls.safetensors",
+        include_bytes!("../../../models/groupnav_walls.safetensors"),
     ),
 ];
 

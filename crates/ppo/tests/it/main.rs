@@ -248,6 +248,13 @@ fn shipped_models_are_what_their_configs_train() {
         ("groupnav", "groupnav", 1, "groupnav", 21000),
         ("groupnav_seed2", "groupnav", 2, "groupnav", 21000),
         ("groupnav_seed3", "groupnav", 3, "groupnav", 21000),
+        (
+            "groupnav_walls",
+            "groupnav_walls",
+            1,
+            "groupnav-walls",
+            21000,
+        ),
     ];
     for (file, config, seed, name, iterations) in cases {
         let path = root().join(format!("models/{file}.safetensors"));
@@ -257,8 +264,11 @@ fn shipped_models_are_what_their_configs_train() {
             TrainConfig::from_toml_file(&root().join(format!("configs/train/{config}.toml")))
                 .unwrap();
         want.seed = seed;
-        let got: TrainConfig = serde_json::from_value(info.extra["train_config"].clone()).unwrap();
+        let mut got: TrainConfig =
+            serde_json::from_value(info.extra["train_config"].clone()).unwrap();
         assert_eq!(got, want, "{file}");
+        // A run over the suite reads its scenarios from the checkout, as `train` does.
+        got.read_scenarios(&root().join("configs"), &path).unwrap();
         assert_eq!(info.extra["iteration"], iterations, "{file}");
         assert!(ppo::setting_configs(&got, &EnvConfig::paper()).is_ok());
         assert_eq!(net.config(), &want.net);
