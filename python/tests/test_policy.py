@@ -169,7 +169,9 @@ def test_walls_reach_only_a_model_that_sees_them():
 def test_the_wall_model_acts_alike_from_rows_and_from_a_map():
     # groupnav-walls on the environment's wall-rows/1 observation, and from world-frame
     # states with the scene's walls as a static map: the same action at every step.
-    policy = groupnav.Policy.load(groupnav.shipped.model("groupnav_walls"))
+    # In the scene's own world (its robot, pedestrians' radius and time step).
+    scene = groupnav.shipped.config("scenarios/group_at_doorway")
+    policy = groupnav.Policy.load(groupnav.shipped.model("groupnav_walls"), config=scene)
     assert (policy.name, policy.rows, policy.wall_rows, policy.sees_walls) == ("groupnav-walls", 10, 12, True)
     env = groupnav.ScenarioEnv(scenario="group_at_doorway", max_walls=12)
     obs, _ = env.reset(seed=3)
