@@ -185,35 +185,36 @@ pub(crate) fn scene_update(trial: &Trial, at: &Instant<'_>) -> Value {
         entities.push(entity("walls", t, json!({"lines": walls})));
     }
     if let Some(pieces) = at.wall_attention {
-        // Each sensed piece in orange, as opaque as its weight, with the weight above it.
-        let lines: Vec<Value> = pieces
-            .iter()
-            .map(|p| {
-                line(
-                    &[p.a, p.b],
-                    false,
-                    0.15,
-                    rgba([0.9, 0.47, 0.0], 0.2 + 0.8 * f64::from(p.weight)),
-                )
-            })
-            .collect();
-        let labels: Vec<Value> = pieces
-            .iter()
-            .map(|p| {
-                json!({
-                    "pose": pose_at((p.a + p.b) * 0.5, 0.4), "billboard": true,
-                    "font_size": 12.0, "scale_invariant": true,
-                    "color": rgba([0.6, 0.3, 0.0], 1.0), "text": format!("{:.2}", p.weight),
-                })
-            })
-            .collect();
-        entities.push(entity(
-            "wall_attention",
-            t,
-            json!({"lines": lines, "texts": labels}),
-        ));
+        entities.push(wall_attention(pieces, t));
     }
     json!({"deletions": [], "entities": entities})
+}
+
+/// A wall-aware network's wall rows: each sensed piece in orange, as opaque as its weight,
+/// with the weight above it.
+fn wall_attention(pieces: &[eval::WallWeight], t: f64) -> Value {
+    let lines: Vec<Value> = pieces
+        .iter()
+        .map(|p| {
+            let alpha = 0.2 + 0.8 * f64::from(p.weight);
+            line(&[p.a, p.b], false, 0.15, rgba([0.9, 0.47, 0.0], alpha))
+        })
+        .collect();
+    let labels: Vec<Value> = pieces
+        .iter()
+        .map(|p| {
+            json!({
+                "pose": pose_at((p.a + p.b) * 0.5, 0.4), "billboard": true,
+                "font_size": 12.0, "scale_invariant": true,
+                "color": rgba([0.6, 0.3, 0.0], 1.0), "text": format!("{:.2}", p.weight),
+            })
+        })
+        .collect();
+    entity(
+        "wall_attention",
+        t,
+        json!({"lines": lines, "texts": labels}),
+    )
 }
 
 /// The robot's pose, heading along its velocity.

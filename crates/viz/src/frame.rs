@@ -43,6 +43,35 @@ pub fn attention_share(t: &Trial, k: usize, m: usize) -> f64 {
     }
 }
 
+/// A wall-aware network's wall rows at step `k`: the pieces it sensed, in orange, shaded by
+/// their weight against the largest weight of that step (pedestrians' included).
+fn draw_wall_attention(
+    chart: &mut crate::chart::WorldChart<'_, '_>,
+    t: &Trial,
+    k: usize,
+) -> Result<()> {
+    let Some(pieces) = t.wall_attention.get(k) else {
+        return Ok(());
+    };
+    let people = t.attention.get(k).map_or(&[][..], |w| &w[..]);
+    let max = people
+        .iter()
+        .chain(pieces.iter().map(|p| &p.weight))
+        .copied()
+        .fold(0f32, f32::max)
+        .max(1e-6);
+    chart
+        .draw_series(pieces.iter().map(|p| {
+            let shade = 0.15 + 0.85 * f64::from(p.weight / max);
+            PathElement::new(
+                vec![(p.a.x, p.a.y), (p.b.x, p.b.y)],
+                RGBColor(230, 120, 0).mix(shade).stroke_width(4),
+            )
+        }))
+        .map_err(draw_error)?;
+    Ok(())
+}
+
 /// Draws the state after step `k` of `t` (`None`: the state at time 0) into `area`.
 pub fn draw_frame(
     area: &DrawingArea<BitMapBackend<'_>, Shift>,
@@ -74,26 +103,7 @@ pub fn draw_frame(
     let ppm = 540.0 / (2.0 * ext);
     let disc = (t.human_radius * ppm).round().max(2.0) as i32;
     crate::draw_walls(&mut chart, &t.walls)?;
-    // A wall-aware network's wall rows: the pieces it sensed, shaded by their weight
-    // against the largest weight of that step (pedestrians' included).
-    if let Some(pieces) = t.wall_attention.get(k_att) {
-        let people = t.attention.get(k_att).map_or(&[][..], |w| &w[..]);
-        let max = people
-            .iter()
-            .chain(pieces.iter().map(|p| &p.weight))
-            .copied()
-            .fold(0f32, f32::max)
-            .max(1e-6);
-        chart
-            .draw_series(pieces.iter().map(|p| {
-                let shade = 0.15 + 0.85 * f64::from(p.weight / max);
-                PathElement::new(
-                    vec![(p.a.x, p.a.y), (p.b.x, p.b.y)],
-                    RGBColor(230, 120, 0).mix(shade).stroke_width(4),
-                )
-            }))
-            .map_err(draw_error)?;
-    }
+    draw_wall_attention(&mut chart, t, k_att)?;
     let inside = |m: &usize| {
         let p = s.human_positions[*m];
         p.x.abs().max(p.y.abs()) <= ext && s.human_active.get(*m).copied().unwrap_or(true)
