@@ -145,6 +145,10 @@ pub(crate) const FILES: &[(&str, &[u8])] = &[
         include_bytes!("../../../configs/train/groupnav_walls.toml"),
     ),
     (
+        "configs/train/groupnav_walls_unaware.toml",
+        include_bytes!("../../../configs/train/groupnav_walls_unaware.toml"),
+    ),
+    (
         "configs/train/sarl.toml",
         include_bytes!("../../../configs/train/sarl.toml"),
     ),
@@ -183,6 +187,10 @@ pub(crate) const FILES: &[(&str, &[u8])] = &[
     (
         "models/groupnav_walls.safetensors",
         include_bytes!("../../../models/groupnav_walls.safetensors"),
+    ),
+    (
+        "models/groupnav_walls_unaware.safetensors",
+        include_bytes!("../../../models/groupnav_walls_unaware.safetensors"),
     ),
 ];
 

@@ -56,23 +56,30 @@ fn draw_png(trials: &[Trial], path: &Path) -> Result<()> {
             trials,
             "Mean robot–pedestrian distance",
             "distance (m)",
-            |s| s.human_distances.iter().sum::<f64>() / s.human_distances.len().max(1) as f64,
+            |s| mean_present(s, s.human_distances.iter().copied()),
         )?;
         time_series(
             &series[1],
             trials,
             "Mean pedestrian speed",
             "speed (m/s)",
-            |s| {
-                s.human_velocities.iter().map(|v| v.length()).sum::<f64>()
-                    / s.human_velocities.len().max(1) as f64
-            },
+            |s| mean_present(s, s.human_velocities.iter().map(|v| v.length())),
         )?;
     } else {
         trajectories(&root, &trials[0])?;
     }
     root.present().map_err(draw_error)?;
     Ok(())
+}
+
+/// The mean of `values` (one per pedestrian slot) over the pedestrians present at the step:
+/// a scene's parked slots (late starts, re-entries) are out of it.
+fn mean_present(s: &crowdnav::StepRecord, values: impl Iterator<Item = f64>) -> f64 {
+    let (sum, n) = values
+        .enumerate()
+        .filter(|(i, _)| s.human_active.get(*i).copied().unwrap_or(true))
+        .fold((0.0, 0usize), |(sum, n), (_, v)| (sum + v, n + 1));
+    sum / n.max(1) as f64
 }
 
 /// One trial's paths: pedestrians coloured by group (dots every second), group hulls every
