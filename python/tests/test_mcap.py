@@ -72,3 +72,21 @@ def test_xtask_eval_mcap(tmp_path):
     files = sorted(out.glob("*.mcap"))
     assert len(files) == 2
     check_trial(files[1], 5, walls=False)
+
+
+def test_a_wall_aware_model_records_its_attention_on_walls(tmp_path):
+    # groupnav-walls in a 2.5 m corridor: every instant but the last shows the wall pieces
+    # its wall rows held behind the next action, as orange lines with their weights.
+    out = tmp_path / "mcap"
+    groupnav.evaluate(ROOT / "models/groupnav_walls.safetensors", scenario="group_in_corridor",
+                      trials=1, mcap=out)
+    (f,) = out.glob("*.mcap")
+    check_trial(f, 1000, walls=True)
+    _, messages = read(f)
+    scenes = [m for topic, _, m in messages if topic == "/scene"]
+    pieces = [next((e for e in s["entities"] if e["id"] == "wall_attention"), None) for s in scenes]
+    assert all(p is not None for p in pieces[:-1]) and pieces[-1] is None
+    for p in pieces[:-1]:
+        assert 1 <= len(p["lines"]) <= 12 and len(p["texts"]) == len(p["lines"])
+        assert all(len(line["points"]) == 2 for line in p["lines"])
+        assert all(0.0 <= float(t["text"]) <= 1.0 for t in p["texts"])
