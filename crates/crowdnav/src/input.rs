@@ -71,6 +71,19 @@ pub struct InputScratch {
     sensing: SensingScratch,
 }
 
+impl InputScratch {
+    /// Whom the pedestrian rows of the last `wall-rows/1` write held (pedestrian indices,
+    /// row by row; a `rotated-rows/1` write leaves it as it was).
+    pub fn sensed_people(&self) -> &[usize] {
+        &self.sensing.people
+    }
+
+    /// The wall pieces of the last `wall-rows/1` write's wall rows, row by row.
+    pub fn sensed_pieces(&self) -> &[crate::SensedPiece] {
+        &self.sensing.pieces
+    }
+}
+
 impl InputLayout {
     /// The name a model file records for the paper's input (files that record none mean it).
     pub const ROTATED_ROWS_V1: &'static str = "rotated-rows/1";

@@ -89,8 +89,8 @@ impl Walls {
 #[derive(Debug, Clone, Default)]
 pub struct SensingScratch {
     candidates: Vec<u32>,
-    pieces: Vec<SensedPiece>,
-    people: Vec<usize>,
+    pub(crate) pieces: Vec<SensedPiece>,
+    pub(crate) people: Vec<usize>,
 }
 
 impl Env {
@@ -106,20 +106,21 @@ impl Env {
 
     /// The nearest `k` present pedestrians (ties by index), in index order: whom a
     /// wall-aware observation's pedestrian rows hold, row by row.
-    pub fn nearest_present(&self, k: usize, out: &mut Vec<usize>) {
+    fn nearest_present(&self, k: usize, out: &mut Vec<usize>) {
         let robot = self.robot().position;
         let pos = self.sim().positions();
-        let mut people: Vec<(Real, usize)> = self
-            .present()
-            .map(|i| ((pos[i] - robot).length_squared(), i))
-            .collect();
-        if people.len() > k {
-            people.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            people.truncate(k);
-        }
         out.clear();
-        out.extend(people.iter().map(|p| p.1));
-        out.sort_unstable();
+        out.extend(self.present());
+        if out.len() > k {
+            // (distance, index) is a total order: the k first are the same set however found.
+            let d = |i: usize| (pos[i] - robot).length_squared();
+            let by_distance = |a: &usize, b: &usize| d(*a).total_cmp(&d(*b)).then(a.cmp(b));
+            if k > 0 {
+                out.select_nth_unstable_by(k - 1, by_distance);
+            }
+            out.truncate(k);
+            out.sort_unstable();
+        }
     }
 
     /// Writes `humans + walls` rows of 14 values (13 features, then a mask) into `out`:

@@ -6,7 +6,7 @@ use crowdnav::{EnvConfig, Vec2, WallConfig};
 use eval::{Agent, Choice};
 
 use crate::error::{Error, Result};
-use crate::observed::{command, model_rows, observed_env, reads_nearest};
+use crate::observed::{check_map, command, model_rows, observed_env, reads_nearest};
 use crate::tracker::{Detection, Track, Tracker, TrackerConfig};
 
 /// A controller's parameters (`docs/deploy.md`).
@@ -107,19 +107,7 @@ impl Controller {
     /// A model that cannot see walls refuses a map with any; a bad wall is an error that
     /// names it, and changes nothing.
     pub fn set_walls(&mut self, walls: Vec<WallConfig>) -> Result<()> {
-        if !walls.is_empty() && !self.choice.sees_walls() {
-            return Err(Error::Observation(format!(
-                "`{}` cannot see walls (it reads pedestrian rows only); give it no map, or use a wall-aware model",
-                self.choice.name()
-            )));
-        }
-        if let Some((k, why)) = walls
-            .iter()
-            .enumerate()
-            .find_map(|(k, w)| w.problem().map(|p| (k, p)))
-        {
-            return Err(Error::Observation(format!("wall {k} {why}")));
-        }
+        check_map(&self.choice, &walls)?;
         self.env.scene.walls = walls;
         Ok(())
     }

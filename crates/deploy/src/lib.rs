@@ -18,7 +18,7 @@ mod tracker;
 
 pub use controller::{Controller, ControllerConfig};
 pub use error::{Error, Result};
-pub use observed::{command, model_rows, observed_env, reads_nearest};
+pub use observed::{check_map, command, model_rows, observed_env, reads_nearest};
 pub use tracker::{Detection, Track, Tracker, TrackerConfig};
 
 pub use crowdnav::Vec2;

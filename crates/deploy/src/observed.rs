@@ -2,7 +2,7 @@
 //! velocities, no goals, no groups): an environment put in that state, acted in by the very
 //! code the evaluation acts with.
 
-use crowdnav::{Action, Env, EnvConfig, Grouping, PedPlan, Scene, Vec2, clip_velocity};
+use crowdnav::{Action, Env, EnvConfig, Grouping, PedPlan, Scene, Vec2, WallConfig, clip_velocity};
 use eval::{Agent, Choice, Policy as _};
 
 use crate::error::{Error, Result};
@@ -25,6 +25,25 @@ pub fn reads_nearest(choice: &Choice) -> bool {
         Choice::Sail { .. } => false,
         Choice::BuiltIn(_) => true,
         Choice::Shielded { inner, .. } => reads_nearest(inner),
+    }
+}
+
+/// Checks a static map for `choice`: a model that cannot see walls refuses one with any;
+/// a bad wall is an error that names it (`walls[k]`).
+pub fn check_map(choice: &Choice, walls: &[WallConfig]) -> Result<()> {
+    if !walls.is_empty() && !choice.sees_walls() {
+        return Err(Error::Observation(format!(
+            "`{}` cannot see walls (it reads pedestrian rows only): give it no map, or use a wall-aware model",
+            choice.name()
+        )));
+    }
+    match walls
+        .iter()
+        .enumerate()
+        .find_map(|(k, w)| w.problem().map(|p| (k, p)))
+    {
+        Some((k, why)) => Err(Error::Observation(format!("walls[{k}] {why}"))),
+        None => Ok(()),
     }
 }
 
@@ -60,34 +79,32 @@ pub fn observed_env(
     cfg.humans.grouping = Grouping::None;
     cfg.humans.max_humans = rows.max(slots);
     let mut env = Env::new(cfg, 0)?;
-    let scene = if k == 0 {
-        Scene {
-            starts: vec![goal],
-            goals: vec![goal],
-            groups: vec![vec![0]],
-            robot_start: robot.0,
-            robot_goal: goal,
-            plan: vec![PedPlan {
-                waypoints: Vec::new(),
-                start_time: 0.0,
-                standing: true,
-                reenter: false,
-                present: false,
-                speed: 1.0,
-            }],
-        }
+    let (starts, goals, plan) = if k == 0 {
+        let parked = PedPlan {
+            waypoints: Vec::new(),
+            start_time: 0.0,
+            standing: true,
+            reenter: false,
+            present: false,
+            speed: 1.0,
+        };
+        (vec![goal], vec![goal], vec![parked])
     } else {
-        Scene {
-            starts: humans.iter().map(|h| h.0).collect(),
-            goals: humans.iter().map(|h| h.0 + h.1 * 100.0).collect(),
-            groups: (0..k).map(|i| vec![i]).collect(),
-            robot_start: robot.0,
-            robot_goal: goal,
-            plan: Vec::new(),
-        }
+        let starts = humans.iter().map(|h| h.0).collect();
+        let goals = humans.iter().map(|h| h.0 + h.1 * 100.0).collect();
+        (starts, goals, Vec::new())
+    };
+    let scene = Scene {
+        starts,
+        goals,
+        groups: (0..slots).map(|i| vec![i]).collect(),
+        robot_start: robot.0,
+        robot_goal: goal,
+        plan,
     };
     env.reset_to_scene(0, scene)?;
     if k == 0 {
+        // The parked slot stays where the scene put it, at rest.
         let parked = (env.sim().positions()[0], Vec2::ZERO);
         env.set_observed(robot.0, robot.1, &[parked])?;
     } else {

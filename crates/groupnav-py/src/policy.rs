@@ -224,22 +224,8 @@ impl PolicyCore {
     ) -> PyResult<Env> {
         let mut cfg = self.cfg.clone();
         if !walls.is_empty() {
-            if !self.choice.sees_walls() {
-                return Err(PyValueError::new_err(format!(
-                    "`{}` cannot see walls (it reads pedestrian rows only): pass no walls, or load a wall-aware model",
-                    self.choice.name()
-                )));
-            }
             cfg.scene.walls = crate::convert::wall_configs(walls);
-            if let Some((k, why)) = cfg
-                .scene
-                .walls
-                .iter()
-                .enumerate()
-                .find_map(|(k, w)| w.problem().map(|p| (k, p)))
-            {
-                return Err(PyValueError::new_err(format!("walls[{k}] {why}")));
-            }
+            groupnav_deploy::check_map(&self.choice, &cfg.scene.walls).map_err(value_error)?;
         }
         let k = pedestrians.shape()[0];
         check_shape("pedestrians", pedestrians.shape(), &[k, 4])?;

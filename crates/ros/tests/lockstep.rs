@@ -17,36 +17,35 @@ impl Drop for Node {
     }
 }
 
-#[test]
-fn node_and_sim_in_lockstep_give_the_evaluations_trials() {
-    let domain = 140 + (std::process::id() % 80) as u16;
-    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
-    let model = format!("{root}/models/group_aware.safetensors");
-    let _node = Node(
-        Command::new(env!("CARGO_BIN_EXE_groupnav-ros"))
-            .args([
-                "--model",
-                &model,
-                "--world",
-                "paper",
-                "--lockstep",
-                "--pose-type",
-                "odometry",
-                "--people-type",
-                "people",
-                "--measured-velocity",
-                "--goal-tolerance",
-                "0",
-            ])
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the node starts"),
-    );
-    let setting = eval::Setting::parse("single/5").unwrap();
-    let cfg = setting.config(&EnvConfig::paper());
-    let wiring = SimWiring {
+impl Node {
+    /// The node in lockstep on `domain`, with the sim's odometry and people and `args`.
+    fn lockstep(domain: u16, args: &[&str]) -> Self {
+        let common = [
+            "--lockstep",
+            "--pose-type",
+            "odometry",
+            "--people-type",
+            "people",
+            "--measured-velocity",
+            "--goal-tolerance",
+            "0",
+        ];
+        Node(
+            Command::new(env!("CARGO_BIN_EXE_groupnav-ros"))
+                .args(args)
+                .args(common)
+                .env("ROS_DOMAIN_ID", domain.to_string())
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("the node starts"),
+        )
+    }
+}
+
+/// The sim's topics on `domain`, at the paper's speed scale.
+fn wiring(domain: u16) -> SimWiring {
+    SimWiring {
         domain_id: domain,
         odometry: "/robot_pose".to_owned(),
         people: "/people".to_owned(),
@@ -54,7 +53,18 @@ fn node_and_sim_in_lockstep_give_the_evaluations_trials() {
         cmd_vel: "/cmd_vel".to_owned(),
         scale: 0.5,
         timeout: 30.0,
-    };
+    }
+}
+
+#[test]
+fn node_and_sim_in_lockstep_give_the_evaluations_trials() {
+    let domain = 140 + (std::process::id() % 80) as u16;
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let model = format!("{root}/models/group_aware.safetensors");
+    let _node = Node::lockstep(domain, &["--model", &model, "--world", "paper"]);
+    let setting = eval::Setting::parse("single/5").unwrap();
+    let cfg = setting.config(&EnvConfig::paper());
+    let wiring = wiring(domain);
     let trials = 4;
     let got = sim::run(&cfg, 0, trials, &wiring, |_| {}).expect("the loop runs");
     let choice = eval::Choice::parse(&format!("learned={model}"), &cfg).unwrap();
@@ -89,40 +99,12 @@ fn a_wall_aware_model_with_a_map_in_lockstep_gives_the_evaluations_trials() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
     let model = format!("{root}/models/groupnav_walls.safetensors");
     let scene = format!("{root}/configs/scenarios/group_at_doorway.toml");
-    let _node = Node(
-        Command::new(env!("CARGO_BIN_EXE_groupnav-ros"))
-            .args([
-                "--model",
-                &model,
-                "--world",
-                &scene,
-                "--map",
-                &scene,
-                "--lockstep",
-                "--pose-type",
-                "odometry",
-                "--people-type",
-                "people",
-                "--measured-velocity",
-                "--goal-tolerance",
-                "0",
-            ])
-            .env("ROS_DOMAIN_ID", domain.to_string())
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .expect("the node starts"),
+    let _node = Node::lockstep(
+        domain,
+        &["--model", &model, "--world", &scene, "--map", &scene],
     );
     let cfg = EnvConfig::from_toml_file(std::path::Path::new(&scene)).unwrap();
-    let wiring = SimWiring {
-        domain_id: domain,
-        odometry: "/robot_pose".to_owned(),
-        people: "/people".to_owned(),
-        goal: "/goal_pose".to_owned(),
-        cmd_vel: "/cmd_vel".to_owned(),
-        scale: 0.5,
-        timeout: 30.0,
-    };
+    let wiring = wiring(domain);
     let trials = 3;
     let got = sim::run(&cfg, 0, trials, &wiring, |_| {}).expect("the loop runs");
     let choice = eval::Choice::parse(&format!("learned={model}"), &cfg).unwrap();

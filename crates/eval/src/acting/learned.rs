@@ -36,9 +36,6 @@ pub struct Learned {
     pub logits: Vec<f32>,
     /// A wall-aware network's rows behind the last action.
     rows: Option<crate::acting::AttentionRows>,
-    people: Vec<usize>,
-    pieces: Vec<crowdnav::SensedPiece>,
-    candidates: Vec<u32>,
 }
 
 impl Learned {
@@ -59,9 +56,6 @@ impl Learned {
             attention: Vec::new(),
             logits: Vec::new(),
             rows: None,
-            people: Vec::new(),
-            pieces: Vec::new(),
-            candidates: Vec::new(),
         }
     }
 }
@@ -75,20 +69,14 @@ impl Policy for Learned {
         self.logits = out.logits;
         let cfg = self.net.config();
         if cfg.sees_walls() {
-            // The rows as `wall-rows/1` wrote them; the weights back in slot order.
-            env.nearest_present(cfg.max_humans, &mut self.people);
-            let position = env.robot().position;
-            env.walls().sensed(
-                position,
-                cfg.max_walls,
-                &mut self.candidates,
-                &mut self.pieces,
-            );
+            // Whom the rows just written held, so the weights go back to them.
             let rows = self.rows.get_or_insert_with(Default::default);
-            rows.people.clone_from(&self.people);
+            rows.people.clear();
+            rows.people.extend_from_slice(self.scratch.sensed_people());
             rows.first_wall_row = cfg.max_humans;
             rows.walls.clear();
-            rows.walls.extend(self.pieces.iter().map(|p| [p.a, p.b]));
+            rows.walls
+                .extend(self.scratch.sensed_pieces().iter().map(|p| [p.a, p.b]));
         }
         Action::Discrete(action)
     }
