@@ -169,3 +169,40 @@ def test_scene_visualizer_draws_what_the_packages_draws(tmp_path):
         with mod.plot.SceneVisualizer(sim, str(tmp_path / f"{name}_anim"), writer="pillow") as sv:
             sv.animate()
         assert (tmp_path / f"{name}_anim.gif").stat().st_size > 0
+
+
+def _room(n: int) -> tuple[np.ndarray, list[tuple[float, float, float, float]]]:
+    """``n`` agents on a jittered grid in a walled square room (0.5 per m²), walking at
+    1.3 m/s towards one exit point: the crowd benchmark's scene."""
+    side = max(20.0, (n / 0.5) ** 0.5)
+    cols = int(np.ceil(np.sqrt(n)))
+    k = np.arange(n)
+    jitter = np.stack([(k * 0.618033988749895) % 1.0, (k * 0.754877666246693) % 1.0], 1) - 0.5
+    cell = (side - 4.0) / cols
+    pos = 1.0 + cell * (np.stack([k % cols, k // cols], 1) + 0.5 + 0.4 * jitter)
+    goal = np.array([side - 1.5, side / 2.0])
+    heading = goal - pos
+    vel = 1.3 * heading / np.linalg.norm(heading, axis=1, keepdims=True)
+    state = np.hstack([pos, vel, np.tile(goal, (n, 1))])
+    walls = [(0.0, side, 0.0, 0.0), (side, side, 0.0, side), (side, 0.0, side, side), (0.0, 0.0, side, 0.0)]
+    return state, walls
+
+
+def test_a_crowd_is_one_argument_and_keeps_every_pair_that_matters(tmp_path):
+    # crowd=True against the corrected profile evaluating every pair (ε = 0), on 2,000
+    # agents converging on one exit: a skipped pair pushes less than 10⁻³ m/s², so an
+    # agent's force moves by less than 1,999 × 10⁻³; measured, the skipped pairs of an
+    # agent together stay below 0.03 m/s² in such flows (`cargo xtask bench socialforce
+    # --crowd`, docs/socialforce.md "Crowds"), 1 % of the 2.6 m/s² of a start from rest.
+    state, walls = _room(2000)
+    every_pair = tmp_path / "every_pair.toml"
+    every_pair.write_text("[social_force]\npair_force_epsilon = 0.0\n")
+    crowd = gsf.Simulator(state, obstacles=walls, crowd=True)
+    assert crowd.profile == "corrected"
+    exact = gsf.Simulator(state, obstacles=walls, profile="corrected", config=every_pair)
+    gap = np.linalg.norm(crowd.compute_forces() - exact.compute_forces(), axis=1)
+    assert gap.max() < 0.05, gap.max()
+    crowd.step(3)
+    assert np.isfinite(crowd.get_states()[0]).all() and crowd.get_states()[0].shape == (4, 2000, 7)
+    with pytest.raises(ValueError, match="crowd=True needs profile='corrected'"):
+        gsf.Simulator(state, obstacles=walls, crowd=True, profile="pysocialforce")

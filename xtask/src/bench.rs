@@ -26,6 +26,14 @@ pub(crate) struct Args {
     /// Only cases with at most this many agents.
     #[arg(long)]
     max_agents: Option<usize>,
+    /// `socialforce`: the crowd cases instead (1,000 to 100,000 agents in a walled room,
+    /// the corrected profile's crowd settings).
+    #[arg(long)]
+    crowd: bool,
+    /// With `--crowd`: also time JuPedSim 1.4.2 (installed into target/jupedsim-venv) on
+    /// the same agents and walls.
+    #[arg(long, requires = "crowd")]
+    vs_jupedsim: bool,
     /// Only cases whose name contains this.
     #[arg(long)]
     filter: Option<String>,
@@ -57,6 +65,14 @@ struct Row {
 
 pub(crate) fn run(args: &Args) -> Result<()> {
     match args.suite.as_str() {
+        "socialforce" if args.crowd => {
+            return crate::bench_crowd::run(
+                args.max_agents,
+                args.passes,
+                args.vs_jupedsim,
+                args.json,
+            );
+        }
         "socialforce" => {}
         "crowdnav" => return run_crowdnav(args),
         "train" => return run_train(args),
@@ -393,7 +409,7 @@ fn run_python(args: &Args) -> Result<()> {
     )
 }
 
-fn run_checked(cmd: &mut Command, what: &str) -> Result<()> {
+pub(crate) fn run_checked(cmd: &mut Command, what: &str) -> Result<()> {
     let status = cmd.status().with_context(|| format!("cannot run {what}"))?;
     if !status.success() {
         bail!("{what} failed");

@@ -1,6 +1,7 @@
 //! `cargo xtask`: the user-facing commands of groupnav (thin glue over the library crates).
 
 mod bench;
+mod bench_crowd;
 mod bench_snce;
 mod eval_cmd;
 mod layers;

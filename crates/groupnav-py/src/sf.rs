@@ -42,17 +42,25 @@ fn parse_profile(name: &str) -> PyResult<Profile> {
 impl SimCore {
     /// `state` `(n, 6)` or `(n, 7)` float64 (`tau` defaults to 0.5), groups as lists of
     /// agent indices, obstacles as `(startx, endx, starty, endy)` segments, an optional
-    /// groupnav simulator config (TOML, `configs/socialforce.toml`'s format) and the profile.
+    /// groupnav simulator config (TOML, `configs/socialforce.toml`'s format) and the profile;
+    /// `crowd` (corrected profile only) adds the crowd settings of
+    /// `SocialForceConfig::crowd` (the cell list, pairs below 10⁻³ m/s² skipped).
     #[new]
-    #[pyo3(signature = (state, groups, obstacles, config_file=None, profile="pysocialforce"))]
+    #[pyo3(signature = (state, groups, obstacles, config_file=None, profile="pysocialforce", crowd=false))]
     fn new(
         state: PyReadonlyArray2<'_, f64>,
         groups: Vec<Vec<usize>>,
         obstacles: Vec<(f64, f64, f64, f64)>,
         config_file: Option<&str>,
         profile: &str,
+        crowd: bool,
     ) -> PyResult<Self> {
         let profile = parse_profile(profile)?;
+        if crowd && profile != Profile::Corrected {
+            return Err(PyValueError::new_err(
+                "crowd = True needs profile = \"corrected\": the pysocialforce profile evaluates every pair, as the package does",
+            ));
+        }
         let mut cfg = match config_file {
             Some(path) => {
                 let path = Path::new(path);
@@ -67,6 +75,11 @@ impl SimCore {
             None => SocialForceConfig::default(),
         };
         cfg.profile = profile;
+        if crowd {
+            let crowd = SocialForceConfig::crowd().social_force;
+            cfg.social_force.pair_force_epsilon = crowd.pair_force_epsilon;
+            cfg.social_force.search = crowd.search;
+        }
         let shape = state.shape();
         if shape.len() != 2 || !(shape[1] == 6 || shape[1] >= COLS) {
             return Err(PyValueError::new_err(format!(

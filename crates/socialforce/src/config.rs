@@ -135,12 +135,24 @@ pub struct SocialTermConfig {
     /// A finite value switches the pair search to a uniform grid of this cell size, for large
     /// crowds; it changes the model, because pairs approaching fast still interact at 10 m.
     pub cutoff_distance: Real,
+    /// How the `corrected` profile finds the pairs to evaluate when there is no cut-off
+    /// (default: `"sweep"`; `"cells"` for crowds). Both evaluate the same pairs (those not
+    /// provably below `pair_force_epsilon`); only the summation order, and so the last
+    /// bits, differ.
+    pub search: NeighbourSearch,
     /// `pysocialforce` profile: evaluate the package's formula four pairs at a time with
     /// vector `atan2`, `exp` and square roots (within a few ulp of the C library), keeping
     /// its operation and summation order (default: false, the scalar C library functions).
     /// About 2.5× faster; the last bits differ, which matters only for two agents with
     /// exactly equal velocities, where the sign of the sideways push hangs on one bit.
     pub vector_math: bool,
+}
+
+impl SocialTermConfig {
+    /// `pair_force_epsilon` of [`SocialForceConfig::crowd`], in m/s²: a skipped pair
+    /// pushes less than this, 0.04 % of the 2.6 m/s² with which a pedestrian at rest starts
+    /// towards its goal (1.3 m/s over the 0.5 s relaxation time).
+    pub const CROWD_PAIR_EPSILON: Real = 1e-3;
 }
 
 impl Default for SocialTermConfig {
@@ -153,9 +165,24 @@ impl Default for SocialTermConfig {
             n_prime: 3.0,
             pair_force_epsilon: 1e-9,
             cutoff_distance: Real::INFINITY,
+            search: NeighbourSearch::Sweep,
             vector_math: false,
         }
     }
+}
+
+/// The pair search of the `corrected` social force (docs/socialforce.md, "Crowds").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum NeighbourSearch {
+    /// Agents sorted by x; a pair is a candidate when its x gap is within the widest
+    /// reach any two agents can have: every pair of a crowd narrower than that, so
+    /// quadratic in a wide crowd.
+    #[default]
+    Sweep,
+    /// A cell list whose reach between two cells follows their agents' velocity spread:
+    /// linear at a given density and speed spread (the crowd settings).
+    Cells,
 }
 
 /// Parameters of the wall force.
@@ -259,6 +286,16 @@ impl SocialForceConfig {
     /// Reads and validates a TOML file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
         groupnav_files::load_config(path, |c: &Self, _| c.validate())
+    }
+
+    /// The defaults for crowds (`configs/socialforce_crowd.toml`): the `corrected` profile
+    /// with the cell list and a pair skipped when it is provably below
+    /// [`SocialTermConfig::CROWD_PAIR_EPSILON`] (docs/socialforce.md, "Crowds").
+    pub fn crowd() -> Self {
+        let mut cfg = Self::default();
+        cfg.social_force.pair_force_epsilon = SocialTermConfig::CROWD_PAIR_EPSILON;
+        cfg.social_force.search = NeighbourSearch::Cells;
+        cfg
     }
 
     /// The TOML text of this configuration.
@@ -374,6 +411,27 @@ mod tests {
         ));
         let cfg = SocialForceConfig::from_toml_file(path).expect("configs/socialforce.toml parses");
         assert_eq!(cfg, SocialForceConfig::default());
+    }
+
+    #[test]
+    fn crowd_config_file_equals_crowd() {
+        let path = Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../configs/socialforce_crowd.toml"
+        ));
+        let cfg =
+            SocialForceConfig::from_toml_file(path).expect("configs/socialforce_crowd.toml parses");
+        assert_eq!(cfg, SocialForceConfig::crowd());
+        let search = SocialForceConfig::from_toml_str(
+            "[social_force]\nsearch = \"grid\"\n",
+            Path::new("<test>"),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(
+            search.contains("search") && search.contains("cells"),
+            "{search}"
+        );
     }
 
     #[test]

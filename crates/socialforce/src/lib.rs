@@ -33,8 +33,8 @@ pub mod scenarios;
 mod sim;
 
 pub use config::{
-    DesiredForceConfig, FactorConfig, GazeConfig, GroupRepulsiveConfig, ObstacleForceConfig,
-    Profile, SceneConfig, SocialForceConfig, SocialTermConfig,
+    DesiredForceConfig, FactorConfig, GazeConfig, GroupRepulsiveConfig, NeighbourSearch,
+    ObstacleForceConfig, Profile, SceneConfig, SocialForceConfig, SocialTermConfig,
 };
 pub use crowd_geom::{Real, Segment, Vec2};
 pub use error::{Error, Result};

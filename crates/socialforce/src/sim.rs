@@ -614,6 +614,12 @@ impl Sim {
     pub fn config(&self) -> &SocialForceConfig {
         &self.cfg
     }
+    /// The candidate pairs of the last `corrected` social force (0 for `pysocialforce`,
+    /// which evaluates every pair): what the pair search left to the per-pair bound.
+    pub fn social_candidates(&self) -> u64 {
+        self.search.candidates()
+    }
+
     /// Number of agents.
     pub fn n_agents(&self) -> usize {
         self.positions.len()

@@ -8,6 +8,11 @@
 
 ``profile="pysocialforce"`` (the default) computes what PySocialForce 1.1.2 computes,
 quirks included (``docs/socialforce.md``); ``profile="corrected"`` fixes them.
+``crowd=True`` is for thousands of agents: the corrected profile with a cell list that
+skips every pair provably pushing less than 10⁻³ m/s² (linear in the crowd's size where
+the package is quadratic; ``docs/socialforce.md``, "Crowds")::
+
+    sim = psf.Simulator(state, obstacles=walls, crowd=True)
 ``groupnav.socialforce.plot.SceneVisualizer`` draws a simulation as PySocialForce's
 ``pysocialforce.plot.SceneVisualizer`` does (matplotlib, optional).
 ``config_file`` is a PySocialForce TOML file, read as the package reads it
@@ -247,9 +252,17 @@ class Simulator:
         groups: Sequence[Sequence[int]] | None = None,  # as PySocialForce takes them
         obstacles: Sequence[Sequence[float]] | None = None,
         config_file: str | os.PathLike | None = None,
-        profile: str = "pysocialforce",
+        profile: str | None = None,
         config: str | os.PathLike | None = None,
+        crowd: bool = False,
     ) -> None:
+        if profile is None:
+            profile = "corrected" if crowd else "pysocialforce"
+        if crowd and profile != "corrected":
+            raise ValueError(
+                f"crowd=True needs profile='corrected' (got {profile!r}): the pysocialforce "
+                "profile evaluates every pair, as the package does"
+            )
         state = np.asarray(state)
         if state.ndim != 2 or state.shape[1] < 6:
             raise ValueError(
@@ -268,11 +281,13 @@ class Simulator:
                 translated = os.path.join(tmp, "socialforce.toml")
                 with open(translated, "w") as f:
                     f.write(text)
-                self._core = SimCore(state, members, obs, translated, profile)
+                self._core = SimCore(state, members, obs, translated, profile, crowd)
         else:
-            self._core = SimCore(state, members, obs, None if config is None else os.fspath(config), profile)
+            path = None if config is None else os.fspath(config)
+            self._core = SimCore(state, members, obs, path, profile, crowd)
         self.peds = PedState(self._core, members)
         self.profile = profile
+        self.crowd = crowd
 
     def step_once(self) -> None:
         """One step."""

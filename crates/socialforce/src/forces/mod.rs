@@ -6,6 +6,7 @@
 //! Where the two profiles compute a force differently there are two functions, named after
 //! the profile.
 
+pub(crate) mod cells;
 pub(crate) mod desired;
 pub(crate) mod group;
 pub(crate) mod obstacle;

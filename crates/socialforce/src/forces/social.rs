@@ -4,7 +4,8 @@
 
 use wide::f64x4;
 
-use crate::config::SocialTermConfig;
+use crate::config::{NeighbourSearch, SocialTermConfig};
+use crate::forces::cells::CellSearch;
 use crate::forces::{normalize, np_sign};
 use crate::numerics::social_lanes::{self, Run, Sorted};
 use crate::{Real, Vec2};
@@ -241,6 +242,8 @@ pub(crate) struct CorrectedSocial {
     pub(crate) n_min: Real,
     /// Pairs farther apart than this are ignored (infinite: none).
     pub(crate) cutoff: Real,
+    /// The search without a cut-off.
+    pub(crate) search: NeighbourSearch,
 }
 
 impl CorrectedSocial {
@@ -259,6 +262,7 @@ impl CorrectedSocial {
             max_exponent,
             n_min: cfg.n.min(cfg.n_prime),
             cutoff: cfg.cutoff_distance,
+            search: cfg.search,
         }
     }
 
@@ -287,9 +291,16 @@ pub(crate) struct PairSearch {
     cells: Vec<(i64, i64, usize)>,
     sorted: Sorted,
     runs: Vec<Run>,
+    cells_search: CellSearch,
 }
 
 impl PairSearch {
+    /// The candidate pairs of the last evaluation: each went through the per-pair bound,
+    /// those that passed through the force.
+    pub(crate) fn candidates(&self) -> u64 {
+        self.runs.iter().map(|r| u64::from(r.to - r.from)).sum()
+    }
+
     /// The search order and runs of the last step.
     #[cfg(test)]
     pub(crate) fn runs_for_tests(&self) -> (Sorted, Vec<Run>) {
@@ -304,6 +315,8 @@ impl PairSearch {
 /// agent exceeds the interaction range no later agent can matter.
 /// With one, agents are sorted into square cells of that size and each cell is paired with
 /// itself and its four forward neighbours.
+/// With `search = "cells"` and no cut-off, the cell list of [`CellSearch`] finds the same
+/// pairs as the sweep in linear time.
 /// Either way an agent's candidates are a few contiguous runs of the search order, which
 /// [`social_lanes::apply_runs`] evaluates eight at a time.
 /// Both orders depend only on the state, so results are deterministic.
@@ -317,6 +330,7 @@ pub(crate) fn social_corrected(
     let n = positions.len();
     let runs = &mut search.runs;
     runs.clear();
+    search.sorted.packed = false;
     let run = |i: usize, from: usize, to: usize| Run {
         i: i as u32,
         from: from as u32,
@@ -353,6 +367,13 @@ pub(crate) fn social_corrected(
                 runs.push(run(k, from, to));
             }
         }
+    } else if params.search == NeighbourSearch::Cells && params.max_exponent.is_finite() {
+        let cells_search = &mut search.cells_search;
+        cells_search.runs(params, positions, velocities, runs);
+        search
+            .sorted
+            .fill(cells_search.order.iter().copied(), positions, velocities);
+        search.sorted.packed = true;
     } else {
         let max_speed = velocities
             .iter()
@@ -511,6 +532,81 @@ pub(crate) mod tests {
                 g.is_finite() && (*g - *w).length() <= 1e-12,
                 "{g:?} vs {w:?}"
             );
+        }
+    }
+
+    /// The cell list over `p`, `v` against every pair: the same pairs (forces within
+    /// summation rounding).
+    fn cells_match_brute_force(p: &[Vec2], v: &[Vec2], epsilon: Real) {
+        let cfg = SocialTermConfig {
+            pair_force_epsilon: epsilon,
+            search: NeighbourSearch::Cells,
+            ..SocialTermConfig::default()
+        };
+        let params = CorrectedSocial::new(&cfg);
+        let want = brute_force(&params, p, v);
+        let mut got = vec![Vec2::ZERO; p.len()];
+        social_corrected(&params, p, v, &mut PairSearch::default(), &mut got);
+        for (i, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert!(
+                (*g - *w).length() <= 1e-12 * w.length().max(1.0),
+                "ε {epsilon}, agent {i}: {g:?} vs {w:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn cells_equal_brute_force() {
+        for epsilon in [1e-9, 1e-3, 1e-1] {
+            // Fast and slow crowds, spread out and packed.
+            let (p, v) = crowd(600, 40.0);
+            cells_match_brute_force(&p, &v, epsilon);
+            let (p, v) = crowd(600, 8.0);
+            let slow: Vec<Vec2> = v.iter().map(|v| *v * 0.1).collect();
+            cells_match_brute_force(&p, &slow, epsilon);
+            // One row of cells, one agent, everyone on one spot, an outlier far away.
+            let line: Vec<Vec2> = (0..300).map(|i| Vec2::new(0.37 * i as Real, 0.0)).collect();
+            cells_match_brute_force(&line, &v[..300], epsilon);
+            cells_match_brute_force(&p[..1], &v[..1], epsilon);
+            cells_match_brute_force(&[Vec2::ZERO; 5], &v[..5], epsilon);
+            let mut far = p[..50].to_vec();
+            far.push(Vec2::new(1e7, -3e6));
+            cells_match_brute_force(&far, &v[..51], epsilon);
+        }
+    }
+
+    #[test]
+    fn cells_skip_what_cannot_matter() {
+        // 2,000 slow agents over 160 m × 160 m at ε = 10⁻³: candidates are a small share of
+        // all pairs, while they still equal every pair's sum (above).
+        let (p, v) = crowd(2000, 80.0);
+        let slow: Vec<Vec2> = v.iter().map(|v| *v * 0.2).collect();
+        let cfg = SocialTermConfig {
+            pair_force_epsilon: 1e-3,
+            search: NeighbourSearch::Cells,
+            ..SocialTermConfig::default()
+        };
+        let params = CorrectedSocial::new(&cfg);
+        let mut search = PairSearch::default();
+        let mut out = vec![Vec2::ZERO; p.len()];
+        social_corrected(&params, &p, &slow, &mut search, &mut out);
+        let (_, runs) = search.runs_for_tests();
+        let candidates: u64 = runs.iter().map(|r| u64::from(r.to - r.from)).sum();
+        let all = 2000 * 1999 / 2;
+        assert!(candidates * 20 < all, "{candidates} of {all}");
+        cells_match_brute_force(&p, &slow, 1e-3);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn cells_find_the_pairs_of_every_scene(
+            agents in proptest::collection::vec(
+                ((-30.0..30.0f64, -30.0..30.0f64), (-2.0..2.0f64, -2.0..2.0f64)), 0..120),
+            epsilon in 1e-9..0.5f64,
+        ) {
+            let p: Vec<Vec2> = agents.iter().map(|a| Vec2::new(a.0.0, a.0.1)).collect();
+            let v: Vec<Vec2> = agents.iter().map(|a| Vec2::new(a.1.0, a.1.1)).collect();
+            cells_match_brute_force(&p, &v, epsilon);
         }
     }
 

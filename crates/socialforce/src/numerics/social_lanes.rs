@@ -33,6 +33,8 @@ pub(crate) struct Sorted {
     vy: Vec<Real>,
     fx: Vec<Real>,
     fy: Vec<Real>,
+    /// Evaluate pairs packed eight to a vector ([`body_packed`]), for short runs.
+    pub(crate) packed: bool,
 }
 
 impl Sorted {
@@ -174,35 +176,106 @@ fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     body::<crate::numerics::lanes::Avx512, true>(params, sorted, runs)
 }
 
-/// Crowds of at most this many agents go eight pairs at a time ([`body_small`]) rather than
+/// Crowds of at most this many agents go eight pairs at a time ([`body_packed`]) rather than
 /// eight candidates of one agent: their runs are shorter than a vector. The choice depends
 /// on the crowd's size only, never on the processor.
 const SMALL: usize = 8;
 
-/// Every pair of every run laid out side by side, eight pairs per vector, each force applied
-/// to its two agents in pair order.
+/// Every pair of every run laid out side by side, eight pairs per vector (copied into lane
+/// arrays, 32 pairs at a time), each force applied to its two agents in pair order: for
+/// crowds so small or runs so short (the cell list's) that one agent's candidates would
+/// leave most lanes of a vector empty.
 #[inline(always)]
-fn body_small<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
-    // At most 8·7/2 = 28 pairs: four vectors.
+fn body_packed<S: Simd, const COMPACT: bool>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    runs: &[Run],
+) {
     const CAP: usize = 4 * LANES;
     let mut ids = [(0u32, 0u32); CAP];
-    let mut lanes = [[0.0 as Real; CAP]; 8];
+    let mut lanes = [[0.0 as Real; CAP + LANES]; 8];
     let mut count = 0;
+    let mut passed = Passed::default();
     for run in runs {
-        for j in run.from..run.to {
-            let (i, j) = (run.i as usize, j as usize);
-            ids[count] = (i as u32, j as u32);
-            let values = [
-                s.px[i], s.py[i], s.vx[i], s.vy[i], s.px[j], s.py[j], s.vx[j], s.vy[j],
-            ];
-            for (lane, value) in lanes.iter_mut().zip(values) {
-                lane[count] = value;
+        let i = run.i as usize;
+        let mut j = run.from as usize;
+        let to = run.to as usize;
+        while j < to {
+            // As many of the run's candidates as fit, a vector at a time (a copy may run
+            // up to a vector past `take`: the lanes have room, and later pairs overwrite it).
+            let take = (to - j).min(CAP - count);
+            let sp = V::<S>::splat;
+            let own = [sp(s.px[i]), sp(s.py[i]), sp(s.vx[i]), sp(s.vy[i])];
+            let mut c = 0;
+            while c < take {
+                for (lane, value) in lanes[..4].iter_mut().zip(own) {
+                    value.store(lane, count + c);
+                }
+                for (lane, column) in lanes[4..].iter_mut().zip([&s.px, &s.py, &s.vx, &s.vy]) {
+                    V::<S>::load(column, j + c).store(lane, count + c);
+                }
+                c += LANES;
             }
-            count += 1;
+            for (k, id) in ids[count..count + take].iter_mut().enumerate() {
+                *id = (i as u32, (j + k) as u32);
+            }
+            count += take;
+            j += take;
+            if count == CAP {
+                packed_forces::<S, COMPACT>(params, s, &ids, &lanes, count, &mut passed);
+                count = 0;
+            }
         }
     }
-    let zero = V::<S>::splat(0.0);
+    if count > 0 {
+        // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
+        packed_forces::<S, COMPACT>(params, s, &ids, &lanes, count, &mut passed);
+    }
+}
+
+/// The forces of the first `count` pairs of `lanes`, applied to `s`'s accumulators: the
+/// geometry of all of them, then the force of only those that pass, gathered eight to a
+/// vector (a crowd's candidates pass one time in three or four, so most vectors would
+/// otherwise compute forces mostly thrown away). The same arithmetic lane by lane and the
+/// same order of sums as without the gathering, so the same bits.
+#[inline(always)]
+fn packed_forces<S: Simd, const COMPACT: bool>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    ids: &[(u32, u32)],
+    lanes: &[[Real; 5 * LANES]; 8],
+    count: usize,
+    passed: &mut Passed,
+) {
+    passed.count = 0;
     let mut at = 0;
+    if !COMPACT {
+        let zero = V::<S>::splat(0.0);
+        while at < count {
+            let l = |k: usize| V::<S>::load(&lanes[k], at);
+            let g = geometry(
+                params,
+                [l(0), l(1)],
+                [l(2), l(3)],
+                [l(4), l(5)],
+                [l(6), l(7)],
+            );
+            if g.pass.bits() != 0 {
+                let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+                let (fx, fy) = (g.pass.select(f[0], zero), g.pass.select(f[1], zero));
+                let (fx, fy) = (fx.to_array(), fy.to_array());
+                for k in 0..(count - at).min(LANES) {
+                    let (i, j) = (ids[at + k].0 as usize, ids[at + k].1 as usize);
+                    s.fx[i] += fx[k];
+                    s.fy[i] += fy[k];
+                    s.fx[j] -= fx[k];
+                    s.fy[j] -= fy[k];
+                }
+            }
+            at += LANES;
+        }
+        return;
+    }
     while at < count {
         let l = |k: usize| V::<S>::load(&lanes[k], at);
         let g = geometry(
@@ -212,17 +285,61 @@ fn body_small<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
             [l(4), l(5)],
             [l(6), l(7)],
         );
-        let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
-        let (fx, fy) = (g.pass.select(f[0], zero), g.pass.select(f[1], zero));
-        let (fx, fy) = (fx.to_array(), fy.to_array());
-        for k in 0..(count - at).min(LANES) {
-            let (i, j) = (ids[at + k].0 as usize, ids[at + k].1 as usize);
+        let mut bits = g.pass.bits() & ((1u32 << (count - at).min(LANES)) - 1);
+        if bits != 0 {
+            // Stored one by one: an array `map` would call the store out of line, without
+            // the instruction set of the caller.
+            let mut values = [[0.0; LANES]; 6];
+            g.sin.store(&mut values[0], 0);
+            g.cos.store(&mut values[1], 0);
+            g.radial.store(&mut values[2], 0);
+            g.b.store(&mut values[3], 0);
+            g.tx.store(&mut values[4], 0);
+            g.ty.store(&mut values[5], 0);
+            while bits != 0 {
+                let k = bits.trailing_zeros() as usize;
+                bits &= bits - 1;
+                let n = passed.count;
+                passed.ids[n] = ids[at + k];
+                for (column, value) in passed.values.iter_mut().zip(&values) {
+                    column[n] = value[k];
+                }
+                passed.count += 1;
+            }
+        }
+        at += LANES;
+    }
+    let mut at = 0;
+    while at < passed.count {
+        let l = |k: usize| V::<S>::load(&passed.values[k], at);
+        let f = force(params, l(0), l(1), l(2), l(3), [l(4), l(5)]);
+        let (fx, fy) = (f[0].to_array(), f[1].to_array());
+        for k in 0..(passed.count - at).min(LANES) {
+            let (i, j) = (passed.ids[at + k].0 as usize, passed.ids[at + k].1 as usize);
             s.fx[i] += fx[k];
             s.fy[i] += fy[k];
             s.fx[j] -= fx[k];
             s.fy[j] -= fy[k];
         }
         at += LANES;
+    }
+}
+
+/// The pairs of one batch that pass the bound, and their geometry (sin, cos, ℓ/B, B, t̂).
+struct Passed {
+    ids: [(u32, u32); 4 * LANES],
+    values: [[Real; 4 * LANES]; 6],
+    count: usize,
+}
+
+impl Default for Passed {
+    fn default() -> Self {
+        // Lanes past `count` are evaluated and never applied: any finite value will do.
+        Passed {
+            ids: [(0, 0); 4 * LANES],
+            values: [[1.0; 4 * LANES]; 6],
+            count: 0,
+        }
     }
 }
 
@@ -250,7 +367,10 @@ fn one_wide() -> bool {
 #[inline(always)]
 fn body<S: Simd, const FOUR: bool>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     if s.index.len() <= SMALL {
-        return body_small::<S>(params, s, runs);
+        return body_packed::<S, false>(params, s, runs);
+    }
+    if s.packed {
+        return body_packed::<S, true>(params, s, runs);
     }
     const IOTA: [Real; 4 * LANES] = {
         let mut out = [0.0; 4 * LANES];

@@ -1,0 +1,289 @@
+//! The corrected social force's neighbour search for crowds: a cell list whose reach
+//! follows the pair-force bound, so that it skips exactly what ε lets it skip.
+//!
+//! A pair's exponent is at least `ℓ/B` with `B = γ|λ(v_j − v_i) + ê| ≤ γ(λ|v_j − v_i| + 1)`,
+//! so two agents farther apart than `γ(λ|Δv| + 1)·M` (M the exponent at which a pair falls
+//! below ε, [`CorrectedSocial::max_exponent`]) cannot push each other by ε. Each cell keeps
+//! the box of its agents' positions and the box of their velocities; a pair of cells is
+//! skipped when the distance between their position boxes exceeds that reach for the
+//! largest velocity difference their velocity boxes allow. What is left goes through the
+//! same per-pair bound as every other search ([`crate::numerics::social_lanes::geometry`]),
+//! so the pairs evaluated, and hence the forces up to summation order, are those of the
+//! all-pairs sweep. Slow pedestrians (a jam, a queue, a flow walking one way) have short
+//! reaches; two agents walking at each other keep their long one, as the model asks.
+//!
+//! The cost is linear in the number of agents at a given density and speed spread: a
+//! counting sort into cells, one box test per pair of cells within the global reach, and
+//! the pair kernel over contiguous runs of the sorted order (cells of one row are adjacent).
+
+use crate::forces::social::CorrectedSocial;
+use crate::numerics::social_lanes::Run;
+use crate::{Real, Vec2};
+
+/// The cells' side, in units of the reach of two agents at rest (`γ·M`): measured fastest
+/// on `cargo xtask bench socialforce --crowd` between 0.5 and 2 (docs/perf.md).
+const CELL_IN_REACHES: Real = 1.0;
+
+/// At most this many cells per agent: a sparse scene gets larger cells, not more memory.
+const MAX_CELLS_PER_AGENT: usize = 2;
+
+/// Reaches are widened by this factor so that rounding never skips a pair the per-pair
+/// bound would keep.
+const SLACK: Real = 1.0 + 1e-9;
+
+/// The bounding boxes of one cell's agents: positions and velocities.
+#[derive(Debug, Clone, Copy)]
+struct CellBox {
+    p_min: Vec2,
+    p_max: Vec2,
+    v_min: Vec2,
+    v_max: Vec2,
+}
+
+impl CellBox {
+    const EMPTY: CellBox = CellBox {
+        p_min: Vec2::splat(Real::INFINITY),
+        p_max: Vec2::splat(Real::NEG_INFINITY),
+        v_min: Vec2::splat(Real::INFINITY),
+        v_max: Vec2::splat(Real::NEG_INFINITY),
+    };
+
+    fn add(&mut self, p: Vec2, v: Vec2) {
+        self.p_min = self.p_min.min(p);
+        self.p_max = self.p_max.max(p);
+        self.v_min = self.v_min.min(v);
+        self.v_max = self.v_max.max(v);
+    }
+
+    /// Whether an agent of `self` and one of `other`, `gap_sq` apart at least, may push
+    /// each other by ε, and if so the square of a distance beyond which they cannot:
+    /// `γ(λ·|Δv|max + 1)·M`, |Δv|max from the velocity boxes. `|Δv|max` lies between the
+    /// larger of its two components and their sum; the square root is taken only when the
+    /// gap is within the reach of the sum.
+    #[inline]
+    fn reach_sq(&self, other: &CellBox, gap_sq: Real, params: &CorrectedSocial) -> Option<Real> {
+        let spread = |lo_a: Real, hi_a: Real, lo_b: Real, hi_b: Real| {
+            (hi_a - lo_b).abs().max((hi_b - lo_a).abs())
+        };
+        let ux = spread(self.v_min.x, self.v_max.x, other.v_min.x, other.v_max.x);
+        let uy = spread(self.v_min.y, self.v_max.y, other.v_min.y, other.v_max.y);
+        let c = params.gamma * params.max_exponent * SLACK;
+        let reach = |du: Real| {
+            let r = c * (params.lambda * du + 1.0);
+            r * r
+        };
+        if gap_sq > reach(ux + uy) {
+            return None;
+        }
+        let exact = reach((ux * ux + uy * uy).sqrt());
+        (gap_sq <= exact).then_some(exact)
+    }
+
+    /// The squared distance between the two position boxes.
+    #[inline]
+    fn gap_sq(&self, other: &CellBox) -> Real {
+        let gap = |lo_a: Real, hi_a: Real, lo_b: Real, hi_b: Real| {
+            (lo_b - hi_a).max(lo_a - hi_b).max(0.0)
+        };
+        let dx = gap(self.p_min.x, self.p_max.x, other.p_min.x, other.p_max.x);
+        let dy = gap(self.p_min.y, self.p_max.y, other.p_min.y, other.p_max.y);
+        dx * dx + dy * dy
+    }
+
+    /// The squared distance from `p` to the position box.
+    #[inline]
+    fn gap_sq_to(&self, p: Vec2) -> Real {
+        let dx = (self.p_min.x - p.x).max(p.x - self.p_max.x).max(0.0);
+        let dy = (self.p_min.y - p.y).max(p.y - self.p_max.y).max(0.0);
+        dx * dx + dy * dy
+    }
+}
+
+/// A cell that may hold partners of the current cell's agents.
+#[derive(Debug, Clone, Copy)]
+struct Near {
+    cell: usize,
+    reach_sq: Real,
+}
+
+/// Scratch space of the cell search, kept between steps.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct CellSearch {
+    /// Each agent's cell.
+    cell_of: Vec<u32>,
+    /// Where each cell's agents start in the sorted order (one more entry than cells).
+    starts: Vec<u32>,
+    boxes: Vec<CellBox>,
+    scratch: Scratch,
+    /// Agents in cell order (by row, then column, then index).
+    pub(crate) order: Vec<usize>,
+}
+
+impl CellSearch {
+    /// Sorts the agents into cells (into [`CellSearch::order`]) and appends to `runs`, for
+    /// each agent's position k in that order, the runs of later entries it may interact
+    /// with. Needs a finite `max_exponent`.
+    pub(crate) fn runs(
+        &mut self,
+        params: &CorrectedSocial,
+        positions: &[Vec2],
+        velocities: &[Vec2],
+        runs: &mut Vec<Run>,
+    ) {
+        let n = positions.len();
+        if n == 0 {
+            return;
+        }
+        let (lo, hi) = positions.iter().fold(
+            (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY)),
+            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
+        );
+        let max_speed = velocities
+            .iter()
+            .map(|v| v.length_squared())
+            .fold(0.0, Real::max)
+            .sqrt();
+        let extent = hi - lo;
+        let mut side = (params.gamma * params.max_exponent * CELL_IN_REACHES).max(1e-3);
+        let cells_for = |side: Real| {
+            ((extent.x / side) as usize + 1).saturating_mul((extent.y / side) as usize + 1)
+        };
+        while cells_for(side) > MAX_CELLS_PER_AGENT * n + 16 {
+            side *= 2.0;
+        }
+        let cols = (extent.x / side) as usize + 1;
+        let rows = (extent.y / side) as usize + 1;
+        let cell = |p: Vec2| {
+            let cx = (((p.x - lo.x) / side) as usize).min(cols - 1);
+            let cy = (((p.y - lo.y) / side) as usize).min(rows - 1);
+            cy * cols + cx
+        };
+        self.counting_sort(positions, velocities, rows * cols, cell);
+        let reach = params.interaction_range(max_speed) * SLACK;
+        let k = ((reach / side).ceil() as usize).min(cols.max(rows));
+        let mut scratch = std::mem::take(&mut self.scratch);
+        for cy in 0..rows {
+            for cx in 0..cols {
+                let cell = (cy, cx);
+                self.cell_runs(params, positions, cell, (rows, cols), k, &mut scratch, runs);
+            }
+        }
+        self.scratch = scratch;
+    }
+
+    /// Counting sort of the agents into `n_cells` cells (stable: by index within a cell),
+    /// and each cell's boxes.
+    fn counting_sort(
+        &mut self,
+        positions: &[Vec2],
+        velocities: &[Vec2],
+        n_cells: usize,
+        cell: impl Fn(Vec2) -> usize,
+    ) {
+        self.cell_of.clear();
+        self.cell_of
+            .extend(positions.iter().map(|p| cell(*p) as u32));
+        self.starts.clear();
+        self.starts.resize(n_cells + 1, 0);
+        self.boxes.clear();
+        self.boxes.resize(n_cells, CellBox::EMPTY);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            self.starts[c as usize + 1] += 1;
+            self.boxes[c as usize].add(positions[i], velocities[i]);
+        }
+        for c in 0..n_cells {
+            self.starts[c + 1] += self.starts[c];
+        }
+        let mut next: Vec<u32> = self.starts[..n_cells].to_vec();
+        self.order.clear();
+        self.order.resize(positions.len(), 0);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let at = &mut next[c as usize];
+            self.order[*at as usize] = i;
+            *at += 1;
+        }
+    }
+
+    /// The runs of every agent of cell `(cy, cx)`: the rest of its own cell and the cells to
+    /// its right in its row, then each of the next `k` rows. A cell is kept when its box is
+    /// within reach of the own cell's box; then, for each agent, a row's run goes from the
+    /// first to the last kept cell within reach of the agent itself.
+    #[allow(clippy::too_many_arguments)]
+    fn cell_runs(
+        &self,
+        params: &CorrectedSocial,
+        positions: &[Vec2],
+        (cy, cx): (usize, usize),
+        (rows, cols): (usize, usize),
+        k: usize,
+        scratch: &mut Scratch,
+        runs: &mut Vec<Run>,
+    ) {
+        let a = cy * cols + cx;
+        let (first, end) = (self.starts[a] as usize, self.starts[a + 1] as usize);
+        if first == end {
+            return;
+        }
+        let own = &self.boxes[a];
+        let (near, row_ranges) = (&mut scratch.near, &mut scratch.rows);
+        near.clear();
+        row_ranges.clear();
+        let (left, right) = (cx.saturating_sub(k), (cx + k).min(cols - 1));
+        let own_row = std::iter::once((cy, cx + 1));
+        let later_rows = (cy + 1..=(cy + k).min(rows - 1)).map(|row| (row, left));
+        for (row, from) in own_row.chain(later_rows) {
+            let start = near.len();
+            for c in from..=right {
+                let cell = row * cols + c;
+                if self.starts[cell] == self.starts[cell + 1] {
+                    continue;
+                }
+                let gap_sq = own.gap_sq(&self.boxes[cell]);
+                if let Some(reach_sq) = own.reach_sq(&self.boxes[cell], gap_sq, params) {
+                    near.push(Near { cell, reach_sq });
+                }
+            }
+            row_ranges.push((start, near.len()));
+        }
+        let start_of = |cell: usize| self.starts[cell] as usize;
+        for at in first..end {
+            let p = positions[self.order[at]];
+            let reaches = |n: &Near| self.boxes[n.cell].gap_sq_to(p) <= n.reach_sq;
+            let (s, e) = row_ranges[0];
+            let to = near[s..e]
+                .iter()
+                .rposition(reaches)
+                .map_or(end, |l| start_of(near[s + l].cell + 1));
+            if at + 1 < to {
+                runs.push(run(at, at + 1, to));
+            }
+            for &(s, e) in &row_ranges[1..] {
+                let cells = &near[s..e];
+                if let Some(f) = cells.iter().position(reaches) {
+                    let l = cells.iter().rposition(reaches).unwrap_or(f);
+                    runs.push(run(
+                        at,
+                        start_of(cells[f].cell),
+                        start_of(cells[l].cell + 1),
+                    ));
+                }
+            }
+        }
+    }
+}
+
+/// Per-cell scratch of [`CellSearch::cell_runs`].
+#[derive(Debug, Clone, Default)]
+struct Scratch {
+    near: Vec<Near>,
+    /// Ranges of `near` by row: the own row first.
+    rows: Vec<(usize, usize)>,
+}
+
+fn run(i: usize, from: usize, to: usize) -> Run {
+    Run {
+        i: i as u32,
+        from: from as u32,
+        to: to as u32,
+    }
+}
