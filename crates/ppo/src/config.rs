@@ -106,6 +106,13 @@ pub struct WorldConfig {
     /// > 0) can train on them.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub scenarios: Vec<String>,
+    /// With `scenarios`: how many of the `ppo.n_envs` environments run the settings
+    /// (environment k < m runs setting k mod |settings|, the rest scenario (k − m) mod
+    /// |scenarios|), which fixes the mix's share of each. Default: none, every environment
+    /// cycles through the settings followed by the scenarios (environment k runs entry k
+    /// mod (|settings| + |scenarios|)).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub settings_envs: Option<usize>,
     /// The scenarios' configs, in `scenarios`' order: read by whoever reads this config
     /// (`train`, from the checkout's `configs/scenarios/`), never written.
     #[serde(skip)]
@@ -122,6 +129,7 @@ impl PartialEq for WorldConfig {
             collision_reward,
             settings,
             scenarios,
+            settings_envs,
             scenario_configs: _,
         } = self;
         (
@@ -131,6 +139,7 @@ impl PartialEq for WorldConfig {
             collision_reward,
             settings,
             scenarios,
+            settings_envs,
         ) == (
             &other.env_config,
             &other.group_reward,
@@ -138,7 +147,20 @@ impl PartialEq for WorldConfig {
             &other.collision_reward,
             &other.settings,
             &other.scenarios,
+            &other.settings_envs,
         )
+    }
+}
+
+impl WorldConfig {
+    /// The entry of the mix (the settings, then the scenarios) that environment `k` runs.
+    pub fn entry_of_env(&self, k: usize) -> usize {
+        let n_settings = self.settings.len();
+        match self.settings_envs {
+            Some(m) if k < m => k % n_settings,
+            Some(m) => n_settings + (k - m) % self.scenarios.len(),
+            None => k % (n_settings + self.scenarios.len()),
+        }
     }
 }
 
@@ -153,6 +175,7 @@ impl Default for WorldConfig {
                 .map(String::from)
                 .to_vec(),
             scenarios: Vec::new(),
+            settings_envs: None,
             scenario_configs: Vec::new(),
         }
     }
@@ -323,6 +346,25 @@ impl TrainConfig {
         }
         for s in &self.world.settings {
             parse_setting(s).map_err(|why| invalid(origin, "world.settings", why))?;
+        }
+        if let Some(m) = self.world.settings_envs {
+            if self.world.scenarios.is_empty() {
+                return bad(
+                    "world.settings_envs",
+                    format!(
+                        "= {m} needs world.scenarios (without them every environment runs a setting)"
+                    ),
+                );
+            }
+            if m == 0 || m >= p.n_envs {
+                return bad(
+                    "world.settings_envs",
+                    format!(
+                        "= {m} must leave at least one of the ppo.n_envs = {} environments to the settings and one to the scenarios",
+                        p.n_envs
+                    ),
+                );
+            }
         }
         if self.log.checkpoint_every == 0 {
             return bad("log.checkpoint_every", "must be at least 1".into());

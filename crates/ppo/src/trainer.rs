@@ -145,7 +145,7 @@ impl Trainer {
         let settings = setting_configs(&cfg, base)?;
         let n = cfg.ppo.n_envs;
         let env_cfgs: Vec<EnvConfig> = (0..n)
-            .map(|k| settings[k % settings.len()].clone())
+            .map(|k| settings[cfg.world.entry_of_env(k)].clone())
             .collect();
         // Training scenes come from their own stream: never the evaluation's scenes.
         let scene_seed = crowdnav::seed::sub_seed(cfg.seed, "train-scenes", 0);

@@ -343,3 +343,32 @@ fn scenarios_train_only_a_wall_aware_network_and_must_be_in_the_suite() {
         "{err}"
     );
 }
+
+#[test]
+fn settings_envs_fixes_the_share_of_the_settings() {
+    let origin = Path::new("configs/train/x.toml");
+    let text = "[world]\nsettings = [\"single/5\", \"stochastic/10\"]\nscenarios = [\"narrow_doorway\", \"down_path\", \"intersection\"]\n";
+    let mut cfg = TrainConfig::from_toml_str(text, origin).unwrap();
+    cfg.ppo.n_envs = 9;
+    cfg.ppo.minibatch_size = 16;
+    // Without it: the five entries in turn.
+    let cycle: Vec<usize> = (0..9).map(|k| cfg.world.entry_of_env(k)).collect();
+    assert_eq!(cycle, [0, 1, 2, 3, 4, 0, 1, 2, 3]);
+    // Four environments on the two settings, five on the three scenarios.
+    cfg.world.settings_envs = Some(4);
+    let mix: Vec<usize> = (0..9).map(|k| cfg.world.entry_of_env(k)).collect();
+    assert_eq!(mix, [0, 1, 0, 1, 2, 3, 4, 2, 3]);
+    cfg.validate(origin).unwrap();
+    for bad in [0, 9, 12] {
+        cfg.world.settings_envs = Some(bad);
+        let err = cfg.validate(origin).unwrap_err().to_string();
+        assert!(
+            err.contains("world.settings_envs") && err.contains(&bad.to_string()),
+            "{err}"
+        );
+    }
+    cfg.world.settings_envs = Some(4);
+    cfg.world.scenarios.clear();
+    let err = cfg.validate(origin).unwrap_err().to_string();
+    assert!(err.contains("needs world.scenarios"), "{err}");
+}
