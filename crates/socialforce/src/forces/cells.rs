@@ -114,6 +114,8 @@ pub(crate) struct CellSearch {
     /// Where each cell's agents start in the sorted order (one more entry than cells).
     starts: Vec<u32>,
     boxes: Vec<CellBox>,
+    /// The next free place of each cell while sorting.
+    next: Vec<u32>,
     scratch: Scratch,
     /// Agents in cell order (by row, then column, then index).
     pub(crate) order: Vec<usize>,
@@ -160,12 +162,15 @@ impl CellSearch {
         };
         self.counting_sort(positions, velocities, rows * cols, cell);
         let reach = params.interaction_range(max_speed) * SLACK;
-        let k = ((reach / side).ceil() as usize).min(cols.max(rows));
+        let grid = Grid {
+            rows,
+            cols,
+            k: ((reach / side).ceil() as usize).min(cols.max(rows)),
+        };
         let mut scratch = std::mem::take(&mut self.scratch);
         for cy in 0..rows {
             for cx in 0..cols {
-                let cell = (cy, cx);
-                self.cell_runs(params, positions, cell, (rows, cols), k, &mut scratch, runs);
+                self.cell_runs(params, positions, (cy, cx), grid, &mut scratch, runs);
             }
         }
         self.scratch = scratch;
@@ -194,28 +199,28 @@ impl CellSearch {
         for c in 0..n_cells {
             self.starts[c + 1] += self.starts[c];
         }
-        let mut next: Vec<u32> = self.starts[..n_cells].to_vec();
+        self.next.clear();
+        self.next.extend_from_slice(&self.starts[..n_cells]);
         self.order.clear();
         self.order.resize(positions.len(), 0);
         for (i, &c) in self.cell_of.iter().enumerate() {
-            let at = &mut next[c as usize];
+            let at = &mut self.next[c as usize];
             self.order[*at as usize] = i;
             *at += 1;
         }
     }
 
-    /// The runs of every agent of cell `(cy, cx)`: the rest of its own cell and the cells to
-    /// its right in its row, then each of the next `k` rows. A cell is kept when its box is
+    /// The runs of every agent of cell `(cy, cx)`: the rest of its own cell and the `k`
+    /// cells to its right in its row, then each of the next `k` rows (`k` cells either
+    /// side). A cell is kept when its box is
     /// within reach of the own cell's box; then, for each agent, a row's run goes from the
     /// first to the last kept cell within reach of the agent itself.
-    #[allow(clippy::too_many_arguments)]
     fn cell_runs(
         &self,
         params: &CorrectedSocial,
         positions: &[Vec2],
         (cy, cx): (usize, usize),
-        (rows, cols): (usize, usize),
-        k: usize,
+        Grid { rows, cols, k }: Grid,
         scratch: &mut Scratch,
         runs: &mut Vec<Run>,
     ) {
@@ -270,6 +275,14 @@ impl CellSearch {
             }
         }
     }
+}
+
+/// The cells' rows and columns, and how many cells away a partner may be.
+#[derive(Debug, Clone, Copy)]
+struct Grid {
+    rows: usize,
+    cols: usize,
+    k: usize,
 }
 
 /// Per-cell scratch of [`CellSearch::cell_runs`].
