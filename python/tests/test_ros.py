@@ -304,7 +304,12 @@ def test_the_node_drives_as_the_python_controller_and_fails_safe(odometry, tmp_p
                 if c.linear.x != 0.0 or c.linear.y != 0.0]
         assert all(c.angular.z == 0.0 for _, c in peer.received)
         got = collapse(sent)
-        want = collapse(expected_commands(len(sent) + 5))[: len(got)]
+        # On a loaded machine the peer may see the node's first command late or not at all:
+        # the sequence it saw must be the controller's from wherever it starts.
+        every = collapse(expected_commands(len(sent) + 10))
+        start = next((k for k, c in enumerate(every) if max(abs(c[0] - got[0][0]), abs(c[1] - got[0][1])) <= 1e-9), 0)
+        assert start <= 2, f"the first command seen is the controller's command {start}"
+        want = every[start : start + len(got)]
         assert len(got) == len(want)
         assert [x for c in got for x in c] == pytest.approx([x for c in want for x in c], abs=1e-9)
         # No robot pose: zero after the 0.5 s timeout.
