@@ -345,42 +345,68 @@ fn pysocialforce_job(name: &str, env: &crowdnav::Env) -> serde_json::Value {
 fn run_pysocialforce_jobs(
     jobs: &[serde_json::Value],
 ) -> Result<std::collections::BTreeMap<String, f64>> {
+    run_peer(
+        &Peer {
+            venv: "target/pysocialforce-venv",
+            import: "pysocialforce",
+            packages: &["pysocialforce==1.1.2", "matplotlib"],
+            script: "xtask/python/time_pysocialforce.py",
+            name: "PySocialForce",
+        },
+        jobs,
+    )
+}
+
+/// A peer simulator timed from Python: its virtual environment (under the workspace root),
+/// the module that shows it is installed, what pip installs, and its timing script.
+pub(crate) struct Peer {
+    pub(crate) venv: &'static str,
+    pub(crate) import: &'static str,
+    pub(crate) packages: &'static [&'static str],
+    pub(crate) script: &'static str,
+    pub(crate) name: &'static str,
+}
+
+/// Installs `peer` into its virtual environment if needed, feeds its script `jobs` as JSON
+/// on stdin (in `target/`) and returns the `{name: seconds}` it prints.
+pub(crate) fn run_peer(
+    peer: &Peer,
+    jobs: &[serde_json::Value],
+) -> Result<std::collections::BTreeMap<String, f64>> {
     let root = crate::workspace_root();
-    let venv = root.join("target/pysocialforce-venv");
+    let venv = root.join(peer.venv);
     let python = venv.join("bin/python");
     if !python.exists() {
-        eprintln!("installing pysocialforce 1.1.2 into {} ...", venv.display());
+        eprintln!(
+            "installing {} into {} ...",
+            peer.packages.join(" "),
+            venv.display()
+        );
         run_checked(
             Command::new("python3").args(["-m", "venv"]).arg(&venv),
             "python3 -m venv",
         )?;
     }
     let have = Command::new(&python)
-        .args(["-c", "import pysocialforce"])
+        .args(["-c", &format!("import {}", peer.import)])
         .output()?;
     if !have.status.success() {
         run_checked(
-            Command::new(&python).args([
-                "-m",
-                "pip",
-                "install",
-                "-q",
-                "pysocialforce==1.1.2",
-                "matplotlib",
-            ]),
-            "pip install pysocialforce==1.1.2",
+            Command::new(&python)
+                .args(["-m", "pip", "install", "-q"])
+                .args(peer.packages),
+            &format!("pip install {}", peer.packages.join(" ")),
         )?;
     }
-    eprintln!("timing PySocialForce on {} scenes ...", jobs.len());
-    let script = root.join("xtask/python/time_pysocialforce.py");
+    eprintln!("timing {} on {} scenes ...", peer.name, jobs.len());
     let mut child = Command::new(&python)
-        .arg(&script)
+        .arg(root.join(peer.script))
         .current_dir(root.join("target"))
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
-        .context("cannot start the PySocialForce timing script")?;
+        .with_context(|| format!("cannot start the {} timing script", peer.name))?;
     child
         .stdin
         .take()
@@ -388,9 +414,10 @@ fn run_pysocialforce_jobs(
         .write_all(serde_json::to_string(jobs)?.as_bytes())?;
     let out = child.wait_with_output()?;
     if !out.status.success() {
-        bail!("the PySocialForce timing script failed");
+        bail!("the {} timing script failed", peer.name);
     }
-    serde_json::from_slice(&out.stdout).context("the timing script printed invalid JSON")
+    serde_json::from_slice(&out.stdout)
+        .with_context(|| format!("the {} timing script printed invalid JSON", peer.name))
 }
 
 /// `cargo xtask bench python [--json]`: the Python package's own benchmark

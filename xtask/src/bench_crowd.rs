@@ -9,10 +9,9 @@
 //! `target/jupedsim-venv` on first use.
 
 use std::io::Write;
-use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use anyhow::{Context, Result, bail};
+use anyhow::Result;
 use serde::Serialize;
 use socialforce::scenarios::crowd_room;
 use socialforce::{Sim, SocialForceConfig};
@@ -198,32 +197,6 @@ fn print_row(r: &CrowdRow, header: bool) {
 /// Installs JuPedSim 1.4.2 into `target/jupedsim-venv` if needed and times every crowd
 /// there: median seconds per iteration by name.
 fn time_jupedsim(list: &[Crowd]) -> Result<std::collections::BTreeMap<String, f64>> {
-    let root = crate::workspace_root();
-    let venv = root.join("target/jupedsim-venv");
-    let python = venv.join("bin/python");
-    if !python.exists() {
-        eprintln!("installing jupedsim 1.4.2 into {} ...", venv.display());
-        crate::bench::run_checked(
-            Command::new("python3").args(["-m", "venv"]).arg(&venv),
-            "python3 -m venv",
-        )?;
-    }
-    let have = Command::new(&python)
-        .args(["-c", "import jupedsim, shapely"])
-        .output()?;
-    if !have.status.success() {
-        crate::bench::run_checked(
-            Command::new(&python).args([
-                "-m",
-                "pip",
-                "install",
-                "-q",
-                "jupedsim==1.4.2",
-                "shapely",
-            ]),
-            "pip install jupedsim==1.4.2 shapely",
-        )?;
-    }
     let jobs: Vec<serde_json::Value> = list
         .iter()
         .map(|c| {
@@ -239,22 +212,14 @@ fn time_jupedsim(list: &[Crowd]) -> Result<std::collections::BTreeMap<String, f6
             })
         })
         .collect();
-    eprintln!("timing JuPedSim on {} crowds ...", jobs.len());
-    let mut child = Command::new(&python)
-        .arg(root.join("xtask/python/time_jupedsim.py"))
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::inherit())
-        .spawn()
-        .context("cannot start the JuPedSim timing script")?;
-    child
-        .stdin
-        .take()
-        .context("no stdin")?
-        .write_all(serde_json::to_string(&jobs)?.as_bytes())?;
-    let out = child.wait_with_output()?;
-    if !out.status.success() {
-        bail!("the JuPedSim timing script failed");
-    }
-    serde_json::from_slice(&out.stdout).context("the JuPedSim script printed invalid JSON")
+    crate::bench::run_peer(
+        &crate::bench::Peer {
+            venv: "target/jupedsim-venv",
+            import: "jupedsim, shapely",
+            packages: &["jupedsim==1.4.2", "shapely"],
+            script: "xtask/python/time_jupedsim.py",
+            name: "JuPedSim",
+        },
+        &jobs,
+    )
 }

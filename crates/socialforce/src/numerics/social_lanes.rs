@@ -263,14 +263,8 @@ fn packed_forces<S: Simd, const COMPACT: bool>(
             if g.pass.bits() != 0 {
                 let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
                 let (fx, fy) = (g.pass.select(f[0], zero), g.pass.select(f[1], zero));
-                let (fx, fy) = (fx.to_array(), fy.to_array());
-                for k in 0..(count - at).min(LANES) {
-                    let (i, j) = (ids[at + k].0 as usize, ids[at + k].1 as usize);
-                    s.fx[i] += fx[k];
-                    s.fy[i] += fy[k];
-                    s.fx[j] -= fx[k];
-                    s.fy[j] -= fy[k];
-                }
+                let n = (count - at).min(LANES);
+                scatter(s, &ids[at..at + n], fx.to_array(), fy.to_array());
             }
             at += LANES;
         }
@@ -313,15 +307,22 @@ fn packed_forces<S: Simd, const COMPACT: bool>(
     while at < passed.count {
         let l = |k: usize| V::<S>::load(&passed.values[k], at);
         let f = force(params, l(0), l(1), l(2), l(3), [l(4), l(5)]);
-        let (fx, fy) = (f[0].to_array(), f[1].to_array());
-        for k in 0..(passed.count - at).min(LANES) {
-            let (i, j) = (passed.ids[at + k].0 as usize, passed.ids[at + k].1 as usize);
-            s.fx[i] += fx[k];
-            s.fy[i] += fy[k];
-            s.fx[j] -= fx[k];
-            s.fy[j] -= fy[k];
-        }
+        let n = (passed.count - at).min(LANES);
+        scatter(s, &passed.ids[at..at + n], f[0].to_array(), f[1].to_array());
         at += LANES;
+    }
+}
+
+/// Adds lane k's force to pair k's first agent and subtracts it from its second, in pair
+/// order.
+#[inline(always)]
+fn scatter(s: &mut Sorted, ids: &[(u32, u32)], fx: [Real; LANES], fy: [Real; LANES]) {
+    for (k, &(i, j)) in ids.iter().enumerate() {
+        let (i, j) = (i as usize, j as usize);
+        s.fx[i] += fx[k];
+        s.fy[i] += fy[k];
+        s.fx[j] -= fx[k];
+        s.fy[j] -= fy[k];
     }
 }
 
