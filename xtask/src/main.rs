@@ -4,6 +4,7 @@ mod bench;
 mod bench_crowd;
 mod bench_snce;
 mod eval_cmd;
+mod from_scratch;
 mod layers;
 mod render;
 mod replay;
@@ -42,7 +43,7 @@ enum Command {
     Train(train::Args),
     /// Evaluate policies on the paper's settings and write Table I.
     Eval(eval_cmd::Args),
-    /// Table I: the six shipped models (the paper's four, groupnav's recipe, the control) in the four settings of the paper's world, beside the paper's numbers.
+    /// Table I: the six shipped models (the paper's four, groupnav's recipe, the control) in the four settings of the paper's world, beside the paper's numbers; with --from-scratch, the paper's five models trained first.
     Table1(table1::Args),
     /// Draw one trial: trajectories (.png) or an animation (.gif); --compare adds a second policy.
     Render(render::Args),

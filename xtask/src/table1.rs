@@ -5,6 +5,8 @@
 //! in the paper's world, and writes Table I (Markdown, LaTeX, CSV, JSON) with two-tailed
 //! Welch t-tests against the group-aware policy, the paper's numbers beside ours, and the
 //! Fig. 4 pair (SARL and group-aware on one scene, with the distance and speed series).
+//! With `--from-scratch` it first trains the paper's five models into `DIR/runs/`
+//! (`from_scratch.rs`) and evaluates those.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -43,6 +45,13 @@ pub(crate) struct Args {
     /// Setting of the Fig. 4 pair.
     #[arg(long, default_value = "single/5")]
     figure_setting: String,
+    /// Train the paper's five models from their shipped configs into `OUT/runs/` first
+    /// (resumes an interrupted job) and evaluate those.
+    #[arg(long, conflicts_with = "models")]
+    from_scratch: bool,
+    /// Runs trained side by side with --from-scratch.
+    #[arg(long, default_value_t = 2, requires = "from_scratch")]
+    lanes: usize,
 }
 
 pub(crate) fn run(args: &Args) -> Result<()> {
@@ -55,7 +64,11 @@ pub(crate) fn run(args: &Args) -> Result<()> {
         root.join(&args.config)
     };
     let cfg = EnvConfig::from_toml_file(&config)?;
-    let models: Vec<PathBuf> = if args.models.is_empty() {
+    let models: Vec<PathBuf> = if args.from_scratch {
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
+        crate::from_scratch::train_all(&args.out, args.lanes)?
+    } else if args.models.is_empty() {
         MODELS.iter().map(|m| root.join(m)).collect()
     } else {
         args.models.clone()

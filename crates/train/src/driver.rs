@@ -74,10 +74,11 @@ pub(crate) fn drive<T: Training>(
         })?;
         done_here += 1;
         log.write(&unit.row)?;
-        observer.unit(trainer.units().0, total, &unit.message);
         if unit.checkpoint || trainer.finished() {
             save(&trainer, &mut log, dir, spec)?;
         }
+        // After the save: an observer may read what the unit wrote.
+        observer.unit(trainer.units().0, total, &unit.message);
         if observer.should_stop() {
             break;
         }

@@ -32,6 +32,14 @@ pub enum Error {
         /// Why.
         source: Box<Error>,
     },
+    /// A stage of a job (`pipeline`) failed.
+    #[error("stage `{stage}`: {source}")]
+    Stage {
+        /// The stage's name.
+        stage: String,
+        /// Why.
+        source: Box<Error>,
+    },
     /// The trainer (PPO, SARL or SocialNCE) failed.
     #[error(transparent)]
     Trainer(#[from] trainer::Error),

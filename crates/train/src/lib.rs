@@ -10,12 +10,15 @@
 //! - [`RunSpec`]: what to train and where; [`Observer`]: progress and a stop request;
 //! - `driver.rs`: the loop over the `Training` trait, which `ppo.rs`, `sarl.rs`
 //!   and `snce.rs` implement, each with its `log.csv` row struct;
-//! - `run_dir.rs`: the run folder and its log.
+//! - `run_dir.rs`: the run folder and its log;
+//! - [`pipeline`]: several runs as one job on a few threads, each started when what it
+//!   needs is there, resumed where it stopped (`cargo xtask table1 --from-scratch`).
 #![warn(missing_docs)]
 
 mod columns;
 mod driver;
 mod error;
+pub mod pipeline;
 mod ppo;
 mod run_dir;
 mod sarl;
@@ -49,6 +52,14 @@ pub struct RunSpec {
     /// run's in anything but the network and the batch shape: what a change does from the
     /// same state. Not with `resume` (a forked run resumes as any other).
     pub fork: Option<PathBuf>,
+    /// SocialNCE: the expert model file, instead of the config's `data.expert` (a SARL
+    /// trained in the same job, say). The model's recorded config keeps the config's; the
+    /// run's `run.json` names the file used.
+    pub expert: Option<PathBuf>,
+    /// SocialNCE: the checkpoint of another SocialNCE run whose demonstrations this run
+    /// takes instead of collecting its own (they must be what this run would collect:
+    /// `SnceTrainer::take_demonstrations`). Read only by a new run.
+    pub demonstrations: Option<PathBuf>,
 }
 
 impl RunSpec {
@@ -63,6 +74,8 @@ impl RunSpec {
             resume: false,
             stop_after: None,
             fork: None,
+            expert: None,
+            demonstrations: None,
         }
     }
 

@@ -33,9 +33,17 @@ pub(crate) fn check(spec: &RunSpec) -> Result<()> {
     expert(spec, &cfg).map(|_| ())
 }
 
-/// The SARL expert the config names, with the rule it acts by.
+/// The expert's model file: `spec.expert`, else the config's `data.expert`.
+fn expert_path(spec: &RunSpec, cfg: &SnceConfig) -> std::path::PathBuf {
+    spec.expert.as_ref().map_or_else(
+        || spec.resolve_in_config(&cfg.data.expert),
+        |p| spec.resolve(p),
+    )
+}
+
+/// The SARL expert the config names (or `spec.expert`), with the rule it acts by.
 fn expert(spec: &RunSpec, cfg: &SnceConfig) -> Result<(policy::AttentionNet, eval::LookaheadRule)> {
-    let path = spec.resolve_in_config(&cfg.data.expert);
+    let path = expert_path(spec, cfg);
     let bad = |message: String| crate::error::config(spec.config.clone(), message);
     let (net, info) = policy::file::load(&path).map_err(|e| {
         bad(format!(
@@ -87,10 +95,19 @@ impl SnceRun {
             dir.resumed::<SnceRow>(t.units().0)?;
             t
         } else {
-            let more = serde_json::json!({ "expert": cfg.data.expert.display().to_string() });
+            let mut more =
+                serde_json::json!({ "expert": expert_path(spec, &cfg).display().to_string() });
+            if let Some(from) = &spec.demonstrations {
+                more["demonstrations_from"] = from.display().to_string().into();
+            }
+            let mut t = SnceTrainer::new(cfg.clone(), &env, Some(expert))?;
+            if let Some(from) = &spec.demonstrations {
+                let from = spec.resolve(from);
+                t.take_demonstrations(&trainer::checkpoint::read(&from)?, &from)?;
+            }
             let run = crate::run_json(spec, cfg.seed, "socialnce", &env, more);
             dir.start::<SnceRow>(&cfg, run)?;
-            SnceTrainer::new(cfg, &env, Some(expert))?
+            t
         };
         Ok((Self { trainer }, dir))
     }

@@ -104,28 +104,71 @@ impl SnceTrainer {
         t.plateau = meta.plateau;
         t.epoch = meta.epoch;
         if meta.demos {
-            let max_humans = t.cfg.net.max_humans;
-            let to_u32 = |xs: Vec<f32>| xs.into_iter().map(|x| x as u32).collect::<Vec<u32>>();
-            let d = Demos {
-                max_humans,
-                robot: read("demos.robot")?,
-                humans: read("demos.humans")?,
-                n_real: to_u32(read("demos.n_real")?),
-                action: read("demos.action")?,
-                value: read("demos.value")?,
-                episode: to_u32(read("demos.episode")?),
-            };
-            let f = d.value.len();
-            if d.robot.len() != 6 * f
-                || d.humans.len() != 4 * max_humans * f
-                || d.n_real.len() != f
-                || d.action.len() != 2 * f
-                || d.episode.len() != f
-            {
-                return Err(bad(path, "the demonstrations' tensors disagree in length"));
-            }
-            t.set_demos(d);
+            t.set_demos(read_demos(&tensors, t.cfg.net.max_humans, path)?);
         }
         Ok(t)
     }
+
+    /// Takes the demonstrations of another SocialNCE run's checkpoint (`bytes`, read from
+    /// `path`) instead of collecting them: the first unit installs them, so the run's log,
+    /// counters and every result are those of a run that collected them itself. The other
+    /// run must collect exactly what this one would: the same seed, world, expert, number
+    /// of episodes, noise, discount and pedestrian slots (its training, contrastive loss,
+    /// split and name may differ). Not once the demonstrations are in.
+    pub fn take_demonstrations(&mut self, bytes: &[u8], path: &Path) -> Result<()> {
+        if self.demos.is_some() {
+            return Err(bad(path, "this run already has its demonstrations"));
+        }
+        let (meta, tensors): (Meta, _) =
+            checkpoint::read_any_config(bytes, FORMAT).map_err(|w| bad(path, w))?;
+        if !meta.demos {
+            return Err(bad(path, "holds no demonstrations yet"));
+        }
+        let (a, b) = (&meta.config, &self.cfg);
+        let differs = [
+            ("seed", a.seed != b.seed),
+            ("world", a.world != b.world),
+            ("data.expert", a.data.expert != b.data.expert),
+            ("data.episodes", a.data.episodes != b.data.episodes),
+            ("data.noise", a.data.noise != b.data.noise),
+            ("data.gamma", a.data.gamma != b.data.gamma),
+            ("net.max_humans", a.net.max_humans != b.net.max_humans),
+        ];
+        if let Some((field, _)) = differs.iter().find(|(_, d)| *d) {
+            return Err(bad(
+                path,
+                format!(
+                    "its demonstrations are not this run's: `{field}` differs (run `{}` against `{}`)",
+                    a.name, b.name
+                ),
+            ));
+        }
+        self.preloaded = Some(read_demos(&tensors, b.net.max_humans, path)?);
+        Ok(())
+    }
+}
+
+/// The demonstrations of a checkpoint, their lengths checked.
+fn read_demos(tensors: &checkpoint::Tensors<'_>, max_humans: usize, path: &Path) -> Result<Demos> {
+    let read = |name: &str| tensors.f32(name).map_err(|w| bad(path, w));
+    let to_u32 = |xs: Vec<f32>| xs.into_iter().map(|x| x as u32).collect::<Vec<u32>>();
+    let d = Demos {
+        max_humans,
+        robot: read("demos.robot")?,
+        humans: read("demos.humans")?,
+        n_real: to_u32(read("demos.n_real")?),
+        action: read("demos.action")?,
+        value: read("demos.value")?,
+        episode: to_u32(read("demos.episode")?),
+    };
+    let f = d.value.len();
+    if d.robot.len() != 6 * f
+        || d.humans.len() != 4 * max_humans * f
+        || d.n_real.len() != f
+        || d.action.len() != 2 * f
+        || d.episode.len() != f
+    {
+        return Err(bad(path, "the demonstrations' tensors disagree in length"));
+    }
+    Ok(d)
 }

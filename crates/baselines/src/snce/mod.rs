@@ -82,6 +82,9 @@ pub struct SnceTrainer {
     pub(crate) adam: Adam,
     pub(crate) plateau: Plateau,
     pub(crate) demos: Option<Demos>,
+    /// Demonstrations taken from another run (`take_demonstrations`), installed by the
+    /// first unit in place of collecting them.
+    pub(crate) preloaded: Option<Demos>,
     train: Vec<usize>,
     validation: Vec<usize>,
     pub(crate) epoch: u64,
@@ -146,6 +149,7 @@ impl SnceTrainer {
             plateau: Plateau::new(cfg.bc.learning_rate),
             expert: expert.map(|(n, g)| (Arc::new(n), g)),
             demos: None,
+            preloaded: None,
             train: Vec::new(),
             validation: Vec::new(),
             epoch: 0,
@@ -199,11 +203,26 @@ impl SnceTrainer {
     }
 
     fn collect(&mut self) -> Result<SnceProgress> {
+        let d = match self.preloaded.take() {
+            Some(d) => d,
+            None => self.collect_from_expert()?,
+        };
+        self.set_demos(d);
+        let d = self.demos.as_ref().expect("just set");
+        Ok(SnceProgress::Demonstrations {
+            frames: d.len(),
+            train: self.train.len(),
+            validation: self.validation.len(),
+            contrastive: self.train.iter().filter(|t| self.horizon_ok(**t)).count(),
+        })
+    }
+
+    fn collect_from_expert(&self) -> Result<Demos> {
         let (expert, rule) = self.expert.clone().ok_or_else(|| Error::Config {
             path: "data.expert".into(),
             message: "the demonstrations need the expert model".into(),
         })?;
-        let d = collect(
+        collect(
             &self.settings,
             crowdnav::seed::sub_seed(self.cfg.seed, "snce-demo-scenes", 0),
             self.cfg.seed,
@@ -213,15 +232,7 @@ impl SnceTrainer {
             self.cfg.data.noise,
             self.cfg.data.gamma,
             self.cfg.net.max_humans,
-        )?;
-        self.set_demos(d);
-        let d = self.demos.as_ref().expect("just set");
-        Ok(SnceProgress::Demonstrations {
-            frames: d.len(),
-            train: self.train.len(),
-            validation: self.validation.len(),
-            contrastive: self.train.iter().filter(|t| self.horizon_ok(**t)).count(),
-        })
+        )
     }
 
     /// Installs the demonstrations and splits them as the authors do: frames of value ≤ 0

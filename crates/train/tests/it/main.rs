@@ -5,6 +5,8 @@
 
 use std::path::{Path, PathBuf};
 
+mod pipeline;
+
 use groupnav_train::{Error, Observer, Quiet, RunSpec, train};
 
 fn root() -> PathBuf {
