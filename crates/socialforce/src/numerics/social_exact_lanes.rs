@@ -94,7 +94,10 @@ pub(crate) fn social_pysocialforce_on(
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
         Level::Avx512 => unsafe { body_avx512(scratch, n, cfg, tables, out) },
-        _ => body::<crate::numerics::lanes::Portable>(scratch, n, cfg, tables, out),
+        _ => {
+            use crate::numerics::lanes::Portable;
+            body::<Portable, Portable, Portable>(scratch, n, cfg, tables, out)
+        }
     }
 }
 
@@ -105,9 +108,9 @@ pub(crate) fn social_pysocialforce_on(
 #[target_feature(enable = "avx2,fma")]
 fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
     if cfg!(debug_assertions) {
-        body::<Avx2>(s, n, cfg, t, out)
+        body::<Avx2, Avx2, Avx2>(s, n, cfg, t, out)
     } else {
-        body::<Two<Avx2>>(s, n, cfg, t, out)
+        body::<Two<Avx2>, Two<Avx2>, Avx2>(s, n, cfg, t, out)
     }
 }
 
@@ -116,9 +119,9 @@ fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mu
 #[target_feature(enable = "avx512f,avx512dq")]
 fn body_avx512(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
     if cfg!(debug_assertions) {
-        body::<Avx512>(s, n, cfg, t, out)
+        body::<Avx512, Avx512, Avx512>(s, n, cfg, t, out)
     } else {
-        body::<Two<Two<Avx512>>>(s, n, cfg, t, out)
+        body::<Two<Two<Avx512>>, Two<Avx512>, Avx512>(s, n, cfg, t, out)
     }
 }
 
@@ -127,50 +130,86 @@ fn body_avx512(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &
 #[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "avx2,fma")]
 fn body_avx2_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
-    body::<Two<Avx2>>(s, n, cfg, t, out)
+    body::<Two<Avx2>, Two<Avx2>, Avx2>(s, n, cfg, t, out)
 }
 
 /// See [`body_avx2_wide`].
 #[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "avx512f,avx512dq")]
 fn body_avx512_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
-    body::<Two<Two<Avx512>>>(s, n, cfg, t, out)
+    body::<Two<Two<Avx512>>, Two<Avx512>, Avx512>(s, n, cfg, t, out)
 }
 
-/// Every i against every block of eight j, the forces summed in increasing j.
+/// Every i against its partners a block at a time, the forces summed in increasing j:
+/// blocks of `W::N` partners while they fill, then the rest in one block of `T::N`, `M::N`
+/// or `W::N`, the narrowest that holds it. The wide blocks keep several dependency chains
+/// in flight; a narrow last block keeps a small crowd's row from paying for a wide vector
+/// of padding (10 agents on AVX-512: 16 lanes a row instead of 32), and one block rather
+/// than several narrow ones keeps the chains side by side. Each pair's bits are the same
+/// in any block (the arithmetic is lane by lane).
 #[inline(always)]
-fn body<S: Simd>(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
-    let (mut fx, mut fy) = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
-    let count = V::<S>::splat(n as Real);
-    for (i, f) in out.iter_mut().enumerate().take(n) {
-        let pi = (V::<S>::splat(s.px[i]), V::splat(s.py[i]));
-        let vi = (V::<S>::splat(s.vx[i]), V::splat(s.vy[i]));
-        let me = V::<S>::splat(i as Real);
-        let (mut ax, mut ay): (Real, Real) = (0.0, 0.0);
-        for block in (0..n).step_by(S::N) {
-            // Lanes that are i itself or padding get a harmless partner (their forces are
-            // not summed).
-            let idx = V::<S>::load(&s.index, block);
-            let real = idx.ne(me).and(idx.lt(count));
-            let pj = (
-                real.select(V::load(&s.px, block), pi.0 + V::splat(1.0)),
-                real.select(V::load(&s.py, block), pi.1 + V::splat(0.5)),
-            );
-            let vj = (
-                real.select(V::load(&s.vx, block), vi.0),
-                real.select(V::load(&s.vy, block), vi.1),
-            );
-            let (gx, gy) = pair(pi, vi, pj, vj, cfg, t);
-            gx.store(&mut fx, 0);
-            gy.store(&mut fy, 0);
-            for l in 0..S::N.min(n - block) {
-                if block + l != i {
-                    ax += fx[l];
-                    ay += fy[l];
-                }
-            }
+fn body<W: Simd, M: Simd, T: Simd>(
+    s: &Scratch,
+    n: usize,
+    cfg: &SocialTermConfig,
+    t: &Tables,
+    out: &mut [Vec2],
+) {
+    let mut f = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
+    for (i, force) in out.iter_mut().enumerate().take(n) {
+        let mut sum: (Real, Real) = (0.0, 0.0);
+        let mut block = 0;
+        while block + W::N <= n {
+            row_block::<W>(s, i, block, n, cfg, t, &mut f, &mut sum);
+            block += W::N;
         }
-        *f = Vec2::new(ax * cfg.factor, ay * cfg.factor);
+        // The rest in one block, the narrowest that holds it.
+        match n - block {
+            0 => {}
+            r if r <= T::N => row_block::<T>(s, i, block, n, cfg, t, &mut f, &mut sum),
+            r if r <= M::N => row_block::<M>(s, i, block, n, cfg, t, &mut f, &mut sum),
+            _ => row_block::<W>(s, i, block, n, cfg, t, &mut f, &mut sum),
+        }
+        *force = Vec2::new(sum.0 * cfg.factor, sum.1 * cfg.factor);
+    }
+}
+
+/// Agent i against the `S::N` partners from `block` on: their forces added to `sum` in
+/// increasing j (`f` holds the lanes' forces on the way).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn row_block<S: Simd>(
+    s: &Scratch,
+    i: usize,
+    block: usize,
+    n: usize,
+    cfg: &SocialTermConfig,
+    t: &Tables,
+    f: &mut ([Real; 4 * LANES], [Real; 4 * LANES]),
+    sum: &mut (Real, Real),
+) {
+    let pi = (V::<S>::splat(s.px[i]), V::splat(s.py[i]));
+    let vi = (V::<S>::splat(s.vx[i]), V::splat(s.vy[i]));
+    // Lanes that are i itself or padding get a harmless partner (their forces are not
+    // summed).
+    let idx = V::<S>::load(&s.index, block);
+    let real = idx.ne(V::splat(i as Real)).and(idx.lt(V::splat(n as Real)));
+    let pj = (
+        real.select(V::load(&s.px, block), pi.0 + V::splat(1.0)),
+        real.select(V::load(&s.py, block), pi.1 + V::splat(0.5)),
+    );
+    let vj = (
+        real.select(V::load(&s.vx, block), vi.0),
+        real.select(V::load(&s.vy, block), vi.1),
+    );
+    let (gx, gy) = pair(pi, vi, pj, vj, cfg, t);
+    gx.store(&mut f.0, 0);
+    gy.store(&mut f.1, 0);
+    for l in 0..S::N.min(n - block) {
+        if block + l != i {
+            sum.0 += f.0[l];
+            sum.1 += f.1[l];
+        }
     }
 }
 
