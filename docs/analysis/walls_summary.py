@@ -1,7 +1,8 @@
 """Summarises a suite table (`cargo xtask eval --scenario all ... --out DIR`, its
-`table.csv`) against issue #32's targets: per policy the totals over the suite (successes,
-collisions with people and with walls, timeouts, group intersections), with and without
-`narrow_hallway`, and the scenarios where the first policy succeeds less often than ORCA or
+`table.csv`) against issue #32's targets: per scenario and policy the successes /
+collisions with people / collisions with walls and group intersections; per policy the
+totals over the suite (successes, collisions with people and with walls, timeouts, group
+intersections); and the scenarios where the first policy succeeds less often than ORCA or
 the social-force robot.
 
     python docs/analysis/walls_summary.py docs/walls/suite_seed1000.csv
@@ -16,26 +17,33 @@ KEYS = ("success", "collision_pedestrian", "collision_wall", "timeout", "group_i
 
 def main(path: str) -> None:
     rows = list(csv.DictReader(open(path)))
-    totals: dict[tuple[str, bool], dict[str, float]] = defaultdict(lambda: defaultdict(float))
+    methods = list(dict.fromkeys(r["method"] for r in rows))
+    totals: dict[str, dict[str, float]] = defaultdict(lambda: defaultdict(float))
+    cells: dict[str, dict[str, str]] = defaultdict(dict)
     success: dict[str, dict[str, float]] = defaultdict(dict)
     for r in rows:
-        for all_of_it in (True, False):
-            if not all_of_it and r["setting"] == "narrow_hallway":
-                continue
-            t = totals[(r["method"], all_of_it)]
-            for k in KEYS:
-                t[k] += float(r[k])
-            t["trials"] += float(r["success"]) + float(r["collision"]) + float(r["timeout"])
+        t = totals[r["method"]]
+        for k in KEYS:
+            t[k] += float(r[k])
+        t["trials"] += float(r["success"]) + float(r["collision"]) + float(r["timeout"])
         success[r["setting"]][r["method"]] = float(r["success"])
-    print("| policy | scenarios | success | coll. (people) | coll. (walls) | timeouts | group intersections |")
-    print("|---|---|---|---|---|---|---|")
-    for (method, all_of_it), t in totals.items():
+        cells[r["setting"]][r["method"]] = (
+            f"{float(r['success']):.0f} / {float(r['collision_pedestrian']):.0f} / "
+            f"{float(r['collision_wall']):.0f}, {float(r['group_intersections']):.0f}"
+        )
+    print("| scenario | " + " | ".join(methods) + " |")
+    print("|---" * (len(methods) + 1) + "|")
+    for scenario, by in cells.items():
+        print(f"| {scenario} | " + " | ".join(by.get(m, "–") for m in methods) + " |")
+    print()
+    print("| policy | success | coll. (people) | coll. (walls) | timeouts | group intersections |")
+    print("|---|---|---|---|---|---|")
+    for method, t in totals.items():
         n = t["trials"]
-        which = "all 23" if all_of_it else "22 (no narrow_hallway)"
-        print(f"| {method} | {which} | {t['success']:.0f} / {n:.0f} ({100 * t['success'] / n:.1f} %) "
+        print(f"| {method} | {t['success']:.0f} / {n:.0f} ({100 * t['success'] / n:.1f} %) "
               f"| {t['collision_pedestrian']:.0f} | {t['collision_wall']:.0f} ({100 * t['collision_wall'] / n:.2f} %) "
               f"| {t['timeout']:.0f} | {t['group_intersections']:.0f} |")
-    first = rows[0]["method"]
+    first = methods[0]
     print()
     for scenario, by in success.items():
         better = {m: v for m, v in by.items() if m in ("orca", "social-force") and v > by[first]}
