@@ -255,6 +255,13 @@ fn shipped_models_are_what_their_configs_train() {
             "groupnav-walls",
             21000,
         ),
+        (
+            "groupnav_walls_unaware",
+            "groupnav_walls_unaware",
+            1,
+            "groupnav-walls-unaware",
+            21000,
+        ),
     ];
     for (file, config, seed, name, iterations) in cases {
         let path = root().join(format!("models/{file}.safetensors"));
