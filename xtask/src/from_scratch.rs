@@ -76,6 +76,9 @@ fn stages(root: &Path, out: &Path) -> Vec<Stage> {
 /// row order.
 pub(crate) fn train_all(out: &Path, lanes: usize) -> Result<Vec<PathBuf>> {
     let root = crate::workspace_root();
+    // Where the user asked (from the working directory), as the tables are written.
+    let out =
+        &std::path::absolute(out).with_context(|| format!("output folder {}", out.display()))?;
     let stages = stages(&root, out);
     for s in &stages {
         groupnav_train::check(&RunSpec {
