@@ -80,17 +80,10 @@ pub(crate) fn train_all(out: &Path, lanes: usize) -> Result<Vec<PathBuf>> {
     let out =
         &std::path::absolute(out).with_context(|| format!("output folder {}", out.display()))?;
     let stages = stages(&root, out);
-    for s in &stages {
-        groupnav_train::check(&RunSpec {
-            expert: None,
-            ..s.spec.clone()
-        })
-        .or_else(|e| match s.spec.expert {
-            // The students' expert is trained by the job: only their config is checked here.
-            Some(_) => Ok(()),
-            None => Err(e),
-        })
-        .with_context(|| format!("stage `{}`", s.name))?;
+    // Each config before anything trains; the students' need the expert the job trains,
+    // so theirs are checked when they start.
+    for s in stages.iter().filter(|s| s.spec.expert.is_none()) {
+        groupnav_train::check(&s.spec).with_context(|| format!("stage `{}`", s.name))?;
     }
     let watch = Watch::new(&root, &stages, lanes);
     let started = Instant::now();

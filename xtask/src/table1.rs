@@ -65,8 +65,6 @@ pub(crate) fn run(args: &Args) -> Result<()> {
     };
     let cfg = EnvConfig::from_toml_file(&config)?;
     let models: Vec<PathBuf> = if args.from_scratch {
-        std::fs::create_dir_all(&args.out)
-            .with_context(|| format!("cannot create output folder {}", args.out.display()))?;
         crate::from_scratch::train_all(&args.out, args.lanes)?
     } else if args.models.is_empty() {
         MODELS.iter().map(|m| root.join(m)).collect()

@@ -52,22 +52,24 @@ pub trait JobObserver: Sync {
 impl JobObserver for crate::Quiet {}
 
 /// Where each stage is.
-#[derive(Default)]
 struct Board {
     started: Vec<bool>,
     done: Vec<u64>,
-    finished: Vec<bool>,
     outcomes: Vec<Option<Outcome>>,
     running: usize,
     failed: Option<Error>,
 }
 
 impl Board {
+    fn finished(&self, i: usize) -> bool {
+        self.outcomes[i].as_ref().is_some_and(|o| o.finished)
+    }
+
     fn met(&self, wait: Wait) -> bool {
         match wait {
             Wait::None => true,
-            Wait::Finished(i) => self.finished[i],
-            Wait::Units(i, n) => self.finished[i] || self.done[i] >= n,
+            Wait::Finished(i) => self.finished(i),
+            Wait::Units(i, n) => self.finished(i) || self.done[i] >= n,
         }
     }
 }
@@ -145,7 +147,6 @@ pub fn run_job(
         board: Mutex::new(Board {
             started: vec![false; n],
             done: vec![0; n],
-            finished: vec![false; n],
             outcomes: vec![None; n],
             running: 0,
             failed: None,
@@ -174,13 +175,14 @@ pub fn run_job(
                             shared: &shared,
                         },
                     );
+                    if let Ok(outcome) = &result {
+                        shared.job.stage_end(i, outcome);
+                    }
                     let mut board = shared.board();
                     board.running -= 1;
                     match result {
                         Ok(outcome) => {
-                            board.finished[i] = outcome.finished;
                             board.done[i] = outcome.done;
-                            shared.job.stage_end(i, &outcome);
                             board.outcomes[i] = Some(outcome);
                         }
                         Err(e) => {
