@@ -8,10 +8,12 @@
 //! - `wall-rows/1` (a wall-aware network's): `rows` pedestrian rows (the nearest
 //!   pedestrians), then `walls` wall rows, each 13 features and a mask, in the frame along
 //!   the way round the walls ([`Env::write_wall_rows`], `crate::sensing`).
+//! - `wall-rows-goal/1`: the same rows in the paper's frame, x-axis straight at the goal
+//!   whatever the walls (the guided frame's ablation, issue #32).
 
 use std::fmt;
 
-use crate::{Env, EnvConfig, JOINT_STATE_LEN, SensingScratch};
+use crate::{Env, EnvConfig, JOINT_STATE_LEN, SensingScratch, WallFrame};
 
 /// Width of one row of `rotated-rows/1`: the 13 rotated features, then the mask.
 pub const ROTATED_ROW: usize = JOINT_STATE_LEN + 1;
@@ -21,8 +23,10 @@ pub const ROTATED_ROW: usize = JOINT_STATE_LEN + 1;
 pub enum InputKind {
     /// One row per pedestrian slot: [`crate::rotate`]'s 13 features and a mask.
     RotatedRows,
-    /// Pedestrian rows, then wall rows ([`Env::write_wall_rows`]).
+    /// Pedestrian rows, then wall rows ([`Env::write_wall_rows`]), in the guided frame.
     WallRows,
+    /// The same rows in the paper's frame, straight at the goal.
+    WallRowsGoal,
 }
 
 impl InputKind {
@@ -31,6 +35,7 @@ impl InputKind {
         match self {
             Self::RotatedRows => "rotated-rows",
             Self::WallRows => "wall-rows",
+            Self::WallRowsGoal => "wall-rows-goal",
         }
     }
 }
@@ -89,6 +94,8 @@ impl InputLayout {
     pub const ROTATED_ROWS_V1: &'static str = "rotated-rows/1";
     /// The name of a wall-aware network's input.
     pub const WALL_ROWS_V1: &'static str = "wall-rows/1";
+    /// The name of a wall-aware input in the goal's frame.
+    pub const WALL_ROWS_GOAL_V1: &'static str = "wall-rows-goal/1";
 
     /// The paper's input with `rows` pedestrian rows.
     pub fn rotated_rows(rows: usize) -> Self {
@@ -110,6 +117,18 @@ impl InputLayout {
         }
     }
 
+    /// A wall-aware input in `frame`: `wall_rows` or its goal-frame twin.
+    pub fn wall_rows_in(frame: WallFrame, rows: usize, walls: usize) -> Self {
+        let kind = match frame {
+            WallFrame::Guided => InputKind::WallRows,
+            WallFrame::Goal => InputKind::WallRowsGoal,
+        };
+        Self {
+            kind,
+            ..Self::wall_rows(rows, walls)
+        }
+    }
+
     /// The layout a model file names (`kind/version`), with `rows` pedestrian rows and
     /// `walls` wall rows; `None` for a name this version of groupnav does not know (or
     /// wall rows where the layout has none).
@@ -117,13 +136,14 @@ impl InputLayout {
         match name {
             Self::ROTATED_ROWS_V1 if walls == 0 => Some(Self::rotated_rows(rows)),
             Self::WALL_ROWS_V1 => Some(Self::wall_rows(rows, walls)),
+            Self::WALL_ROWS_GOAL_V1 => Some(Self::wall_rows_in(WallFrame::Goal, rows, walls)),
             _ => None,
         }
     }
 
     /// Whether the input shows walls.
     pub fn sees_walls(&self) -> bool {
-        self.kind == InputKind::WallRows
+        matches!(self.kind, InputKind::WallRows | InputKind::WallRowsGoal)
     }
 
     /// The environment's own observation: `humans.max_humans` rows.
@@ -164,8 +184,13 @@ impl InputLayout {
     /// Writes the input of `env` into `out` ([`Self::len`] values); `scratch` is reused
     /// between calls.
     pub fn write(&self, env: &Env, scratch: &mut InputScratch, out: &mut [f32]) {
-        if self.kind == InputKind::WallRows {
-            env.write_wall_rows(self.rows, self.walls, &mut scratch.sensing, out);
+        let frame = match self.kind {
+            InputKind::RotatedRows => None,
+            InputKind::WallRows => Some(WallFrame::Guided),
+            InputKind::WallRowsGoal => Some(WallFrame::Goal),
+        };
+        if let Some(frame) = frame {
+            env.write_wall_rows(self.rows, self.walls, frame, &mut scratch.sensing, out);
             return;
         }
         let n = self.rows;
@@ -243,6 +268,10 @@ mod tests {
         assert_eq!(w.name(), InputLayout::WALL_ROWS_V1);
         assert_eq!(InputLayout::parse(&w.name(), 10, 16), Some(w));
         assert_eq!(w.len(), 26 * ROTATED_ROW);
+        let g = InputLayout::wall_rows_in(WallFrame::Goal, 10, 16);
+        assert_eq!(g.name(), InputLayout::WALL_ROWS_GOAL_V1);
+        assert_eq!(InputLayout::parse(&g.name(), 10, 16), Some(g));
+        assert!(g.sees_walls() && g != w);
     }
 
     #[test]

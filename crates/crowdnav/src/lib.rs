@@ -61,6 +61,6 @@ pub use record::StepRecord;
 pub use reward::RewardTerms;
 pub use scenario::{PedPlan, Scene, sample_group_sizes, sample_scene};
 pub use scripted::{PedestrianEntry, Place, RobotPlan, ScenarioSpec};
-pub use sensing::{SensedPiece, SensingScratch, WALL_PIECE, WALL_RANGE};
+pub use sensing::{SensedPiece, SensingScratch, WALL_PIECE, WALL_RANGE, WallFrame};
 pub use vec_env::{Autoreset, Transition, VecEnv};
 pub use walls::{WallConfig, Walls};

@@ -20,6 +20,17 @@ pub const WALL_PIECE: Real = 1.0;
 /// How far the robot senses walls (m, from its centre to a piece's nearest point).
 pub const WALL_RANGE: Real = 4.0;
 
+/// The frame a wall-aware observation's rows are written in.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum WallFrame {
+    /// x-axis along [`Env::guided_direction`], the way round the walls (`wall-rows/1`).
+    #[default]
+    Guided,
+    /// x-axis straight at the goal, the paper's frame, whatever the walls
+    /// (`wall-rows-goal/1`; an ablation of the guided frame, issue #32).
+    Goal,
+}
+
 /// One wall piece in range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensedPiece {
@@ -123,7 +134,8 @@ impl Env {
         }
     }
 
-    /// Writes `humans + walls` rows of 14 values (13 features, then a mask) into `out`:
+    /// Writes `humans + walls` rows of 14 values (13 features, then a mask) into `out`, in
+    /// `frame` ([`Env::guided_frame`] or the paper's, straight at the goal):
     /// the nearest `humans` present pedestrians (in index order) as [`rotate_in`]'s rows,
     /// then the nearest `walls` wall pieces ([`Walls::sensed`], nearest first) as
     /// `[the robot's 6 own features, nearest point x y, one end x y, the other end x y,
@@ -134,12 +146,16 @@ impl Env {
         &self,
         humans: usize,
         walls: usize,
+        frame: WallFrame,
         scratch: &mut SensingScratch,
         out: &mut [f32],
     ) {
         const W: usize = JOINT_STATE_LEN + 1;
         let robot = self.robot();
-        let frame = self.guided_frame();
+        let frame = match frame {
+            WallFrame::Guided => self.guided_frame(),
+            WallFrame::Goal => RobotFrame::new(robot),
+        };
         let (pos, vel) = (self.sim().positions(), self.sim().velocities());
         self.nearest_present(humans, &mut scratch.people);
         let people = &scratch.people;

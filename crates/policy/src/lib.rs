@@ -38,6 +38,6 @@ pub mod sail;
 mod storage;
 
 pub use attention::file;
-pub use attention::{AttentionNet, Layout, NetConfig, Output, reference_forward};
+pub use attention::{AttentionNet, Layout, NetConfig, Output, WallFrame, reference_forward};
 pub use error::{Error, Result};
 pub use layers::ParamSpec;

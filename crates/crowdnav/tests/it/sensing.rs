@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crowdnav::{Env, EnvConfig, InputLayout, InputScratch, WALL_RANGE};
+use crowdnav::{Env, EnvConfig, InputLayout, InputScratch, WALL_RANGE, WallFrame};
 
 const W: usize = 14;
 
@@ -109,6 +109,39 @@ fn round_a_corner_the_frame_points_along_the_way() {
     assert!(
         (row[6] as f64 - x).abs() < 1e-5 && (row[7] as f64 - y).abs() < 1e-5,
         "{row:?}"
+    );
+}
+
+#[test]
+fn in_the_goal_frame_the_rows_point_at_the_goal_round_a_corner_too() {
+    // `wall-rows-goal/1`: the guided frame's ablation. Round the corner its x-axis is the
+    // paper's, straight at the goal; the same pieces, the same distances, turned otherwise.
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/scenarios/blind_corner.toml");
+    let env = Env::new(EnvConfig::from_toml_file(&path).unwrap(), 0).unwrap();
+    let r = *env.robot();
+    let goal = rows(&env, InputLayout::wall_rows_in(WallFrame::Goal, 2, 8));
+    let guided = rows(&env, InputLayout::wall_rows(2, 8));
+    assert_ne!(goal, guided, "the corner turns the guided frame");
+    let mut pieces = Vec::new();
+    env.walls()
+        .sensed(r.position, 1, &mut Vec::new(), &mut pieces);
+    let straight = (r.goal - r.position).normalize();
+    let rel = pieces[0].nearest - r.position;
+    let (x, y) = (rel.dot(straight), straight.x * rel.y - straight.y * rel.x);
+    let row = &goal[2 * W..3 * W];
+    assert!(
+        (row[6] as f64 - x).abs() < 1e-5 && (row[7] as f64 - y).abs() < 1e-5,
+        "{row:?}"
+    );
+    assert_eq!(row[12], guided[2 * W + 12], "the same clearance");
+    // Without walls the two frames are one: the same rows bit for bit.
+    let mut cfg = EnvConfig::paper();
+    cfg.humans.n_humans = 4;
+    let open = Env::new(cfg, 3).unwrap();
+    assert_eq!(
+        rows(&open, InputLayout::wall_rows_in(WallFrame::Goal, 10, 6)),
+        rows(&open, InputLayout::wall_rows(10, 6))
     );
 }
 

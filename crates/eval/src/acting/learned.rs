@@ -9,10 +9,15 @@ use policy::{AttentionNet, NetConfig};
 use crate::Policy;
 
 /// The input layout a network reads: `rotated-rows/1` with its `max_humans` rows, or for a
-/// wall-aware network `wall-rows/1` with its `max_humans` and `max_walls` rows.
+/// wall-aware network `wall-rows/1` (or `wall-rows-goal/1`, as its `wall_frame` says) with
+/// its `max_humans` and `max_walls` rows.
 pub fn layout(cfg: &NetConfig) -> InputLayout {
     if cfg.sees_walls() {
-        InputLayout::wall_rows(cfg.max_humans, cfg.max_walls)
+        let frame = match cfg.wall_frame {
+            policy::WallFrame::Guided => crowdnav::WallFrame::Guided,
+            policy::WallFrame::Goal => crowdnav::WallFrame::Goal,
+        };
+        InputLayout::wall_rows_in(frame, cfg.max_humans, cfg.max_walls)
     } else {
         InputLayout::rotated_rows(cfg.max_humans)
     }

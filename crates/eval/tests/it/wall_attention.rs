@@ -74,3 +74,55 @@ fn wall_rows_come_back_as_the_pieces_sensed_and_people_in_their_slots() {
         }
     }
 }
+
+#[test]
+fn a_goal_frame_model_acts_in_its_own_frame_and_is_refused_under_another_name() {
+    // The guided frame's ablation (`wall_frame = "goal"`, input `wall-rows-goal/1`): the
+    // same weights act otherwise round a corner, and a file naming the other input is refused.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let dir = std::env::temp_dir().join(format!("groupnav-eval-goal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = EnvConfig::from_toml_file(&crowdnav::suite::path(&root, "blind_corner")).unwrap();
+    let mut net_cfg = NetConfig {
+        max_walls: 12,
+        mlp_walls: vec![150, 100],
+        ..NetConfig::default()
+    };
+    let guided = AttentionNet::new(net_cfg.clone(), 11).unwrap();
+    net_cfg.wall_frame = policy::WallFrame::Goal;
+    let goal = AttentionNet::new(net_cfg, 11).unwrap();
+    assert_eq!(
+        goal.flat().unwrap(),
+        guided.flat().unwrap(),
+        "the same weights"
+    );
+    let save = |net: &AttentionNet, input: &str, file: &str| {
+        let path = dir.join(file);
+        policy::file::save_reading(net, "m", input, serde_json::Value::Null, &path).unwrap();
+        format!("learned={}", path.display())
+    };
+    let run = |spec: &str| {
+        let choice = eval::Choice::parse(spec, &cfg).unwrap();
+        eval::run_trial(&cfg, "blind_corner", 3, 0, "m", &mut choice.make()).unwrap()
+    };
+    let a = run(&save(&guided, "wall-rows/1", "guided.safetensors"));
+    let b = run(&save(&goal, "wall-rows-goal/1", "goal.safetensors"));
+    // Actions are world-frame headings in both; what differs is what the network reads, so
+    // its attention on the same pieces.
+    let weights =
+        |t: &eval::Trial| -> Vec<f32> { t.wall_attention[0].iter().map(|w| w.weight).collect() };
+    assert!(!weights(&a).is_empty());
+    assert_ne!(
+        weights(&a),
+        weights(&b),
+        "round the corner the frames differ"
+    );
+    let err = eval::Choice::parse(&save(&goal, "wall-rows/1", "wrong.safetensors"), &cfg)
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        err.contains("wall-rows/1") && err.contains("wall-rows-goal/1"),
+        "{err}"
+    );
+}

@@ -47,10 +47,30 @@ pub struct NetConfig {
     /// when `max_walls > 0`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub mlp_walls: Vec<usize>,
+    /// The frame the rows are written in when `max_walls > 0` (default: `guided`, along the
+    /// way round the walls, input `wall-rows/1`; `goal`: straight at the goal, the paper's,
+    /// input `wall-rows-goal/1`, the guided frame's ablation). Not written when the default.
+    #[serde(skip_serializing_if = "is_default")]
+    pub wall_frame: WallFrame,
+}
+
+/// The frame of a wall-aware network's rows ([`NetConfig::wall_frame`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum WallFrame {
+    /// Along the way round the walls (a global planner's next waypoint).
+    #[default]
+    Guided,
+    /// Straight at the goal, whatever the walls.
+    Goal,
 }
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
+}
+
+fn is_default<T: Default + PartialEq>(x: &T) -> bool {
+    *x == T::default()
 }
 
 impl Default for NetConfig {
@@ -66,6 +86,7 @@ impl Default for NetConfig {
             n_actions: 81,
             max_walls: 0,
             mlp_walls: Vec::new(),
+            wall_frame: WallFrame::Guided,
         }
     }
 }
@@ -129,6 +150,11 @@ impl NetConfig {
             return bad(
                 "mlp_walls",
                 format!("{:?} is set but max_walls = 0", self.mlp_walls),
+            );
+        } else if self.wall_frame != WallFrame::default() {
+            return bad(
+                "wall_frame",
+                format!("{:?} is set but max_walls = 0", self.wall_frame),
             );
         }
         Ok(())

@@ -23,7 +23,7 @@ pub(crate) mod op;
 pub mod profile;
 mod reference;
 
-pub use config::NetConfig;
+pub use config::{NetConfig, WallFrame};
 pub use layout::Layout;
 pub use net::{AttentionNet, Output};
 pub use reference::{AttentionReference, reference_forward};

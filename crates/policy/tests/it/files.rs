@@ -93,6 +93,40 @@ fn a_wall_aware_model_round_trips_with_its_input_and_paper_files_say_nothing_of_
     let bytes = file::to_bytes(&paper, "m", serde_json::Value::Null).unwrap();
     let text = String::from_utf8_lossy(&bytes);
     assert!(!text.contains("max_walls") && !text.contains("mlp_walls"));
+    // Nor does the guided frame, the wall-aware default (the shipped files keep theirs); the
+    // goal frame is written and read back.
+    let bytes = file::to_bytes(&net, "m", serde_json::Value::Null).unwrap();
+    assert!(!String::from_utf8_lossy(&bytes).contains("wall_frame"));
+    let goal = NetConfig {
+        wall_frame: policy::WallFrame::Goal,
+        ..cfg.clone()
+    };
+    let net_goal = AttentionNet::new(goal.clone(), 4).unwrap();
+    let bytes = file::to_bytes(&net_goal, "m", serde_json::Value::Null).unwrap();
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(text.contains("wall_frame") && text.contains("goal"));
+    file::save_reading(
+        &net_goal,
+        "g",
+        "wall-rows-goal/1",
+        serde_json::Value::Null,
+        &path,
+    )
+    .unwrap();
+    assert_eq!(file::load(&path).unwrap().1.net, goal);
+    let err = AttentionNet::new(
+        NetConfig {
+            wall_frame: policy::WallFrame::Goal,
+            ..NetConfig::default()
+        },
+        1,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("wall_frame") && err.contains("max_walls = 0"),
+        "{err}"
+    );
     // A wall MLP that does not end at MLP1's width is refused by name.
     let bad = NetConfig {
         mlp_walls: vec![150, 90],
