@@ -256,6 +256,20 @@ fn shipped_models_are_what_their_configs_train() {
             21000,
         ),
         (
+            "groupnav_walls_seed2",
+            "groupnav_walls",
+            2,
+            "groupnav-walls",
+            21000,
+        ),
+        (
+            "groupnav_walls_seed3",
+            "groupnav_walls",
+            3,
+            "groupnav-walls",
+            21000,
+        ),
+        (
             "groupnav_walls_unaware",
             "groupnav_walls_unaware",
             1,
@@ -378,4 +392,53 @@ fn settings_envs_fixes_the_share_of_the_settings() {
     cfg.world.scenarios.clear();
     let err = cfg.validate(origin).unwrap_err().to_string();
     assert!(err.contains("needs world.scenarios"), "{err}");
+}
+
+#[test]
+fn without_the_suite_a_wall_aware_run_is_the_paper_networks_run() {
+    // The ablation "the suite out of the mix" of issue #32 needs no run of its own: in the
+    // paper's settings every wall row is masked, so the wall layers get no gradient and stay
+    // as drawn, and every shared layer follows the paper network's run bit for bit.
+    let base = EnvConfig::paper();
+    let paper = small(3);
+    let mut walls = paper.clone();
+    walls.net.max_walls = 12;
+    walls.net.mlp_walls = vec![150, 100];
+    // Each layer's values after the run, and the wall layers' as the trainer drew them.
+    let run = |cfg: TrainConfig| {
+        let mut t = Trainer::new(cfg, &base).unwrap();
+        let drawn = t.flat();
+        while !t.finished() {
+            t.iterate().unwrap();
+        }
+        let flat = t.flat();
+        let layer = |flat: &[f32]| {
+            t.network()
+                .layout()
+                .params
+                .iter()
+                .map(|p| (p.name.clone(), flat[p.offset..p.offset + p.len()].to_vec()))
+                .collect::<Vec<_>>()
+        };
+        (layer(&drawn), layer(&flat))
+    };
+    let ((_, p), (drawn, w)) = (run(paper), run(walls));
+    let mut shared = 0;
+    for ((name, values), (_, first)) in w.iter().zip(&drawn) {
+        match p.iter().find(|(n, _)| n == name) {
+            Some((_, want)) => {
+                assert_eq!(values, want, "{name}");
+                shared += 1;
+            }
+            None => {
+                assert!(name.starts_with("walls."), "{name}");
+                assert_eq!(values, first, "{name} moved");
+            }
+        }
+    }
+    assert_eq!(
+        shared,
+        p.len(),
+        "every layer of the paper network is shared"
+    );
 }
