@@ -13,7 +13,7 @@ first).
 import csv
 import sys
 
-KEYS = ("success", "collision_pedestrian", "collision_wall", "timeout", "group_intersections")
+from walls_summary import KEYS, TOTALS_HEADER, cell, totals_line
 
 
 def read(path: str) -> dict[str, dict[str, float]]:
@@ -56,26 +56,16 @@ def main(args: list[str]) -> None:
                 cells.append("–")
                 continue
             successes.append(c["success"])
-            cells.append(
-                f"{c['success']:.0f} / {c['collision_pedestrian']:.0f} / "
-                f"{c['collision_wall']:.0f}, {c['group_intersections']:.0f}"
-            )
+            cells.append(cell(c))
         print(f"| {s} | " + " | ".join(cells) + f" | {spread(successes)} |")
     print()
-    print("| run | success | coll. (people) | coll. (walls) | timeouts | group intersections |")
-    print("|---|---|---|---|---|---|")
+    print(TOTALS_HEADER.replace("| policy |", "| run |", 1))
     totals = {
         label: {k: sum(c[k] for c in t.values()) for k in KEYS + ("trials",)}
         for label, t in tables.items()
     }
     for label, t in totals.items():
-        n = t["trials"]
-        print(
-            f"| {label} | {t['success']:.0f} / {n:.0f} ({100 * t['success'] / n:.1f} %) "
-            f"| {t['collision_pedestrian']:.0f} | {t['collision_wall']:.0f} "
-            f"({100 * t['collision_wall'] / n:.2f} %) | {t['timeout']:.0f} "
-            f"| {t['group_intersections']:.0f} |"
-        )
+        print(totals_line(label, t))
     share = [100 * t["success"] / t["trials"] for t in totals.values()]
     walls = [100 * t["collision_wall"] / t["trials"] for t in totals.values()]
     print(

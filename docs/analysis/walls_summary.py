@@ -13,6 +13,29 @@ import sys
 from collections import defaultdict
 
 KEYS = ("success", "collision_pedestrian", "collision_wall", "timeout", "group_intersections")
+TOTALS_HEADER = (
+    "| policy | success | coll. (people) | coll. (walls) | timeouts | group intersections |\n"
+    "|---|---|---|---|---|---|"
+)
+
+
+def cell(c: dict[str, float]) -> str:
+    """A table cell: successes / collisions with people / with walls, group intersections."""
+    return (
+        f"{c['success']:.0f} / {c['collision_pedestrian']:.0f} / "
+        f"{c['collision_wall']:.0f}, {c['group_intersections']:.0f}"
+    )
+
+
+def totals_line(label: str, t: dict[str, float]) -> str:
+    """A row of totals over a suite (`trials` is the number of trials)."""
+    n = t["trials"]
+    return (
+        f"| {label} | {t['success']:.0f} / {n:.0f} ({100 * t['success'] / n:.1f} %) "
+        f"| {t['collision_pedestrian']:.0f} | {t['collision_wall']:.0f} "
+        f"({100 * t['collision_wall'] / n:.2f} %) | {t['timeout']:.0f} "
+        f"| {t['group_intersections']:.0f} |"
+    )
 
 
 def main(path: str) -> None:
@@ -27,22 +50,15 @@ def main(path: str) -> None:
             t[k] += float(r[k])
         t["trials"] += float(r["success"]) + float(r["collision"]) + float(r["timeout"])
         success[r["setting"]][r["method"]] = float(r["success"])
-        cells[r["setting"]][r["method"]] = (
-            f"{float(r['success']):.0f} / {float(r['collision_pedestrian']):.0f} / "
-            f"{float(r['collision_wall']):.0f}, {float(r['group_intersections']):.0f}"
-        )
+        cells[r["setting"]][r["method"]] = cell({k: float(r[k]) for k in KEYS})
     print("| scenario | " + " | ".join(methods) + " |")
     print("|---" * (len(methods) + 1) + "|")
     for scenario, by in cells.items():
         print(f"| {scenario} | " + " | ".join(by.get(m, "–") for m in methods) + " |")
     print()
-    print("| policy | success | coll. (people) | coll. (walls) | timeouts | group intersections |")
-    print("|---|---|---|---|---|---|")
+    print(TOTALS_HEADER)
     for method, t in totals.items():
-        n = t["trials"]
-        print(f"| {method} | {t['success']:.0f} / {n:.0f} ({100 * t['success'] / n:.1f} %) "
-              f"| {t['collision_pedestrian']:.0f} | {t['collision_wall']:.0f} ({100 * t['collision_wall'] / n:.2f} %) "
-              f"| {t['timeout']:.0f} | {t['group_intersections']:.0f} |")
+        print(totals_line(method, t))
     first = methods[0]
     print()
     for scenario, by in success.items():

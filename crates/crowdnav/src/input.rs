@@ -38,6 +38,15 @@ impl InputKind {
             Self::WallRowsGoal => "wall-rows-goal",
         }
     }
+
+    /// The frame a wall-aware kind's rows are written in (`None`: no wall rows).
+    pub fn wall_frame(self) -> Option<WallFrame> {
+        match self {
+            Self::RotatedRows => None,
+            Self::WallRows => Some(WallFrame::Guided),
+            Self::WallRowsGoal => Some(WallFrame::Goal),
+        }
+    }
 }
 
 /// A network input's layout: what it holds, its version and how many rows.
@@ -143,7 +152,7 @@ impl InputLayout {
 
     /// Whether the input shows walls.
     pub fn sees_walls(&self) -> bool {
-        matches!(self.kind, InputKind::WallRows | InputKind::WallRowsGoal)
+        self.kind.wall_frame().is_some()
     }
 
     /// The environment's own observation: `humans.max_humans` rows.
@@ -184,12 +193,7 @@ impl InputLayout {
     /// Writes the input of `env` into `out` ([`Self::len`] values); `scratch` is reused
     /// between calls.
     pub fn write(&self, env: &Env, scratch: &mut InputScratch, out: &mut [f32]) {
-        let frame = match self.kind {
-            InputKind::RotatedRows => None,
-            InputKind::WallRows => Some(WallFrame::Guided),
-            InputKind::WallRowsGoal => Some(WallFrame::Goal),
-        };
-        if let Some(frame) = frame {
+        if let Some(frame) = self.kind.wall_frame() {
             env.write_wall_rows(self.rows, self.walls, frame, &mut scratch.sensing, out);
             return;
         }

@@ -83,11 +83,26 @@ fn wall_pieces_come_nearest_first_with_their_features() {
     );
 }
 
-#[test]
-fn round_a_corner_the_frame_points_along_the_way() {
+/// `blind_corner`'s first scene: the robot's straight line to its goal runs into the corner.
+fn blind_corner() -> Env {
     let path =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/scenarios/blind_corner.toml");
-    let env = Env::new(EnvConfig::from_toml_file(&path).unwrap(), 0).unwrap();
+    Env::new(EnvConfig::from_toml_file(&path).unwrap(), 0).unwrap()
+}
+
+/// The nearest wall point's coordinates in the frame whose x-axis is `axis` (a unit vector):
+/// its offset from the robot along and across the axis.
+fn nearest_wall_point_along(env: &Env, axis: crowdnav::Vec2) -> (f64, f64) {
+    let r = env.robot().position;
+    let mut pieces = Vec::new();
+    env.walls().sensed(r, 1, &mut Vec::new(), &mut pieces);
+    let rel = pieces[0].nearest - r;
+    (rel.dot(axis), axis.x * rel.y - axis.y * rel.x)
+}
+
+#[test]
+fn round_a_corner_the_frame_points_along_the_way() {
+    let env = blind_corner();
     let r = *env.robot();
     let way = env.guided_direction().unwrap();
     let straight = (r.goal - r.position).normalize();
@@ -100,12 +115,7 @@ fn round_a_corner_the_frame_points_along_the_way() {
     assert_eq!(row[13], 1.0, "a wall is in range");
     // Frame x along the way: the nearest point's frame coordinates are its offset's
     // components along and across it.
-    let mut pieces = Vec::new();
-    env.walls()
-        .sensed(r.position, 1, &mut Vec::new(), &mut pieces);
-    let n = pieces[0].nearest;
-    let rel = n - r.position;
-    let (x, y) = (rel.dot(way), way.x * rel.y - way.y * rel.x);
+    let (x, y) = nearest_wall_point_along(&env, way);
     assert!(
         (row[6] as f64 - x).abs() < 1e-5 && (row[7] as f64 - y).abs() < 1e-5,
         "{row:?}"
@@ -116,19 +126,12 @@ fn round_a_corner_the_frame_points_along_the_way() {
 fn in_the_goal_frame_the_rows_point_at_the_goal_round_a_corner_too() {
     // `wall-rows-goal/1`: the guided frame's ablation. Round the corner its x-axis is the
     // paper's, straight at the goal; the same pieces, the same distances, turned otherwise.
-    let path =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/scenarios/blind_corner.toml");
-    let env = Env::new(EnvConfig::from_toml_file(&path).unwrap(), 0).unwrap();
+    let env = blind_corner();
     let r = *env.robot();
     let goal = rows(&env, InputLayout::wall_rows_in(WallFrame::Goal, 2, 8));
     let guided = rows(&env, InputLayout::wall_rows(2, 8));
     assert_ne!(goal, guided, "the corner turns the guided frame");
-    let mut pieces = Vec::new();
-    env.walls()
-        .sensed(r.position, 1, &mut Vec::new(), &mut pieces);
-    let straight = (r.goal - r.position).normalize();
-    let rel = pieces[0].nearest - r.position;
-    let (x, y) = (rel.dot(straight), straight.x * rel.y - straight.y * rel.x);
+    let (x, y) = nearest_wall_point_along(&env, (r.goal - r.position).normalize());
     let row = &goal[2 * W..3 * W];
     assert!(
         (row[6] as f64 - x).abs() < 1e-5 && (row[7] as f64 - y).abs() < 1e-5,
