@@ -22,11 +22,13 @@
 //! ```
 #![warn(missing_docs)]
 
+mod clearance;
 mod grid;
 mod hull;
 mod segment;
 mod swept;
 
+pub use clearance::ClearanceMap;
 pub use grid::{GridScratch, SegmentGrid};
 pub use hull::{ConvexHull, area_polygon, distance_point_polygon, point_in_polygon};
 pub use segment::{

@@ -99,7 +99,7 @@ impl Env {
         let actions = ActionSpace::new(&cfg.actions, cfg.robot.v_pref);
         let walls = Walls::new(&cfg.scene.walls);
         let scene = sample_scene_among(&cfg, &walls, seed, 0)?;
-        let sim = build_sim(&cfg, &scene, &walls)?;
+        let sim = build_sim(&cfg, &scene, &walls, None)?;
         let robot = initial_robot(&cfg, &scene);
         let traffic = Traffic::new(&scene);
         let hulls = scene
@@ -160,7 +160,7 @@ impl Env {
         }
         self.episode = episode;
         self.scene = scene;
-        self.sim = build_sim(&self.cfg, &self.scene, &self.walls)?;
+        self.sim = build_sim(&self.cfg, &self.scene, &self.walls, Some(&self.sim))?;
         self.robot = initial_robot(&self.cfg, &self.scene);
         self.traffic = Traffic::new(&self.scene);
         self.guide = Default::default();
@@ -682,7 +682,9 @@ fn initial_robot(cfg: &EnvConfig, scene: &Scene) -> RobotState {
 /// dynamics) or at rest (`socialgroupnav`, as the authors' humans); the robot, when visible,
 /// is the last agent, external. In a scripted scene they walk to their first waypoint at
 /// their own speed, standing ones are fixed, and those not present yet wait parked.
-fn build_sim(cfg: &EnvConfig, scene: &Scene, walls: &Walls) -> Result<Sim> {
+/// The simulator of an episode; `previous` (the last episode's, on the same config and
+/// walls) lends its index of the walls, so a reset does not build it again.
+fn build_sim(cfg: &EnvConfig, scene: &Scene, walls: &Walls, previous: Option<&Sim>) -> Result<Sim> {
     let v_pref = cfg.humans.v_pref;
     let persistent = cfg.humans.dynamics == Dynamics::Persistent;
     let mut agents: Vec<Agent> = if scene.plan.is_empty() {
@@ -721,5 +723,9 @@ fn build_sim(cfg: &EnvConfig, scene: &Scene, walls: &Walls) -> Result<Sim> {
         );
     }
     let groups: Vec<Vec<usize>> = scene.multi_member_groups().cloned().collect();
-    Sim::new(cfg.sim_config(), &agents, &groups, walls.segments()).map_err(Error::from)
+    match previous {
+        Some(sim) => sim.with_agents(&agents, &groups),
+        None => Sim::new(cfg.sim_config(), &agents, &groups, walls.segments()),
+    }
+    .map_err(Error::from)
 }

@@ -2,8 +2,10 @@
 //! the two tests the environment needs, a disc's move touching a wall (the robot's
 //! collision) and a point's move crossing one (no pedestrian walks through a wall).
 
+use std::sync::{Arc, OnceLock};
+
 use crowd_geom::{
-    Segment, SegmentGrid, distance_point_segment, distance_segment_segment,
+    ClearanceMap, Segment, SegmentGrid, distance_point_segment, distance_segment_segment,
     intersect_segment_segment,
 };
 use serde::{Deserialize, Serialize};
@@ -71,10 +73,19 @@ pub struct Walls {
     grid: SegmentGrid,
     /// For each segment, the `[[scene.walls]]` entry it belongs to.
     owner: Vec<usize>,
+    /// The free space around each place, up to [`CLEAR_CAP`]: made on first use (an
+    /// environment that never steps, such as a robot controller's, never makes it) and
+    /// shared by clones.
+    clear: Arc<OnceLock<ClearanceMap>>,
 }
 
 /// Cell side of the walls' index in m: a few robot steps.
 const CELL: Real = 2.0;
+
+/// Cell side (m) and cap (m) of the clearance map: a pedestrian's move in one step is a
+/// few tenths of a metre, so most moves are known to cross no wall by one lookup.
+const CLEAR_CELL: Real = 0.25;
+const CLEAR_CAP: Real = 1.0;
 
 impl Walls {
     /// Indexes the walls of a config (validated before: bad walls are skipped here).
@@ -90,6 +101,7 @@ impl Walls {
             }
         }
         Self {
+            clear: Default::default(),
             grid: SegmentGrid::new(&segments, CELL),
             owner,
         }
@@ -135,9 +147,16 @@ impl Walls {
             .find(|&i| distance_segment_segment(a, b, segs[i].start, segs[i].end) < radius)
     }
 
+    fn clearance_map(&self) -> &ClearanceMap {
+        self.clear
+            .get_or_init(|| ClearanceMap::new(self.segments(), CLEAR_CELL, CLEAR_CAP))
+    }
+
     /// Whether the move from `a` to `b` crosses (or touches) a wall.
     pub fn crosses(&self, a: Vec2, b: Vec2, scratch: &mut Vec<u32>) -> bool {
-        if self.is_empty() {
+        // Every point of the move is within its length of `a`: with no wall that near, it
+        // touches none (the answer the test below would give, without the test).
+        if self.is_empty() || (b - a).length() < self.clearance_map().lower_bound(a) {
             return false;
         }
         self.grid.near_segment(a, b, 0.0, scratch);
@@ -248,5 +267,34 @@ mod tests {
         );
         assert!((walls.clearance(Vec2::new(0.0, 2.0), 5.0, &mut sc) - 2.0).abs() < 1e-12);
         assert_eq!(walls.clearance(Vec2::new(0.0, 20.0), 5.0, &mut sc), 5.0);
+    }
+
+    /// The clearance map only skips tests whose answer is "no": every move near and far
+    /// from the walls answers as the test against every segment does.
+    #[test]
+    fn crossings_are_those_of_every_segment() {
+        let walls = Walls::new(&[
+            wall(&[[-5.0, 0.0], [5.0, 0.0], [5.0, 3.0]], false),
+            wall(&[[1.0, 1.0], [1.3, 1.0], [1.3, 1.4], [1.0, 1.4]], true),
+        ]);
+        let segs = walls.segments().to_vec();
+        let mut sc = Vec::new();
+        let (mut hits, mut moves) = (0, 0);
+        for i in 0..120 {
+            for j in 0..60 {
+                let a = Vec2::new(-6.0 + 0.1 * i as Real, -1.5 + 0.083 * j as Real);
+                for k in 0..8 {
+                    let angle = std::f64::consts::TAU * k as Real / 8.0 + 0.1 * j as Real;
+                    let b = a + Vec2::from_angle(angle) * (0.05 + 0.11 * k as Real);
+                    let want = segs
+                        .iter()
+                        .any(|s| intersect_segment_segment(a, b, s.start, s.end));
+                    assert_eq!(walls.crosses(a, b, &mut sc), want, "{a:?} -> {b:?}");
+                    hits += usize::from(want);
+                    moves += 1;
+                }
+            }
+        }
+        assert!(hits > 100 && hits < moves / 4, "{hits} of {moves}");
     }
 }

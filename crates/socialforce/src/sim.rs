@@ -1,6 +1,7 @@
 //! The simulator: agents, groups and walls, validated once, then stepped without allocating.
 
 use std::ops::Range;
+use std::sync::{Arc, OnceLock};
 
 use crowd_geom::{Segment, SegmentGrid, sample_count_pysocialforce, sample_segment_pysocialforce};
 use serde::{Deserialize, Serialize};
@@ -8,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::{Profile, SocialForceConfig};
 use crate::forces::group::{self, Groups};
 use crate::forces::social::{self, CorrectedSocial};
+use crate::forces::wall_cells::WallCells;
 use crate::forces::{desired, fast_norm, hypot, normalize_with, obstacle};
 use crate::numerics::social_exact_lanes;
 use crate::{Error, Real, Result, Vec2};
@@ -121,6 +123,67 @@ struct Effective {
     social: CorrectedSocial,
 }
 
+/// The walls as the forces read them; never changed once built.
+#[derive(Debug)]
+struct WallSet {
+    walls: Vec<Wall>,
+    /// PySocialForce's sample points, wall after wall.
+    points: Vec<Vec2>,
+    /// Cells of half the obstacle force's reach (the `pysocialforce` profile's queries).
+    grid: SegmentGrid,
+    /// The corrected profile's candidates by place for a reach: made on the first force
+    /// evaluation (a simulator that never steps never makes them).
+    cells: OnceLock<WallCells>,
+}
+
+impl WallSet {
+    fn new(cfg: &SocialForceConfig, obstacles: &[Segment]) -> Result<Self> {
+        let (walls, points) = build_walls(obstacles, cfg.scene.resolution)?;
+        let r = cfg.scene.agent_radius;
+        Ok(Self {
+            // A query visits about 5 × 5 cells.
+            grid: SegmentGrid::new(obstacles, (cfg.obstacle_force.threshold + 2.0 * r) / 2.0),
+            walls,
+            points,
+            cells: OnceLock::new(),
+        })
+    }
+
+    /// The cells for the corrected profile's force of `reach` (the same for every
+    /// simulator sharing these walls: they share the config).
+    fn cells(&self, reach: Real) -> &WallCells {
+        self.cells
+            .get_or_init(|| WallCells::new(&self.walls, reach))
+    }
+}
+
+/// Checks the groups against `n` agents and lays them out as members and ranges.
+fn flatten_groups(groups: &[Vec<usize>], n: usize) -> Result<(Vec<usize>, Vec<Range<usize>>)> {
+    let mut group_members = Vec::new();
+    let mut group_ranges = Vec::with_capacity(groups.len());
+    for (g, members) in groups.iter().enumerate() {
+        if members.is_empty() {
+            return Err(Error::EmptyGroup { group: g });
+        }
+        for (k, &m) in members.iter().enumerate() {
+            if m >= n {
+                return Err(Error::GroupIndexOutOfRange {
+                    group: g,
+                    agent: m,
+                    n_agents: n,
+                });
+            }
+            if members[..k].contains(&m) {
+                return Err(Error::GroupRepeatedAgent { group: g, agent: m });
+            }
+        }
+        let start = group_members.len();
+        group_members.extend_from_slice(members);
+        group_ranges.push(start..group_members.len());
+    }
+    Ok((group_members, group_ranges))
+}
+
 /// The group social force simulator.
 ///
 /// Build it with [`Sim::new`] (which validates everything), then call [`Sim::step`]; the
@@ -141,13 +204,10 @@ pub struct Sim {
     external: Vec<bool>,
     group_members: Vec<usize>,
     group_ranges: Vec<Range<usize>>,
-    walls: Vec<Wall>,
-    wall_points: Vec<Vec2>,
-    /// The walls' spatial index (cells of the obstacle force's cut-off).
-    wall_grid: SegmentGrid,
+    /// The walls and their indexes, built once and shared by the simulators rebuilt on them
+    /// ([`Sim::with_agents`]).
+    walls: Arc<WallSet>,
     near_walls: Vec<u32>,
-    /// Per agent, the walls near it (the corrected profile's wall force).
-    near_lists: obstacle::NearLists,
     forces: Forces,
     goal_dir: Vec<(Vec2, Real)>,
     search: social::PairSearch,
@@ -172,31 +232,33 @@ impl Sim {
     ) -> Result<Self> {
         cfg.validate()?;
         validate_agents(agents)?;
-        let n = agents.len();
-        let mut group_members = Vec::new();
-        let mut group_ranges = Vec::with_capacity(groups.len());
-        for (g, members) in groups.iter().enumerate() {
-            if members.is_empty() {
-                return Err(Error::EmptyGroup { group: g });
-            }
-            for (k, &m) in members.iter().enumerate() {
-                if m >= n {
-                    return Err(Error::GroupIndexOutOfRange {
-                        group: g,
-                        agent: m,
-                        n_agents: n,
-                    });
-                }
-                if members[..k].contains(&m) {
-                    return Err(Error::GroupRepeatedAgent { group: g, agent: m });
-                }
-            }
-            let start = group_members.len();
-            group_members.extend_from_slice(members);
-            group_ranges.push(start..group_members.len());
-        }
-        let (walls, wall_points) = build_walls(obstacles, cfg.scene.resolution)?;
+        let groups = flatten_groups(groups, agents.len())?;
+        let walls = Arc::new(WallSet::new(&cfg, obstacles)?);
+        Ok(Self::assemble(cfg, agents, groups, walls))
+    }
 
+    /// A simulator with the same config and walls as this one and new agents and groups,
+    /// as [`Sim::new`] builds it (same errors, same steps bit for bit), without indexing the
+    /// walls again: the index is shared. An environment's reset on a scene with many walls.
+    pub fn with_agents(&self, agents: &[Agent], groups: &[Vec<usize>]) -> Result<Self> {
+        validate_agents(agents)?;
+        let groups = flatten_groups(groups, agents.len())?;
+        Ok(Self::assemble(
+            self.cfg.clone(),
+            agents,
+            groups,
+            Arc::clone(&self.walls),
+        ))
+    }
+
+    /// The simulator of validated parts.
+    fn assemble(
+        cfg: SocialForceConfig,
+        agents: &[Agent],
+        (group_members, group_ranges): (Vec<usize>, Vec<Range<usize>>),
+        walls: Arc<WallSet>,
+    ) -> Self {
+        let n = agents.len();
         let (desired_speeds, max_speeds): (Vec<Real>, Vec<Real>) = agents
             .iter()
             .map(|a| speeds(&cfg, a.velocity, a.preferred_speed))
@@ -215,7 +277,7 @@ impl Sim {
                 social: CorrectedSocial::new(&cfg.social_force),
             },
         };
-        Ok(Self {
+        Self {
             eff,
             positions: agents.iter().map(|a| a.position).collect(),
             velocities: agents.iter().map(|a| a.velocity).collect(),
@@ -225,15 +287,8 @@ impl Sim {
             external: agents.iter().map(|a| a.external).collect(),
             group_members,
             group_ranges,
-            // Cells of half the obstacle force's reach: a query visits about 5 × 5 of them.
-            wall_grid: SegmentGrid::new(
-                obstacles,
-                (cfg.obstacle_force.threshold + 2.0 * cfg.scene.agent_radius) / 2.0,
-            ),
-            near_walls: Vec::new(),
-            near_lists: Default::default(),
             walls,
-            wall_points,
+            near_walls: Vec::new(),
             forces: Forces::zeros(n),
             goal_dir: vec![(Vec2::ZERO, 0.0); n],
             search: social::PairSearch::default(),
@@ -245,7 +300,7 @@ impl Sim {
             },
             steps: 0,
             cfg,
-        })
+        }
     }
 
     /// Advances the simulation by one step of `scene.step_width` seconds.
@@ -322,24 +377,25 @@ impl Sim {
             &mut self.forces.desired,
         );
         self.social_force();
+        let w = &*self.walls;
         if self.cfg.profile == Profile::PySocialForce {
             obstacle::obstacle(
                 &self.positions,
-                &self.walls,
-                &self.wall_grid,
+                &w.walls,
+                &w.grid,
                 &mut self.near_walls,
-                &self.wall_points,
+                &w.points,
                 self.cfg.scene.agent_radius,
                 &self.cfg.obstacle_force,
                 norm,
                 &mut self.forces.obstacle,
             );
         } else {
+            let reach =
+                obstacle::segment_reach(self.cfg.scene.agent_radius, &self.cfg.obstacle_force);
             obstacle::obstacle_segments(
                 &self.positions,
-                &self.walls,
-                &self.wall_grid,
-                &mut self.near_lists,
+                w.cells(reach),
                 self.cfg.scene.agent_radius,
                 &self.cfg.obstacle_force,
                 &mut self.forces.obstacle,
@@ -558,40 +614,34 @@ impl Sim {
     /// profile's norm, `scene.agent_radius`): e.g. on a robot that walks like a pedestrian.
     pub fn obstacle_force_at(&self, position: Vec2) -> Vec2 {
         let mut out = [Vec2::ZERO];
-        let (walls, grid, r, cfg) = (
-            &self.walls,
-            &self.wall_grid,
+        let (w, r, cfg) = (
+            &*self.walls,
             self.cfg.scene.agent_radius,
             &self.cfg.obstacle_force,
         );
         match self.cfg.profile {
             Profile::PySocialForce => obstacle::obstacle(
                 &[position],
-                walls,
-                grid,
+                &w.walls,
+                &w.grid,
                 &mut Vec::new(),
-                &self.wall_points,
+                &w.points,
                 r,
                 cfg,
                 hypot,
                 &mut out,
             ),
-            Profile::Corrected => obstacle::obstacle_segments(
-                &[position],
-                walls,
-                grid,
-                &mut Default::default(),
-                r,
-                cfg,
-                &mut out,
-            ),
+            Profile::Corrected => {
+                let cells = w.cells(obstacle::segment_reach(r, cfg));
+                obstacle::obstacle_segments(&[position], cells, r, cfg, &mut out)
+            }
         }
         out[0]
     }
 
     /// The walls, as given to [`Sim::new`].
     pub fn walls(&self) -> &[Segment] {
-        self.wall_grid.segments()
+        self.walls.grid.segments()
     }
 
     /// The social force on agent `i` from agent `j` alone on the current state (factor
@@ -662,7 +712,7 @@ impl Sim {
     }
     /// Wall sample points, wall after wall.
     pub fn obstacle_points(&self) -> &[Vec2] {
-        &self.wall_points
+        &self.walls.points
     }
     /// Number of groups.
     pub fn n_groups(&self) -> usize {

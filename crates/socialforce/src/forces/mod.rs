@@ -11,6 +11,7 @@ pub(crate) mod desired;
 pub(crate) mod group;
 pub(crate) mod obstacle;
 pub(crate) mod social;
+pub(crate) mod wall_cells;
 
 use crate::{Real, Vec2};
 

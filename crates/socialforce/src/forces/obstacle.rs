@@ -2,11 +2,12 @@
 //! (PySocialForce's), or from the nearest point of every wall segment in range (the
 //! corrected profile's, Helbing & Molnár's border force on exact segment distances).
 
-use crowd_geom::{GridScratch, SegmentGrid, distance_point_segment};
+use crowd_geom::{SegmentGrid, distance_point_segment};
 
 use crate::config::ObstacleForceConfig;
 use crate::forces::normalize_with;
-use crate::numerics::obstacle_lanes::{self, Candidates, Params};
+use crate::forces::wall_cells::WallCells;
+use crate::numerics::obstacle_lanes::{self, Params};
 use crate::sim::Wall;
 use crate::{Real, Vec2};
 
@@ -60,79 +61,29 @@ pub(crate) fn obstacle(
 /// cut-off, on the exact distance). One term per segment instead of one per sample point:
 /// the force no longer grows with `scene.resolution` or with the length of wall in range,
 /// so a person fits through a 1.2 m door (`docs/socialforce.md`). An agent exactly on a
-/// segment is pushed along its normal.
-#[allow(clippy::too_many_arguments)]
+/// segment is pushed along its normal. The candidates come from `cells`, built for
+/// [`segment_reach`].
 pub(crate) fn obstacle_segments(
     positions: &[Vec2],
-    walls: &[Wall],
-    grid: &SegmentGrid,
-    lists: &mut NearLists,
+    cells: &WallCells,
     agent_radius: Real,
     cfg: &ObstacleForceConfig,
     out: &mut [Vec2],
 ) {
-    let cutoff = cfg.threshold + agent_radius;
-    // Centre distance below which a segment counts: δ < cutoff ⇔ d < cutoff + r.
     let params = Params {
         radius: agent_radius,
-        reach: (cutoff + agent_radius).max(0.0),
+        reach: segment_reach(agent_radius, cfg),
         sigma: cfg.sigma,
     };
-    lists.fit(positions.len());
-    for (i, (f, p)) in out.iter_mut().zip(positions).enumerate() {
-        let list = lists.for_agent(i, *p, params.reach, walls, grid);
-        let acc = obstacle_lanes::sum(&params, *p, list);
+    for (f, p) in out.iter_mut().zip(positions) {
+        let acc = obstacle_lanes::sum(&params, *p, cells.segments(), cells.run(*p));
         *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
     }
 }
 
-/// How far (m) an agent may move from where its list of near walls was made before it is
-/// made again: a list holds every segment within the force's reach plus this.
-const SKIN: Real = 1.5;
-
-/// Per agent, the walls near where it was (a Verlet list: walls do not move, so a list
-/// stays complete until its agent has moved [`SKIN`]), in ascending wall order.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct NearLists {
-    anchors: Vec<Vec2>,
-    lists: Vec<Candidates>,
-    query: GridScratch,
-}
-
-impl NearLists {
-    fn fit(&mut self, n: usize) {
-        if self.anchors.len() != n {
-            self.anchors = vec![Vec2::splat(Real::NAN); n];
-            self.lists = vec![Candidates::default(); n];
-        }
-    }
-
-    /// Agent `i`'s list, made again at `p` when it has moved too far (or never had one).
-    fn for_agent(
-        &mut self,
-        i: usize,
-        p: Vec2,
-        reach: Real,
-        walls: &[Wall],
-        grid: &SegmentGrid,
-    ) -> &mut Candidates {
-        let anchor = self.anchors[i];
-        // A NaN anchor (no list yet) is never near: it rebuilds.
-        let near = (p - anchor).length_squared() <= SKIN * SKIN;
-        if !near {
-            let wide = reach + SKIN;
-            grid.near_point_ascending(p, wide, &mut self.query);
-            let list = &mut self.lists[i];
-            list.clear();
-            for wall in self.query.out.iter().map(|&w| &walls[w as usize]) {
-                let s = &wall.segment;
-                if distance_point_segment(p, s.start, s.end) < wide {
-                    list.push(s.start, s.end - s.start, wall.inv_len_sq);
-                }
-            }
-            list.pad();
-            self.anchors[i] = p;
-        }
-        &mut self.lists[i]
-    }
+/// Centre distance below which a segment counts in the corrected profile: `δ < cutoff` ⇔
+/// `d < cutoff + r`, with `cutoff = threshold + r`.
+pub(crate) fn segment_reach(agent_radius: Real, cfg: &ObstacleForceConfig) -> Real {
+    let cutoff = cfg.threshold + agent_radius;
+    (cutoff + agent_radius).max(0.0)
 }

@@ -1,61 +1,84 @@
 //! The corrected profile's obstacle force, eight wall segments at a time.
 //!
-//! An agent's candidate segments (its list of walls near it, in ascending wall order) are
-//! kept in one array per quantity (start, direction, 1/length²), padded with segments far
-//! out of reach; eight at a time, the nearest point, its distance and `exp(−δ/σ)`
-//! ([`V::exp_nonpositive`]) are computed as vectors and each lane's term stored (zero out of
-//! reach); the terms are then summed one after another in wall order, so the force is the
-//! same whatever else the list holds. A lane whose agent overlaps the wall (distance ≤ its
-//! radius, where the exponent turns positive, or zero) is redone with the scalar formula.
-//! The arithmetic is [`V`]'s, compiled for the portable, AVX2 and AVX-512 levels and chosen
-//! at run time; every level gives the same bits.
+//! The candidate segments near a place (a run of [`Segments`], in ascending wall order,
+//! padded with segments far out of reach) are read eight at a time: the nearest point, its
+//! distance and `exp(−δ/σ)` ([`V::exp_nonpositive`]) are computed as vectors, and the
+//! lanes' terms are added one after another in list order, a lane out of reach adding `+0`
+//! (which changes no sum that starts at `+0`), so the force is the same whatever else the
+//! run holds; a vector with no lane in reach is skipped. A lane whose agent overlaps the wall
+//! (distance ≤ its radius, where the exponent turns positive, or zero) is redone with the
+//! scalar formula. The arithmetic is [`V`]'s, compiled for the portable, AVX2 and AVX-512
+//! levels and chosen at run time; every level gives the same bits.
 //!
 //! Why: at station scale (80 agents, 816 segments) the scalar loop with the C library's
 //! `exp` was half of an environment step (`docs/perf.md`).
 
 #![allow(unsafe_code)]
 
+use std::ops::Range;
+
 use crate::numerics::lanes::{LANES, Portable, Simd, V};
 use crate::numerics::social_lanes::Level;
 use crate::{Real, Vec2};
 
-/// One agent's candidate segments, one array per quantity, padded to whole vectors.
+/// Segments, one array per quantity (start, direction, 1/length²), in runs padded to
+/// whole vectors.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct Candidates {
+pub(crate) struct Segments {
     ax: Vec<Real>,
     ay: Vec<Real>,
     dx: Vec<Real>,
     dy: Vec<Real>,
     inv: Vec<Real>,
-    /// Each candidate's term (zero out of reach).
-    tx: Vec<Real>,
-    ty: Vec<Real>,
-    /// Real candidates (the rest is padding).
-    len: usize,
 }
 
-impl Candidates {
-    /// Starts an agent's list.
-    pub(crate) fn clear(&mut self) {
-        self.len = 0;
-        for xs in [
-            &mut self.ax,
-            &mut self.ay,
-            &mut self.dx,
-            &mut self.dy,
-            &mut self.inv,
-        ] {
-            xs.clear();
+/// The padding: a unit segment 10³⁰⁰ m away, out of every reach wherever the walls are (a
+/// map frame in UTM coordinates is millions of metres from its origin); its squared
+/// distance overflows to infinity, which is never in reach.
+const FAR: (Vec2, Vec2, Real) = (Vec2::splat(1.0e300), Vec2::new(1.0, 0.0), 1.0);
+
+impl Segments {
+    /// Entries so far (padding included).
+    pub(crate) fn len(&self) -> usize {
+        self.ax.len()
+    }
+
+    /// `n` entries of padding, to be overwritten with [`Segments::set`].
+    pub(crate) fn with_padding(n: usize) -> Self {
+        let (a, d, inv) = FAR;
+        Self {
+            ax: vec![a.x; n],
+            ay: vec![a.y; n],
+            dx: vec![d.x; n],
+            dy: vec![d.y; n],
+            inv: vec![inv; n],
         }
     }
 
-    /// Adds the segment from `a` along `d` (`inv = 1/|d|²`).
-    pub(crate) fn push(&mut self, a: Vec2, d: Vec2, inv: Real) {
-        self.len += 1;
-        self.raw_push(a, d, inv);
+    /// Entry `i` becomes the segment from `a` along `d` (`inv = 1/|d|²`).
+    pub(crate) fn set(&mut self, i: usize, a: Vec2, d: Vec2, inv: Real) {
+        self.ax[i] = a.x;
+        self.ay[i] = a.y;
+        self.dx[i] = d.x;
+        self.dy[i] = d.y;
+        self.inv[i] = inv;
     }
 
-    fn raw_push(&mut self, a: Vec2, d: Vec2, inv: Real) {
+    /// Entry `k`'s start.
+    #[cfg(test)]
+    pub(crate) fn start(&self, k: usize) -> Vec2 {
+        Vec2::new(self.ax[k], self.ay[k])
+    }
+
+    /// Entry `k`'s direction (end − start).
+    #[cfg(test)]
+    pub(crate) fn direction(&self, k: usize) -> Vec2 {
+        Vec2::new(self.dx[k], self.dy[k])
+    }
+
+    /// Appends the segment from `a` along `d`.
+    #[cfg(test)]
+    fn push(&mut self, a: Vec2, d: Vec2, inv: Real) {
         self.ax.push(a.x);
         self.ay.push(a.y);
         self.dx.push(d.x);
@@ -63,14 +86,13 @@ impl Candidates {
         self.inv.push(inv);
     }
 
-    /// Pads to whole vectors; call once the list is complete.
-    pub(crate) fn pad(&mut self) {
-        while !self.ax.len().is_multiple_of(LANES) {
-            // A unit segment a million metres away: out of every reach.
-            self.raw_push(Vec2::splat(1.0e6), Vec2::new(1.0, 0.0), 1.0);
+    /// Pads to whole vectors.
+    #[cfg(test)]
+    fn pad(&mut self) {
+        while !self.len().is_multiple_of(LANES) {
+            let (a, d, inv) = FAR;
+            self.push(a, d, inv);
         }
-        self.tx.resize(self.ax.len(), 0.0);
-        self.ty.resize(self.ax.len(), 0.0);
     }
 }
 
@@ -85,32 +107,37 @@ pub(crate) struct Params {
     pub(crate) sigma: Real,
 }
 
-/// `Σ ê·exp(−(d − r)/σ)` over the candidates in reach of `p`, in list order (factor not
-/// applied). The list must be padded ([`Candidates::pad`]).
-pub(crate) fn sum(params: &Params, p: Vec2, c: &mut Candidates) -> Vec2 {
+/// `Σ ê·exp(−(d − r)/σ)` over the segments of `run` in reach of `p`, in run order (factor
+/// not applied). `run` starts and ends on whole vectors.
+pub(crate) fn sum(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
+    debug_assert!(run.start.is_multiple_of(LANES) && run.end.is_multiple_of(LANES));
+    debug_assert!(run.end <= segs.len());
+    if run.is_empty() {
+        return Vec2::ZERO;
+    }
     match Level::detect() {
-        Level::Portable => body::<Portable>(params, p, c),
+        Level::Portable => body::<Portable>(params, p, segs, run),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Level::detect` found the instruction set on this processor.
-        Level::Avx2 => unsafe { body_avx2(params, p, c) },
+        Level::Avx2 => unsafe { body_avx2(params, p, segs, run) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Level::Avx512 => unsafe { body_avx512(params, p, c) },
+        Level::Avx512 => unsafe { body_avx512(params, p, segs, run) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => body::<Portable>(params, p, c),
+        _ => body::<Portable>(params, p, segs, run),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn body_avx2(params: &Params, p: Vec2, c: &mut Candidates) -> Vec2 {
-    body::<crate::numerics::lanes::Avx2>(params, p, c)
+fn body_avx2(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
+    body::<crate::numerics::lanes::Avx2>(params, p, segs, run)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
-fn body_avx512(params: &Params, p: Vec2, c: &mut Candidates) -> Vec2 {
-    body::<crate::numerics::lanes::Avx512>(params, p, c)
+fn body_avx512(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
+    body::<crate::numerics::lanes::Avx512>(params, p, segs, run)
 }
 
 /// The scalar formula for one segment (the overlapping lanes).
@@ -130,14 +157,15 @@ fn one(params: &Params, p: Vec2, a: Vec2, d: Vec2, inv: Real) -> Vec2 {
 }
 
 #[inline(always)]
-fn body<S: Simd>(params: &Params, p: Vec2, c: &mut Candidates) -> Vec2 {
+fn body<S: Simd>(params: &Params, p: Vec2, c: &Segments, run: Range<usize>) -> Vec2 {
     let s = V::<S>::splat;
     let (px, py) = (s(p.x), s(p.y));
     let (zero, one_) = (s(0.0), s(1.0));
     let reach_sq = s(params.reach * params.reach);
     let (r, inv_sigma) = (s(params.radius), s(1.0 / params.sigma));
-    let mut any = false;
-    for at in (0..c.ax.len()).step_by(LANES) {
+    let (mut sx, mut sy) = (0.0, 0.0);
+    let (mut tx, mut ty) = ([0.0; LANES], [0.0; LANES]);
+    for at in run.step_by(LANES) {
         let l = |xs: &[Real]| V::<S>::load(xs, at);
         let (ax, ay, dx, dy, inv) = (l(&c.ax), l(&c.ay), l(&c.dx), l(&c.dy), l(&c.inv));
         let (rx, ry) = (px - ax, py - ay);
@@ -146,21 +174,17 @@ fn body<S: Simd>(params: &Params, p: Vec2, c: &mut Candidates) -> Vec2 {
         let d_sq = ex.mul_add(ex, ey * ey);
         let pass = d_sq.lt(reach_sq);
         if pass.bits() == 0 {
-            zero.store(&mut c.tx, at);
-            zero.store(&mut c.ty, at);
             continue;
         }
-        any = true;
         let dist = d_sq.sqrt();
-        let overlap = dist.le(r).and(pass);
         let w = ((r - dist) * inv_sigma).min(zero).exp_nonpositive() / dist;
         let keep = pass.and(dist.gt(r));
-        keep.select(ex * w, zero).store(&mut c.tx, at);
-        keep.select(ey * w, zero).store(&mut c.ty, at);
-        let mut bits = overlap.bits();
-        while bits != 0 {
-            let k = bits.trailing_zeros() as usize;
-            bits &= bits - 1;
+        keep.select(ex * w, zero).store(&mut tx, 0);
+        keep.select(ey * w, zero).store(&mut ty, 0);
+        let mut overlap = dist.le(r).and(pass).bits();
+        while overlap != 0 {
+            let k = overlap.trailing_zeros() as usize;
+            overlap &= overlap - 1;
             let i = at + k;
             let f = one(
                 params,
@@ -169,16 +193,13 @@ fn body<S: Simd>(params: &Params, p: Vec2, c: &mut Candidates) -> Vec2 {
                 Vec2::new(c.dx[i], c.dy[i]),
                 c.inv[i],
             );
-            c.tx[i] = f.x;
-            c.ty[i] = f.y;
+            (tx[k], ty[k]) = (f.x, f.y);
         }
-    }
-    let (mut sx, mut sy) = (0.0, 0.0);
-    if any {
-        // One after another in list order: terms out of reach are +0 and change nothing.
-        for k in 0..c.len {
-            sx += c.tx[k];
-            sy += c.ty[k];
+        // Every lane in order, without a branch: a lane out of reach holds +0, which
+        // changes no sum that starts at +0, so this is the sum over the terms in reach.
+        for k in 0..LANES {
+            sx += tx[k];
+            sy += ty[k];
         }
     }
     Vec2::new(sx, sy)
@@ -195,7 +216,6 @@ mod tests {
             reach: 3.7,
             sigma: 0.2,
         };
-        let mut c = Candidates::default();
         let segs: Vec<(Vec2, Vec2)> = (0..21)
             .map(|k| {
                 let a = Vec2::new(-3.0 + 0.3 * k as Real, -1.0 + 0.1 * (k % 5) as Real);
@@ -207,18 +227,60 @@ mod tests {
             Vec2::new(-2.0, 0.0),
             Vec2::new(5.0, 5.0),
         ] {
-            c.clear();
+            let mut c = Segments::default();
             let mut want = Vec2::ZERO;
             for (a, d) in &segs {
                 c.push(*a, *d, 1.0 / d.length_squared());
                 want += one(&params, p, *a, *d, 1.0 / d.length_squared());
             }
             c.pad();
-            let got = sum(&params, p, &mut c);
+            let got = sum(&params, p, &c, 0..c.len());
             assert!(
                 (got - want).length() <= 1e-12 * want.length().max(1.0),
                 "{got:?} {want:?}"
             );
         }
+    }
+
+    /// Segments out of reach anywhere in a run change no bit of the sum: what a cell's
+    /// list holds beyond the segments in reach does not matter.
+    #[test]
+    fn segments_out_of_reach_change_no_bit() {
+        let params = Params {
+            radius: 0.35,
+            reach: 3.7,
+            sigma: 0.2,
+        };
+        let p = Vec2::new(0.3, -0.2);
+        // In reach (one of them overlapping the agent), in wall order.
+        let near: Vec<(Vec2, Vec2)> = (0..13)
+            .map(|k| {
+                let a = Vec2::new(-2.0 + 0.31 * k as Real, 0.9 - 0.17 * (k % 4) as Real);
+                (a, Vec2::new(0.27, -0.4 + 0.07 * k as Real))
+            })
+            .chain([(Vec2::new(0.1, -0.3), Vec2::new(0.5, 0.2))])
+            .collect();
+        let out_of_reach = |k: usize| {
+            let a = Vec2::new(3.71 + 0.5 * k as Real, -3.0 + 0.4 * k as Real);
+            (a, Vec2::new(0.0, 0.3))
+        };
+        let run = |with_others: bool| {
+            let mut c = Segments::default();
+            for (k, (a, d)) in near.iter().enumerate() {
+                if with_others {
+                    for j in 0..k % 3 {
+                        let (a, d) = out_of_reach(j + k);
+                        c.push(a + p, d, 1.0 / d.length_squared());
+                    }
+                }
+                c.push(*a, *d, 1.0 / d.length_squared());
+            }
+            c.pad();
+            sum(&params, p, &c, 0..c.len())
+        };
+        let (alone, mixed) = (run(false), run(true));
+        assert!(alone.length() > 1.0, "{alone:?}");
+        assert_eq!(alone.x.to_bits(), mixed.x.to_bits());
+        assert_eq!(alone.y.to_bits(), mixed.y.to_bits());
     }
 }

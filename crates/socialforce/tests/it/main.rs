@@ -5,3 +5,4 @@ mod bad_input;
 mod golden;
 mod no_alloc;
 mod properties;
+mod walls;

@@ -1,0 +1,274 @@
+//! The corrected profile's walls by place: the plane under the walls cut once into square
+//! cells, each holding every segment that can be within the wall force's reach of a point
+//! in it, in ascending wall order. Walls do not move, so an agent's candidates are its
+//! cell's run: nothing is searched or remade while stepping, and the simulators rebuilt on
+//! the same walls share one index ([`crate::Sim::with_agents`]).
+//!
+//! A cell of side `c` takes the segments closer than `reach + ¾c` to its centre (a point of
+//! the cell is at most `c/√2` from it), so every segment within `reach` of an agent is in
+//! its cell's run; the rest give exactly zero ([`crate::numerics::obstacle_lanes`]), so the
+//! force is the same sum, bit for bit, as over every wall. Beyond the walls' box widened by
+//! `reach + c` no segment is in reach, and there are no cells.
+//!
+//! Memory is bounded: at most [`MAX_CELLS`] cells and [`MAX_ENTRIES`] entries; a scene
+//! that would need more gets larger cells (longer runs, the same forces).
+
+use std::ops::Range;
+
+use crowd_geom::distance_point_segment;
+
+use crate::numerics::lanes::LANES;
+use crate::numerics::obstacle_lanes::Segments;
+use crate::sim::Wall;
+use crate::{Real, Vec2};
+
+/// The cells' side as a share of the force's reach (finer cells hold shorter runs and take
+/// more memory; measured on `cargo xtask bench crowdnav --filter station`, docs/perf.md).
+const CELL_IN_REACHES: Real = 0.25;
+
+/// Most cells.
+const MAX_CELLS: usize = 1 << 20;
+
+/// Most entries, padding included (40 bytes each: 80 MB).
+const MAX_ENTRIES: usize = 1 << 21;
+
+/// The cells and their runs of candidate segments.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct WallCells {
+    origin: Vec2,
+    cell: Real,
+    nx: usize,
+    ny: usize,
+    /// Cell `c`'s run is `offsets[c]..offsets[c + 1]` of `segs` (whole vectors).
+    offsets: Vec<u32>,
+    segs: Segments,
+}
+
+impl WallCells {
+    /// Indexes `walls` for a force that reaches `reach` m (centre distance).
+    pub(crate) fn new(walls: &[Wall], reach: Real) -> Self {
+        let (mut lo, mut hi) = (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY));
+        for w in walls {
+            lo = lo.min(w.segment.start.min(w.segment.end));
+            hi = hi.max(w.segment.start.max(w.segment.end));
+        }
+        if !(lo.is_finite() && hi.is_finite() && reach.is_finite() && reach > 0.0) {
+            return Self::default();
+        }
+        let mut cell = (reach * CELL_IN_REACHES).max(1e-3);
+        loop {
+            let margin = Vec2::splat(reach + cell);
+            let (origin, top) = (lo - margin, hi + margin);
+            let n = |extent: Real| (extent / cell).ceil().max(1.0);
+            let (nx, ny) = (n(top.x - origin.x), n(top.y - origin.y));
+            if nx * ny > MAX_CELLS as Real {
+                cell *= 2.0;
+                continue;
+            }
+            let mut grid = Self {
+                origin,
+                cell,
+                nx: nx as usize,
+                ny: ny as usize,
+                offsets: Vec::new(),
+                segs: Segments::default(),
+            };
+            if grid.fill(walls, reach) {
+                return grid;
+            }
+            cell *= 2.0;
+        }
+    }
+
+    /// The runs of every cell, or `false` when they would take more than [`MAX_ENTRIES`].
+    fn fill(&mut self, walls: &[Wall], reach: Real) -> bool {
+        let n_cells = self.nx * self.ny;
+        let mut counts = vec![0u32; n_cells];
+        let mut total = 0usize;
+        self.each_pair(walls, reach, |c, _| {
+            counts[c] += 1;
+            total += 1;
+        });
+        if total > MAX_ENTRIES {
+            return false;
+        }
+        let mut offsets = Vec::with_capacity(n_cells + 1);
+        let mut at = 0usize;
+        offsets.push(0u32);
+        for &k in &counts {
+            at += (k as usize).next_multiple_of(LANES);
+            if at > MAX_ENTRIES {
+                return false;
+            }
+            offsets.push(at as u32);
+        }
+        let mut segs = Segments::with_padding(at);
+        let mut cursor: Vec<u32> = offsets[..n_cells].to_vec();
+        // Walls in ascending order, so each run is in wall order.
+        self.each_pair(walls, reach, |c, w: &Wall| {
+            let s = &w.segment;
+            segs.set(cursor[c] as usize, s.start, s.end - s.start, w.inv_len_sq);
+            cursor[c] += 1;
+        });
+        self.offsets = offsets;
+        self.segs = segs;
+        true
+    }
+
+    /// Calls `f(cell, wall)` for every cell whose centre is within `reach + ¾c` of a wall,
+    /// wall after wall, cells in row order for each.
+    fn each_pair<'w>(&self, walls: &'w [Wall], reach: Real, mut f: impl FnMut(usize, &'w Wall)) {
+        let take = reach + 0.75 * self.cell;
+        let last = |n: usize| (n - 1) as Real;
+        for w in walls {
+            let s = &w.segment;
+            let (lo, hi) = (
+                s.start.min(s.end) - Vec2::splat(take),
+                s.start.max(s.end) + Vec2::splat(take),
+            );
+            let a = ((lo - self.origin) / self.cell).floor();
+            let b = ((hi - self.origin) / self.cell).floor();
+            let (x0, x1) = (
+                a.x.clamp(0.0, last(self.nx)) as usize,
+                b.x.clamp(0.0, last(self.nx)) as usize,
+            );
+            let (y0, y1) = (
+                a.y.clamp(0.0, last(self.ny)) as usize,
+                b.y.clamp(0.0, last(self.ny)) as usize,
+            );
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let centre =
+                        self.origin + Vec2::new(x as Real + 0.5, y as Real + 0.5) * self.cell;
+                    if distance_point_segment(centre, s.start, s.end) < take {
+                        f(y * self.nx + x, w);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The candidates for an agent at `p`: its cell's run (empty outside the cells, or for
+    /// a non-finite `p`).
+    pub(crate) fn run(&self, p: Vec2) -> Range<usize> {
+        let q = (p - self.origin) / self.cell;
+        let inside = q.x >= 0.0 && q.y >= 0.0 && q.x < self.nx as Real && q.y < self.ny as Real;
+        if !inside {
+            return 0..0;
+        }
+        let c = q.y as usize * self.nx + q.x as usize;
+        self.offsets[c] as usize..self.offsets[c + 1] as usize
+    }
+
+    /// The candidates' arrays.
+    pub(crate) fn segments(&self) -> &Segments {
+        &self.segs
+    }
+
+    /// The cells' side (m).
+    #[cfg(test)]
+    pub(crate) fn cell(&self) -> Real {
+        self.cell
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crowd_geom::Segment;
+
+    fn walls(segments: &[Segment]) -> Vec<Wall> {
+        segments
+            .iter()
+            .map(|s| Wall {
+                segment: *s,
+                points: 0..0,
+                inv_len_sq: 1.0 / (s.end - s.start).length_squared(),
+            })
+            .collect()
+    }
+
+    /// Every segment within reach of a point is in its cell's run, whatever the point.
+    #[test]
+    fn a_cell_holds_every_segment_in_reach() {
+        let segs: Vec<Segment> = (0..40)
+            .map(|k| {
+                let a = Vec2::new((k * 7 % 23) as Real - 11.0, (k * 5 % 17) as Real - 8.0);
+                Segment::new(a, a + Vec2::new(0.3 + 0.1 * (k % 4) as Real, 0.5))
+            })
+            .collect();
+        let ws = walls(&segs);
+        let reach = 3.7;
+        let cells = WallCells::new(&ws, reach);
+        let mut missed = 0;
+        for i in 0..200 {
+            for j in 0..120 {
+                let p = Vec2::new(-17.0 + 0.173 * i as Real, -14.0 + 0.231 * j as Real);
+                let run = cells.run(p);
+                let s = cells.segments();
+                for w in &ws {
+                    let seg = &w.segment;
+                    if distance_point_segment(p, seg.start, seg.end) < reach {
+                        let found = run.clone().any(|k| {
+                            s.start(k) == seg.start && s.direction(k) == seg.end - seg.start
+                        });
+                        missed += usize::from(!found);
+                    }
+                }
+            }
+        }
+        assert_eq!(missed, 0);
+    }
+
+    #[test]
+    fn runs_are_in_wall_order_and_whole_vectors() {
+        let segs: Vec<Segment> = (0..30)
+            .map(|k| {
+                let a = Vec2::new(0.4 * k as Real, (k % 3) as Real);
+                Segment::new(a, a + Vec2::new(0.4, 0.0))
+            })
+            .collect();
+        let ws = walls(&segs);
+        let cells = WallCells::new(&ws, 3.7);
+        let p = Vec2::new(6.0, 1.0);
+        let run = cells.run(p);
+        assert!(run.start.is_multiple_of(LANES) && run.end.is_multiple_of(LANES));
+        let xs: Vec<Real> = run
+            .clone()
+            .map(|k| cells.segments().start(k).x)
+            .filter(|x| *x < 1.0e5)
+            .collect();
+        assert!(xs.len() > 8, "{xs:?}");
+        assert!(xs.windows(2).all(|w| w[0] < w[1]), "{xs:?}");
+    }
+
+    #[test]
+    fn far_away_nan_and_empty_have_no_candidates() {
+        let ws = walls(&[Segment::new(Vec2::ZERO, Vec2::new(1.0, 0.0))]);
+        let cells = WallCells::new(&ws, 3.7);
+        for p in [
+            Vec2::new(0.0, 100.0),
+            Vec2::new(-1e300, 0.0),
+            Vec2::new(Real::NAN, 0.0),
+            Vec2::new(Real::INFINITY, 0.0),
+        ] {
+            assert!(cells.run(p).is_empty(), "{p:?}");
+        }
+        assert!(!cells.run(Vec2::new(0.5, 3.0)).is_empty());
+        assert!(WallCells::new(&[], 3.7).run(Vec2::ZERO).is_empty());
+    }
+
+    /// A wall kilometres long gets larger cells, not more memory than the bound.
+    #[test]
+    fn memory_stays_bounded() {
+        let ws = walls(&[
+            Segment::new(Vec2::ZERO, Vec2::new(1.0e5, 0.0)),
+            Segment::new(Vec2::ZERO, Vec2::new(0.0, 1.0e5)),
+        ]);
+        let cells = WallCells::new(&ws, 3.7);
+        assert!(cells.nx * cells.ny <= MAX_CELLS);
+        assert!(cells.segments().len() <= MAX_ENTRIES);
+        assert!(cells.cell() > 3.7 * CELL_IN_REACHES);
+        assert!(!cells.run(Vec2::new(5.0e4, 1.0)).is_empty());
+    }
+}
