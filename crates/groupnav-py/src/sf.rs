@@ -117,6 +117,13 @@ impl SimCore {
         Ok(core)
     }
 
+    /// One step, recording the frame, with the GIL held: a step of a few agents takes a few
+    /// microseconds, and releasing the GIL and taking it back again would add to it.
+    fn step_once(&mut self) {
+        self.sim.step();
+        self.record();
+    }
+
     /// Runs `n` steps (the GIL released), recording each frame.
     fn step(&mut self, py: Python<'_>, n: usize) {
         py.detach(|| {

@@ -291,7 +291,7 @@ class Simulator:
 
     def step_once(self) -> None:
         """One step."""
-        self._core.step(1)
+        self._core.step_once()
 
     def step(self, n: int = 1) -> "Simulator":
         """``n`` steps; returns ``self``."""
