@@ -22,12 +22,14 @@
 //! ```
 #![warn(missing_docs)]
 
+mod cell_layout;
 mod clearance;
 mod grid;
 mod hull;
 mod segment;
 mod swept;
 
+pub use cell_layout::CellLayout;
 pub use clearance::ClearanceMap;
 pub use grid::{GridScratch, SegmentGrid};
 pub use hull::{ConvexHull, area_polygon, distance_point_polygon, point_in_polygon};

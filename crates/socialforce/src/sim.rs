@@ -131,8 +131,10 @@ struct WallSet {
     points: Vec<Vec2>,
     /// Cells of half the obstacle force's reach (the `pysocialforce` profile's queries).
     grid: SegmentGrid,
-    /// The corrected profile's candidates by place for a reach: made on the first force
-    /// evaluation (a simulator that never steps never makes them).
+    /// The corrected profile's reach (centre distance) of the wall force.
+    reach: Real,
+    /// The corrected profile's candidates by place: made on the first force evaluation (a
+    /// simulator that never steps never makes them).
     cells: OnceLock<WallCells>,
 }
 
@@ -145,15 +147,15 @@ impl WallSet {
             grid: SegmentGrid::new(obstacles, (cfg.obstacle_force.threshold + 2.0 * r) / 2.0),
             walls,
             points,
+            reach: obstacle::segment_reach(r, &cfg.obstacle_force),
             cells: OnceLock::new(),
         })
     }
 
-    /// The cells for the corrected profile's force of `reach` (the same for every
-    /// simulator sharing these walls: they share the config).
-    fn cells(&self, reach: Real) -> &WallCells {
+    /// The cells of the corrected profile's wall force.
+    fn cells(&self) -> &WallCells {
         self.cells
-            .get_or_init(|| WallCells::new(&self.walls, reach))
+            .get_or_init(|| WallCells::new(&self.walls, self.reach))
     }
 }
 
@@ -391,11 +393,9 @@ impl Sim {
                 &mut self.forces.obstacle,
             );
         } else {
-            let reach =
-                obstacle::segment_reach(self.cfg.scene.agent_radius, &self.cfg.obstacle_force);
             obstacle::obstacle_segments(
                 &self.positions,
-                w.cells(reach),
+                w.cells(),
                 self.cfg.scene.agent_radius,
                 &self.cfg.obstacle_force,
                 &mut self.forces.obstacle,
@@ -632,8 +632,7 @@ impl Sim {
                 &mut out,
             ),
             Profile::Corrected => {
-                let cells = w.cells(obstacle::segment_reach(r, cfg));
-                obstacle::obstacle_segments(&[position], cells, r, cfg, &mut out)
+                obstacle::obstacle_segments(&[position], w.cells(), r, cfg, &mut out)
             }
         }
         out[0]

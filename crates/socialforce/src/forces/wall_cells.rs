@@ -10,12 +10,13 @@
 //! force is the same sum, bit for bit, as over every wall. Beyond the walls' box widened by
 //! `reach + c` no segment is in reach, and there are no cells.
 //!
-//! Memory is bounded: at most [`MAX_CELLS`] cells and [`MAX_ENTRIES`] entries; a scene
-//! that would need more gets larger cells (longer runs, the same forces).
+//! Memory is bounded: at most [`MAX_CELLS`] cells and [`MAX_ENTRIES`] entries (unless the
+//! walls alone are more: then one cell holds them all); a scene that would need more gets
+//! larger cells (longer runs, the same forces).
 
 use std::ops::Range;
 
-use crowd_geom::distance_point_segment;
+use crowd_geom::CellLayout;
 
 use crate::numerics::lanes::LANES;
 use crate::numerics::obstacle_lanes::Segments;
@@ -35,10 +36,7 @@ const MAX_ENTRIES: usize = 1 << 21;
 /// The cells and their runs of candidate segments.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct WallCells {
-    origin: Vec2,
-    cell: Real,
-    nx: usize,
-    ny: usize,
+    cells: CellLayout,
     /// Cell `c`'s run is `offsets[c]..offsets[c + 1]` of `segs` (whole vectors).
     offsets: Vec<u32>,
     segs: Segments,
@@ -47,117 +45,78 @@ pub(crate) struct WallCells {
 impl WallCells {
     /// Indexes `walls` for a force that reaches `reach` m (centre distance).
     pub(crate) fn new(walls: &[Wall], reach: Real) -> Self {
-        let (mut lo, mut hi) = (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY));
-        for w in walls {
-            lo = lo.min(w.segment.start.min(w.segment.end));
-            hi = hi.max(w.segment.start.max(w.segment.end));
-        }
-        if !(lo.is_finite() && hi.is_finite() && reach.is_finite() && reach > 0.0) {
+        if !(reach.is_finite() && reach > 0.0) {
             return Self::default();
         }
-        let mut cell = (reach * CELL_IN_REACHES).max(1e-3);
-        loop {
-            let margin = Vec2::splat(reach + cell);
-            let (origin, top) = (lo - margin, hi + margin);
-            let n = |extent: Real| (extent / cell).ceil().max(1.0);
-            let (nx, ny) = (n(top.x - origin.x), n(top.y - origin.y));
-            if nx * ny > MAX_CELLS as Real {
-                cell *= 2.0;
-                continue;
-            }
-            let mut grid = Self {
-                origin,
-                cell,
-                nx: nx as usize,
-                ny: ny as usize,
-                offsets: Vec::new(),
-                segs: Segments::default(),
+        let first = (reach * CELL_IN_REACHES).max(1e-3);
+        let segments = || walls.iter().map(|w| &w.segment);
+        let mut cell = first;
+        while let Some(cells) =
+            CellLayout::over_segments(segments(), reach + first, cell, MAX_CELLS)
+        {
+            // One cell holds every wall: nothing larger would hold fewer.
+            let limit = if cells.len() == 1 {
+                usize::MAX
+            } else {
+                MAX_ENTRIES
             };
-            if grid.fill(walls, reach) {
+            if let Some(grid) = Self::fill(cells, walls, reach, limit) {
                 return grid;
             }
-            cell *= 2.0;
+            cell = cells.cell() * 2.0;
         }
+        Self::default()
     }
 
-    /// The runs of every cell, or `false` when they would take more than [`MAX_ENTRIES`].
-    fn fill(&mut self, walls: &[Wall], reach: Real) -> bool {
-        let n_cells = self.nx * self.ny;
-        let mut counts = vec![0u32; n_cells];
+    /// The runs of every cell of `cells`, or `None` when they would take more than `limit`
+    /// entries.
+    fn fill(cells: CellLayout, walls: &[Wall], reach: Real, limit: usize) -> Option<Self> {
+        let take = reach + 0.75 * cells.cell();
+        let mut counts = vec![0u32; cells.len()];
         let mut total = 0usize;
-        self.each_pair(walls, reach, |c, _| {
-            counts[c] += 1;
-            total += 1;
-        });
-        if total > MAX_ENTRIES {
-            return false;
+        for w in walls {
+            cells.near_segment(&w.segment, take, |c, _| {
+                counts[c] += 1;
+                total += 1;
+            });
         }
-        let mut offsets = Vec::with_capacity(n_cells + 1);
+        if total > limit {
+            return None;
+        }
+        let mut offsets = Vec::with_capacity(cells.len() + 1);
         let mut at = 0usize;
         offsets.push(0u32);
         for &k in &counts {
             at += (k as usize).next_multiple_of(LANES);
-            if at > MAX_ENTRIES {
-                return false;
+            if at > limit {
+                return None;
             }
             offsets.push(at as u32);
         }
         let mut segs = Segments::with_padding(at);
-        let mut cursor: Vec<u32> = offsets[..n_cells].to_vec();
+        let mut cursor: Vec<u32> = offsets[..cells.len()].to_vec();
         // Walls in ascending order, so each run is in wall order.
-        self.each_pair(walls, reach, |c, w: &Wall| {
-            let s = &w.segment;
-            segs.set(cursor[c] as usize, s.start, s.end - s.start, w.inv_len_sq);
-            cursor[c] += 1;
-        });
-        self.offsets = offsets;
-        self.segs = segs;
-        true
-    }
-
-    /// Calls `f(cell, wall)` for every cell whose centre is within `reach + ¾c` of a wall,
-    /// wall after wall, cells in row order for each.
-    fn each_pair<'w>(&self, walls: &'w [Wall], reach: Real, mut f: impl FnMut(usize, &'w Wall)) {
-        let take = reach + 0.75 * self.cell;
-        let last = |n: usize| (n - 1) as Real;
         for w in walls {
             let s = &w.segment;
-            let (lo, hi) = (
-                s.start.min(s.end) - Vec2::splat(take),
-                s.start.max(s.end) + Vec2::splat(take),
-            );
-            let a = ((lo - self.origin) / self.cell).floor();
-            let b = ((hi - self.origin) / self.cell).floor();
-            let (x0, x1) = (
-                a.x.clamp(0.0, last(self.nx)) as usize,
-                b.x.clamp(0.0, last(self.nx)) as usize,
-            );
-            let (y0, y1) = (
-                a.y.clamp(0.0, last(self.ny)) as usize,
-                b.y.clamp(0.0, last(self.ny)) as usize,
-            );
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let centre =
-                        self.origin + Vec2::new(x as Real + 0.5, y as Real + 0.5) * self.cell;
-                    if distance_point_segment(centre, s.start, s.end) < take {
-                        f(y * self.nx + x, w);
-                    }
-                }
-            }
+            cells.near_segment(s, take, |c, _| {
+                segs.set(cursor[c] as usize, s.start, s.end - s.start, w.inv_len_sq);
+                cursor[c] += 1;
+            });
         }
+        Some(Self {
+            cells,
+            offsets,
+            segs,
+        })
     }
 
     /// The candidates for an agent at `p`: its cell's run (empty outside the cells, or for
     /// a non-finite `p`).
     pub(crate) fn run(&self, p: Vec2) -> Range<usize> {
-        let q = (p - self.origin) / self.cell;
-        let inside = q.x >= 0.0 && q.y >= 0.0 && q.x < self.nx as Real && q.y < self.ny as Real;
-        if !inside {
-            return 0..0;
+        match self.cells.index(p) {
+            Some(c) => self.offsets[c] as usize..self.offsets[c + 1] as usize,
+            None => 0..0,
         }
-        let c = q.y as usize * self.nx + q.x as usize;
-        self.offsets[c] as usize..self.offsets[c + 1] as usize
     }
 
     /// The candidates' arrays.
@@ -168,14 +127,14 @@ impl WallCells {
     /// The cells' side (m).
     #[cfg(test)]
     pub(crate) fn cell(&self) -> Real {
-        self.cell
+        self.cells.cell()
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crowd_geom::Segment;
+    use crowd_geom::{Segment, distance_point_segment};
 
     fn walls(segments: &[Segment]) -> Vec<Wall> {
         segments
@@ -266,7 +225,7 @@ mod tests {
             Segment::new(Vec2::ZERO, Vec2::new(0.0, 1.0e5)),
         ]);
         let cells = WallCells::new(&ws, 3.7);
-        assert!(cells.nx * cells.ny <= MAX_CELLS);
+        assert!(cells.cells.len() <= MAX_CELLS);
         assert!(cells.segments().len() <= MAX_ENTRIES);
         assert!(cells.cell() > 3.7 * CELL_IN_REACHES);
         assert!(!cells.run(Vec2::new(5.0e4, 1.0)).is_empty());
