@@ -186,7 +186,7 @@ const SMALL: usize = 8;
 /// crowds so small or runs so short (the cell list's) that one agent's candidates would
 /// leave most lanes of a vector empty.
 #[inline(always)]
-fn body_packed<S: Simd, const COMPACT: bool>(
+fn body_packed<S: Simd, const COMPACT: bool, const FOUR: bool>(
     params: &CorrectedSocial,
     s: &mut Sorted,
     runs: &[Run],
@@ -222,14 +222,14 @@ fn body_packed<S: Simd, const COMPACT: bool>(
             count += take;
             j += take;
             if count == CAP {
-                packed_forces::<S, COMPACT>(params, s, &ids, &lanes, count, &mut passed);
+                packed_forces::<S, COMPACT, FOUR>(params, s, &ids, &lanes, count, &mut passed);
                 count = 0;
             }
         }
     }
     if count > 0 {
         // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
-        packed_forces::<S, COMPACT>(params, s, &ids, &lanes, count, &mut passed);
+        packed_forces::<S, COMPACT, FOUR>(params, s, &ids, &lanes, count, &mut passed);
     }
 }
 
@@ -239,7 +239,7 @@ fn body_packed<S: Simd, const COMPACT: bool>(
 /// otherwise compute forces mostly thrown away). The same arithmetic lane by lane and the
 /// same order of sums as without the gathering, so the same bits.
 #[inline(always)]
-fn packed_forces<S: Simd, const COMPACT: bool>(
+fn packed_forces<S: Simd, const COMPACT: bool, const FOUR: bool>(
     params: &CorrectedSocial,
     s: &mut Sorted,
     ids: &[(u32, u32)],
@@ -270,8 +270,36 @@ fn packed_forces<S: Simd, const COMPACT: bool>(
         }
         return;
     }
+    // The whole batch's geometry, then the passing pairs' forces, four vectors issued
+    // side by side (two on AVX2, whose vectors are two registers each): one vector at a
+    // time left the processor waiting on each one's chain of Newton steps and polynomials.
+    // The same arithmetic lane by lane, so the same bits.
+    if FOUR {
+        compact_passing::<S, Two<Two<S>>>(params, ids, lanes, count, passed);
+    } else {
+        compact_passing::<S, Two<S>>(params, ids, lanes, count, passed);
+    }
+    let mut at = 0;
+    if FOUR {
+        at = passed_forces::<S, Two<Two<S>>>(params, s, passed, at);
+    }
+    at = passed_forces::<S, Two<S>>(params, s, passed, at);
+    passed_forces::<S, S>(params, s, passed, at);
+}
+
+/// The geometry of the first `count` pairs of `lanes`, `W::N` at a time; the pairs that
+/// pass, with their geometry, appended to `passed` in pair order.
+#[inline(always)]
+fn compact_passing<S: Simd, W: Simd>(
+    params: &CorrectedSocial,
+    ids: &[(u32, u32)],
+    lanes: &[[Real; 5 * LANES]; 8],
+    count: usize,
+    passed: &mut Passed,
+) {
+    let mut at = 0;
     while at < count {
-        let l = |k: usize| V::<S>::load(&lanes[k], at);
+        let l = |k: usize| V::<W>::load(&lanes[k], at);
         let g = geometry(
             params,
             [l(0), l(1)],
@@ -279,11 +307,12 @@ fn packed_forces<S: Simd, const COMPACT: bool>(
             [l(4), l(5)],
             [l(6), l(7)],
         );
-        let mut bits = g.pass.bits() & ((1u32 << (count - at).min(LANES)) - 1);
+        let live = (count - at).min(W::N);
+        let mut bits = g.pass.bits() & (((1u64 << live) - 1) as u32);
         if bits != 0 {
             // Stored one by one: an array `map` would call the store out of line, without
             // the instruction set of the caller.
-            let mut values = [[0.0; LANES]; 6];
+            let mut values = [[0.0; 4 * LANES]; 6];
             g.sin.store(&mut values[0], 0);
             g.cos.store(&mut values[1], 0);
             g.radial.store(&mut values[2], 0);
@@ -301,16 +330,33 @@ fn packed_forces<S: Simd, const COMPACT: bool>(
                 passed.count += 1;
             }
         }
-        at += LANES;
+        at += W::N;
     }
-    let mut at = 0;
-    while at < passed.count {
-        let l = |k: usize| V::<S>::load(&passed.values[k], at);
+}
+
+/// The forces of `passed`'s pairs from `at` on, `W::N` at a time while at least that many
+/// remain (all of them when `W` is one vector), applied in pair order; returns where it
+/// stopped.
+#[inline(always)]
+fn passed_forces<S: Simd, W: SideBySide<S>>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    passed: &Passed,
+    mut at: usize,
+) -> usize {
+    let whole = W::N == S::N;
+    while at + W::N <= passed.count || (whole && at < passed.count) {
+        let l = |k: usize| V::<W>::load(&passed.values[k], at);
         let f = force(params, l(0), l(1), l(2), l(3), [l(4), l(5)]);
-        let n = (passed.count - at).min(LANES);
-        scatter(s, &passed.ids[at..at + n], f[0].to_array(), f[1].to_array());
-        at += LANES;
+        for k in 0..W::K {
+            let from = at + k * LANES;
+            let n = passed.count.saturating_sub(from).min(LANES);
+            let (fx, fy) = (W::part(f[0], k), W::part(f[1], k));
+            scatter(s, &passed.ids[from..from + n], fx.to_array(), fy.to_array());
+        }
+        at += W::N;
     }
+    at
 }
 
 /// Adds lane k's force to pair k's first agent and subtracts it from its second, in pair
@@ -368,10 +414,10 @@ fn one_wide() -> bool {
 #[inline(always)]
 fn body<S: Simd, const FOUR: bool>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     if s.index.len() <= SMALL {
-        return body_packed::<S, false>(params, s, runs);
+        return body_packed::<S, false, FOUR>(params, s, runs);
     }
     if s.packed {
-        return body_packed::<S, true>(params, s, runs);
+        return body_packed::<S, true, FOUR>(params, s, runs);
     }
     const IOTA: [Real; 4 * LANES] = {
         let mut out = [0.0; 4 * LANES];
@@ -439,6 +485,14 @@ trait SideBySide<S: Simd>: Simd {
     const K: usize;
     /// The `k`-th, in lane order.
     fn part(v: V<Self>, k: usize) -> V<S>;
+}
+
+impl<S: Simd> SideBySide<S> for S {
+    const K: usize = 1;
+    #[inline(always)]
+    fn part(v: V<Self>, _: usize) -> V<S> {
+        v
+    }
 }
 
 impl<S: Simd> SideBySide<S> for Two<S> {
