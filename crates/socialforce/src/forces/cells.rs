@@ -56,12 +56,11 @@ impl CellBox {
     }
 
     /// Whether an agent of `self` and one of `other`, `gap_sq` apart at least, may push
-    /// each other by ε, and if so the square of a distance beyond which they cannot:
-    /// `γ(λ·|Δv|max + 1)·M`, |Δv|max from the velocity boxes. `|Δv|max` lies between the
-    /// larger of its two components and their sum; the square root is taken only when the
-    /// gap is within the reach of the sum.
+    /// each other by ε: whether the gap is within `γ(λ·|Δv|max + 1)·M`, |Δv|max from the
+    /// velocity boxes. `|Δv|max` lies between the larger of its two components and their
+    /// sum; the square root is taken only when the gap is within the reach of the sum.
     #[inline]
-    fn reach_sq(&self, other: &CellBox, gap_sq: Real, params: &CorrectedSocial) -> Option<Real> {
+    fn within_reach(&self, other: &CellBox, gap_sq: Real, params: &CorrectedSocial) -> bool {
         let spread = |lo_a: Real, hi_a: Real, lo_b: Real, hi_b: Real| {
             (hi_a - lo_b).abs().max((hi_b - lo_a).abs())
         };
@@ -72,11 +71,7 @@ impl CellBox {
             let r = c * (params.lambda * du + 1.0);
             r * r
         };
-        if gap_sq > reach(ux + uy) {
-            return None;
-        }
-        let exact = reach((ux * ux + uy * uy).sqrt());
-        (gap_sq <= exact).then_some(exact)
+        gap_sq <= reach(ux + uy) && gap_sq <= reach((ux * ux + uy * uy).sqrt())
     }
 
     /// The squared distance between the two position boxes.
@@ -89,21 +84,6 @@ impl CellBox {
         let dy = gap(self.p_min.y, self.p_max.y, other.p_min.y, other.p_max.y);
         dx * dx + dy * dy
     }
-
-    /// The squared distance from `p` to the position box.
-    #[inline]
-    fn gap_sq_to(&self, p: Vec2) -> Real {
-        let dx = (self.p_min.x - p.x).max(p.x - self.p_max.x).max(0.0);
-        let dy = (self.p_min.y - p.y).max(p.y - self.p_max.y).max(0.0);
-        dx * dx + dy * dy
-    }
-}
-
-/// A cell that may hold partners of the current cell's agents.
-#[derive(Debug, Clone, Copy)]
-struct Near {
-    cell: usize,
-    reach_sq: Real,
 }
 
 /// Scratch space of the cell search, kept between steps.
@@ -116,7 +96,8 @@ pub(crate) struct CellSearch {
     boxes: Vec<CellBox>,
     /// The next free place of each cell while sorting.
     next: Vec<u32>,
-    scratch: Scratch,
+    /// The current cell's runs in later rows (scratch of [`CellSearch::cell_runs`]).
+    row_runs: Vec<(u32, u32)>,
     /// Agents in cell order (by row, then column, then index).
     pub(crate) order: Vec<usize>,
 }
@@ -167,13 +148,13 @@ impl CellSearch {
             cols,
             k: ((reach / side).ceil() as usize).min(cols.max(rows)),
         };
-        let mut scratch = std::mem::take(&mut self.scratch);
+        let mut row_runs = std::mem::take(&mut self.row_runs);
         for cy in 0..rows {
             for cx in 0..cols {
-                self.cell_runs(params, positions, (cy, cx), grid, &mut scratch, runs);
+                self.cell_runs(params, (cy, cx), grid, &mut row_runs, runs);
             }
         }
-        self.scratch = scratch;
+        self.row_runs = row_runs;
     }
 
     /// Counting sort of the agents into `n_cells` cells (stable: by index within a cell),
@@ -212,16 +193,17 @@ impl CellSearch {
 
     /// The runs of every agent of cell `(cy, cx)`: the rest of its own cell and the `k`
     /// cells to its right in its row, then each of the next `k` rows (`k` cells either
-    /// side). A cell is kept when its box is
-    /// within reach of the own cell's box; then, for each agent, a row's run goes from the
-    /// first to the last kept cell within reach of the agent itself.
+    /// side). A cell is kept when its box is within reach of the own cell's box; a row's
+    /// run goes from its first to its last kept cell, the same for every agent of the
+    /// cell. (Trimming each agent's runs by its own distance to the kept cells' boxes
+    /// saved candidates but cost more than they did: 3.1 against 2.4 ms at 10,000 agents,
+    /// `docs/perf.md`.)
     fn cell_runs(
         &self,
         params: &CorrectedSocial,
-        positions: &[Vec2],
         (cy, cx): (usize, usize),
         Grid { rows, cols, k }: Grid,
-        scratch: &mut Scratch,
+        row_runs: &mut Vec<(u32, u32)>,
         runs: &mut Vec<Run>,
     ) {
         let a = cy * cols + cx;
@@ -230,48 +212,42 @@ impl CellSearch {
             return;
         }
         let own = &self.boxes[a];
-        let (near, row_ranges) = (&mut scratch.near, &mut scratch.rows);
-        near.clear();
-        row_ranges.clear();
+        row_runs.clear();
         let (left, right) = (cx.saturating_sub(k), (cx + k).min(cols - 1));
         let own_row = std::iter::once((cy, cx + 1));
         let later_rows = (cy + 1..=(cy + k).min(rows - 1)).map(|row| (row, left));
-        for (row, from) in own_row.chain(later_rows) {
-            let start = near.len();
+        // The end of the own cell's row run (the own cell at least).
+        let mut own_to = end as u32;
+        for (r, (row, from)) in own_row.chain(later_rows).enumerate() {
+            let mut kept: Option<(usize, usize)> = None;
             for c in from..=right {
                 let cell = row * cols + c;
                 if self.starts[cell] == self.starts[cell + 1] {
                     continue;
                 }
                 let gap_sq = own.gap_sq(&self.boxes[cell]);
-                if let Some(reach_sq) = own.reach_sq(&self.boxes[cell], gap_sq, params) {
-                    near.push(Near { cell, reach_sq });
+                if own.within_reach(&self.boxes[cell], gap_sq, params) {
+                    kept = Some((kept.map_or(cell, |(f, _)| f), cell));
                 }
             }
-            row_ranges.push((start, near.len()));
+            match (r, kept) {
+                (0, Some((_, l))) => own_to = self.starts[l + 1],
+                (0, None) => {}
+                (_, Some((f, l))) => row_runs.push((self.starts[f], self.starts[l + 1])),
+                (_, None) => {}
+            }
         }
-        let start_of = |cell: usize| self.starts[cell] as usize;
         for at in first..end {
-            let p = positions[self.order[at]];
-            let reaches = |n: &Near| self.boxes[n.cell].gap_sq_to(p) <= n.reach_sq;
-            let (s, e) = row_ranges[0];
-            let to = near[s..e]
-                .iter()
-                .rposition(reaches)
-                .map_or(end, |l| start_of(near[s + l].cell + 1));
-            if at + 1 < to {
-                runs.push(run(at, at + 1, to));
+            let at = at as u32;
+            if at + 1 < own_to {
+                runs.push(Run {
+                    i: at,
+                    from: at + 1,
+                    to: own_to,
+                });
             }
-            for &(s, e) in &row_ranges[1..] {
-                let cells = &near[s..e];
-                if let Some(f) = cells.iter().position(reaches) {
-                    let l = cells.iter().rposition(reaches).unwrap_or(f);
-                    runs.push(run(
-                        at,
-                        start_of(cells[f].cell),
-                        start_of(cells[l].cell + 1),
-                    ));
-                }
+            for &(from, to) in row_runs.iter() {
+                runs.push(Run { i: at, from, to });
             }
         }
     }
@@ -283,20 +259,4 @@ struct Grid {
     rows: usize,
     cols: usize,
     k: usize,
-}
-
-/// Per-cell scratch of [`CellSearch::cell_runs`].
-#[derive(Debug, Clone, Default)]
-struct Scratch {
-    near: Vec<Near>,
-    /// Ranges of `near` by row: the own row first.
-    rows: Vec<(usize, usize)>,
-}
-
-fn run(i: usize, from: usize, to: usize) -> Run {
-    Run {
-        i: i as u32,
-        from: from as u32,
-        to: to as u32,
-    }
 }

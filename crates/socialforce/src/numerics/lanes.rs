@@ -107,6 +107,22 @@ pub(crate) trait Simd: Copy {
         }
         Self::load(&buf, 0)
     }
+    /// Writes the lanes of `r` whose bit is set in `keep`, in lane order, to `xs[at..]`,
+    /// one after another. May write up to `Self::N` entries from `at` (those past the kept
+    /// lanes arbitrary). By default lane by lane through memory; AVX-512 has one
+    /// instruction for it (`vcompresspd`), with the same result.
+    #[inline(always)]
+    fn compress_store(r: Self::R, keep: u32, xs: &mut [Real], at: usize) {
+        let mut buf = [0.0; 4 * LANES];
+        Self::store(r, &mut buf, 0);
+        let mut bits = keep;
+        let mut n = at;
+        while bits != 0 {
+            xs[n] = buf[bits.trailing_zeros() as usize];
+            bits &= bits - 1;
+            n += 1;
+        }
+    }
     /// `p·2ᵏ` for integral `k` in [−1010, 0] and `p` in [½, 2]: exact, as the result is
     /// normal. By default `2ᵏ` is put into the exponent bits and multiplied; AVX-512 has
     /// one instruction for it (`vscalefpd`), with the same result.
@@ -168,6 +184,11 @@ impl<S: Simd> V<S> {
     #[inline(always)]
     pub(crate) fn store(self, xs: &mut [Real], at: usize) {
         S::store(self.0, xs, at)
+    }
+    /// [`Simd::compress_store`].
+    #[inline(always)]
+    pub(crate) fn compress_store(self, keep: u32, xs: &mut [Real], at: usize) {
+        S::compress_store(self.0, keep, xs, at)
     }
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
@@ -957,6 +978,12 @@ mod x86 {
         fn store(r: Self::R, xs: &mut [Real], at: usize) {
             let xs = &mut xs[at..at + LANES];
             unsafe { _mm512_storeu_pd(xs.as_mut_ptr(), r) }
+        }
+        #[inline(always)]
+        fn compress_store(r: Self::R, keep: u32, xs: &mut [Real], at: usize) {
+            // The register form: the one storing to memory is microcoded on AMD's Zen 4.
+            let xs = &mut xs[at..at + LANES];
+            unsafe { _mm512_storeu_pd(xs.as_mut_ptr(), _mm512_maskz_compress_pd(keep as u8, r)) }
         }
         #[inline(always)]
         fn add(a: Self::R, b: Self::R) -> Self::R {

@@ -191,6 +191,9 @@ fn body_packed<S: Simd, const COMPACT: bool, const FOUR: bool>(
     s: &mut Sorted,
     runs: &[Run],
 ) {
+    if COMPACT {
+        return body_prefiltered::<S, FOUR>(params, s, runs);
+    }
     const CAP: usize = 4 * LANES;
     let mut ids = [(0u32, 0u32); CAP];
     let mut lanes = [[0.0 as Real; CAP + LANES]; 8];
@@ -231,6 +234,112 @@ fn body_packed<S: Simd, const COMPACT: bool, const FOUR: bool>(
         // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
         packed_forces::<S, COMPACT, FOUR>(params, s, &ids, &lanes, count, &mut passed);
     }
+}
+
+/// [`body_packed`] for the cell list's runs, whose candidates mostly fail the bound (a
+/// crowd's pass one time in four or five): each vector of a run's candidates first goes
+/// through [`within_reach`], a cheap necessary condition of the bound, and only those
+/// that meet it are copied into the lanes, packed (`vcompresspd` on AVX-512), for the
+/// whole geometry. The candidates left out would have failed the bound and added +0:
+/// the same forces, the same sums in the same order, the same bits.
+#[inline(always)]
+fn body_prefiltered<S: Simd, const FOUR: bool>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    runs: &[Run],
+) {
+    const CAP: usize = 4 * LANES;
+    const IOTA: [Real; LANES] = {
+        let mut out = [0.0; LANES];
+        let mut k = 0;
+        while k < LANES {
+            out[k] = k as Real;
+            k += 1;
+        }
+        out
+    };
+    let iota = V::<S>::load(&IOTA, 0);
+    let reach = Reach::new(params);
+    let mut ids = [(0u32, 0u32); CAP + LANES];
+    let mut lanes = [[0.0 as Real; CAP + LANES]; 8];
+    let mut slots = [0.0 as Real; LANES];
+    let mut count = 0;
+    let mut passed = Passed::default();
+    for run in runs {
+        let i = run.i as usize;
+        let mut j = run.from as usize;
+        let to = run.to as usize;
+        let sp = V::<S>::splat;
+        let own = [sp(s.px[i]), sp(s.py[i]), sp(s.vx[i]), sp(s.vy[i])];
+        while j < to {
+            let l = |column: &[Real]| V::<S>::load(column, j);
+            let other = [l(&s.px), l(&s.py), l(&s.vx), l(&s.vy)];
+            let near = within_reach(&reach, &own, &other);
+            // Lanes past the run hold other agents or padding.
+            let keep = near.and(iota.lt(sp((to - j) as Real))).bits();
+            // Without a branch on `keep` (it is as good as random): a vector none of whose
+            // lanes is kept writes past `count` and leaves it.
+            for (lane, value) in lanes[..4].iter_mut().zip(own) {
+                value.store(lane, count);
+            }
+            for (lane, value) in lanes[4..].iter_mut().zip(other) {
+                value.compress_store(keep, lane, count);
+            }
+            iota.compress_store(keep, &mut slots, 0);
+            for (id, slot) in ids[count..count + LANES].iter_mut().zip(slots) {
+                *id = (i as u32, j as u32 + slot as u32);
+            }
+            count += keep.count_ones() as usize;
+            if count >= CAP {
+                packed_forces::<S, true, FOUR>(params, s, &ids, &lanes, CAP, &mut passed);
+                // The pairs past the batch move to its front.
+                for lane in lanes.iter_mut() {
+                    lane.copy_within(CAP..count, 0);
+                }
+                ids.copy_within(CAP..count, 0);
+                count -= CAP;
+            }
+            j += LANES;
+        }
+    }
+    if count > 0 {
+        // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
+        packed_forces::<S, true, FOUR>(params, s, &ids, &lanes, count, &mut passed);
+    }
+}
+
+/// The constants of [`within_reach`].
+struct Reach {
+    /// `γ·max(M, 0)` widened by 10⁻⁹ for rounding.
+    c: Real,
+    lambda: Real,
+}
+
+impl Reach {
+    fn new(params: &CorrectedSocial) -> Reach {
+        Reach {
+            c: params.gamma * params.max_exponent.max(0.0) * (1.0 + 1e-9),
+            lambda: params.lambda,
+        }
+    }
+}
+
+/// Lanes whose pair is within `γ·M·(λ|v_j − v_i| + 1)`: a necessary condition of the bound
+/// of [`geometry`], as ℓ/B ≥ |p_i − p_j| / (γ(λ|v_j − v_i| + 1)) (|ê| = 1) and ℓ/B ≤ M there.
+/// One square root and no division, where the geometry takes two reciprocal square roots'
+/// Newton steps, and the angle.
+#[inline(always)]
+fn within_reach<S: Simd>(reach: &Reach, own: &[V<S>; 4], other: &[V<S>; 4]) -> M<S> {
+    let s = V::<S>::splat;
+    let dx = own[0] - other[0];
+    let dy = own[1] - other[1];
+    let ux = other[2] - own[2];
+    let uy = other[3] - own[3];
+    let dist_sq = dx.mul_add(dx, dy * dy);
+    let speed = ux.mul_add(ux, uy * uy).sqrt();
+    let r = s(reach.c) * s(reach.lambda).mul_add(speed, s(1.0));
+    // NaN lanes fail, as they fail the bound.
+    dist_sq.le(r * r)
 }
 
 /// The forces of the first `count` pairs of `lanes`, applied to `s`'s accumulators: the
@@ -703,6 +812,48 @@ mod tests {
                         (w.x.to_bits(), w.y.to_bits()),
                         "{level:?}, n {n}"
                     );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn prefiltered_cell_runs_give_the_bits_of_every_candidate() {
+        use crate::config::NeighbourSearch;
+        for (n, spread, speed, epsilon) in [
+            (600, 40.0, 1.0, 1e-3),
+            (600, 8.0, 0.1, 1e-3),
+            (900, 20.0, 1.0, 1e-9),
+            (300, 3.0, 2.0, 0.3),
+            (7, 2.0, 1.0, 1e-3),
+        ] {
+            let (p, v) = crowd(n, spread);
+            let v: Vec<Vec2> = v.iter().map(|v| *v * speed).collect();
+            let cfg = SocialTermConfig {
+                pair_force_epsilon: epsilon,
+                search: NeighbourSearch::Cells,
+                ..SocialTermConfig::default()
+            };
+            let params = CorrectedSocial::new(&cfg);
+            let mut search = PairSearch::default();
+            social_corrected(&params, &p, &v, &mut search, &mut vec![Vec2::ZERO; n]);
+            let (mut sorted, runs) = search.runs_for_tests();
+            assert!(sorted.packed);
+            // Every candidate through the whole geometry, one vector at a time.
+            let padded = sorted.px.len();
+            sorted.fx = vec![0.0; padded];
+            sorted.fy = vec![0.0; padded];
+            body_packed::<Portable, false, false>(&params, &mut sorted, &runs);
+            let want: Vec<(u64, u64)> = (0..n)
+                .map(|k| (sorted.fx[k].to_bits(), sorted.fy[k].to_bits()))
+                .collect();
+            assert!(want.iter().any(|&(x, _)| x != 0), "n {n}: no force");
+            for level in Level::available() {
+                let mut got = vec![Vec2::ZERO; n];
+                apply_runs_on(level, &params, &mut sorted, &runs, &mut got);
+                for (k, &i) in sorted.index.iter().enumerate() {
+                    let g = got[i as usize];
+                    assert_eq!((g.x.to_bits(), g.y.to_bits()), want[k], "{level:?}, n {n}");
                 }
             }
         }
