@@ -58,7 +58,8 @@ impl CellBox {
     /// Whether an agent of `self` and one of `other`, `gap_sq` apart at least, may push
     /// each other by ε: whether the gap is within `γ(λ·|Δv|max + 1)·M`, |Δv|max from the
     /// velocity boxes. `|Δv|max` lies between the larger of its two components and their
-    /// sum; the square root is taken only when the gap is within the reach of the sum.
+    /// sum; the square root is taken only when the gap is within the reach of the sum (far
+    /// cells, most of them when the agents walk fast, fail the first test).
     #[inline]
     fn within_reach(&self, other: &CellBox, gap_sq: Real, params: &CorrectedSocial) -> bool {
         let spread = |lo_a: Real, hi_a: Real, lo_b: Real, hi_b: Real| {
@@ -219,22 +220,28 @@ impl CellSearch {
         // The end of the own cell's row run (the own cell at least).
         let mut own_to = end as u32;
         for (r, (row, from)) in own_row.chain(later_rows).enumerate() {
-            let mut kept: Option<(usize, usize)> = None;
-            for c in from..=right {
-                let cell = row * cols + c;
-                if self.starts[cell] == self.starts[cell + 1] {
-                    continue;
-                }
-                let gap_sq = own.gap_sq(&self.boxes[cell]);
-                if own.within_reach(&self.boxes[cell], gap_sq, params) {
-                    kept = Some((kept.map_or(cell, |(f, _)| f), cell));
-                }
+            // The first and last kept cell, without branches: empty cells (whose boxes are
+            // empty, so infinitely far) and cells out of reach are not kept.
+            let (mut first_kept, mut last_kept) = (usize::MAX, 0);
+            for cell in row * cols + from..=row * cols + right {
+                let other = &self.boxes[cell];
+                let kept = (self.starts[cell] != self.starts[cell + 1])
+                    & own.within_reach(other, own.gap_sq(other), params);
+                first_kept = if kept {
+                    first_kept.min(cell)
+                } else {
+                    first_kept
+                };
+                last_kept = if kept { cell } else { last_kept };
             }
-            match (r, kept) {
-                (0, Some((_, l))) => own_to = self.starts[l + 1],
-                (0, None) => {}
-                (_, Some((f, l))) => row_runs.push((self.starts[f], self.starts[l + 1])),
-                (_, None) => {}
+            if first_kept == usize::MAX {
+                continue;
+            }
+            let span = (self.starts[first_kept], self.starts[last_kept + 1]);
+            if r == 0 {
+                own_to = span.1;
+            } else {
+                row_runs.push(span);
             }
         }
         for at in first..end {

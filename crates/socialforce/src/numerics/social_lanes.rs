@@ -99,6 +99,10 @@ impl Level {
     fn widest() -> Level {
         #[cfg(target_arch = "x86_64")]
         {
+            // Every processor with AVX2 has `popcnt` (the pair loop counts kept lanes).
+            if !std::is_x86_feature_detected!("popcnt") {
+                return Level::Portable;
+            }
             if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq")
             {
                 return Level::Avx512;
@@ -165,13 +169,13 @@ pub(crate) fn apply_runs_on(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,popcnt")]
 fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     body::<crate::numerics::lanes::Avx2, false>(params, sorted, runs)
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq")]
+#[target_feature(enable = "avx512f,avx512dq,popcnt")]
 fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     body::<crate::numerics::lanes::Avx512, true>(params, sorted, runs)
 }
@@ -198,7 +202,6 @@ fn body_packed<S: Simd, const COMPACT: bool, const FOUR: bool>(
     let mut ids = [(0u32, 0u32); CAP];
     let mut lanes = [[0.0 as Real; CAP + LANES]; 8];
     let mut count = 0;
-    let mut passed = Passed::default();
     for run in runs {
         let i = run.i as usize;
         let mut j = run.from as usize;
@@ -225,14 +228,14 @@ fn body_packed<S: Simd, const COMPACT: bool, const FOUR: bool>(
             count += take;
             j += take;
             if count == CAP {
-                packed_forces::<S, COMPACT, FOUR>(params, s, &ids, &lanes, count, &mut passed);
+                packed_forces::<S>(params, s, &ids, &lanes, count);
                 count = 0;
             }
         }
     }
     if count > 0 {
         // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
-        packed_forces::<S, COMPACT, FOUR>(params, s, &ids, &lanes, count, &mut passed);
+        packed_forces::<S>(params, s, &ids, &lanes, count);
     }
 }
 
@@ -260,9 +263,8 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
     };
     let iota = V::<S>::load(&IOTA, 0);
     let reach = Reach::new(params);
-    let mut ids = [(0u32, 0u32); CAP + LANES];
-    let mut lanes = [[0.0 as Real; CAP + LANES]; 8];
-    let mut slots = [0.0 as Real; LANES];
+    // i's position and velocity, j's, then i and j (as f64: exact below 2⁵³).
+    let mut lanes = [[0.0 as Real; CAP + LANES]; 10];
     let mut count = 0;
     let mut passed = Passed::default();
     for run in runs {
@@ -270,33 +272,36 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
         let mut j = run.from as usize;
         let to = run.to as usize;
         let sp = V::<S>::splat;
-        let own = [sp(s.px[i]), sp(s.py[i]), sp(s.vx[i]), sp(s.vy[i])];
+        let own = [
+            sp(s.px[i]),
+            sp(s.py[i]),
+            sp(s.vx[i]),
+            sp(s.vy[i]),
+            sp(i as Real),
+        ];
+        let end = sp(to as Real);
         while j < to {
             let l = |column: &[Real]| V::<S>::load(column, j);
-            let other = [l(&s.px), l(&s.py), l(&s.vx), l(&s.vy)];
+            let at = iota + sp(j as Real);
+            let other = [l(&s.px), l(&s.py), l(&s.vx), l(&s.vy), at];
             let near = within_reach(&reach, &own, &other);
             // Lanes past the run hold other agents or padding.
-            let keep = near.and(iota.lt(sp((to - j) as Real))).bits();
+            let keep = near.and(at.lt(end)).bits();
             // Without a branch on `keep` (it is as good as random): a vector none of whose
             // lanes is kept writes past `count` and leaves it.
-            for (lane, value) in lanes[..4].iter_mut().zip(own) {
-                value.store(lane, count);
+            for (k, value) in [0, 1, 2, 3, 8].into_iter().zip(own) {
+                value.store(&mut lanes[k], count);
             }
-            for (lane, value) in lanes[4..].iter_mut().zip(other) {
-                value.compress_store(keep, lane, count);
-            }
-            iota.compress_store(keep, &mut slots, 0);
-            for (id, slot) in ids[count..count + LANES].iter_mut().zip(slots) {
-                *id = (i as u32, j as u32 + slot as u32);
+            for (k, value) in [4, 5, 6, 7, 9].into_iter().zip(other) {
+                value.compress_store(keep, &mut lanes[k], count);
             }
             count += keep.count_ones() as usize;
             if count >= CAP {
-                packed_forces::<S, true, FOUR>(params, s, &ids, &lanes, CAP, &mut passed);
+                prefiltered_forces::<S, FOUR>(params, s, &lanes, CAP, &mut passed);
                 // The pairs past the batch move to its front.
                 for lane in lanes.iter_mut() {
                     lane.copy_within(CAP..count, 0);
                 }
-                ids.copy_within(CAP..count, 0);
                 count -= CAP;
             }
             j += LANES;
@@ -304,8 +309,37 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
     }
     if count > 0 {
         // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
-        packed_forces::<S, true, FOUR>(params, s, &ids, &lanes, count, &mut passed);
+        prefiltered_forces::<S, FOUR>(params, s, &lanes, count, &mut passed);
     }
+}
+
+/// The forces of the first `count` pairs of `lanes` (the columns of [`body_prefiltered`]),
+/// applied to `s`'s accumulators: the geometry of all of them, then the force of only
+/// those that pass, gathered eight to a vector (a crowd's candidates pass one time in two
+/// or three even after the reach test). Both four vectors issued side by side (two on
+/// AVX2, whose vectors are two registers each): one vector at a time left the processor
+/// waiting on each one's chain of Newton steps and polynomials. The same arithmetic lane
+/// by lane and the same order of sums as without the gathering, so the same bits.
+#[inline(always)]
+fn prefiltered_forces<S: Simd, const FOUR: bool>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    lanes: &[[Real; 5 * LANES]; 10],
+    count: usize,
+    passed: &mut Passed,
+) {
+    passed.count = 0;
+    if FOUR {
+        compact_passing::<Two<Two<S>>>(params, lanes, count, passed);
+    } else {
+        compact_passing::<Two<S>>(params, lanes, count, passed);
+    }
+    let mut at = 0;
+    if FOUR {
+        at = passed_forces::<S, Two<Two<S>>>(params, s, passed, at);
+    }
+    at = passed_forces::<S, Two<S>>(params, s, passed, at);
+    passed_forces::<S, S>(params, s, passed, at);
 }
 
 /// The constants of [`within_reach`].
@@ -329,7 +363,7 @@ impl Reach {
 /// One square root and no division, where the geometry takes two reciprocal square roots'
 /// Newton steps, and the angle.
 #[inline(always)]
-fn within_reach<S: Simd>(reach: &Reach, own: &[V<S>; 4], other: &[V<S>; 4]) -> M<S> {
+fn within_reach<S: Simd>(reach: &Reach, own: &[V<S>; 5], other: &[V<S>; 5]) -> M<S> {
     let s = V::<S>::splat;
     let dx = own[0] - other[0];
     let dy = own[1] - other[1];
@@ -342,67 +376,43 @@ fn within_reach<S: Simd>(reach: &Reach, own: &[V<S>; 4], other: &[V<S>; 4]) -> M
     dist_sq.le(r * r)
 }
 
-/// The forces of the first `count` pairs of `lanes`, applied to `s`'s accumulators: the
-/// geometry of all of them, then the force of only those that pass, gathered eight to a
-/// vector (a crowd's candidates pass one time in three or four, so most vectors would
-/// otherwise compute forces mostly thrown away). The same arithmetic lane by lane and the
-/// same order of sums as without the gathering, so the same bits.
+/// The forces of the first `count` pairs of `lanes`, applied to `s`'s accumulators in
+/// pair order, a vector at a time.
 #[inline(always)]
-fn packed_forces<S: Simd, const COMPACT: bool, const FOUR: bool>(
+fn packed_forces<S: Simd>(
     params: &CorrectedSocial,
     s: &mut Sorted,
     ids: &[(u32, u32)],
     lanes: &[[Real; 5 * LANES]; 8],
     count: usize,
-    passed: &mut Passed,
 ) {
-    passed.count = 0;
+    let zero = V::<S>::splat(0.0);
     let mut at = 0;
-    if !COMPACT {
-        let zero = V::<S>::splat(0.0);
-        while at < count {
-            let l = |k: usize| V::<S>::load(&lanes[k], at);
-            let g = geometry(
-                params,
-                [l(0), l(1)],
-                [l(2), l(3)],
-                [l(4), l(5)],
-                [l(6), l(7)],
-            );
-            if g.pass.bits() != 0 {
-                let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
-                let (fx, fy) = (g.pass.select(f[0], zero), g.pass.select(f[1], zero));
-                let n = (count - at).min(LANES);
-                scatter(s, &ids[at..at + n], fx.to_array(), fy.to_array());
-            }
-            at += LANES;
+    while at < count {
+        let l = |k: usize| V::<S>::load(&lanes[k], at);
+        let g = geometry(
+            params,
+            [l(0), l(1)],
+            [l(2), l(3)],
+            [l(4), l(5)],
+            [l(6), l(7)],
+        );
+        if g.pass.bits() != 0 {
+            let f = force(params, g.sin, g.cos, g.radial, g.b, [g.tx, g.ty]);
+            let (fx, fy) = (g.pass.select(f[0], zero), g.pass.select(f[1], zero));
+            let n = (count - at).min(LANES);
+            scatter(s, &ids[at..at + n], fx.to_array(), fy.to_array());
         }
-        return;
+        at += LANES;
     }
-    // The whole batch's geometry, then the passing pairs' forces, four vectors issued
-    // side by side (two on AVX2, whose vectors are two registers each): one vector at a
-    // time left the processor waiting on each one's chain of Newton steps and polynomials.
-    // The same arithmetic lane by lane, so the same bits.
-    if FOUR {
-        compact_passing::<S, Two<Two<S>>>(params, ids, lanes, count, passed);
-    } else {
-        compact_passing::<S, Two<S>>(params, ids, lanes, count, passed);
-    }
-    let mut at = 0;
-    if FOUR {
-        at = passed_forces::<S, Two<Two<S>>>(params, s, passed, at);
-    }
-    at = passed_forces::<S, Two<S>>(params, s, passed, at);
-    passed_forces::<S, S>(params, s, passed, at);
 }
 
 /// The geometry of the first `count` pairs of `lanes`, `W::N` at a time; the pairs that
 /// pass, with their geometry, appended to `passed` in pair order.
 #[inline(always)]
-fn compact_passing<S: Simd, W: Simd>(
+fn compact_passing<W: Simd>(
     params: &CorrectedSocial,
-    ids: &[(u32, u32)],
-    lanes: &[[Real; 5 * LANES]; 8],
+    lanes: &[[Real; 5 * LANES]; 10],
     count: usize,
     passed: &mut Passed,
 ) {
@@ -432,7 +442,8 @@ fn compact_passing<S: Simd, W: Simd>(
                 let k = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 let n = passed.count;
-                passed.ids[n] = ids[at + k];
+                let id = |c: usize| lanes[c][at + k] as u32;
+                passed.ids[n] = (id(8), id(9));
                 for (column, value) in passed.values.iter_mut().zip(&values) {
                     column[n] = value[k];
                 }
