@@ -22,6 +22,10 @@ const CROWDS: [usize; 5] = [1_000, 3_000, 10_000, 30_000, 100_000];
 const DT: f64 = 0.01;
 /// Iterations before timing starts.
 const WARMUP: usize = 5;
+/// Iterations timed per sample, the same for every crowd: the agents accelerate from the
+/// start (their reaches, so their candidates, grow), so that crowds timed over different
+/// windows would not compare per agent. Each sample starts from the same warmed-up state.
+const STEPS_PER_SAMPLE: usize = 10;
 /// Preferred (and, walking, initial) speed of every agent, m/s.
 const SPEED: f64 = 1.3;
 
@@ -62,7 +66,7 @@ fn crowds(max_agents: Option<usize>, passes: usize) -> Vec<Crowd> {
                 name: format!("crowd/n{n}/{}", if walking { "walking" } else { "rest" }),
                 n,
                 walking,
-                steps_per_sample: (200_000 / n).clamp(3, 20),
+                steps_per_sample: STEPS_PER_SAMPLE,
                 samples: passes.max(1) * if n >= 30_000 { 3 } else { 5 },
             });
         }
