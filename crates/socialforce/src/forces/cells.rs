@@ -27,6 +27,11 @@ const CELL_IN_REACHES: Real = 1.0;
 /// At most this many cells per agent: a sparse scene gets larger cells, not more memory.
 const MAX_CELLS_PER_AGENT: usize = 2;
 
+/// Cells per side of a block: the search tests a block's box before its cells', so that a
+/// far block (most of them when fast agents make the reach many cells long) costs one
+/// test instead of sixteen.
+const BLOCK: usize = 4;
+
 /// Reaches are widened by this factor so that rounding never skips a pair the per-pair
 /// bound would keep.
 const SLACK: Real = 1.0 + 1e-9;
@@ -47,6 +52,13 @@ impl CellBox {
         v_min: Vec2::splat(Real::INFINITY),
         v_max: Vec2::splat(Real::NEG_INFINITY),
     };
+
+    fn merge(&mut self, other: &CellBox) {
+        self.p_min = self.p_min.min(other.p_min);
+        self.p_max = self.p_max.max(other.p_max);
+        self.v_min = self.v_min.min(other.v_min);
+        self.v_max = self.v_max.max(other.v_max);
+    }
 
     fn add(&mut self, p: Vec2, v: Vec2) {
         self.p_min = self.p_min.min(p);
@@ -95,6 +107,8 @@ pub(crate) struct CellSearch {
     /// Where each cell's agents start in the sorted order (one more entry than cells).
     starts: Vec<u32>,
     boxes: Vec<CellBox>,
+    /// The boxes of blocks of `BLOCK × BLOCK` cells (by block row, then block column).
+    block_boxes: Vec<CellBox>,
     /// The next free place of each cell while sorting.
     next: Vec<u32>,
     /// The current cell's runs in later rows (scratch of [`CellSearch::cell_runs`]).
@@ -143,6 +157,14 @@ impl CellSearch {
             cy * cols + cx
         };
         self.counting_sort(positions, velocities, rows * cols, cell);
+        let block_cols = cols.div_ceil(BLOCK);
+        self.block_boxes.clear();
+        self.block_boxes
+            .resize(rows.div_ceil(BLOCK) * block_cols, CellBox::EMPTY);
+        for (c, b) in self.boxes.iter().enumerate() {
+            let (cy, cx) = (c / cols, c % cols);
+            self.block_boxes[(cy / BLOCK) * block_cols + cx / BLOCK].merge(b);
+        }
         let reach = params.interaction_range(max_speed) * SLACK;
         let grid = Grid {
             rows,
@@ -215,24 +237,35 @@ impl CellSearch {
         let own = &self.boxes[a];
         row_runs.clear();
         let (left, right) = (cx.saturating_sub(k), (cx + k).min(cols - 1));
+        let block_cols = cols.div_ceil(BLOCK);
         let own_row = std::iter::once((cy, cx + 1));
         let later_rows = (cy + 1..=(cy + k).min(rows - 1)).map(|row| (row, left));
         // The end of the own cell's row run (the own cell at least).
         let mut own_to = end as u32;
         for (r, (row, from)) in own_row.chain(later_rows).enumerate() {
             // The first and last kept cell, without branches: empty cells (whose boxes are
-            // empty, so infinitely far) and cells out of reach are not kept.
+            // empty, so infinitely far) and cells out of reach are not kept. A block out of
+            // reach has every cell out of reach (its box holds theirs, so its gap is no
+            // longer and its velocity spread no narrower): one test for its cells.
             let (mut first_kept, mut last_kept) = (usize::MAX, 0);
-            for cell in row * cols + from..=row * cols + right {
-                let other = &self.boxes[cell];
-                let kept = (self.starts[cell] != self.starts[cell + 1])
-                    & own.within_reach(other, own.gap_sq(other), params);
-                first_kept = if kept {
-                    first_kept.min(cell)
-                } else {
-                    first_kept
-                };
-                last_kept = if kept { cell } else { last_kept };
+            let mut c = from;
+            while c <= right {
+                let block_end = ((c / BLOCK + 1) * BLOCK - 1).min(right);
+                let block = &self.block_boxes[(row / BLOCK) * block_cols + c / BLOCK];
+                if own.within_reach(block, own.gap_sq(block), params) {
+                    for cell in row * cols + c..=row * cols + block_end {
+                        let other = &self.boxes[cell];
+                        let kept = (self.starts[cell] != self.starts[cell + 1])
+                            & own.within_reach(other, own.gap_sq(other), params);
+                        first_kept = if kept {
+                            first_kept.min(cell)
+                        } else {
+                            first_kept
+                        };
+                        last_kept = if kept { cell } else { last_kept };
+                    }
+                }
+                c = block_end + 1;
             }
             if first_kept == usize::MAX {
                 continue;
