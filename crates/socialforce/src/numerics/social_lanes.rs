@@ -263,8 +263,8 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
     };
     let iota = V::<S>::load(&IOTA, 0);
     let reach = Reach::new(params);
-    // i's position and velocity, j's, then i and j (as f64: exact below 2⁵³).
-    let mut lanes = [[0.0 as Real; CAP + LANES]; 10];
+    // The pairs' p_i − p_j and v_j − v_i, then i and j (as f64: exact below 2⁵³).
+    let mut lanes = [[0.0 as Real; CAP + LANES]; 6];
     let mut count = 0;
     let mut passed = Passed::default();
     for run in runs {
@@ -272,27 +272,28 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
         let mut j = run.from as usize;
         let to = run.to as usize;
         let sp = V::<S>::splat;
-        let own = [
-            sp(s.px[i]),
-            sp(s.py[i]),
-            sp(s.vx[i]),
-            sp(s.vy[i]),
-            sp(i as Real),
-        ];
-        let end = sp(to as Real);
+        let own = [sp(s.px[i]), sp(s.py[i]), sp(s.vx[i]), sp(s.vy[i])];
+        let (i_lane, end) = (sp(i as Real), sp(to as Real));
         while j < to {
             let l = |column: &[Real]| V::<S>::load(column, j);
             let at = iota + sp(j as Real);
-            let other = [l(&s.px), l(&s.py), l(&s.vx), l(&s.vy), at];
-            let near = within_reach(&reach, &own, &other);
+            // The pair's differences, as the geometry takes them.
+            let d = [
+                own[0] - l(&s.px),
+                own[1] - l(&s.py),
+                l(&s.vx) - own[2],
+                l(&s.vy) - own[3],
+            ];
+            let near = within_reach(&reach, &d);
             // Lanes past the run hold other agents or padding.
             let keep = near.and(at.lt(end)).bits();
             // Without a branch on `keep` (it is as good as random): a vector none of whose
             // lanes is kept writes past `count` and leaves it.
-            for (k, value) in [0, 1, 2, 3, 8].into_iter().zip(own) {
-                value.store(&mut lanes[k], count);
-            }
-            for (k, value) in [4, 5, 6, 7, 9].into_iter().zip(other) {
+            i_lane.store(&mut lanes[4], count);
+            for (k, value) in [0, 1, 2, 3, 5]
+                .into_iter()
+                .zip([d[0], d[1], d[2], d[3], at])
+            {
                 value.compress_store(keep, &mut lanes[k], count);
             }
             count += keep.count_ones() as usize;
@@ -324,7 +325,7 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
 fn prefiltered_forces<S: Simd, const FOUR: bool>(
     params: &CorrectedSocial,
     s: &mut Sorted,
-    lanes: &[[Real; 5 * LANES]; 10],
+    lanes: &[[Real; 5 * LANES]; 6],
     count: usize,
     passed: &mut Passed,
 ) {
@@ -363,12 +364,8 @@ impl Reach {
 /// One square root and no division, where the geometry takes two reciprocal square roots'
 /// Newton steps, and the angle.
 #[inline(always)]
-fn within_reach<S: Simd>(reach: &Reach, own: &[V<S>; 5], other: &[V<S>; 5]) -> M<S> {
+fn within_reach<S: Simd>(reach: &Reach, &[dx, dy, ux, uy]: &[V<S>; 4]) -> M<S> {
     let s = V::<S>::splat;
-    let dx = own[0] - other[0];
-    let dy = own[1] - other[1];
-    let ux = other[2] - own[2];
-    let uy = other[3] - own[3];
     let dist_sq = dx.mul_add(dx, dy * dy);
     let speed = ux.mul_add(ux, uy * uy).sqrt();
     let r = s(reach.c) * s(reach.lambda).mul_add(speed, s(1.0));
@@ -412,20 +409,14 @@ fn packed_forces<S: Simd>(
 #[inline(always)]
 fn compact_passing<W: Simd>(
     params: &CorrectedSocial,
-    lanes: &[[Real; 5 * LANES]; 10],
+    lanes: &[[Real; 5 * LANES]; 6],
     count: usize,
     passed: &mut Passed,
 ) {
     let mut at = 0;
     while at < count {
         let l = |k: usize| V::<W>::load(&lanes[k], at);
-        let g = geometry(
-            params,
-            [l(0), l(1)],
-            [l(2), l(3)],
-            [l(4), l(5)],
-            [l(6), l(7)],
-        );
+        let g = geometry_of(params, l(0), l(1), l(2), l(3));
         let live = (count - at).min(W::N);
         let mut bits = g.pass.bits() & (((1u64 << live) - 1) as u32);
         if bits != 0 {
@@ -443,7 +434,7 @@ fn compact_passing<W: Simd>(
                 bits &= bits - 1;
                 let n = passed.count;
                 let id = |c: usize| lanes[c][at + k] as u32;
-                passed.ids[n] = (id(8), id(9));
+                passed.ids[n] = (id(4), id(5));
                 for (column, value) in passed.values.iter_mut().zip(&values) {
                     column[n] = value[k];
                 }
@@ -695,13 +686,28 @@ pub(crate) fn geometry<S: Simd>(
     pj: [V<S>; 2],
     vj: [V<S>; 2],
 ) -> Geometry<S> {
+    geometry_of(
+        params,
+        pi[0] - pj[0],
+        pi[1] - pj[1],
+        vj[0] - vi[0],
+        vj[1] - vi[1],
+    )
+}
+
+/// [`geometry`] from the pair's differences `p_i − p_j = (dx, dy)` and
+/// `v_j − v_i = (ux, uy)`.
+#[inline(always)]
+pub(crate) fn geometry_of<S: Simd>(
+    params: &CorrectedSocial,
+    dx: V<S>,
+    dy: V<S>,
+    ux: V<S>,
+    uy: V<S>,
+) -> Geometry<S> {
     let s = V::<S>::splat;
     let zero = s(0.0);
     let lambda = s(params.lambda);
-    let dx = pi[0] - pj[0];
-    let dy = pi[1] - pj[1];
-    let ux = vj[0] - vi[0];
-    let uy = vj[1] - vi[1];
     let dist_sq = dx.mul_add(dx, dy * dy);
     let near = dist_sq.le(s(params.cutoff * params.cutoff));
     // Agents closer than 10⁻¹⁵⁰ m count as on one spot (ê = 0), below which 1/√ would
