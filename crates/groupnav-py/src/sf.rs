@@ -44,7 +44,8 @@ impl SimCore {
     /// agent indices, obstacles as `(startx, endx, starty, endy)` segments, an optional
     /// groupnav simulator config (TOML, `configs/socialforce.toml`'s format) and the profile;
     /// `crowd` (corrected profile only) adds the crowd settings of
-    /// `SocialForceConfig::crowd` (the cell list, pairs below 10⁻³ m/s² skipped).
+    /// `SocialForceConfig::crowd` (the cell list, pairs below 10⁻³ m/s² skipped, pair
+    /// forces in single precision).
     #[new]
     #[pyo3(signature = (state, groups, obstacles, config_file=None, profile="pysocialforce", crowd=false))]
     fn new(
@@ -79,6 +80,7 @@ impl SimCore {
             let crowd = SocialForceConfig::crowd().social_force;
             cfg.social_force.pair_force_epsilon = crowd.pair_force_epsilon;
             cfg.social_force.search = crowd.search;
+            cfg.social_force.single_precision = crowd.single_precision;
         }
         let shape = state.shape();
         if shape.len() != 2 || !(shape[1] == 6 || shape[1] >= COLS) {

@@ -1,7 +1,8 @@
 //! Steps the crowd room (`socialforce::scenarios::crowd_room`) with the crowd settings and
 //! prints the median time per step: a quick way to profile the corrected profile at scale.
 //!
-//! `cargo run --release -p socialforce --example crowd -- [AGENTS] [STEPS] [walking]`
+//! `cargo run --release -p socialforce --example crowd -- [AGENTS] [STEPS] [walking] [double]`
+//! (`double`: the pair forces in double precision, where the crowd settings take single).
 
 use std::time::Instant;
 
@@ -12,8 +13,12 @@ fn main() -> Result<(), socialforce::Error> {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(10_000);
     let steps: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(200);
-    let walking = args.next().is_some_and(|a| a == "walking");
+    let flags: Vec<String> = args.collect();
+    let walking = flags.iter().any(|a| a == "walking");
     let mut cfg = SocialForceConfig::crowd();
+    if flags.iter().any(|a| a == "double") {
+        cfg.social_force.single_precision = false;
+    }
     cfg.scene.step_width = 0.01;
     let scene = crowd_room(n, walking, 1.3);
     let mut sim = Sim::new(cfg, &scene.agents, &scene.groups, &scene.obstacles)?;

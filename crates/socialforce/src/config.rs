@@ -146,6 +146,11 @@ pub struct SocialTermConfig {
     /// About 2.5× faster; the last bits differ, which matters only for two agents with
     /// exactly equal velocities, where the sign of the sideways push hangs on one bit.
     pub vector_math: bool,
+    /// `corrected` profile with `search = "cells"`: evaluate each candidate pair's geometry
+    /// and force in `f32` (from its `f64` differences, into `f64` sums), twice the lanes
+    /// a vector (default: false). Forces within 10⁻⁵ relative of double precision
+    /// (docs/socialforce.md, "Crowds"); still the same bits on every processor.
+    pub single_precision: bool,
 }
 
 impl SocialTermConfig {
@@ -167,6 +172,7 @@ impl Default for SocialTermConfig {
             cutoff_distance: Real::INFINITY,
             search: NeighbourSearch::Sweep,
             vector_math: false,
+            single_precision: false,
         }
     }
 }
@@ -295,6 +301,7 @@ impl SocialForceConfig {
         let mut cfg = Self::default();
         cfg.social_force.pair_force_epsilon = SocialTermConfig::CROWD_PAIR_EPSILON;
         cfg.social_force.search = NeighbourSearch::Cells;
+        cfg.social_force.single_precision = true;
         cfg
     }
 
@@ -333,6 +340,17 @@ impl SocialForceConfig {
                 field: "social_force.cutoff_distance",
                 value: so.cutoff_distance,
                 expected: "must be > 0 (inf for no cut-off)",
+            });
+        }
+        let cells_path = self.profile == Profile::Corrected
+            && so.search == NeighbourSearch::Cells
+            && so.pair_force_epsilon > 0.0
+            && so.cutoff_distance == Real::INFINITY;
+        if so.single_precision && !cells_path {
+            return Err(Error::ConfigConflict {
+                field: "social_force.single_precision",
+                reason: "true needs profile = \"corrected\", social_force.search = \"cells\", \
+                         social_force.pair_force_epsilon > 0 and no cutoff_distance",
             });
         }
         finite("obstacle_force.factor", self.obstacle_force.factor)?;
@@ -432,6 +450,26 @@ mod tests {
             search.contains("search") && search.contains("cells"),
             "{search}"
         );
+    }
+
+    #[test]
+    fn single_precision_needs_the_cell_list() {
+        for toml in [
+            "[social_force]\nsingle_precision = true\n",
+            "[social_force]\nsingle_precision = true\nsearch = \"cells\"\ncutoff_distance = 5.0\n",
+            "[social_force]\nsingle_precision = true\nsearch = \"cells\"\npair_force_epsilon = 0.0\n",
+            "profile = \"pysocialforce\"\n[social_force]\nsingle_precision = true\nsearch = \"cells\"\n",
+        ] {
+            let err = SocialForceConfig::from_toml_str(toml, Path::new("<test>"))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("social_force.single_precision") && err.contains("cells"),
+                "{toml}: {err}"
+            );
+        }
+        let ok = "[social_force]\nsingle_precision = true\nsearch = \"cells\"\npair_force_epsilon = 1e-3\n";
+        assert!(SocialForceConfig::from_toml_str(ok, Path::new("<test>")).is_ok());
     }
 
     #[test]

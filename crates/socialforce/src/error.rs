@@ -87,6 +87,14 @@ pub enum Error {
         /// What it should be.
         expected: &'static str,
     },
+    /// A configuration value that its other values rule out.
+    #[error("config field `{field}`: {reason}")]
+    ConfigConflict {
+        /// Dotted path of the field, e.g. `social_force.single_precision`.
+        field: &'static str,
+        /// Why, and what it needs.
+        reason: &'static str,
+    },
     /// A replay scenario (PySocialForce golden format) is malformed.
     #[error("scenario field `{field}`: {reason}")]
     BadScenario {

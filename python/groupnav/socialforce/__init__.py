@@ -9,8 +9,9 @@
 ``profile="pysocialforce"`` (the default) computes what PySocialForce 1.1.2 computes,
 quirks included (``docs/socialforce.md``); ``profile="corrected"`` fixes them.
 ``crowd=True`` is for thousands of agents: the corrected profile with a cell list that
-skips every pair provably pushing less than 10⁻³ m/s² (linear in the crowd's size where
-the package is quadratic; ``docs/socialforce.md``, "Crowds")::
+skips every pair provably pushing less than 10⁻³ m/s², each pair's force in single
+precision (within 10⁻⁶ of double; linear in the crowd's size where the package is
+quadratic; ``docs/socialforce.md``, "Crowds")::
 
     sim = psf.Simulator(state, obstacles=walls, crowd=True)
 ``groupnav.socialforce.plot.SceneVisualizer`` draws a simulation as PySocialForce's

@@ -17,6 +17,7 @@
 //! the pair kernel over contiguous runs of the sorted order (cells of one row are adjacent).
 
 use crate::forces::social::CorrectedSocial;
+use crate::numerics::lanes::{LANES, Simd, V};
 use crate::numerics::social_lanes::Run;
 use crate::{Real, Vec2};
 
@@ -29,8 +30,8 @@ const MAX_CELLS_PER_AGENT: usize = 2;
 
 /// Cells per side of a block: the search tests a block's box before its cells', so that a
 /// far block (most of them when fast agents make the reach many cells long) costs one
-/// test instead of sixteen.
-const BLOCK: usize = 4;
+/// test; a block's cells in one row are one vector ([`LANES`]), tested together.
+const BLOCK: usize = LANES;
 
 /// Reaches are widened by this factor so that rounding never skips a pair the per-pair
 /// bound would keep.
@@ -109,6 +110,10 @@ pub(crate) struct CellSearch {
     boxes: Vec<CellBox>,
     /// The boxes of blocks of `BLOCK × BLOCK` cells (by block row, then block column).
     block_boxes: Vec<CellBox>,
+    /// The cells' boxes by coordinate (`p_min.x`, `p_min.y`, `p_max.x`, `p_max.y`, then the
+    /// same of `v`), padded by a vector of empty cells; an empty cell's velocity box is the
+    /// point 0 (so that its reach is finite and its infinite gap fails it).
+    soa: [Vec<Real>; 8],
     /// The next free place of each cell while sorting.
     next: Vec<u32>,
     /// The current cell's runs in later rows (scratch of [`CellSearch::cell_runs`]).
@@ -171,13 +176,79 @@ impl CellSearch {
             cols,
             k: ((reach / side).ceil() as usize).min(cols.max(rows)),
         };
+        for column in &mut self.soa {
+            column.clear();
+        }
+        for (c, b) in self.boxes.iter().enumerate() {
+            let empty = self.starts[c] == self.starts[c + 1];
+            let v = |x: Real| if empty { 0.0 } else { x };
+            let values = [
+                b.p_min.x,
+                b.p_min.y,
+                b.p_max.x,
+                b.p_max.y,
+                v(b.v_min.x),
+                v(b.v_min.y),
+                v(b.v_max.x),
+                v(b.v_max.y),
+            ];
+            for (column, x) in self.soa.iter_mut().zip(values) {
+                column.push(x);
+            }
+        }
+        for (k, column) in self.soa.iter_mut().enumerate() {
+            let pad = if k < 2 {
+                Real::INFINITY
+            } else if k < 4 {
+                Real::NEG_INFINITY
+            } else {
+                0.0
+            };
+            column.resize(column.len() + LANES, pad);
+        }
+        crate::numerics::social_lanes::cell_runs_all(self, params, grid, runs);
+    }
+
+    /// Every cell's runs ([`CellSearch::cell_runs`]), on instruction set `S` (inside a
+    /// function compiled for it).
+    #[inline(always)]
+    pub(crate) fn all_cell_runs<S: Simd>(
+        &mut self,
+        params: &CorrectedSocial,
+        grid: Grid,
+        runs: &mut Vec<Run>,
+    ) {
         let mut row_runs = std::mem::take(&mut self.row_runs);
-        for cy in 0..rows {
-            for cx in 0..cols {
-                self.cell_runs(params, (cy, cx), grid, &mut row_runs, runs);
+        for cy in 0..grid.rows {
+            for cx in 0..grid.cols {
+                self.cell_runs::<S>(params, (cy, cx), grid, &mut row_runs, runs);
             }
         }
         self.row_runs = row_runs;
+    }
+
+    /// Which of the `LANES` cells from `base` (one row) are within reach of `own`'s box,
+    /// lane k's bit for cell `base + k`: [`CellBox::within_reach`]'s test of each, the same
+    /// arithmetic lane by lane (so the same answers).
+    #[inline(always)]
+    fn kept_lanes<S: Simd>(&self, own: &CellBox, base: usize, params: &CorrectedSocial) -> u32 {
+        let sp = V::<S>::splat;
+        let ld = |k: usize| V::<S>::load(&self.soa[k], base);
+        let zero = sp(0.0);
+        let gap = |lo_a: Real, hi_a: Real, lo_b: V<S>, hi_b: V<S>| {
+            (lo_b - sp(hi_a)).max(sp(lo_a) - hi_b).max(zero)
+        };
+        let dx = gap(own.p_min.x, own.p_max.x, ld(0), ld(2));
+        let dy = gap(own.p_min.y, own.p_max.y, ld(1), ld(3));
+        let gap_sq = dx * dx + dy * dy;
+        let spread = |lo_a: Real, hi_a: Real, lo_b: V<S>, hi_b: V<S>| {
+            (sp(hi_a) - lo_b).abs().max((hi_b - sp(lo_a)).abs())
+        };
+        let ux = spread(own.v_min.x, own.v_max.x, ld(4), ld(6));
+        let uy = spread(own.v_min.y, own.v_max.y, ld(5), ld(7));
+        let c = params.gamma * params.max_exponent * SLACK;
+        let r = sp(c) * (sp(params.lambda) * (ux * ux + uy * uy).sqrt() + sp(1.0));
+        gap_sq.le(r * r).bits()
     }
 
     /// Counting sort of the agents into `n_cells` cells (stable: by index within a cell),
@@ -221,7 +292,8 @@ impl CellSearch {
     /// cell. (Trimming each agent's runs by its own distance to the kept cells' boxes
     /// saved candidates but cost more than they did: 3.1 against 2.4 ms at 10,000 agents,
     /// `docs/perf.md`.)
-    fn cell_runs(
+    #[inline(always)]
+    fn cell_runs<S: Simd>(
         &self,
         params: &CorrectedSocial,
         (cy, cx): (usize, usize),
@@ -248,24 +320,21 @@ impl CellSearch {
             // reach has every cell out of reach (its box holds theirs, so its gap is no
             // longer and its velocity spread no narrower): one test for its cells.
             let (mut first_kept, mut last_kept) = (usize::MAX, 0);
-            let mut c = from;
-            while c <= right {
-                let block_end = ((c / BLOCK + 1) * BLOCK - 1).min(right);
-                let block = &self.block_boxes[(row / BLOCK) * block_cols + c / BLOCK];
-                if own.within_reach(block, own.gap_sq(block), params) {
-                    for cell in row * cols + c..=row * cols + block_end {
-                        let other = &self.boxes[cell];
-                        let kept = (self.starts[cell] != self.starts[cell + 1])
-                            & own.within_reach(other, own.gap_sq(other), params);
-                        first_kept = if kept {
-                            first_kept.min(cell)
-                        } else {
-                            first_kept
-                        };
-                        last_kept = if kept { cell } else { last_kept };
-                    }
+            for b in from / BLOCK..=right / BLOCK {
+                let block = &self.block_boxes[(row / BLOCK) * block_cols + b];
+                if !own.within_reach(block, own.gap_sq(block), params) {
+                    continue;
                 }
-                c = block_end + 1;
+                // The block's cells of this row within from..=right, as lanes.
+                let base = row * cols + b * BLOCK;
+                let lo = from.max(b * BLOCK) - b * BLOCK;
+                let hi = right.min(b * BLOCK + BLOCK - 1) - b * BLOCK;
+                let span = ((1u32 << (hi + 1)) - 1) & !((1u32 << lo) - 1);
+                let kept = self.kept_lanes::<S>(own, base, params) & span;
+                if kept != 0 {
+                    first_kept = first_kept.min(base + kept.trailing_zeros() as usize);
+                    last_kept = base + 31 - kept.leading_zeros() as usize;
+                }
             }
             if first_kept == usize::MAX {
                 continue;
@@ -295,7 +364,7 @@ impl CellSearch {
 
 /// The cells' rows and columns, and how many cells away a partner may be.
 #[derive(Debug, Clone, Copy)]
-struct Grid {
+pub(crate) struct Grid {
     rows: usize,
     cols: usize,
     k: usize,

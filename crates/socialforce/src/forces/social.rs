@@ -244,6 +244,8 @@ pub(crate) struct CorrectedSocial {
     pub(crate) cutoff: Real,
     /// The search without a cut-off.
     pub(crate) search: NeighbourSearch,
+    /// The cell list's pairs in `f32` (`single_precision`).
+    pub(crate) single: bool,
 }
 
 impl CorrectedSocial {
@@ -263,6 +265,7 @@ impl CorrectedSocial {
             n_min: cfg.n.min(cfg.n_prime),
             cutoff: cfg.cutoff_distance,
             search: cfg.search,
+            single: cfg.single_precision,
         }
     }
 

@@ -17,8 +17,11 @@
 
 #![allow(unsafe_code)]
 
+use crate::forces::cells::{CellSearch, Grid};
 use crate::forces::social::CorrectedSocial;
 use crate::numerics::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
+use crate::numerics::lanes32::{F, MAX_LANES32, Portable32, Simd32};
+use crate::numerics::social_lanes32::{Params32, force32, geometry32};
 use crate::{Real, Vec2};
 
 /// The agents in search order, one array per coordinate, padded by four vectors of zeros;
@@ -153,7 +156,7 @@ pub(crate) fn apply_runs_on(
     sorted.fy.clear();
     sorted.fy.resize(padded, 0.0);
     match level {
-        Level::Portable => body::<Portable, true>(params, sorted, runs),
+        Level::Portable => body::<Portable, Portable32, true>(params, sorted, runs),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Level::detect` found the instruction set on this processor.
         Level::Avx2 => unsafe { body_avx2(params, sorted, runs) },
@@ -161,7 +164,7 @@ pub(crate) fn apply_runs_on(
         // SAFETY: as above.
         Level::Avx512 => unsafe { body_avx512(params, sorted, runs) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => body::<Portable, true>(params, sorted, runs),
+        _ => body::<Portable, Portable32, true>(params, sorted, runs),
     }
     for (k, &i) in sorted.index.iter().enumerate() {
         out[i as usize] = Vec2::new(sorted.fx[k], sorted.fy[k]);
@@ -171,13 +174,49 @@ pub(crate) fn apply_runs_on(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,popcnt")]
 fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::numerics::lanes::Avx2, false>(params, sorted, runs)
+    body::<crate::numerics::lanes::Avx2, crate::numerics::lanes32::Avx2x8, false>(
+        params, sorted, runs,
+    )
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,popcnt")]
 fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::numerics::lanes::Avx512, true>(params, sorted, runs)
+    body::<crate::numerics::lanes::Avx512, crate::numerics::lanes32::Avx512x16, true>(
+        params, sorted, runs,
+    )
+}
+
+/// The cell list's runs of every cell ([`CellSearch::all_cell_runs`]) on the widest
+/// instruction set available: the cells' box tests a vector at a time. The same runs on
+/// every level (the tests are lane by lane).
+pub(crate) fn cell_runs_all(
+    search: &mut CellSearch,
+    params: &CorrectedSocial,
+    grid: Grid,
+    runs: &mut Vec<Run>,
+) {
+    match Level::detect() {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Level::detect` found the instruction set on this processor.
+        Level::Avx2 => unsafe { cell_runs_avx2(search, params, grid, runs) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Level::Avx512 => unsafe { cell_runs_avx512(search, params, grid, runs) },
+        _ => search.all_cell_runs::<Portable>(params, grid, runs),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,popcnt")]
+fn cell_runs_avx2(s: &mut CellSearch, p: &CorrectedSocial, g: Grid, runs: &mut Vec<Run>) {
+    s.all_cell_runs::<crate::numerics::lanes::Avx2>(p, g, runs)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,popcnt")]
+fn cell_runs_avx512(s: &mut CellSearch, p: &CorrectedSocial, g: Grid, runs: &mut Vec<Run>) {
+    s.all_cell_runs::<crate::numerics::lanes::Avx512>(p, g, runs)
 }
 
 /// Crowds of at most this many agents go eight pairs at a time ([`body_packed`]) rather than
@@ -190,12 +229,16 @@ const SMALL: usize = 8;
 /// crowds so small or runs so short (the cell list's) that one agent's candidates would
 /// leave most lanes of a vector empty.
 #[inline(always)]
-fn body_packed<S: Simd, const COMPACT: bool, const FOUR: bool>(
+fn body_packed<S: Simd, T: Simd32, const COMPACT: bool, const FOUR: bool>(
     params: &CorrectedSocial,
     s: &mut Sorted,
     runs: &[Run],
 ) {
     if COMPACT {
+        // Indices travel as f32 in single precision: exact below 2²⁴.
+        if params.single && s.index.len() < 1 << 24 {
+            return body_single::<T>(params, s, runs);
+        }
         return body_prefiltered::<S, FOUR>(params, s, runs);
     }
     const CAP: usize = 4 * LANES;
@@ -341,6 +384,113 @@ fn prefiltered_forces<S: Simd, const FOUR: bool>(
     }
     at = passed_forces::<S, Two<S>>(params, s, passed, at);
     passed_forces::<S, S>(params, s, passed, at);
+}
+
+/// [`body_prefiltered`] in single precision ([`crate::numerics::social_lanes32`]), `T::N`
+/// candidates a vector: each pair's differences taken in `f64` and rounded to `f32`, the
+/// reach test on them (widened by 10⁻⁴ for the rounding, so that it never drops a pair the
+/// single-precision bound keeps), the kept ones packed 32 to a batch for the geometry and
+/// force. Deterministic and the same on every instruction set: the arithmetic is lane by
+/// lane and the forces are added in pair order.
+#[inline(always)]
+fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+    const CAP: usize = 4 * LANES;
+    const IOTA: [f32; MAX_LANES32] = {
+        let mut out = [0.0; MAX_LANES32];
+        let mut k = 0;
+        while k < MAX_LANES32 {
+            out[k] = k as f32;
+            k += 1;
+        }
+        out
+    };
+    let p32 = Params32::new(params);
+    let sp = F::<T>::splat;
+    let iota = F::<T>::load(&IOTA, 0);
+    let c = sp((params.gamma * params.max_exponent.max(0.0) * (1.0 + 1e-4)) as f32);
+    let lambda = sp(params.lambda as f32);
+    // The pairs' p_i − p_j and v_j − v_i, then i and j.
+    let mut lanes = [[0.0f32; CAP + MAX_LANES32]; 6];
+    let mut count = 0;
+    for run in runs {
+        let i = run.i as usize;
+        let mut j = run.from as usize;
+        let to = run.to as usize;
+        let (i_lane, end) = (sp(i as f32), sp(to as f32));
+        while j < to {
+            let at = iota + sp(j as f32);
+            // p_j − p_i, negated exactly.
+            let d = [
+                -F::<T>::diff_f64(&s.px, j, s.px[i]),
+                -F::<T>::diff_f64(&s.py, j, s.py[i]),
+                F::<T>::diff_f64(&s.vx, j, s.vx[i]),
+                F::<T>::diff_f64(&s.vy, j, s.vy[i]),
+            ];
+            let dist_sq = d[0].mul_add(d[0], d[1] * d[1]);
+            let speed = d[2].mul_add(d[2], d[3] * d[3]).sqrt();
+            let r = c * lambda.mul_add(speed, sp(1.0));
+            // Lanes past the run hold other agents or padding; NaN lanes fail.
+            let keep = dist_sq.le(r * r).and(at.lt(end)).bits();
+            i_lane.store(&mut lanes[4], count);
+            for (k, value) in [0, 1, 2, 3, 5]
+                .into_iter()
+                .zip([d[0], d[1], d[2], d[3], at])
+            {
+                value.compress_store(keep, &mut lanes[k], count);
+            }
+            count += keep.count_ones() as usize;
+            if count >= CAP {
+                single_forces::<T>(&p32, s, &lanes, CAP);
+                for lane in lanes.iter_mut() {
+                    lane.copy_within(CAP..count, 0);
+                }
+                count -= CAP;
+            }
+            j += T::N;
+        }
+    }
+    if count > 0 {
+        // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
+        single_forces::<T>(&p32, s, &lanes, count);
+    }
+}
+
+/// The forces of the first `count` pairs of `lanes` (the columns of [`body_single`]),
+/// every vector's geometry and force without a branch (so that the processor overlaps
+/// their long dependency chains), then each passing pair's force added to its two agents'
+/// `f64` sums in pair order.
+#[inline(always)]
+fn single_forces<T: Simd32>(
+    p: &Params32,
+    s: &mut Sorted,
+    lanes: &[[f32; 4 * LANES + MAX_LANES32]; 6],
+    count: usize,
+) {
+    const CAP: usize = 4 * LANES;
+    let mut fx = [0.0f32; CAP + MAX_LANES32];
+    let mut fy = [0.0f32; CAP + MAX_LANES32];
+    let mut passing = 0u64;
+    let mut at = 0;
+    while at < count {
+        let l = |k: usize| F::<T>::load(&lanes[k], at);
+        let g = geometry32(p, l(0), l(1), l(2), l(3));
+        let f = force32(p, &g);
+        f[0].store(&mut fx, at);
+        f[1].store(&mut fy, at);
+        passing |= u64::from(g.pass.bits()) << at;
+        at += T::N;
+    }
+    let mut bits = passing & ((1u64 << count) - 1);
+    while bits != 0 {
+        let k = bits.trailing_zeros() as usize;
+        bits &= bits - 1;
+        let (i, j) = (lanes[4][k] as usize, lanes[5][k] as usize);
+        let (x, y) = (Real::from(fx[k]), Real::from(fy[k]));
+        s.fx[i] += x;
+        s.fy[i] += y;
+        s.fx[j] -= x;
+        s.fy[j] -= y;
+    }
 }
 
 /// The constants of [`within_reach`].
@@ -523,12 +673,16 @@ fn one_wide() -> bool {
 /// lane by lane and the same sums in the same order (adding a zero force changes nothing,
 /// as the sums start at +0 and never become −0).
 #[inline(always)]
-fn body<S: Simd, const FOUR: bool>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+fn body<S: Simd, T: Simd32, const FOUR: bool>(
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    runs: &[Run],
+) {
     if s.index.len() <= SMALL {
-        return body_packed::<S, false, FOUR>(params, s, runs);
+        return body_packed::<S, T, false, FOUR>(params, s, runs);
     }
     if s.packed {
-        return body_packed::<S, true, FOUR>(params, s, runs);
+        return body_packed::<S, T, true, FOUR>(params, s, runs);
     }
     const IOTA: [Real; 4 * LANES] = {
         let mut out = [0.0; 4 * LANES];
@@ -860,7 +1014,7 @@ mod tests {
             let padded = sorted.px.len();
             sorted.fx = vec![0.0; padded];
             sorted.fy = vec![0.0; padded];
-            body_packed::<Portable, false, false>(&params, &mut sorted, &runs);
+            body_packed::<Portable, Portable32, false, false>(&params, &mut sorted, &runs);
             let want: Vec<(u64, u64)> = (0..n)
                 .map(|k| (sorted.fx[k].to_bits(), sorted.fy[k].to_bits()))
                 .collect();
@@ -873,6 +1027,61 @@ mod tests {
                     assert_eq!((g.x.to_bits(), g.y.to_bits()), want[k], "{level:?}, n {n}");
                 }
             }
+        }
+    }
+
+    /// The crowd settings' single precision: the same bits on every instruction set, and
+    /// each agent's force that of double precision to rounding, but for pairs at the limit
+    /// (kept by one precision, skipped by the other: each pushes about ε).
+    #[test]
+    fn single_precision_is_the_same_everywhere_and_near_double() {
+        use crate::config::NeighbourSearch;
+        let epsilon = 1e-3;
+        for (n, spread, speed) in [(600, 40.0, 1.0), (900, 20.0, 0.3), (300, 3.0, 2.0)] {
+            let (p, v) = crowd(n, spread);
+            let v: Vec<Vec2> = v.iter().map(|v| *v * speed).collect();
+            let double = SocialTermConfig {
+                pair_force_epsilon: epsilon,
+                search: NeighbourSearch::Cells,
+                ..SocialTermConfig::default()
+            };
+            let single = SocialTermConfig {
+                single_precision: true,
+                ..double.clone()
+            };
+            let mut want = vec![Vec2::ZERO; n];
+            let double = CorrectedSocial::new(&double);
+            social_corrected(&double, &p, &v, &mut PairSearch::default(), &mut want);
+            let params = CorrectedSocial::new(&single);
+            let mut search = PairSearch::default();
+            let mut first = vec![Vec2::ZERO; n];
+            social_corrected(&params, &p, &v, &mut search, &mut first);
+            let (mut sorted, runs) = search.runs_for_tests();
+            for level in Level::available() {
+                let mut got = vec![Vec2::ZERO; n];
+                apply_runs_on(level, &params, &mut sorted, &runs, &mut got);
+                for (g, f) in got.iter().zip(&first) {
+                    assert_eq!(
+                        (g.x.to_bits(), g.y.to_bits()),
+                        (f.x.to_bits(), f.y.to_bits())
+                    );
+                }
+            }
+            let mut errors: Vec<Real> = first
+                .iter()
+                .zip(&want)
+                .map(|(g, w)| (*g - *w).length())
+                .collect();
+            errors.sort_by(Real::total_cmp);
+            let largest = want.iter().map(|w| w.length()).fold(0.0, Real::max);
+            assert!(largest > 0.1, "n {n}: {largest}");
+            // Most agents within rounding; the worst within a few pairs at the limit.
+            assert!(
+                errors[n * 9 / 10] <= 1e-6 * largest,
+                "n {n}: {:?}",
+                &errors[n * 9 / 10..]
+            );
+            assert!(errors[n - 1] <= 4.0 * epsilon, "n {n}: {}", errors[n - 1]);
         }
     }
 
