@@ -6,7 +6,7 @@
 //! instruction set [`Simd32`]; only correctly rounded `+ − × ÷`, fused multiply-adds,
 //! comparisons and bit operations are used, and lanes never mix, so every instruction set
 //! gives the same bits (tested) whatever its width. Values come in as `f64` and are rounded
-//! to nearest once ([`Simd32::diff_f64`]).
+//! to nearest once ([`Simd32::pair_diffs`]).
 //!
 //! `exp` is Cody–Waite reduction and a degree-7 Taylor polynomial (truncation below 6e-9);
 //! `atan2` octant reduction and the Taylor series of atan(z)/z to z¹⁶ on |z| ≤ tan(π/8)
@@ -36,8 +36,25 @@ pub(crate) trait Simd32: Copy {
     fn splat(x: f32) -> Self::R;
     /// `xs[at..at + N]`.
     fn load(xs: &[f32], at: usize) -> Self::R;
-    /// `xs[at..at + N] − a`, each difference taken in `f64` and rounded to `f32` once.
-    fn diff_f64(xs: &[f64], at: usize, a: f64) -> Self::R;
+    /// For partners j at `at..at + N` of the `f64` columns `[px, py, vx, vy]` and agent i
+    /// at `own`: `p_i − p_j` (x, y), `v_j − v_i` (x, y) and their cross product, each taken
+    /// in `f64` (the cross product fused: `dx·uy − fl(dy·ux)` rounded once) and rounded to
+    /// `f32` once. By default lane by lane.
+    #[inline(always)]
+    fn pair_diffs(columns: [&[f64]; 4], at: usize, own: [f64; 4]) -> [Self::R; 5] {
+        let mut out = [[0.0f32; MAX_LANES32]; 5];
+        for l in 0..Self::N {
+            let dx = own[0] - columns[0][at + l];
+            let dy = own[1] - columns[1][at + l];
+            let ux = columns[2][at + l] - own[2];
+            let uy = columns[3][at + l] - own[3];
+            let cross = dx.mul_add(uy, -(dy * ux));
+            for (o, x) in out.iter_mut().zip([dx, dy, ux, uy, cross]) {
+                o[l] = x as f32;
+            }
+        }
+        out.map(|o| Self::load(&o, 0))
+    }
     /// Writes the lanes to `xs[at..at + N]`.
     fn store(r: Self::R, xs: &mut [f32], at: usize);
     /// Writes the lanes whose bit is set in `keep`, in lane order, to `xs[at..]`, one
@@ -147,10 +164,10 @@ impl<S: Simd32> F<S> {
     pub(crate) fn load(xs: &[f32], at: usize) -> Self {
         Self::new(S::load(xs, at))
     }
-    /// [`Simd32::diff_f64`].
+    /// [`Simd32::pair_diffs`].
     #[inline(always)]
-    pub(crate) fn diff_f64(xs: &[f64], at: usize, a: f64) -> Self {
-        Self::new(S::diff_f64(xs, at, a))
+    pub(crate) fn pair_diffs(columns: [&[f64]; 4], at: usize, own: [f64; 4]) -> [Self; 5] {
+        S::pair_diffs(columns, at, own).map(Self::new)
     }
     #[inline(always)]
     pub(crate) fn store(self, xs: &mut [f32], at: usize) {
@@ -371,11 +388,6 @@ impl Simd32 for Portable32 {
         xs[at..at + P32].try_into().expect("eight lanes")
     }
     #[inline(always)]
-    fn diff_f64(xs: &[f64], at: usize, a: f64) -> Self::R {
-        let xs = &xs[at..at + P32];
-        std::array::from_fn(|l| (xs[l] - a) as f32)
-    }
-    #[inline(always)]
     fn store(r: Self::R, xs: &mut [f32], at: usize) {
         xs[at..at + P32].copy_from_slice(&r);
     }
@@ -504,16 +516,6 @@ mod x86 {
             unsafe { _mm256_loadu_ps(xs.as_ptr()) }
         }
         #[inline(always)]
-        fn diff_f64(xs: &[f64], at: usize, a: f64) -> Self::R {
-            let xs = &xs[at..at + 8];
-            unsafe {
-                let a = _mm256_set1_pd(a);
-                let lo = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(xs.as_ptr()), a));
-                let hi = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(xs[4..].as_ptr()), a));
-                _mm256_set_m128(hi, lo)
-            }
-        }
-        #[inline(always)]
         fn store(r: Self::R, xs: &mut [f32], at: usize) {
             let xs = &mut xs[at..at + 8];
             unsafe { _mm256_storeu_ps(xs.as_mut_ptr(), r) }
@@ -632,19 +634,41 @@ mod x86 {
             unsafe { _mm512_loadu_ps(xs.as_ptr()) }
         }
         #[inline(always)]
-        fn diff_f64(xs: &[f64], at: usize, a: f64) -> Self::R {
-            let xs = &xs[at..at + 16];
-            unsafe {
-                let a = _mm512_set1_pd(a);
-                let lo = _mm512_cvtpd_ps(_mm512_sub_pd(_mm512_loadu_pd(xs.as_ptr()), a));
-                let hi = _mm512_cvtpd_ps(_mm512_sub_pd(_mm512_loadu_pd(xs[8..].as_ptr()), a));
-                _mm512_insertf32x8::<1>(_mm512_castps256_ps512(lo), hi)
-            }
-        }
-        #[inline(always)]
         fn store(r: Self::R, xs: &mut [f32], at: usize) {
             let xs = &mut xs[at..at + 16];
             unsafe { _mm512_storeu_ps(xs.as_mut_ptr(), r) }
+        }
+        #[inline(always)]
+        fn pair_diffs(columns: [&[f64]; 4], at: usize, own: [f64; 4]) -> [Self::R; 5] {
+            // Written out without closures: a closure's body would not be compiled for
+            // AVX-512 and would call each intrinsic out of line.
+            let [px, py, vx, vy] = columns;
+            let (px, py) = (&px[at..at + 16], &py[at..at + 16]);
+            let (vx, vy) = (&vx[at..at + 16], &vy[at..at + 16]);
+            unsafe {
+                let (ox, oy) = (_mm512_set1_pd(own[0]), _mm512_set1_pd(own[1]));
+                let (wx, wy) = (_mm512_set1_pd(own[2]), _mm512_set1_pd(own[3]));
+                let mut out = [_mm512_setzero_ps(); 5];
+                let mut halves = [[_mm256_setzero_ps(); 5]; 2];
+                for (h, half) in halves.iter_mut().enumerate() {
+                    let k = 8 * h;
+                    let dx = _mm512_sub_pd(ox, _mm512_loadu_pd(px[k..k + 8].as_ptr()));
+                    let dy = _mm512_sub_pd(oy, _mm512_loadu_pd(py[k..k + 8].as_ptr()));
+                    let ux = _mm512_sub_pd(_mm512_loadu_pd(vx[k..k + 8].as_ptr()), wx);
+                    let uy = _mm512_sub_pd(_mm512_loadu_pd(vy[k..k + 8].as_ptr()), wy);
+                    let cross = _mm512_fmsub_pd(dx, uy, _mm512_mul_pd(dy, ux));
+                    half[0] = _mm512_cvtpd_ps(dx);
+                    half[1] = _mm512_cvtpd_ps(dy);
+                    half[2] = _mm512_cvtpd_ps(ux);
+                    half[3] = _mm512_cvtpd_ps(uy);
+                    half[4] = _mm512_cvtpd_ps(cross);
+                }
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o =
+                        _mm512_insertf32x8::<1>(_mm512_castps256_ps512(halves[0][k]), halves[1][k]);
+                }
+                out
+            }
         }
         #[inline(always)]
         fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
@@ -850,11 +874,13 @@ mod tests {
         let xs: Vec<f64> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
         let ys: Vec<f64> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
         fn run<S: Simd32>(xs: &[f64], ys: &[f64]) -> Vec<u32> {
-            let mut out = vec![0.0f32; 3 * xs.len()];
+            let mut out = vec![0.0f32; 4 * xs.len()];
             let mut at = 0;
             while at < xs.len() {
-                let (x, y) = (F::<S>::diff_f64(xs, at, 0.0), F::<S>::diff_f64(ys, at, 0.0));
+                let own = [0.3, -1.7, 0.01, 2.5];
+                let [x, y, _, _, cross] = F::<S>::pair_diffs([xs, ys, ys, xs], at, own);
                 let n = xs.len();
+                cross.store(&mut out, 3 * n + at);
                 y.atan2(x).store(&mut out, at);
                 (-(x * x)).exp_nonpositive().store(&mut out, n + at);
                 (x * x + y * y + F::splat(1e-3))

@@ -409,32 +409,27 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]
     let iota = F::<T>::load(&IOTA, 0);
     let c = sp((params.gamma * params.max_exponent.max(0.0) * (1.0 + 1e-4)) as f32);
     let lambda = sp(params.lambda as f32);
-    // The pairs' p_i − p_j and v_j − v_i, then i and j.
-    let mut lanes = [[0.0f32; CAP + MAX_LANES32]; 6];
+    // The pairs' p_i − p_j and v_j − v_i, i and j, and (p_i − p_j) × (v_j − v_i).
+    let mut lanes = [[0.0f32; CAP + MAX_LANES32]; 7];
     let mut count = 0;
     for run in runs {
         let i = run.i as usize;
         let mut j = run.from as usize;
         let to = run.to as usize;
         let (i_lane, end) = (sp(i as f32), sp(to as f32));
+        let own = [s.px[i], s.py[i], s.vx[i], s.vy[i]];
         while j < to {
             let at = iota + sp(j as f32);
-            // p_j − p_i, negated exactly.
-            let d = [
-                -F::<T>::diff_f64(&s.px, j, s.px[i]),
-                -F::<T>::diff_f64(&s.py, j, s.py[i]),
-                F::<T>::diff_f64(&s.vx, j, s.vx[i]),
-                F::<T>::diff_f64(&s.vy, j, s.vy[i]),
-            ];
+            let d = F::<T>::pair_diffs([&s.px, &s.py, &s.vx, &s.vy], j, own);
             let dist_sq = d[0].mul_add(d[0], d[1] * d[1]);
             let speed = d[2].mul_add(d[2], d[3] * d[3]).sqrt();
             let r = c * lambda.mul_add(speed, sp(1.0));
             // Lanes past the run hold other agents or padding; NaN lanes fail.
             let keep = dist_sq.le(r * r).and(at.lt(end)).bits();
             i_lane.store(&mut lanes[4], count);
-            for (k, value) in [0, 1, 2, 3, 5]
+            for (k, value) in [0, 1, 2, 3, 5, 6]
                 .into_iter()
-                .zip([d[0], d[1], d[2], d[3], at])
+                .zip([d[0], d[1], d[2], d[3], at, d[4]])
             {
                 value.compress_store(keep, &mut lanes[k], count);
             }
@@ -463,7 +458,7 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]
 fn single_forces<T: Simd32>(
     p: &Params32,
     s: &mut Sorted,
-    lanes: &[[f32; 4 * LANES + MAX_LANES32]; 6],
+    lanes: &[[f32; 4 * LANES + MAX_LANES32]; 7],
     count: usize,
 ) {
     const CAP: usize = 4 * LANES;
@@ -473,7 +468,7 @@ fn single_forces<T: Simd32>(
     let mut at = 0;
     while at < count {
         let l = |k: usize| F::<T>::load(&lanes[k], at);
-        let g = geometry32(p, l(0), l(1), l(2), l(3));
+        let g = geometry32(p, [l(0), l(1), l(2), l(3), l(6)]);
         let f = force32(p, &g);
         f[0].store(&mut fx, at);
         f[1].store(&mut fy, at);

@@ -63,15 +63,16 @@ pub(crate) struct Geometry32<S: Simd32> {
     cos: F<S>,
 }
 
-/// The geometry and bounds of pairs with `p_i − p_j = (dx, dy)` and `v_j − v_i = (ux, uy)`,
-/// as `social_lanes::geometry_of` (no cut-off: the cell list has none).
+/// The geometry and bounds of pairs with `p_i − p_j = (dx, dy)` and `v_j − v_i = (ux, uy)`
+/// (`cross` their cross product), as `social_lanes::geometry_of` (no cut-off: the cell list
+/// has none), but for sin θ: `ê × t̂ = λ·(d × u)/(|d|·|w|)` from the cross product taken in
+/// `f64`, where `ê_x·t̂_y − ê_y·t̂_x` in `f32` would cancel to noise for nearly parallel
+/// vectors. The sideways term's sign jumps at θ = 0 (`−sign θ`: 0.1 m/s² for two
+/// pedestrians 1.7 m apart), so θ's sign must be that of double precision, however small θ.
 #[inline(always)]
 pub(crate) fn geometry32<S: Simd32>(
     p: &Params32,
-    dx: F<S>,
-    dy: F<S>,
-    ux: F<S>,
-    uy: F<S>,
+    [dx, dy, ux, uy, cross]: [F<S>; 5],
 ) -> Geometry32<S> {
     let s = F::<S>::splat;
     let zero = s(0.0);
@@ -90,7 +91,7 @@ pub(crate) fn geometry32<S: Simd32>(
     let (tx, ty) = (wx * inv_length, wy * inv_length);
     let b = s(p.gamma) * length;
     let radial = dist * inv_length * s(p.inv_gamma);
-    let sin = ex.mul_add(ty, -(ey * tx));
+    let sin = lambda * cross * inv * inv_length;
     let cos = ex.mul_add(tx, ey * ty);
     let theta_min = cos.lt(zero).select(
         s(std::f32::consts::PI) - s(std::f32::consts::FRAC_PI_2) * sin.abs(),
@@ -134,6 +135,37 @@ mod tests {
     use crate::numerics::lanes32::Portable32;
     use crate::{Real, Vec2};
 
+    /// Two pedestrians 1.7 m apart whose relative velocity is all but parallel to their
+    /// separation (θ = −4.3·10⁻⁹, met in the crowd room): the sideways push (0.11 m/s²
+    /// here) takes the sign of θ, which single precision must get as double does.
+    #[test]
+    fn nearly_parallel_pairs_push_sideways_as_in_double_precision() {
+        let params = CorrectedSocial::new(&SocialTermConfig::default());
+        let p32 = Params32::new(&params);
+        let pi = Vec2::new(60.58985362917823, 70.07871115755111);
+        let vi = Vec2::new(0.032658593197901445, -0.09691011934570168);
+        let pj = Vec2::new(58.924876410176424, 70.21308494649493);
+        let vj = Vec2::new(0.06031420274555385, -0.09914209752607121);
+        let want = params.pair(pi, vi, pj, vj).expect("the pair pushes");
+        let columns: Vec<[Real; 8]> = [pj.x, pj.y, vj.x, vj.y].iter().map(|c| [*c; 8]).collect();
+        let d = F::<Portable32>::pair_diffs(
+            [&columns[0], &columns[1], &columns[2], &columns[3]],
+            0,
+            [pi.x, pi.y, vi.x, vi.y],
+        );
+        let g = geometry32(&p32, d);
+        assert_eq!(g.pass.bits() & 1, 1);
+        let f = force32(&p32, &g);
+        let (mut x, mut y) = ([0.0f32; 8], [0.0f32; 8]);
+        f[0].store(&mut x, 0);
+        f[1].store(&mut y, 0);
+        let got = Vec2::new(Real::from(x[0]), Real::from(y[0]));
+        assert!(
+            (got - want).length() <= 1e-6 * want.length(),
+            "{got:?} against {want:?}"
+        );
+    }
+
     /// Every pair of a crowd through both precisions: the same pairs pass (but for those
     /// within rounding of the limit) and the forces agree to 10⁻⁵ of the largest.
     #[test]
@@ -158,9 +190,13 @@ mod tests {
                 let u = v[j] - v[i];
                 let lane = |x: Real| {
                     let xs = [x; 8];
-                    F::<Portable32>::diff_f64(&xs, 0, 0.0)
+                    F::<Portable32>::pair_diffs([&xs, &xs, &xs, &xs], 0, [0.0; 4])[2]
                 };
-                let g = geometry32(&p32, lane(d.x), lane(d.y), lane(u.x), lane(u.y));
+                let cross = d.x.mul_add(u.y, -(d.y * u.x));
+                let g = geometry32(
+                    &p32,
+                    [lane(d.x), lane(d.y), lane(u.x), lane(u.y), lane(cross)],
+                );
                 let got = (g.pass.bits() & 1 == 1).then(|| {
                     let f = force32(&p32, &g);
                     let (mut x, mut y) = ([0.0f32; 8], [0.0f32; 8]);
