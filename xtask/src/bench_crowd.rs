@@ -40,7 +40,8 @@ struct CrowdRow {
     candidate_pairs_per_agent: f64,
     candidate_pairs_per_s: f64,
     /// The largest difference, over agents, between the social force with the crowd's
-    /// skipping and with every pair (`pair_force_epsilon = 0`), m/s² (up to 10,000 agents).
+    /// settings (pairs skipped, single precision) and with every pair in double precision
+    /// (`pair_force_epsilon = 0`), m/s² (up to 10,000 agents).
     largest_skipped_force: Option<f64>,
     jupedsim_step_us: Option<f64>,
     speedup_vs_jupedsim: Option<f64>,
@@ -93,6 +94,8 @@ fn largest_skipped_force(sim: &Sim, c: &Crowd) -> Result<f64> {
     let scene = crowd_room(c.n, c.walking, SPEED);
     let mut cfg = config();
     cfg.social_force.pair_force_epsilon = 0.0;
+    // Every pair, in double precision: what the crowd settings approximate.
+    cfg.social_force.single_precision = false;
     let mut every = Sim::new(cfg, &scene.agents, &scene.groups, &scene.obstacles)?;
     every.set_state(sim.positions(), sim.velocities())?;
     every.compute_forces();
