@@ -22,8 +22,9 @@ use crate::numerics::social_lanes::Run;
 use crate::{Real, Vec2};
 
 /// The cells' side, in units of the reach of two agents at rest (`γ·M`): measured fastest
-/// on `cargo xtask bench socialforce --crowd` between 0.5 and 2 (docs/perf.md).
-const CELL_IN_REACHES: Real = 1.0;
+/// on the crowd room between 0.7 and 2 (docs/perf.md; 1.0 before the reach test, the
+/// vector cell tests and single precision made candidates cheaper than cell tests).
+const CELL_IN_REACHES: Real = 1.4;
 
 /// At most this many cells per agent: a sparse scene gets larger cells, not more memory.
 const MAX_CELLS_PER_AGENT: usize = 2;
