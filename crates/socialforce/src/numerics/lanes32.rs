@@ -17,6 +17,8 @@
 use std::marker::PhantomData;
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
+use crate::Real;
+
 /// The most lanes of any instruction set here (AVX-512's sixteen).
 pub(crate) const MAX_LANES32: usize = 16;
 
@@ -41,7 +43,7 @@ pub(crate) trait Simd32: Copy {
     /// in `f64` (the cross product fused: `dx·uy − fl(dy·ux)` rounded once) and rounded to
     /// `f32` once. By default lane by lane.
     #[inline(always)]
-    fn pair_diffs(columns: [&[f64]; 4], at: usize, own: [f64; 4]) -> [Self::R; 5] {
+    fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self::R; 5] {
         let mut out = [[0.0f32; MAX_LANES32]; 5];
         for l in 0..Self::N {
             let dx = own[0] - columns[0][at + l];
@@ -166,7 +168,7 @@ impl<S: Simd32> F<S> {
     }
     /// [`Simd32::pair_diffs`].
     #[inline(always)]
-    pub(crate) fn pair_diffs(columns: [&[f64]; 4], at: usize, own: [f64; 4]) -> [Self; 5] {
+    pub(crate) fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self; 5] {
         S::pair_diffs(columns, at, own).map(Self::new)
     }
     #[inline(always)]
@@ -492,6 +494,7 @@ mod x86 {
     //! slice of exactly the register's lanes.
 
     use super::{RSQRT_MAGIC32, Simd32};
+    use crate::Real;
     use std::arch::x86_64::*;
 
     /// AVX2 with FMA: eight lanes in one register.
@@ -639,7 +642,7 @@ mod x86 {
             unsafe { _mm512_storeu_ps(xs.as_mut_ptr(), r) }
         }
         #[inline(always)]
-        fn pair_diffs(columns: [&[f64]; 4], at: usize, own: [f64; 4]) -> [Self::R; 5] {
+        fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self::R; 5] {
             // Written out without closures: a closure's body would not be compiled for
             // AVX-512 and would call each intrinsic out of line.
             let [px, py, vx, vy] = columns;
@@ -818,7 +821,7 @@ mod tests {
         let mut worst = 0;
         for k in 0..=200_000 {
             let x = -(k as f32) * 86.9 / 200_000.0;
-            let want = (x as f64).exp() as f32;
+            let want = (x as Real).exp() as f32;
             worst = worst.max(ulps32(first(one(x).exp_nonpositive()), want));
         }
         assert!(worst <= 3, "{worst} ulp");
@@ -830,10 +833,10 @@ mod tests {
     fn atan2_is_within_a_few_ulp_of_f64_rounded() {
         let mut worst = 0;
         for k in 0..100_000 {
-            let a = std::f64::consts::TAU * k as f64 / 100_000.0 - std::f64::consts::PI;
+            let a = std::f64::consts::TAU * k as Real / 100_000.0 - std::f64::consts::PI;
             for r in [1e-3, 1.0, 7e4] {
                 let (y, x) = ((r * a.sin()) as f32, (r * a.cos()) as f32);
-                let want = (y as f64).atan2(x as f64) as f32;
+                let want = (y as Real).atan2(x as Real) as f32;
                 worst = worst.max(ulps32(first(one(y).atan2(one(x))), want));
             }
         }
@@ -853,7 +856,7 @@ mod tests {
             if !x.is_finite() || x > 1e30 {
                 break;
             }
-            let want = (1.0 / (x as f64).sqrt()) as f32;
+            let want = (1.0 / (x as Real).sqrt()) as f32;
             worst = worst.max(ulps32(first(one(x).rsqrt()), want));
         }
         assert!(worst <= 3, "{worst} ulp");
@@ -869,11 +872,11 @@ mod tests {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
+            (state >> 11) as Real / (1u64 << 53) as Real
         };
-        let xs: Vec<f64> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
-        let ys: Vec<f64> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
-        fn run<S: Simd32>(xs: &[f64], ys: &[f64]) -> Vec<u32> {
+        let xs: Vec<Real> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
+        let ys: Vec<Real> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
+        fn run<S: Simd32>(xs: &[Real], ys: &[Real]) -> Vec<u32> {
             let mut out = vec![0.0f32; 4 * xs.len()];
             let mut at = 0;
             while at < xs.len() {
@@ -891,11 +894,11 @@ mod tests {
             out.iter().map(|v| v.to_bits()).collect()
         }
         #[target_feature(enable = "avx2,fma")]
-        fn avx2(xs: &[f64], ys: &[f64]) -> Vec<u32> {
+        fn avx2(xs: &[Real], ys: &[Real]) -> Vec<u32> {
             run::<Avx2x8>(xs, ys)
         }
         #[target_feature(enable = "avx512f,avx512dq")]
-        fn avx512(xs: &[f64], ys: &[f64]) -> Vec<u32> {
+        fn avx512(xs: &[Real], ys: &[Real]) -> Vec<u32> {
             run::<Avx512x16>(xs, ys)
         }
         let want = run::<Portable32>(&xs, &ys);
