@@ -1,6 +1,7 @@
 //! `cargo xtask bench socialforce --crowd [--vs-jupedsim]`: the corrected profile at crowd
 //! scale (1,000 to 100,000 agents in a walled room, `socialforce::scenarios::crowd_room`),
-//! side by side with JuPedSim 1.4.2's `SocialForceModel` on the same agents and walls.
+//! side by side with JuPedSim 1.4.2's `SocialForceModel` on the same agents and walls,
+//! each crowd timed in JuPedSim right before groupnav.
 //!
 //! One iteration is one force evaluation and update of every agent, at JuPedSim's time
 //! step (0.01 s) for both. Two states: every agent at rest (JuPedSim's own benchmark) and
@@ -127,17 +128,18 @@ fn time(sim: &Sim, c: &Crowd) -> (Duration, u64) {
 
 pub(crate) fn run(max_agents: Option<usize>, passes: usize, vs: bool, json: bool) -> Result<()> {
     let list = crowds(max_agents, passes);
-    let jupedsim = if vs {
-        Some(time_jupedsim(&list)?)
-    } else {
-        None
-    };
     let mut rows = Vec::new();
     for c in &list {
+        // JuPedSim on this crowd just before groupnav, not every crowd's first: on a shared
+        // machine the load drifts over the minutes a whole pass takes.
+        let peer = if vs {
+            time_jupedsim(std::slice::from_ref(c))?.get(&c.name).copied()
+        } else {
+            None
+        };
         let sim = build(c)?;
         let (step, candidates) = time(&sim, c);
         let s = step.as_secs_f64();
-        let peer = jupedsim.as_ref().and_then(|j| j.get(&c.name).copied());
         let skipped = (c.n <= 10_000)
             .then(|| largest_skipped_force(&sim, c))
             .transpose()?;
