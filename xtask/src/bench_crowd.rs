@@ -133,7 +133,9 @@ pub(crate) fn run(max_agents: Option<usize>, passes: usize, vs: bool, json: bool
         // JuPedSim on this crowd just before groupnav, not every crowd's first: on a shared
         // machine the load drifts over the minutes a whole pass takes.
         let peer = if vs {
-            time_jupedsim(std::slice::from_ref(c))?.get(&c.name).copied()
+            time_jupedsim(std::slice::from_ref(c))?
+                .get(&c.name)
+                .copied()
         } else {
             None
         };
