@@ -233,20 +233,45 @@ impl CellSearch {
     /// arithmetic lane by lane (so the same answers).
     #[inline(always)]
     fn kept_lanes<S: Simd>(&self, own: &CellBox, base: usize, params: &CorrectedSocial) -> u32 {
-        let sp = V::<S>::splat;
-        let ld = |k: usize| V::<S>::load(&self.soa[k], base);
-        let zero = sp(0.0);
-        let gap = |lo_a: Real, hi_a: Real, lo_b: V<S>, hi_b: V<S>| {
-            (lo_b - sp(hi_a)).max(sp(lo_a) - hi_b).max(zero)
-        };
-        let dx = gap(own.p_min.x, own.p_max.x, ld(0), ld(2));
-        let dy = gap(own.p_min.y, own.p_max.y, ld(1), ld(3));
-        let gap_sq = dx * dx + dy * dy;
-        let spread = |lo_a: Real, hi_a: Real, lo_b: V<S>, hi_b: V<S>| {
+        // Helper functions, not closures: a closure's body would not be compiled for the
+        // caller's instruction set and would call each intrinsic out of line.
+        #[inline(always)]
+        fn gap<S: Simd>(lo_a: Real, hi_a: Real, lo_b: V<S>, hi_b: V<S>) -> V<S> {
+            let sp = V::<S>::splat;
+            (lo_b - sp(hi_a)).max(sp(lo_a) - hi_b).max(sp(0.0))
+        }
+        #[inline(always)]
+        fn spread<S: Simd>(lo_a: Real, hi_a: Real, lo_b: V<S>, hi_b: V<S>) -> V<S> {
+            let sp = V::<S>::splat;
             (sp(hi_a) - lo_b).abs().max((hi_b - sp(lo_a)).abs())
-        };
-        let ux = spread(own.v_min.x, own.v_max.x, ld(4), ld(6));
-        let uy = spread(own.v_min.y, own.v_max.y, ld(5), ld(7));
+        }
+        let sp = V::<S>::splat;
+        let soa = &self.soa;
+        let dx = gap::<S>(
+            own.p_min.x,
+            own.p_max.x,
+            V::<S>::load(&soa[0], base),
+            V::<S>::load(&soa[2], base),
+        );
+        let dy = gap::<S>(
+            own.p_min.y,
+            own.p_max.y,
+            V::<S>::load(&soa[1], base),
+            V::<S>::load(&soa[3], base),
+        );
+        let gap_sq = dx * dx + dy * dy;
+        let ux = spread::<S>(
+            own.v_min.x,
+            own.v_max.x,
+            V::<S>::load(&soa[4], base),
+            V::<S>::load(&soa[6], base),
+        );
+        let uy = spread::<S>(
+            own.v_min.y,
+            own.v_max.y,
+            V::<S>::load(&soa[5], base),
+            V::<S>::load(&soa[7], base),
+        );
         let c = params.gamma * params.max_exponent * SLACK;
         let r = sp(c) * (sp(params.lambda) * (ux * ux + uy * uy).sqrt() + sp(1.0));
         gap_sq.le(r * r).bits()

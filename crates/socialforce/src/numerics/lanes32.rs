@@ -501,6 +501,26 @@ mod x86 {
     #[derive(Debug, Clone, Copy)]
     pub(crate) struct Avx2x8;
 
+    /// For each 8-bit mask, the indices of its set bits in order, three bits each (lane k
+    /// of the compressed vector takes the k-th set bit; lanes past them take lane 0).
+    const COMPRESS8: [u32; 256] = {
+        let mut out = [0u32; 256];
+        let mut mask = 0;
+        while mask < 256 {
+            let (mut bit, mut k, mut packed) = (0, 0, 0u32);
+            while bit < 8 {
+                if mask & (1 << bit) != 0 {
+                    packed |= (bit as u32) << (3 * k);
+                    k += 1;
+                }
+                bit += 1;
+            }
+            out[mask] = packed;
+            mask += 1;
+        }
+        out
+    };
+
     /// AVX-512 (F and DQ): sixteen lanes in one register.
     #[derive(Debug, Clone, Copy)]
     pub(crate) struct Avx512x16;
@@ -522,6 +542,49 @@ mod x86 {
         fn store(r: Self::R, xs: &mut [f32], at: usize) {
             let xs = &mut xs[at..at + 8];
             unsafe { _mm256_storeu_ps(xs.as_mut_ptr(), r) }
+        }
+        #[inline(always)]
+        fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self::R; 5] {
+            // Two halves of four f64 lanes, each rounded to four f32 (`vcvtpd2ps` rounds to
+            // nearest, as `as f32` does). Written out without closures (see AVX-512's).
+            let [px, py, vx, vy] = columns;
+            let (px, py) = (&px[at..at + 8], &py[at..at + 8]);
+            let (vx, vy) = (&vx[at..at + 8], &vy[at..at + 8]);
+            unsafe {
+                let (ox, oy) = (_mm256_set1_pd(own[0]), _mm256_set1_pd(own[1]));
+                let (wx, wy) = (_mm256_set1_pd(own[2]), _mm256_set1_pd(own[3]));
+                let mut halves = [[_mm_setzero_ps(); 5]; 2];
+                for (h, half) in halves.iter_mut().enumerate() {
+                    let k = 4 * h;
+                    let dx = _mm256_sub_pd(ox, _mm256_loadu_pd(px[k..k + 4].as_ptr()));
+                    let dy = _mm256_sub_pd(oy, _mm256_loadu_pd(py[k..k + 4].as_ptr()));
+                    let ux = _mm256_sub_pd(_mm256_loadu_pd(vx[k..k + 4].as_ptr()), wx);
+                    let uy = _mm256_sub_pd(_mm256_loadu_pd(vy[k..k + 4].as_ptr()), wy);
+                    let cross = _mm256_fmsub_pd(dx, uy, _mm256_mul_pd(dy, ux));
+                    half[0] = _mm256_cvtpd_ps(dx);
+                    half[1] = _mm256_cvtpd_ps(dy);
+                    half[2] = _mm256_cvtpd_ps(ux);
+                    half[3] = _mm256_cvtpd_ps(uy);
+                    half[4] = _mm256_cvtpd_ps(cross);
+                }
+                let mut out = [_mm256_setzero_ps(); 5];
+                for (k, o) in out.iter_mut().enumerate() {
+                    *o = _mm256_set_m128(halves[1][k], halves[0][k]);
+                }
+                out
+            }
+        }
+        #[inline(always)]
+        fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
+            // AVX2 has no compress: the kept lanes' indices, three bits each, come from a
+            // table indexed by the mask, and one permutation moves them to the front.
+            let xs = &mut xs[at..at + 8];
+            unsafe {
+                let packed = _mm256_set1_epi32(COMPRESS8[(keep & 0xff) as usize] as i32);
+                let shifts = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
+                let idx = _mm256_and_si256(_mm256_srlv_epi32(packed, shifts), _mm256_set1_epi32(7));
+                _mm256_storeu_ps(xs.as_mut_ptr(), _mm256_permutevar8x32_ps(r, idx));
+            }
         }
         #[inline(always)]
         fn sqrt(a: Self::R) -> Self::R {
@@ -877,13 +940,21 @@ mod tests {
         let xs: Vec<Real> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
         let ys: Vec<Real> = (0..n).map(|_| (next() - 0.5) * 40.0).collect();
         fn run<S: Simd32>(xs: &[Real], ys: &[Real]) -> Vec<u32> {
-            let mut out = vec![0.0f32; 4 * xs.len()];
+            let n = xs.len();
+            let mut out = vec![0.0f32; 6 * n];
+            // Lanes kept by a mask of the values' signs, compressed one after another.
+            let mut kept = vec![0.0f32; n + MAX_LANES32];
+            let mut count = 0;
             let mut at = 0;
             while at < xs.len() {
                 let own = [0.3, -1.7, 0.01, 2.5];
-                let [x, y, _, _, cross] = F::<S>::pair_diffs([xs, ys, ys, xs], at, own);
-                let n = xs.len();
+                let [x, y, ux, uy, cross] = F::<S>::pair_diffs([xs, ys, ys, xs], at, own);
                 cross.store(&mut out, 3 * n + at);
+                ux.store(&mut out, 4 * n + at);
+                uy.store(&mut out, 5 * n + at);
+                let keep = x.lt(y).bits();
+                cross.compress_store(keep, &mut kept, count);
+                count += keep.count_ones() as usize;
                 y.atan2(x).store(&mut out, at);
                 (-(x * x)).exp_nonpositive().store(&mut out, n + at);
                 (x * x + y * y + F::splat(1e-3))
@@ -891,6 +962,7 @@ mod tests {
                     .store(&mut out, 2 * n + at);
                 at += S::N;
             }
+            out.extend_from_slice(&kept[..count]);
             out.iter().map(|v| v.to_bits()).collect()
         }
         #[target_feature(enable = "avx2,fma")]
