@@ -782,10 +782,46 @@ mod x86 {
         };
     }
 
+    /// For each 4-bit mask, the `f32` lane pairs of its set `f64` lanes in order (the
+    /// permutation of [`Simd::compress_store`] on AVX2; lanes past them take lane 0).
+    static COMPRESS4: [[u8; 8]; 16] = {
+        let mut out = [[0u8; 8]; 16];
+        let mut mask = 0;
+        while mask < 16 {
+            let (mut bit, mut k) = (0, 0);
+            while bit < 4 {
+                if mask & (1 << bit) != 0 {
+                    out[mask][2 * k] = 2 * bit as u8;
+                    out[mask][2 * k + 1] = 2 * bit as u8 + 1;
+                    k += 1;
+                }
+                bit += 1;
+            }
+            mask += 1;
+        }
+        out
+    };
+
     impl Simd for Avx2 {
         const N: usize = LANES;
         type R = [__m256d; 2];
         type K = [__m256d; 2];
+        #[inline(always)]
+        fn compress_store(r: Self::R, keep: u32, xs: &mut [Real], at: usize) {
+            // Each half's kept lanes moved to its front by one permutation from a table
+            // indexed by its four bits; the second half stored after the first's.
+            let low = keep & 0xf;
+            let second = at + low.count_ones() as usize;
+            for (half, bits, at) in [(r[0], low, at), (r[1], (keep >> 4) & 0xf, second)] {
+                let xs = &mut xs[at..at + 4];
+                unsafe {
+                    let bytes = &COMPRESS4[bits as usize];
+                    let idx = _mm256_cvtepu8_epi32(_mm_loadl_epi64(bytes.as_ptr().cast()));
+                    let moved = _mm256_permutevar8x32_ps(_mm256_castpd_ps(half), idx);
+                    _mm256_storeu_pd(xs.as_mut_ptr(), _mm256_castps_pd(moved));
+                }
+            }
+        }
         #[inline(always)]
         fn splat(x: Real) -> Self::R {
             unsafe { [_mm256_set1_pd(x); 2] }
@@ -1182,6 +1218,43 @@ mod tests {
                 ys[l],
                 xs[l]
             );
+        }
+    }
+
+    /// Every mask of eight lanes, compressed on each instruction set this processor has:
+    /// the kept lanes in order, as the portable loop through memory gives them.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn compress_store_keeps_the_set_lanes_in_order_on_every_level() {
+        fn run<S: Simd>() -> Vec<Real> {
+            let values: [Real; LANES] = std::array::from_fn(|l| l as Real + 0.25);
+            let mut out = Vec::new();
+            for keep in 0..(1u32 << LANES) {
+                let mut xs = [-1.0; 2 * LANES];
+                V::<S>::load(&values, 0).compress_store(keep, &mut xs, 3);
+                out.extend_from_slice(&xs[3..3 + keep.count_ones() as usize]);
+                // What lies before `at` is untouched.
+                assert!(xs[..3].iter().all(|&x| x == -1.0));
+            }
+            out
+        }
+        #[target_feature(enable = "avx2,fma")]
+        fn avx2() -> Vec<Real> {
+            run::<Avx2>()
+        }
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn avx512() -> Vec<Real> {
+            run::<Avx512>()
+        }
+        let want = run::<Portable>();
+        assert_eq!(want.len(), LANES << (LANES - 1));
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: detected above.
+            assert_eq!(unsafe { avx2() }, want, "AVX2");
+        }
+        if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq") {
+            // SAFETY: detected above.
+            assert_eq!(unsafe { avx512() }, want, "AVX-512");
         }
     }
 }

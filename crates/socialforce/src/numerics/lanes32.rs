@@ -501,21 +501,20 @@ mod x86 {
     #[derive(Debug, Clone, Copy)]
     pub(crate) struct Avx2x8;
 
-    /// For each 8-bit mask, the indices of its set bits in order, three bits each (lane k
-    /// of the compressed vector takes the k-th set bit; lanes past them take lane 0).
-    const COMPRESS8: [u32; 256] = {
-        let mut out = [0u32; 256];
+    /// For each 8-bit mask, the indices of its set bits in order, a byte each (lane k of
+    /// the compressed vector takes the k-th set bit; lanes past them take lane 0).
+    static COMPRESS8: [[u8; 8]; 256] = {
+        let mut out = [[0u8; 8]; 256];
         let mut mask = 0;
         while mask < 256 {
-            let (mut bit, mut k, mut packed) = (0, 0, 0u32);
+            let (mut bit, mut k) = (0, 0);
             while bit < 8 {
                 if mask & (1 << bit) != 0 {
-                    packed |= (bit as u32) << (3 * k);
+                    out[mask][k] = bit as u8;
                     k += 1;
                 }
                 bit += 1;
             }
-            out[mask] = packed;
             mask += 1;
         }
         out
@@ -576,13 +575,12 @@ mod x86 {
         }
         #[inline(always)]
         fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
-            // AVX2 has no compress: the kept lanes' indices, three bits each, come from a
-            // table indexed by the mask, and one permutation moves them to the front.
+            // AVX2 has no compress: the kept lanes' indices come from a table indexed by
+            // the mask, and one permutation moves them to the front.
             let xs = &mut xs[at..at + 8];
             unsafe {
-                let packed = _mm256_set1_epi32(COMPRESS8[(keep & 0xff) as usize] as i32);
-                let shifts = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
-                let idx = _mm256_and_si256(_mm256_srlv_epi32(packed, shifts), _mm256_set1_epi32(7));
+                let bytes = &COMPRESS8[(keep & 0xff) as usize];
+                let idx = _mm256_cvtepu8_epi32(_mm_loadl_epi64(bytes.as_ptr().cast()));
                 _mm256_storeu_ps(xs.as_mut_ptr(), _mm256_permutevar8x32_ps(r, idx));
             }
         }
