@@ -1,5 +1,6 @@
 //! Steps the crowd room (`socialforce::scenarios::crowd_room`) with the crowd settings and
-//! prints the median time per step: a quick way to profile the corrected profile at scale.
+//! prints the median (and fastest) time per step: a quick way to profile the corrected profile
+//! at scale.
 //!
 //! `cargo run --release -p socialforce --example crowd -- [AGENTS] [STEPS] [walking] [double]`
 //! (`double`: the pair forces in double precision, where the crowd settings take single).
@@ -40,9 +41,10 @@ fn main() -> Result<(), socialforce::Error> {
                 .fold(h, |h, c| (h ^ c.to_bits()).wrapping_mul(0x100_0000_01b3))
         });
     println!(
-        "{n} agents ({}): median {:.0} us per step over {steps} steps, {:.1} candidate pairs per agent, positions {digest:016x}",
+        "{n} agents ({}): median {:.0} us per step over {steps} steps (fastest {:.0}), {:.1} candidate pairs per agent, positions {digest:016x}",
         if walking { "walking" } else { "rest" },
         times[steps / 2],
+        times[0],
         sim.social_candidates() as f64 / n as f64
     );
     Ok(())

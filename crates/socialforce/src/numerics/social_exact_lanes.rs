@@ -33,10 +33,57 @@ pub(crate) struct Scratch {
     vx: Vec<Real>,
     vy: Vec<Real>,
     index: Vec<Real>,
+    /// A small crowd's pairs (i, j ≠ i) one after another, by i then j: `p_i`, `v_i`, `p_j`,
+    /// `v_j` by coordinate, padded to whole vectors of [`FLAT_PAD`] harmless pairs
+    /// (filled for at most [`FLAT_MAX`] agents).
+    flat: [Vec<Real>; 8],
 }
+
+/// Crowds of at most this many agents also get their pairs laid out one after another.
+const FLAT_MAX: usize = 32;
+
+/// The padding of the pair columns: the widest block.
+const FLAT_PAD: usize = 4 * LANES;
 
 impl Scratch {
     fn fill(&mut self, p: &[Vec2], v: &[Vec2]) {
+        self.fill_rows(p, v);
+        let n = p.len();
+        for column in &mut self.flat {
+            column.clear();
+        }
+        if n > FLAT_MAX {
+            return;
+        }
+        let [pix, piy, vix, viy, pjx, pjy, vjx, vjy] = &mut self.flat;
+        for i in 0..n {
+            for (j, (pj, vj)) in p.iter().zip(v).enumerate() {
+                if j == i {
+                    continue;
+                }
+                pix.push(p[i].x);
+                piy.push(p[i].y);
+                vix.push(v[i].x);
+                viy.push(v[i].y);
+                pjx.push(pj.x);
+                pjy.push(pj.y);
+                vjx.push(vj.x);
+                vjy.push(vj.y);
+            }
+        }
+        // Harmless pairs (1, 0.5) apart at rest: their forces are not summed.
+        let padded = pix.len().div_ceil(FLAT_PAD) * FLAT_PAD;
+        for (k, column) in self.flat.iter_mut().enumerate() {
+            let pad = match k {
+                4 => 1.0,
+                5 => 0.5,
+                _ => 0.0,
+            };
+            column.resize(padded, pad);
+        }
+    }
+
+    fn fill_rows(&mut self, p: &[Vec2], v: &[Vec2]) {
         let padded = p.len().div_ceil(4 * LANES) * 4 * LANES;
         let columns = [
             (&mut self.px, p, 0),
@@ -155,6 +202,20 @@ fn body<W: Simd, M: Simd, T: Simd>(
     t: &Tables,
     out: &mut [Vec2],
 ) {
+    // Lanes evaluated for `count` values: whole blocks of `W::N`, then the narrowest block
+    // that holds the rest.
+    let lanes = |count: usize| {
+        let rest = match count % W::N {
+            0 => 0,
+            r if r <= T::N => T::N,
+            r if r <= M::N => M::N,
+            _ => W::N,
+        };
+        count / W::N * W::N + rest
+    };
+    if n >= 2 && n <= FLAT_MAX && lanes(n * (n - 1)) < n * lanes(n) {
+        return body_flat::<W, M, T>(s, n, cfg, t, out);
+    }
     let mut f = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
     for (i, force) in out.iter_mut().enumerate().take(n) {
         let mut sum: (Real, Real) = (0.0, 0.0);
@@ -172,6 +233,69 @@ fn body<W: Simd, M: Simd, T: Simd>(
         }
         *force = Vec2::new(sum.0 * cfg.factor, sum.1 * cfg.factor);
     }
+}
+
+/// [`body`] over the pairs one after another ([`Scratch::flat`]): a small crowd whose rows
+/// would leave much of a vector empty (10 agents on AVX-512: 96 lanes for the 90 pairs
+/// instead of 16 a row, 160). Each agent's forces are added in increasing j as in `body`.
+#[inline(always)]
+fn body_flat<W: Simd, M: Simd, T: Simd>(
+    s: &Scratch,
+    n: usize,
+    cfg: &SocialTermConfig,
+    t: &Tables,
+    out: &mut [Vec2],
+) {
+    let pairs = n * (n - 1);
+    let mut f = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
+    // The agent whose pairs come next, how many of them are summed, and their sum.
+    let (mut i, mut done, mut sum) = (0, 0, (0.0, 0.0));
+    let mut at = 0;
+    while at < pairs {
+        let width = match pairs - at {
+            r if r >= W::N => W::N,
+            r if r <= T::N => T::N,
+            r if r <= M::N => M::N,
+            _ => W::N,
+        };
+        match width {
+            w if w == T::N => flat_block::<T>(s, at, cfg, t, &mut f),
+            w if w == M::N => flat_block::<M>(s, at, cfg, t, &mut f),
+            _ => flat_block::<W>(s, at, cfg, t, &mut f),
+        }
+        for l in 0..width.min(pairs - at) {
+            sum.0 += f.0[l];
+            sum.1 += f.1[l];
+            done += 1;
+            if done == n - 1 {
+                out[i] = Vec2::new(sum.0 * cfg.factor, sum.1 * cfg.factor);
+                (i, done, sum) = (i + 1, 0, (0.0, 0.0));
+            }
+        }
+        at += width;
+    }
+}
+
+/// The forces of the `S::N` pairs of [`Scratch::flat`] from `at` on, into `f`.
+#[inline(always)]
+fn flat_block<S: Simd>(
+    s: &Scratch,
+    at: usize,
+    cfg: &SocialTermConfig,
+    t: &Tables,
+    f: &mut ([Real; 4 * LANES], [Real; 4 * LANES]),
+) {
+    let l = |k: usize| V::<S>::load(&s.flat[k], at);
+    let (gx, gy) = pair(
+        (l(0), l(1)),
+        (l(2), l(3)),
+        (l(4), l(5)),
+        (l(6), l(7)),
+        cfg,
+        t,
+    );
+    gx.store(&mut f.0, 0);
+    gy.store(&mut f.1, 0);
 }
 
 /// Agent i against the `S::N` partners from `block` on: their forces added to `sum` in
@@ -261,7 +385,7 @@ mod tests {
     fn scenes() -> Vec<(Vec<Vec2>, Vec<Vec2>)> {
         let mut next = crate::numerics::exact_lanes::uniform(0x9e37_79b9_7f4a_7c15);
         let mut out = Vec::new();
-        for n in [1, 2, 3, 7, 8, 9, 16, 23, 40] {
+        for n in [1, 2, 3, 7, 8, 9, 16, 20, 23, 32, 33, 40] {
             let p: Vec<Vec2> = (0..n)
                 .map(|_| Vec2::new(20.0 * next() - 10.0, 20.0 * next() - 10.0))
                 .collect();
