@@ -52,27 +52,12 @@ impl Scratch {
         for column in &mut self.flat {
             column.clear();
         }
-        if n > FLAT_MAX {
+        if !(2..=FLAT_MAX).contains(&n) {
             return;
         }
-        let [pix, piy, vix, viy, pjx, pjy, vjx, vjy] = &mut self.flat;
-        for i in 0..n {
-            for (j, (pj, vj)) in p.iter().zip(v).enumerate() {
-                if j == i {
-                    continue;
-                }
-                pix.push(p[i].x);
-                piy.push(p[i].y);
-                vix.push(v[i].x);
-                viy.push(v[i].y);
-                pjx.push(pj.x);
-                pjy.push(pj.y);
-                vjx.push(vj.x);
-                vjy.push(vj.y);
-            }
-        }
-        // Harmless pairs (1, 0.5) apart at rest: their forces are not summed.
-        let padded = pix.len().div_ceil(FLAT_PAD) * FLAT_PAD;
+        // Harmless pairs (1, 0.5) apart at rest pad the columns: their forces are not summed.
+        let pairs = n * (n - 1);
+        let padded = pairs.div_ceil(FLAT_PAD) * FLAT_PAD;
         for (k, column) in self.flat.iter_mut().enumerate() {
             let pad = match k {
                 4 => 1.0,
@@ -80,6 +65,29 @@ impl Scratch {
                 _ => 0.0,
             };
             column.resize(padded, pad);
+        }
+        let rows = [&self.px, &self.py, &self.vx, &self.vy];
+        let (own, partners) = self.flat.split_at_mut(4);
+        // Element by element: a row is a few values, too short for a copy call.
+        for (column, row) in own.iter_mut().zip(rows) {
+            let mut k = 0;
+            for &x in &row[..n] {
+                for c in &mut column[k..k + n - 1] {
+                    *c = x;
+                }
+                k += n - 1;
+            }
+        }
+        for (column, row) in partners.iter_mut().zip(rows) {
+            let mut k = 0;
+            for i in 0..n {
+                for (j, &x) in row[..n].iter().enumerate() {
+                    if j != i {
+                        column[k] = x;
+                        k += 1;
+                    }
+                }
+            }
         }
     }
 
