@@ -136,14 +136,29 @@ def bench_socialforce(sizes=(5, 10, 20, 50, 100, 200), steps: int = 20, repeats:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--socialforce-only", action="store_true", help="only the simulator against PySocialForce"
+    )
+    parser.add_argument(
+        "--agents", type=int, nargs="+", default=[5, 10, 20, 50, 100, 200], help="crowd sizes"
+    )
+    parser.add_argument(
+        "--steps", type=int, default=20, help="simulator steps per sample (more: steadier)"
+    )
+    parser.add_argument("--repeats", type=int, default=5, help="samples per case (the median)")
     args = parser.parse_args(argv)
-    result: dict[str, Any] = {
-        "vector": bench_vector(),
-        "single": bench_single(),
-        "socialforce": bench_socialforce(),
-    }
+    result: dict[str, Any] = {}
+    if not args.socialforce_only:
+        result["vector"] = bench_vector()
+        result["single"] = bench_single()
+    result["socialforce"] = bench_socialforce(
+        sizes=tuple(args.agents), steps=args.steps, repeats=args.repeats
+    )
     if args.json:
         print(json.dumps(result, indent=2))
+        return
+    if args.socialforce_only:
+        _print_socialforce(result["socialforce"])
         return
     v = result["vector"]
     print(
@@ -152,7 +167,11 @@ def main(argv=None) -> None:
         f"{v['groupnav_steps_per_s'] / v['sync_vector_env_steps_per_s']:.1f}x)"
     )
     print(f"single env step from Python: {result['single']['step_us']:.1f} us")
-    for row in result["socialforce"]:
+    _print_socialforce(result["socialforce"])
+
+
+def _print_socialforce(rows: list) -> None:
+    for row in rows:
         line = (
             f"socialforce {row['agents']:4d} agents: pysocialforce profile "
             f"{row['groupnav_step_once_us']:8.1f} us/step, corrected "
