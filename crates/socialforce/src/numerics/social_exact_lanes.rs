@@ -37,6 +37,8 @@ pub(crate) struct Scratch {
     /// `v_j` by coordinate, padded to whole vectors of [`FLAT_PAD`] harmless pairs
     /// (filled for at most [`FLAT_MAX`] agents).
     flat: [Vec<Real>; 8],
+    /// The crowd size `flat` was padded for.
+    flat_agents: usize,
 }
 
 /// Crowds of at most this many agents also get their pairs laid out one after another.
@@ -49,22 +51,24 @@ impl Scratch {
     fn fill(&mut self, p: &[Vec2], v: &[Vec2]) {
         self.fill_rows(p, v);
         let n = p.len();
-        for column in &mut self.flat {
-            column.clear();
-        }
         if !(2..=FLAT_MAX).contains(&n) {
             return;
         }
-        // Harmless pairs (1, 0.5) apart at rest pad the columns: their forces are not summed.
+        // Harmless pairs (1, 0.5) apart at rest pad the columns (their forces are not
+        // summed), written when the crowd's size changes: the pairs overwrite the rest.
         let pairs = n * (n - 1);
         let padded = pairs.div_ceil(FLAT_PAD) * FLAT_PAD;
-        for (k, column) in self.flat.iter_mut().enumerate() {
-            let pad = match k {
-                4 => 1.0,
-                5 => 0.5,
-                _ => 0.0,
-            };
-            column.resize(padded, pad);
+        if self.flat_agents != n {
+            for (k, column) in self.flat.iter_mut().enumerate() {
+                let pad = match k {
+                    4 => 1.0,
+                    5 => 0.5,
+                    _ => 0.0,
+                };
+                column.clear();
+                column.resize(padded, pad);
+            }
+            self.flat_agents = n;
         }
         let rows = [&self.px, &self.py, &self.vx, &self.vy];
         let (own, partners) = self.flat.split_at_mut(4);
@@ -79,13 +83,13 @@ impl Scratch {
             }
         }
         for (column, row) in partners.iter_mut().zip(rows) {
-            let mut k = 0;
-            for i in 0..n {
-                for (j, &x) in row[..n].iter().enumerate() {
-                    if j != i {
-                        column[k] = x;
-                        k += 1;
-                    }
+            for (i, pairs) in column[..pairs].chunks_exact_mut(n - 1).enumerate() {
+                let (before, after) = pairs.split_at_mut(i);
+                for (c, &x) in before.iter_mut().zip(&row[..i]) {
+                    *c = x;
+                }
+                for (c, &x) in after.iter_mut().zip(&row[i + 1..n]) {
+                    *c = x;
                 }
             }
         }
