@@ -225,7 +225,7 @@ fn body<W: Simd, M: Simd, T: Simd>(
         };
         count / W::N * W::N + rest
     };
-    if n >= 2 && n <= FLAT_MAX && lanes(n * (n - 1)) < n * lanes(n) {
+    if (2..=FLAT_MAX).contains(&n) && lanes(n * (n - 1)) < n * lanes(n) {
         return body_flat::<W, M, T>(s, n, cfg, t, out);
     }
     let mut f = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
