@@ -35,7 +35,7 @@ pub(crate) struct Scratch {
     index: Vec<Real>,
     /// A small crowd's pairs (i, j ≠ i) one after another, by i then j: `p_i`, `v_i`, `p_j`,
     /// `v_j` by coordinate, padded to whole vectors of [`FLAT_PAD`] harmless pairs
-    /// (filled for at most [`FLAT_MAX`] agents).
+    /// (filled only when [`body`] takes this layout, for at most [`FLAT_MAX`] agents).
     flat: [Vec<Real>; 8],
     /// The crowd size `flat` was padded for.
     flat_agents: usize,
@@ -48,12 +48,9 @@ const FLAT_MAX: usize = 32;
 const FLAT_PAD: usize = 4 * LANES;
 
 impl Scratch {
-    fn fill(&mut self, p: &[Vec2], v: &[Vec2]) {
-        self.fill_rows(p, v);
-        let n = p.len();
-        if !(2..=FLAT_MAX).contains(&n) {
-            return;
-        }
+    /// Lays out the pairs of the `n` agents of the rows one after another
+    /// ([`Scratch::flat`]), for [`body_flat`].
+    fn fill_flat(&mut self, n: usize) {
         // Harmless pairs (1, 0.5) apart at rest pad the columns (their forces are not
         // summed), written when the crowd's size changes: the pairs overwrite the rest.
         let pairs = n * (n - 1);
@@ -74,12 +71,8 @@ impl Scratch {
         let (own, partners) = self.flat.split_at_mut(4);
         // Element by element: a row is a few values, too short for a copy call.
         for (column, row) in own.iter_mut().zip(rows) {
-            let mut k = 0;
-            for &x in &row[..n] {
-                for c in &mut column[k..k + n - 1] {
-                    *c = x;
-                }
-                k += n - 1;
+            for (pairs, &x) in column[..pairs].chunks_exact_mut(n - 1).zip(&row[..n]) {
+                pairs.fill(x);
             }
         }
         for (column, row) in partners.iter_mut().zip(rows) {
@@ -95,7 +88,7 @@ impl Scratch {
         }
     }
 
-    fn fill_rows(&mut self, p: &[Vec2], v: &[Vec2]) {
+    fn fill(&mut self, p: &[Vec2], v: &[Vec2]) {
         let padded = p.len().div_ceil(4 * LANES) * 4 * LANES;
         let columns = [
             (&mut self.px, p, 0),
@@ -165,7 +158,7 @@ pub(crate) fn social_pysocialforce_on(
 /// either way (the arithmetic is lane by lane; tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+fn body_avx2(s: &mut Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
     if cfg!(debug_assertions) {
         body::<Avx2, Avx2, Avx2>(s, n, cfg, t, out)
     } else {
@@ -176,7 +169,7 @@ fn body_avx2(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mu
 /// See [`body_avx2`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq")]
-fn body_avx512(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+fn body_avx512(s: &mut Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
     if cfg!(debug_assertions) {
         body::<Avx512, Avx512, Avx512>(s, n, cfg, t, out)
     } else {
@@ -188,14 +181,20 @@ fn body_avx512(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &
 /// stack).
 #[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "avx2,fma")]
-fn body_avx2_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+fn body_avx2_wide(s: &mut Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
     body::<Two<Avx2>, Two<Avx2>, Avx2>(s, n, cfg, t, out)
 }
 
 /// See [`body_avx2_wide`].
 #[cfg(all(test, target_arch = "x86_64"))]
 #[target_feature(enable = "avx512f,avx512dq")]
-fn body_avx512_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, out: &mut [Vec2]) {
+fn body_avx512_wide(
+    s: &mut Scratch,
+    n: usize,
+    cfg: &SocialTermConfig,
+    t: &Tables,
+    out: &mut [Vec2],
+) {
     body::<Two<Two<Avx512>>, Two<Avx512>, Avx512>(s, n, cfg, t, out)
 }
 
@@ -208,7 +207,7 @@ fn body_avx512_wide(s: &Scratch, n: usize, cfg: &SocialTermConfig, t: &Tables, o
 /// in any block (the arithmetic is lane by lane).
 #[inline(always)]
 fn body<W: Simd, M: Simd, T: Simd>(
-    s: &Scratch,
+    s: &mut Scratch,
     n: usize,
     cfg: &SocialTermConfig,
     t: &Tables,
@@ -217,15 +216,16 @@ fn body<W: Simd, M: Simd, T: Simd>(
     // Lanes evaluated for `count` values: whole blocks of `W::N`, then the narrowest block
     // that holds the rest.
     let lanes = |count: usize| {
-        let rest = match count % W::N {
-            0 => 0,
-            r if r <= T::N => T::N,
-            r if r <= M::N => M::N,
-            _ => W::N,
-        };
-        count / W::N * W::N + rest
+        let rest = count % W::N;
+        count - rest
+            + if rest == 0 {
+                0
+            } else {
+                block_width::<W, M, T>(rest)
+            }
     };
     if (2..=FLAT_MAX).contains(&n) && lanes(n * (n - 1)) < n * lanes(n) {
+        s.fill_flat(n);
         return body_flat::<W, M, T>(s, n, cfg, t, out);
     }
     let mut f = ([0.0; 4 * LANES], [0.0; 4 * LANES]);
@@ -247,6 +247,18 @@ fn body<W: Simd, M: Simd, T: Simd>(
     }
 }
 
+/// The block for `rest` values: `W::N` while they fill one, else the narrowest of `T`, `M`
+/// and `W` that holds them.
+#[inline(always)]
+fn block_width<W: Simd, M: Simd, T: Simd>(rest: usize) -> usize {
+    match rest {
+        r if r >= W::N => W::N,
+        r if r <= T::N => T::N,
+        r if r <= M::N => M::N,
+        _ => W::N,
+    }
+}
+
 /// [`body`] over the pairs one after another ([`Scratch::flat`]): a small crowd whose rows
 /// would leave much of a vector empty (10 agents on AVX-512: 96 lanes for the 90 pairs
 /// instead of 16 a row, 160). Each agent's forces are added in increasing j as in `body`.
@@ -264,12 +276,7 @@ fn body_flat<W: Simd, M: Simd, T: Simd>(
     let (mut i, mut done, mut sum) = (0, 0, (0.0, 0.0));
     let mut at = 0;
     while at < pairs {
-        let width = match pairs - at {
-            r if r >= W::N => W::N,
-            r if r <= T::N => T::N,
-            r if r <= M::N => M::N,
-            _ => W::N,
-        };
+        let width = block_width::<W, M, T>(pairs - at);
         match width {
             w if w == T::N => flat_block::<T>(s, at, cfg, t, &mut f),
             w if w == M::N => flat_block::<M>(s, at, cfg, t, &mut f),
@@ -460,11 +467,11 @@ mod tests {
                         match level {
                             // SAFETY: the level is available on this processor.
                             Level::Avx2 => unsafe {
-                                body_avx2_wide(&scratch, n, &cfg, t, &mut got)
+                                body_avx2_wide(&mut scratch, n, &cfg, t, &mut got)
                             },
                             // SAFETY: as above.
                             Level::Avx512 => unsafe {
-                                body_avx512_wide(&scratch, n, &cfg, t, &mut got)
+                                body_avx512_wide(&mut scratch, n, &cfg, t, &mut got)
                             },
                             Level::Portable => continue,
                         }
