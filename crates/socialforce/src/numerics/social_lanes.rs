@@ -36,7 +36,8 @@ pub(crate) struct Sorted {
     vy: Vec<Real>,
     fx: Vec<Real>,
     fy: Vec<Real>,
-    /// Evaluate pairs packed eight to a vector ([`body_packed`]), for short runs.
+    /// The runs are the cell list's, short: their pairs are packed into vectors
+    /// ([`body_prefiltered`], [`body_single`]) rather than taken an agent at a time.
     pub(crate) packed: bool,
 }
 
@@ -219,6 +220,28 @@ fn cell_runs_avx512(s: &mut CellSearch, p: &CorrectedSocial, g: Grid, runs: &mut
     s.all_cell_runs::<crate::numerics::lanes::Avx512>(p, g, runs)
 }
 
+/// 0, 1, 2, …: each lane's offset from a vector's first candidate.
+const IOTA: [Real; 4 * LANES] = {
+    let mut out = [0.0; 4 * LANES];
+    let mut k = 0;
+    while k < 4 * LANES {
+        out[k] = k as Real;
+        k += 1;
+    }
+    out
+};
+
+/// [`IOTA`] in `f32`.
+const IOTA32: [f32; MAX_LANES32] = {
+    let mut out = [0.0; MAX_LANES32];
+    let mut k = 0;
+    while k < MAX_LANES32 {
+        out[k] = k as f32;
+        k += 1;
+    }
+    out
+};
+
 /// Crowds of at most this many agents go eight pairs at a time ([`body_packed`]) rather than
 /// eight candidates of one agent: their runs are shorter than a vector. The choice depends
 /// on the crowd's size only, never on the processor.
@@ -226,21 +249,11 @@ const SMALL: usize = 8;
 
 /// Every pair of every run laid out side by side, eight pairs per vector (copied into lane
 /// arrays, 32 pairs at a time), each force applied to its two agents in pair order: for
-/// crowds so small or runs so short (the cell list's) that one agent's candidates would
-/// leave most lanes of a vector empty.
+/// crowds so small that one agent's candidates would leave most lanes of a vector empty
+/// (the cell list's short runs are packed too, by [`body_prefiltered`] and
+/// [`body_single`]).
 #[inline(always)]
-fn body_packed<S: Simd, T: Simd32, const COMPACT: bool, const FOUR: bool>(
-    params: &CorrectedSocial,
-    s: &mut Sorted,
-    runs: &[Run],
-) {
-    if COMPACT {
-        // Indices travel as f32 in single precision: exact below 2²⁴.
-        if params.single && s.index.len() < 1 << 24 {
-            return body_single::<T>(params, s, runs);
-        }
-        return body_prefiltered::<S, FOUR>(params, s, runs);
-    }
+fn body_packed<S: Simd>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     const CAP: usize = 4 * LANES;
     let mut ids = [(0u32, 0u32); CAP];
     let mut lanes = [[0.0 as Real; CAP + LANES]; 8];
@@ -282,12 +295,12 @@ fn body_packed<S: Simd, T: Simd32, const COMPACT: bool, const FOUR: bool>(
     }
 }
 
-/// [`body_packed`] for the cell list's runs, whose candidates mostly fail the bound (a
-/// crowd's pass one time in four or five): each vector of a run's candidates first goes
-/// through [`within_reach`], a cheap necessary condition of the bound, and only those
-/// that meet it are copied into the lanes, packed (`vcompresspd` on AVX-512), for the
-/// whole geometry. The candidates left out would have failed the bound and added +0:
-/// the same forces, the same sums in the same order, the same bits.
+/// Pairs packed as in [`body_packed`], for the cell list's runs, whose candidates mostly
+/// fail the bound (a crowd's pass one time in four or five): each vector of a run's
+/// candidates first goes through [`within_reach`], a cheap necessary condition of the
+/// bound, and only those that meet it are copied into the lanes, packed (`vcompresspd` on
+/// AVX-512), for the whole geometry. The candidates left out would have failed the bound
+/// and added +0: the same forces, the same sums in the same order, the same bits.
 #[inline(always)]
 fn body_prefiltered<S: Simd, const FOUR: bool>(
     params: &CorrectedSocial,
@@ -295,15 +308,6 @@ fn body_prefiltered<S: Simd, const FOUR: bool>(
     runs: &[Run],
 ) {
     const CAP: usize = 4 * LANES;
-    const IOTA: [Real; LANES] = {
-        let mut out = [0.0; LANES];
-        let mut k = 0;
-        while k < LANES {
-            out[k] = k as Real;
-            k += 1;
-        }
-        out
-    };
     let iota = V::<S>::load(&IOTA, 0);
     let reach = Reach::new(params);
     // The pairs' p_i − p_j and v_j − v_i, then i and j (as f64: exact below 2⁵³).
@@ -395,18 +399,9 @@ fn prefiltered_forces<S: Simd, const FOUR: bool>(
 #[inline(always)]
 fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     const CAP: usize = 4 * LANES;
-    const IOTA: [f32; MAX_LANES32] = {
-        let mut out = [0.0; MAX_LANES32];
-        let mut k = 0;
-        while k < MAX_LANES32 {
-            out[k] = k as f32;
-            k += 1;
-        }
-        out
-    };
     let p32 = Params32::new(params);
     let sp = F::<T>::splat;
-    let iota = F::<T>::load(&IOTA, 0);
+    let iota = F::<T>::load(&IOTA32, 0);
     let c = sp((params.gamma * params.max_exponent.max(0.0) * (1.0 + 1e-4)) as f32);
     let lambda = sp(params.lambda as f32);
     // The pairs' p_i − p_j and v_j − v_i, i and j, and (p_i − p_j) × (v_j − v_i).
@@ -674,20 +669,15 @@ fn body<S: Simd, T: Simd32, const FOUR: bool>(
     runs: &[Run],
 ) {
     if s.index.len() <= SMALL {
-        return body_packed::<S, T, false, FOUR>(params, s, runs);
+        return body_packed::<S>(params, s, runs);
     }
     if s.packed {
-        return body_packed::<S, T, true, FOUR>(params, s, runs);
-    }
-    const IOTA: [Real; 4 * LANES] = {
-        let mut out = [0.0; 4 * LANES];
-        let mut k = 0;
-        while k < 4 * LANES {
-            out[k] = k as Real;
-            k += 1;
+        // The cell list's runs. Indices travel as f32 in single precision: exact below 2²⁴.
+        if params.single && s.index.len() < 1 << 24 {
+            return body_single::<T>(params, s, runs);
         }
-        out
-    };
+        return body_prefiltered::<S, FOUR>(params, s, runs);
+    }
     let iota4 = V::<Two<Two<S>>>::load(&IOTA, 0);
     let iota2 = V::<Two<S>>::load(&IOTA, 0);
     let iota = V::<S>::load(&IOTA, 0);
@@ -1009,7 +999,7 @@ mod tests {
             let padded = sorted.px.len();
             sorted.fx = vec![0.0; padded];
             sorted.fy = vec![0.0; padded];
-            body_packed::<Portable, Portable32, false, false>(&params, &mut sorted, &runs);
+            body_packed::<Portable>(&params, &mut sorted, &runs);
             let want: Vec<(u64, u64)> = (0..n)
                 .map(|k| (sorted.fx[k].to_bits(), sorted.fy[k].to_bits()))
                 .collect();
