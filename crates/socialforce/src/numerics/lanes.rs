@@ -115,13 +115,7 @@ pub(crate) trait Simd: Copy {
     fn compress_store(r: Self::R, keep: u32, xs: &mut [Real], at: usize) {
         let mut buf = [0.0; 4 * LANES];
         Self::store(r, &mut buf, 0);
-        let mut bits = keep;
-        let mut n = at;
-        while bits != 0 {
-            xs[n] = buf[bits.trailing_zeros() as usize];
-            bits &= bits - 1;
-            n += 1;
-        }
+        compress_lanes(&buf, keep, xs, at);
     }
     /// `p·2ᵏ` for integral `k` in [−1010, 0] and `p` in [½, 2]: exact, as the result is
     /// normal. By default `2ᵏ` is put into the exponent bits and multiplied; AVX-512 has
@@ -133,6 +127,19 @@ pub(crate) trait Simd: Copy {
             p,
             Self::shl52(Self::add(k, Self::splat(6_755_399_441_055_744.0 + 1023.0))),
         )
+    }
+}
+
+/// The lanes of `lanes` whose bit is set in `keep`, in lane order, written one after
+/// another to `xs[at..]`: [`Simd::compress_store`] lane by lane (and its `f32` twin's).
+#[inline(always)]
+pub(crate) fn compress_lanes<T: Copy>(lanes: &[T], keep: u32, xs: &mut [T], at: usize) {
+    let mut bits = keep;
+    let mut n = at;
+    while bits != 0 {
+        xs[n] = lanes[bits.trailing_zeros() as usize];
+        bits &= bits - 1;
+        n += 1;
     }
 }
 

@@ -67,13 +67,7 @@ pub(crate) trait Simd32: Copy {
     fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
         let mut buf = [0.0; MAX_LANES32];
         Self::store(r, &mut buf, 0);
-        let mut bits = keep;
-        let mut n = at;
-        while bits != 0 {
-            xs[n] = buf[bits.trailing_zeros() as usize];
-            bits &= bits - 1;
-            n += 1;
-        }
+        crate::numerics::lanes::compress_lanes(&buf, keep, xs, at);
     }
     fn sqrt(a: Self::R) -> Self::R;
     fn add(a: Self::R, b: Self::R) -> Self::R;
