@@ -34,6 +34,11 @@ pub(crate) struct Args {
     /// the same agents and walls.
     #[arg(long, requires = "crowd")]
     vs_jupedsim: bool,
+    /// With `--crowd`: the numbers of threads to time groupnav on, each crowd on each (the
+    /// crowd settings work on chunks of a large crowd on rayon's threads, with the same
+    /// results on any number; JuPedSim runs on one).
+    #[arg(long, requires = "crowd", value_delimiter = ',', default_value = "1")]
+    threads: Vec<usize>,
     /// Only cases whose name contains this.
     #[arg(long)]
     filter: Option<String>,
@@ -70,6 +75,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
                 args.max_agents,
                 args.passes,
                 args.vs_jupedsim,
+                &args.threads,
                 args.json,
             );
         }

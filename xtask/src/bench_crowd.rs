@@ -33,6 +33,8 @@ const SPEED: f64 = 1.3;
 #[derive(Serialize)]
 struct CrowdRow {
     case: String,
+    /// Threads groupnav ran on (JuPedSim: one).
+    threads: usize,
     n_agents: usize,
     walking: bool,
     samples: usize,
@@ -126,7 +128,20 @@ fn time(sim: &Sim, c: &Crowd) -> (Duration, u64) {
     (groupnav_benches::median(&times), candidates)
 }
 
-pub(crate) fn run(max_agents: Option<usize>, passes: usize, vs: bool, json: bool) -> Result<()> {
+pub(crate) fn run(
+    max_agents: Option<usize>,
+    passes: usize,
+    vs: bool,
+    threads: &[usize],
+    json: bool,
+) -> Result<()> {
+    let pools = threads
+        .iter()
+        .map(|&t| {
+            anyhow::ensure!(t > 0, "--threads: {t} is not a number of threads");
+            Ok((t, rayon::ThreadPoolBuilder::new().num_threads(t).build()?))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let list = crowds(max_agents, passes);
     let mut rows = Vec::new();
     for c in &list {
@@ -140,26 +155,29 @@ pub(crate) fn run(max_agents: Option<usize>, passes: usize, vs: bool, json: bool
             None
         };
         let sim = build(c)?;
-        let (step, candidates) = time(&sim, c);
-        let s = step.as_secs_f64();
         let skipped = (c.n <= 10_000)
             .then(|| largest_skipped_force(&sim, c))
             .transpose()?;
-        rows.push(CrowdRow {
-            case: c.name.clone(),
-            n_agents: c.n,
-            walking: c.walking,
-            samples: c.samples,
-            median_step_us: s * 1e6,
-            ns_per_agent: s * 1e9 / c.n as f64,
-            candidate_pairs_per_agent: candidates as f64 / c.n as f64,
-            candidate_pairs_per_s: candidates as f64 / s,
-            largest_skipped_force: skipped,
-            jupedsim_step_us: peer.map(|p| p * 1e6),
-            speedup_vs_jupedsim: peer.map(|p| p / s),
-        });
-        if !json {
-            print_row(rows.last().expect("just pushed"), rows.len() == 1);
+        for (threads, pool) in &pools {
+            let (step, candidates) = pool.install(|| time(&sim, c));
+            let s = step.as_secs_f64();
+            rows.push(CrowdRow {
+                case: c.name.clone(),
+                threads: *threads,
+                n_agents: c.n,
+                walking: c.walking,
+                samples: c.samples,
+                median_step_us: s * 1e6,
+                ns_per_agent: s * 1e9 / c.n as f64,
+                candidate_pairs_per_agent: candidates as f64 / c.n as f64,
+                candidate_pairs_per_s: candidates as f64 / s,
+                largest_skipped_force: skipped,
+                jupedsim_step_us: peer.map(|p| p * 1e6),
+                speedup_vs_jupedsim: peer.map(|p| p / s),
+            });
+            if !json {
+                print_row(rows.last().expect("just pushed"), rows.len() == 1);
+            }
         }
     }
     if json {
@@ -171,8 +189,9 @@ pub(crate) fn run(max_agents: Option<usize>, passes: usize, vs: bool, json: bool
 fn print_row(r: &CrowdRow, header: bool) {
     if header {
         println!(
-            "{:<22} {:>7} {:>12} {:>10} {:>12} {:>13} {:>14} {:>9}",
+            "{:<22} {:>7} {:>7} {:>12} {:>10} {:>12} {:>13} {:>14} {:>9}",
             "case",
+            "threads",
             "samples",
             "step (µs)",
             "ns/agent",
@@ -192,8 +211,9 @@ fn print_row(r: &CrowdRow, header: bool) {
         .largest_skipped_force
         .map_or("-".to_owned(), |v| format!("{v:.1e}"));
     println!(
-        "{:<22} {:>7} {:>12.1} {:>10.1} {:>12.1} {:>13} {:>14} {:>9}",
+        "{:<22} {:>7} {:>7} {:>12.1} {:>10.1} {:>12.1} {:>13} {:>14} {:>9}",
         r.case,
+        r.threads,
         r.samples,
         r.median_step_us,
         r.ns_per_agent,

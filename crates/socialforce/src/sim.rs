@@ -12,6 +12,7 @@ use crate::forces::social::{self, CorrectedSocial};
 use crate::forces::wall_cells::WallCells;
 use crate::forces::{desired, fast_norm, hypot, normalize_with, obstacle};
 use crate::numerics::social_exact_lanes;
+use crate::numerics::{chunked, chunked2, parallel};
 use crate::{Error, Real, Result, Vec2};
 
 /// One agent's initial state.
@@ -312,31 +313,48 @@ impl Sim {
     /// within the stop distance of its goal; the position moves with the new velocity
     /// (semi-implicit Euler). External agents are not moved.
     pub fn step(&mut self) {
+        if parallel(self.positions.len()) {
+            // On one of rayon's threads, which then works on the chunks itself: the state
+            // stays in that core's caches between the step's serial and parallel parts.
+            rayon::scope(|_| self.step_here());
+        } else {
+            self.step_here();
+        }
+    }
+
+    /// [`Sim::step`] on the calling thread.
+    fn step_here(&mut self) {
         self.compute_forces();
         let dt = self.cfg.scene.step_width;
-        for i in 0..self.positions.len() {
-            if self.external[i] {
-                continue;
-            }
-            let f = self.forces.total[i];
-            let v = self.velocities[i];
-            let mut w = Vec2::new(v.x + dt * f.x, v.y + dt * f.y);
-            let speed = (w.x * w.x + w.y * w.y).sqrt();
-            let k = if speed == 0.0 {
-                0.0
-            } else {
-                numpy_min(1.0, self.max_speeds[i] / speed)
-            };
-            w = Vec2::new(w.x * k, w.y * k);
-            if self.goal_dir[i].1 < self.eff.stop_distance {
-                w = Vec2::ZERO;
-            }
-            self.positions[i] = Vec2::new(
-                self.positions[i].x + w.x * dt,
-                self.positions[i].y + w.y * dt,
-            );
-            self.velocities[i] = w;
-        }
+        let (external, total) = (&self.external, &self.forces.total);
+        let (max_speeds, goal_dir) = (&self.max_speeds, &self.goal_dir);
+        let stop_distance = self.eff.stop_distance;
+        chunked2(
+            &mut self.positions,
+            &mut self.velocities,
+            |first, positions, velocities| {
+                for (k, (p, v)) in positions.iter_mut().zip(velocities).enumerate() {
+                    let i = first + k;
+                    if external[i] {
+                        continue;
+                    }
+                    let f = total[i];
+                    let mut w = Vec2::new(v.x + dt * f.x, v.y + dt * f.y);
+                    let speed = (w.x * w.x + w.y * w.y).sqrt();
+                    let k = if speed == 0.0 {
+                        0.0
+                    } else {
+                        numpy_min(1.0, max_speeds[i] / speed)
+                    };
+                    w = Vec2::new(w.x * k, w.y * k);
+                    if goal_dir[i].1 < stop_distance {
+                        w = Vec2::ZERO;
+                    }
+                    *p = Vec2::new(p.x + w.x * dt, p.y + w.y * dt);
+                    *v = w;
+                }
+            },
+        );
         self.steps += 1;
         debug_assert!(
             self.positions
@@ -363,20 +381,23 @@ impl Sim {
         }
     }
 
-    fn compute_forces_with(&mut self, norm: impl Fn(Vec2) -> Real + Copy) {
-        for (gd, (p, g)) in self
-            .goal_dir
-            .iter_mut()
-            .zip(self.positions.iter().zip(&self.goals))
-        {
-            *gd = normalize_with(*g - *p, norm);
-        }
-        desired::desired(
-            &self.velocities,
-            &self.goal_dir,
-            &self.desired_speeds,
-            &self.cfg.desired_force,
+    fn compute_forces_with(&mut self, norm: impl Fn(Vec2) -> Real + Copy + Sync) {
+        let (positions, goals) = (&self.positions, &self.goals);
+        let (velocities, speeds) = (&self.velocities, &self.desired_speeds);
+        let cfg = &self.cfg.desired_force;
+        chunked2(
+            &mut self.goal_dir,
             &mut self.forces.desired,
+            |first, goal_dir, desired| {
+                let of = first..first + goal_dir.len();
+                for (gd, (p, g)) in goal_dir
+                    .iter_mut()
+                    .zip(positions[of.clone()].iter().zip(&goals[of.clone()]))
+                {
+                    *gd = normalize_with(*g - *p, norm);
+                }
+                desired::desired(&velocities[of.clone()], goal_dir, &speeds[of], cfg, desired);
+            },
         );
         self.social_force();
         let w = &*self.walls;
@@ -403,21 +424,24 @@ impl Sim {
         }
         self.group_forces(norm);
         let f = &mut self.forces;
-        for i in 0..f.total.len() {
-            let mut t = Vec2::ZERO;
-            for part in [
-                &f.desired,
-                &f.social,
-                &f.obstacle,
-                &f.group_coherence,
-                &f.group_repulsive,
-                &f.group_gaze,
-            ] {
-                t.x += part[i].x;
-                t.y += part[i].y;
+        let parts = [
+            &f.desired,
+            &f.social,
+            &f.obstacle,
+            &f.group_coherence,
+            &f.group_repulsive,
+            &f.group_gaze,
+        ];
+        chunked(&mut f.total, |first, total| {
+            for (k, out) in total.iter_mut().enumerate() {
+                let mut t = Vec2::ZERO;
+                for part in parts {
+                    t.x += part[first + k].x;
+                    t.y += part[first + k].y;
+                }
+                *out = t;
             }
-            f.total[i] = t;
-        }
+        });
     }
 
     /// The social force of the profile into `forces.social`.

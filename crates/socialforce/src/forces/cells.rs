@@ -117,8 +117,8 @@ pub(crate) struct CellSearch {
     soa: [Vec<Real>; 8],
     /// The next free place of each cell while sorting.
     next: Vec<u32>,
-    /// The current cell's runs in later rows (scratch of [`CellSearch::cell_runs`]).
-    row_runs: Vec<(u32, u32)>,
+    /// The bands of rows searched apart (scratch of [`crate::numerics::social_lanes::cell_runs_all`]).
+    pub(crate) bands: Vec<Band>,
     /// Agents in cell order (by row, then column, then index).
     pub(crate) order: Vec<usize>,
 }
@@ -210,22 +210,21 @@ impl CellSearch {
         crate::numerics::social_lanes::cell_runs_all(self, params, grid, runs);
     }
 
-    /// Every cell's runs ([`CellSearch::cell_runs`]), on instruction set `S` (inside a
-    /// function compiled for it).
+    /// The runs of every cell of rows `rows` ([`CellSearch::cell_runs`]), appended to
+    /// `band.runs`, on instruction set `S` (inside a function compiled for it).
     #[inline(always)]
-    pub(crate) fn all_cell_runs<S: Simd>(
-        &mut self,
+    pub(crate) fn band_runs<S: Simd>(
+        &self,
         params: &CorrectedSocial,
         grid: Grid,
-        runs: &mut Vec<Run>,
+        rows: std::ops::Range<usize>,
+        band: &mut Band,
     ) {
-        let mut row_runs = std::mem::take(&mut self.row_runs);
-        for cy in 0..grid.rows {
+        for cy in rows {
             for cx in 0..grid.cols {
-                self.cell_runs::<S>(params, (cy, cx), grid, &mut row_runs, runs);
+                self.cell_runs::<S>(params, (cy, cx), grid, &mut band.row_runs, &mut band.runs);
             }
         }
-        self.row_runs = row_runs;
     }
 
     /// Which of the `LANES` cells from `base` (one row) are within reach of `own`'s box,
@@ -388,10 +387,18 @@ impl CellSearch {
     }
 }
 
+/// The runs of a band of rows of cells, and its scratch.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Band {
+    pub(crate) runs: Vec<Run>,
+    /// The current cell's runs in later rows (scratch of [`CellSearch::cell_runs`]).
+    row_runs: Vec<(u32, u32)>,
+}
+
 /// The cells' rows and columns, and how many cells away a partner may be.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Grid {
-    rows: usize,
+    pub(crate) rows: usize,
     cols: usize,
     k: usize,
 }

@@ -15,3 +15,47 @@ pub(crate) mod obstacle_lanes;
 pub(crate) mod social_exact_lanes;
 pub(crate) mod social_lanes;
 pub(crate) mod social_lanes32;
+
+/// Crowds of more than this many agents are worked on in chunks of this many on rayon's
+/// pool (the crowd settings' pair loop, the cell search, the walls): the chunks are fixed
+/// ranges of agents, never a share of the threads, so results are the same on any number
+/// of threads. A crowd of at most this many is one chunk, worked on by the calling thread.
+pub(crate) const CHUNK: usize = 1024;
+
+/// Whether a crowd of `n` agents is worked on in parallel: more than [`CHUNK`] agents, and
+/// more than one thread in rayon's pool (with one, the same chunks on the calling thread).
+pub(crate) fn parallel(n: usize) -> bool {
+    n > CHUNK && rayon::current_num_threads() > 1
+}
+
+/// `work(first, chunk)` on `out` in chunks of [`CHUNK`] (`first` the index of the chunk's
+/// first element), in parallel when [`parallel`]: for per-agent loops, whose every agent's
+/// result is its own.
+pub(crate) fn chunked<T: Send>(out: &mut [T], work: impl Fn(usize, &mut [T]) + Sync) {
+    use rayon::prelude::*;
+    if parallel(out.len()) {
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .for_each(|(c, xs)| work(c * CHUNK, xs));
+    } else {
+        work(0, out);
+    }
+}
+
+/// [`chunked`] over two outputs of one length.
+pub(crate) fn chunked2<A: Send, B: Send>(
+    a: &mut [A],
+    b: &mut [B],
+    work: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+) {
+    use rayon::prelude::*;
+    debug_assert_eq!(a.len(), b.len());
+    if parallel(a.len()) {
+        a.par_chunks_mut(CHUNK)
+            .zip(b.par_chunks_mut(CHUNK))
+            .enumerate()
+            .for_each(|(c, (a, b))| work(c * CHUNK, a, b));
+    } else {
+        work(0, a, b);
+    }
+}

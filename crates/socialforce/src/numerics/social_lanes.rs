@@ -17,11 +17,14 @@
 
 #![allow(unsafe_code)]
 
-use crate::forces::cells::{CellSearch, Grid};
+use std::ops::Range;
+
+use crate::forces::cells::{Band, CellSearch, Grid};
 use crate::forces::social::CorrectedSocial;
 use crate::numerics::lanes::{LANES, M, Portable, Scalar, Simd, Two, V};
 use crate::numerics::lanes32::{F, MAX_LANES32, Portable32, Simd32};
 use crate::numerics::social_lanes32::{Params32, force32, geometry32};
+use crate::numerics::{CHUNK, chunked2, parallel};
 use crate::{Real, Vec2};
 
 /// The agents in search order, one array per coordinate, padded by four vectors of zeros;
@@ -39,26 +42,40 @@ pub(crate) struct Sorted {
     /// The runs are the cell list's, short: their pairs are packed into vectors
     /// ([`body_prefiltered`], [`body_single`]) rather than taken an agent at a time.
     pub(crate) packed: bool,
+    /// The chunks' force sums of [`single_chunks`], kept between steps.
+    chunks: Vec<Sums>,
+}
+
+/// Force sums of a range of the search order: entries `base..base + fx.len()` (one
+/// chunk's in [`single_chunks`], else the whole order's).
+#[derive(Debug, Clone, Default)]
+struct Sums {
+    base: usize,
+    fx: Vec<Real>,
+    fy: Vec<Real>,
 }
 
 impl Sorted {
     /// Fills the arrays with the agents in `order`.
     pub(crate) fn fill(&mut self, order: impl Iterator<Item = usize>, p: &[Vec2], v: &[Vec2]) {
         self.index.clear();
-        self.px.clear();
-        self.py.clear();
-        self.vx.clear();
-        self.vy.clear();
-        for i in order {
-            self.index.push(i as u32);
-            self.px.push(p[i].x);
-            self.py.push(p[i].y);
-            self.vx.push(v[i].x);
-            self.vy.push(v[i].y);
-        }
-        let padded = self.index.len() + 4 * LANES;
+        self.index.extend(order.map(|i| i as u32));
+        let n = self.index.len();
         for xs in [&mut self.px, &mut self.py, &mut self.vx, &mut self.vy] {
-            xs.resize(padded, 0.0);
+            xs.clear();
+            xs.resize(n + 4 * LANES, 0.0);
+        }
+        let index = &self.index;
+        for (xs, ys, of) in [
+            (&mut self.px, &mut self.py, p),
+            (&mut self.vx, &mut self.vy, v),
+        ] {
+            chunked2(&mut xs[..n], &mut ys[..n], |first, xs, ys| {
+                for (k, (x, y)) in xs.iter_mut().zip(ys).enumerate() {
+                    let q = of[index[first + k] as usize];
+                    (*x, *y) = (q.x, q.y);
+                }
+            });
         }
     }
 }
@@ -156,6 +173,19 @@ pub(crate) fn apply_runs_on(
     sorted.fx.resize(padded, 0.0);
     sorted.fy.clear();
     sorted.fy.resize(padded, 0.0);
+    let n = sorted.index.len();
+    if n > CHUNK && sorted.packed && params.single && n < 1 << 24 {
+        single_chunks(level, params, sorted, runs);
+    } else {
+        body_on(level, params, sorted, runs);
+    }
+    for (k, &i) in sorted.index.iter().enumerate() {
+        out[i as usize] = Vec2::new(sorted.fx[k], sorted.fy[k]);
+    }
+}
+
+/// The pair loop ([`body`]) on instruction set `level`.
+fn body_on(level: Level, params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     match level {
         Level::Portable => body::<Portable, Portable32, true>(params, sorted, runs),
         #[cfg(target_arch = "x86_64")]
@@ -167,9 +197,78 @@ pub(crate) fn apply_runs_on(
         #[cfg(not(target_arch = "x86_64"))]
         _ => body::<Portable, Portable32, true>(params, sorted, runs),
     }
-    for (k, &i) in sorted.index.iter().enumerate() {
-        out[i as usize] = Vec2::new(sorted.fx[k], sorted.fy[k]);
+}
+
+/// [`body_single`] over chunks of [`CHUNK`] agents of the search order on rayon's pool,
+/// each into its own sums, which are then added into `s`'s accumulators in chunk order.
+/// The runs are the cell list's: by agent in search order, each agent's partners later in
+/// that order, so a chunk's pairs touch its own agents and later ones only. The chunks are
+/// fixed ranges, so the sums are the same on any number of threads; they differ from one
+/// loop's only where an agent's pairs fall in two chunks and their `f32` forces do not add
+/// exactly in `f64` (a few such sums exist only when forces differ by more than 2²⁹: none
+/// changed a bit of the crowd example's 10,000 agents over 50 steps).
+fn single_chunks(level: Level, params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+    use rayon::prelude::*;
+    debug_assert!(runs.windows(2).all(|w| w[0].i <= w[1].i));
+    let n = s.index.len();
+    let mut chunks = std::mem::take(&mut s.chunks);
+    chunks.resize_with(n.div_ceil(CHUNK), Sums::default);
+    let coords = &*s;
+    let work = |(c, sums): (usize, &mut Sums)| {
+        let base = c * CHUNK;
+        let first = runs.partition_point(|r| (r.i as usize) < base);
+        let end = runs.partition_point(|r| (r.i as usize) < base + CHUNK);
+        let runs = &runs[first..end];
+        let last = runs
+            .iter()
+            .map(|r| r.to as usize)
+            .fold((base + CHUNK).min(n), usize::max);
+        sums.base = base;
+        for xs in [&mut sums.fx, &mut sums.fy] {
+            xs.clear();
+            xs.resize(last - base, 0.0);
+        }
+        single_on(level, params, coords, runs, sums);
+    };
+    if parallel(n) {
+        chunks.par_iter_mut().enumerate().for_each(work);
+    } else {
+        chunks.iter_mut().enumerate().for_each(work);
     }
+    for sums in &chunks {
+        let at = sums.base;
+        for (acc, xs) in [(&mut s.fx, &sums.fx), (&mut s.fy, &sums.fy)] {
+            for (a, x) in acc[at..at + xs.len()].iter_mut().zip(xs) {
+                *a += x;
+            }
+        }
+    }
+    s.chunks = chunks;
+}
+
+/// [`body_single`] on instruction set `level`.
+fn single_on(level: Level, params: &CorrectedSocial, s: &Sorted, runs: &[Run], sums: &mut Sums) {
+    match level {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Level::detect` found the instruction set on this processor.
+        Level::Avx2 => unsafe { single_avx2(params, s, runs, sums) },
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: as above.
+        Level::Avx512 => unsafe { single_avx512(params, s, runs, sums) },
+        _ => body_single::<Portable32>(params, s, runs, sums),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma,popcnt")]
+fn single_avx2(params: &CorrectedSocial, s: &Sorted, runs: &[Run], sums: &mut Sums) {
+    body_single::<crate::numerics::lanes32::Avx2x8>(params, s, runs, sums)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,popcnt")]
+fn single_avx512(params: &CorrectedSocial, s: &Sorted, runs: &[Run], sums: &mut Sums) {
+    body_single::<crate::numerics::lanes32::Avx512x16>(params, s, runs, sums)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -188,36 +287,65 @@ fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     )
 }
 
-/// The cell list's runs of every cell ([`CellSearch::all_cell_runs`]) on the widest
+/// The cell list's runs of every cell ([`CellSearch::band_runs`]) on the widest
 /// instruction set available: the cells' box tests a vector at a time. The same runs on
-/// every level (the tests are lane by lane).
+/// every level (the tests are lane by lane). A crowd of more than [`CHUNK`] agents is
+/// searched in bands of rows on rayon's pool, their runs then appended in row order: a
+/// cell's runs depend on the cells only, so the runs are the same on any number of threads.
 pub(crate) fn cell_runs_all(
     search: &mut CellSearch,
     params: &CorrectedSocial,
     grid: Grid,
     runs: &mut Vec<Run>,
 ) {
-    match Level::detect() {
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Level::detect` found the instruction set on this processor.
-        Level::Avx2 => unsafe { cell_runs_avx2(search, params, grid, runs) },
-        #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
-        Level::Avx512 => unsafe { cell_runs_avx512(search, params, grid, runs) },
-        _ => search.all_cell_runs::<Portable>(params, grid, runs),
+    use rayon::prelude::*;
+    let level = Level::detect();
+    let bands = if parallel(search.order.len()) { 16 } else { 1 };
+    let per_band = grid.rows.div_ceil(bands).max(1);
+    let mut scratch = std::mem::take(&mut search.bands);
+    scratch.resize_with(grid.rows.div_ceil(per_band), Band::default);
+    let shared = &*search;
+    let work = |(b, band): (usize, &mut Band)| {
+        let search = shared;
+        band.runs.clear();
+        let rows = b * per_band..((b + 1) * per_band).min(grid.rows);
+        match level {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Level::detect` found the instruction set on this processor.
+            Level::Avx2 => unsafe { band_runs_avx2(search, params, grid, rows, band) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Level::Avx512 => unsafe { band_runs_avx512(search, params, grid, rows, band) },
+            _ => search.band_runs::<Portable>(params, grid, rows, band),
+        }
+    };
+    if bands > 1 {
+        scratch.par_iter_mut().enumerate().for_each(work);
+    } else {
+        scratch.iter_mut().enumerate().for_each(work);
     }
+    for band in &scratch {
+        runs.extend_from_slice(&band.runs);
+    }
+    search.bands = scratch;
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,popcnt")]
-fn cell_runs_avx2(s: &mut CellSearch, p: &CorrectedSocial, g: Grid, runs: &mut Vec<Run>) {
-    s.all_cell_runs::<crate::numerics::lanes::Avx2>(p, g, runs)
+fn band_runs_avx2(s: &CellSearch, p: &CorrectedSocial, g: Grid, rows: Range<usize>, b: &mut Band) {
+    s.band_runs::<crate::numerics::lanes::Avx2>(p, g, rows, b)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,popcnt")]
-fn cell_runs_avx512(s: &mut CellSearch, p: &CorrectedSocial, g: Grid, runs: &mut Vec<Run>) {
-    s.all_cell_runs::<crate::numerics::lanes::Avx512>(p, g, runs)
+fn band_runs_avx512(
+    s: &CellSearch,
+    p: &CorrectedSocial,
+    g: Grid,
+    rows: Range<usize>,
+    b: &mut Band,
+) {
+    s.band_runs::<crate::numerics::lanes::Avx512>(p, g, rows, b)
 }
 
 /// 0, 1, 2, …: each lane's offset from a vector's first candidate.
@@ -397,7 +525,7 @@ fn prefiltered_forces<S: Simd, const FOUR: bool>(
 /// force. Deterministic and the same on every instruction set: the arithmetic is lane by
 /// lane and the forces are added in pair order.
 #[inline(always)]
-fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+fn body_single<T: Simd32>(params: &CorrectedSocial, s: &Sorted, runs: &[Run], sums: &mut Sums) {
     const CAP: usize = 4 * LANES;
     let p32 = Params32::new(params);
     let sp = F::<T>::splat;
@@ -430,7 +558,7 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]
             }
             count += keep.count_ones() as usize;
             if count >= CAP {
-                single_forces::<T>(&p32, s, &lanes, CAP);
+                single_forces::<T>(&p32, sums, &lanes, CAP);
                 for lane in lanes.iter_mut() {
                     lane.copy_within(CAP..count, 0);
                 }
@@ -441,7 +569,7 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]
     }
     if count > 0 {
         // Lanes past `count` hold earlier pairs' values: evaluated, never applied.
-        single_forces::<T>(&p32, s, &lanes, count);
+        single_forces::<T>(&p32, sums, &lanes, count);
     }
 }
 
@@ -452,7 +580,7 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]
 #[inline(always)]
 fn single_forces<T: Simd32>(
     p: &Params32,
-    s: &mut Sorted,
+    s: &mut Sums,
     lanes: &[[f32; 4 * LANES + MAX_LANES32]; 7],
     count: usize,
 ) {
@@ -474,7 +602,7 @@ fn single_forces<T: Simd32>(
     while bits != 0 {
         let k = bits.trailing_zeros() as usize;
         bits &= bits - 1;
-        let (i, j) = (lanes[4][k] as usize, lanes[5][k] as usize);
+        let (i, j) = (lanes[4][k] as usize - s.base, lanes[5][k] as usize - s.base);
         let (x, y) = (Real::from(fx[k]), Real::from(fy[k]));
         s.fx[i] += x;
         s.fy[i] += y;
@@ -674,7 +802,14 @@ fn body<S: Simd, T: Simd32, const FOUR: bool>(
     if s.packed {
         // The cell list's runs. Indices travel as f32 in single precision: exact below 2²⁴.
         if params.single && s.index.len() < 1 << 24 {
-            return body_single::<T>(params, s, runs);
+            let mut sums = Sums {
+                base: 0,
+                fx: std::mem::take(&mut s.fx),
+                fy: std::mem::take(&mut s.fy),
+            };
+            body_single::<T>(params, s, runs, &mut sums);
+            (s.fx, s.fy) = (sums.fx, sums.fy);
+            return;
         }
         return body_prefiltered::<S, FOUR>(params, s, runs);
     }
@@ -1067,6 +1202,63 @@ mod tests {
                 &errors[n * 9 / 10..]
             );
             assert!(errors[n - 1] <= 4.0 * epsilon, "n {n}: {}", errors[n - 1]);
+        }
+    }
+
+    /// The crowd settings' pairs of a crowd of several chunks: the same bits on one, two
+    /// and three threads and on every instruction set, and the forces of one loop over
+    /// every run (no chunks) to rounding.
+    #[test]
+    fn chunks_give_the_same_bits_on_any_number_of_threads() {
+        use crate::config::NeighbourSearch;
+        let n = 3 * CHUNK + 100;
+        let (p, v) = crowd(n, 60.0);
+        let cfg = SocialTermConfig {
+            pair_force_epsilon: 1e-3,
+            search: NeighbourSearch::Cells,
+            single_precision: true,
+            ..SocialTermConfig::default()
+        };
+        let params = CorrectedSocial::new(&cfg);
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut out = vec![Vec2::ZERO; n];
+            let mut search = PairSearch::default();
+            pool.install(|| social_corrected(&params, &p, &v, &mut search, &mut out));
+            (out, search)
+        };
+        let (one, search) = on(1);
+        let bits = |f: &[Vec2]| -> Vec<(u64, u64)> {
+            f.iter().map(|f| (f.x.to_bits(), f.y.to_bits())).collect()
+        };
+        for threads in [2, 3] {
+            let (out, other) = on(threads);
+            assert_eq!(bits(&out), bits(&one), "{threads} threads");
+            assert_eq!(other.candidates(), search.candidates());
+        }
+        let (mut sorted, runs) = search.runs_for_tests();
+        assert!(
+            runs.iter()
+                .any(|r| r.to as usize - (r.i as usize / CHUNK) * CHUNK > CHUNK)
+        );
+        for level in Level::available() {
+            let mut got = vec![Vec2::ZERO; n];
+            apply_runs_on(level, &params, &mut sorted, &runs, &mut got);
+            assert_eq!(bits(&got), bits(&one), "{level:?}");
+        }
+        // One loop over every run, without chunks.
+        let padded = sorted.px.len();
+        sorted.fx = vec![0.0; padded];
+        sorted.fy = vec![0.0; padded];
+        body_on(Level::Portable, &params, &mut sorted, &runs);
+        let largest = one.iter().map(|f| f.length()).fold(0.0, Real::max);
+        assert!(largest > 0.1, "{largest}");
+        for (k, &i) in sorted.index.iter().enumerate() {
+            let unchunked = Vec2::new(sorted.fx[k], sorted.fy[k]);
+            assert!((unchunked - one[i as usize]).length() <= 1e-12 * largest);
         }
     }
 

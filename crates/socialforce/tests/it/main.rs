@@ -5,4 +5,5 @@ mod bad_input;
 mod golden;
 mod no_alloc;
 mod properties;
+mod threads;
 mod walls;
