@@ -7,8 +7,8 @@ use crowd_geom::{SegmentGrid, distance_point_segment};
 use crate::config::ObstacleForceConfig;
 use crate::forces::normalize_with;
 use crate::forces::wall_cells::WallCells;
+use crate::numerics::chunked;
 use crate::numerics::obstacle_lanes::{self, Params};
-use crate::numerics::{CHUNK, parallel};
 use crate::sim::Wall;
 use crate::{Real, Vec2};
 
@@ -76,21 +76,12 @@ pub(crate) fn obstacle_segments(
         reach: segment_reach(agent_radius, cfg),
         sigma: cfg.sigma,
     };
-    let chunk = |out: &mut [Vec2], positions: &[Vec2]| {
-        for (f, p) in out.iter_mut().zip(positions) {
+    chunked(out, |first, out| {
+        for (f, p) in out.iter_mut().zip(&positions[first..]) {
             let acc = obstacle_lanes::sum(&params, *p, cells.segments(), cells.run(*p));
             *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
         }
-    };
-    // Each agent's force is its own: the same on any number of threads.
-    if parallel(positions.len()) {
-        use rayon::prelude::*;
-        out.par_chunks_mut(CHUNK)
-            .zip(positions.par_chunks(CHUNK))
-            .for_each(|(out, positions)| chunk(out, positions));
-    } else {
-        chunk(out, positions);
-    }
+    });
 }
 
 /// Centre distance below which a segment counts in the corrected profile: `δ < cutoff` ⇔

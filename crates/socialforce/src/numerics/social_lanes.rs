@@ -174,7 +174,9 @@ pub(crate) fn apply_runs_on(
     sorted.fy.clear();
     sorted.fy.resize(padded, 0.0);
     let n = sorted.index.len();
-    if n > CHUNK && sorted.packed && params.single && n < 1 << 24 {
+    // The cell list's runs in single precision (indices travel as f32: exact below 2²⁴);
+    // crowds of at most SMALL go eight pairs at a time in double precision.
+    if sorted.packed && params.single && SMALL < n && n < 1 << 24 {
         single_chunks(level, params, sorted, runs);
     } else {
         body_on(level, params, sorted, runs);
@@ -187,7 +189,7 @@ pub(crate) fn apply_runs_on(
 /// The pair loop ([`body`]) on instruction set `level`.
 fn body_on(level: Level, params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
     match level {
-        Level::Portable => body::<Portable, Portable32, true>(params, sorted, runs),
+        Level::Portable => body::<Portable, true>(params, sorted, runs),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Level::detect` found the instruction set on this processor.
         Level::Avx2 => unsafe { body_avx2(params, sorted, runs) },
@@ -195,12 +197,13 @@ fn body_on(level: Level, params: &CorrectedSocial, sorted: &mut Sorted, runs: &[
         // SAFETY: as above.
         Level::Avx512 => unsafe { body_avx512(params, sorted, runs) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => body::<Portable, Portable32, true>(params, sorted, runs),
+        _ => body::<Portable, true>(params, sorted, runs),
     }
 }
 
 /// [`body_single`] over chunks of [`CHUNK`] agents of the search order on rayon's pool,
-/// each into its own sums, which are then added into `s`'s accumulators in chunk order.
+/// each into its own sums, which are then added into `s`'s accumulators in chunk order (a
+/// crowd of at most [`CHUNK`] is one chunk, whose sums are the loop's).
 /// The runs are the cell list's: by agent in search order, each agent's partners later in
 /// that order, so a chunk's pairs touch its own agents and later ones only. The chunks are
 /// fixed ranges, so the sums are the same on any number of threads; they differ from one
@@ -274,17 +277,13 @@ fn single_avx512(params: &CorrectedSocial, s: &Sorted, runs: &[Run], sums: &mut 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma,popcnt")]
 fn body_avx2(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::numerics::lanes::Avx2, crate::numerics::lanes32::Avx2x8, false>(
-        params, sorted, runs,
-    )
+    body::<crate::numerics::lanes::Avx2, false>(params, sorted, runs)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,popcnt")]
 fn body_avx512(params: &CorrectedSocial, sorted: &mut Sorted, runs: &[Run]) {
-    body::<crate::numerics::lanes::Avx512, crate::numerics::lanes32::Avx512x16, true>(
-        params, sorted, runs,
-    )
+    body::<crate::numerics::lanes::Avx512, true>(params, sorted, runs)
 }
 
 /// The cell list's runs of every cell ([`CellSearch::band_runs`]) on the widest
@@ -306,17 +305,16 @@ pub(crate) fn cell_runs_all(
     scratch.resize_with(grid.rows.div_ceil(per_band), Band::default);
     let shared = &*search;
     let work = |(b, band): (usize, &mut Band)| {
-        let search = shared;
         band.runs.clear();
         let rows = b * per_band..((b + 1) * per_band).min(grid.rows);
         match level {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `Level::detect` found the instruction set on this processor.
-            Level::Avx2 => unsafe { band_runs_avx2(search, params, grid, rows, band) },
+            Level::Avx2 => unsafe { band_runs_avx2(shared, params, grid, rows, band) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
-            Level::Avx512 => unsafe { band_runs_avx512(search, params, grid, rows, band) },
-            _ => search.band_runs::<Portable>(params, grid, rows, band),
+            Level::Avx512 => unsafe { band_runs_avx512(shared, params, grid, rows, band) },
+            _ => shared.band_runs::<Portable>(params, grid, rows, band),
         }
     };
     if bands > 1 {
@@ -791,26 +789,12 @@ fn one_wide() -> bool {
 /// lane by lane and the same sums in the same order (adding a zero force changes nothing,
 /// as the sums start at +0 and never become −0).
 #[inline(always)]
-fn body<S: Simd, T: Simd32, const FOUR: bool>(
-    params: &CorrectedSocial,
-    s: &mut Sorted,
-    runs: &[Run],
-) {
+fn body<S: Simd, const FOUR: bool>(params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
     if s.index.len() <= SMALL {
         return body_packed::<S>(params, s, runs);
     }
     if s.packed {
-        // The cell list's runs. Indices travel as f32 in single precision: exact below 2²⁴.
-        if params.single && s.index.len() < 1 << 24 {
-            let mut sums = Sums {
-                base: 0,
-                fx: std::mem::take(&mut s.fx),
-                fy: std::mem::take(&mut s.fy),
-            };
-            body_single::<T>(params, s, runs, &mut sums);
-            (s.fx, s.fy) = (sums.fx, sums.fy);
-            return;
-        }
+        // The cell list's runs in double precision (single goes through `single_chunks`).
         return body_prefiltered::<S, FOUR>(params, s, runs);
     }
     let iota4 = V::<Two<Two<S>>>::load(&IOTA, 0);
@@ -1251,13 +1235,16 @@ mod tests {
         }
         // One loop over every run, without chunks.
         let padded = sorted.px.len();
-        sorted.fx = vec![0.0; padded];
-        sorted.fy = vec![0.0; padded];
-        body_on(Level::Portable, &params, &mut sorted, &runs);
+        let mut sums = Sums {
+            base: 0,
+            fx: vec![0.0; padded],
+            fy: vec![0.0; padded],
+        };
+        single_on(Level::Portable, &params, &sorted, &runs, &mut sums);
         let largest = one.iter().map(|f| f.length()).fold(0.0, Real::max);
         assert!(largest > 0.1, "{largest}");
         for (k, &i) in sorted.index.iter().enumerate() {
-            let unchunked = Vec2::new(sorted.fx[k], sorted.fy[k]);
+            let unchunked = Vec2::new(sums.fx[k], sums.fy[k]);
             assert!((unchunked - one[i as usize]).length() <= 1e-12 * largest);
         }
     }
