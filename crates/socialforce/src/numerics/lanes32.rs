@@ -357,6 +357,130 @@ pub(crate) struct Portable32;
 
 const P32: usize = 8;
 
+/// Two registers of `S` side by side, as one of `2·S::N` lanes: each operation is issued
+/// on both halves in turn, so that two vectors' long dependency chains (the pair force's
+/// square roots, `atan2` and `exp`) are in flight together. Lane by lane the same
+/// arithmetic, hence the same bits, as `S` on each half.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Two32<S>(PhantomData<S>);
+
+impl<S: Simd32> Simd32 for Two32<S> {
+    const N: usize = 2 * S::N;
+    type R = (S::R, S::R);
+    type K = (S::K, S::K);
+    #[inline(always)]
+    fn splat(x: f32) -> Self::R {
+        (S::splat(x), S::splat(x))
+    }
+    #[inline(always)]
+    fn load(xs: &[f32], at: usize) -> Self::R {
+        (S::load(xs, at), S::load(xs, at + S::N))
+    }
+    #[inline(always)]
+    fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self::R; 5] {
+        let (a, b) = (
+            S::pair_diffs(columns, at, own),
+            S::pair_diffs(columns, at + S::N, own),
+        );
+        std::array::from_fn(|k| (a[k], b[k]))
+    }
+    #[inline(always)]
+    fn store(r: Self::R, xs: &mut [f32], at: usize) {
+        S::store(r.0, xs, at);
+        S::store(r.1, xs, at + S::N);
+    }
+    #[inline(always)]
+    fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
+        let low = keep & ((1u32 << S::N) - 1);
+        S::compress_store(r.0, low, xs, at);
+        S::compress_store(r.1, keep >> S::N, xs, at + low.count_ones() as usize);
+    }
+    #[inline(always)]
+    fn sqrt(a: Self::R) -> Self::R {
+        (S::sqrt(a.0), S::sqrt(a.1))
+    }
+    #[inline(always)]
+    fn add(a: Self::R, b: Self::R) -> Self::R {
+        (S::add(a.0, b.0), S::add(a.1, b.1))
+    }
+    #[inline(always)]
+    fn sub(a: Self::R, b: Self::R) -> Self::R {
+        (S::sub(a.0, b.0), S::sub(a.1, b.1))
+    }
+    #[inline(always)]
+    fn mul(a: Self::R, b: Self::R) -> Self::R {
+        (S::mul(a.0, b.0), S::mul(a.1, b.1))
+    }
+    #[inline(always)]
+    fn div(a: Self::R, b: Self::R) -> Self::R {
+        (S::div(a.0, b.0), S::div(a.1, b.1))
+    }
+    #[inline(always)]
+    fn mul_add(a: Self::R, b: Self::R, c: Self::R) -> Self::R {
+        (S::mul_add(a.0, b.0, c.0), S::mul_add(a.1, b.1, c.1))
+    }
+    #[inline(always)]
+    fn min(a: Self::R, b: Self::R) -> Self::R {
+        (S::min(a.0, b.0), S::min(a.1, b.1))
+    }
+    #[inline(always)]
+    fn max(a: Self::R, b: Self::R) -> Self::R {
+        (S::max(a.0, b.0), S::max(a.1, b.1))
+    }
+    #[inline(always)]
+    fn lt(a: Self::R, b: Self::R) -> Self::K {
+        (S::lt(a.0, b.0), S::lt(a.1, b.1))
+    }
+    #[inline(always)]
+    fn le(a: Self::R, b: Self::R) -> Self::K {
+        (S::le(a.0, b.0), S::le(a.1, b.1))
+    }
+    #[inline(always)]
+    fn gt(a: Self::R, b: Self::R) -> Self::K {
+        (S::gt(a.0, b.0), S::gt(a.1, b.1))
+    }
+    #[inline(always)]
+    fn ne(a: Self::R, b: Self::R) -> Self::K {
+        (S::ne(a.0, b.0), S::ne(a.1, b.1))
+    }
+    #[inline(always)]
+    fn and(a: Self::K, b: Self::K) -> Self::K {
+        (S::and(a.0, b.0), S::and(a.1, b.1))
+    }
+    #[inline(always)]
+    fn bits(k: Self::K) -> u32 {
+        S::bits(k.0) | (S::bits(k.1) << S::N)
+    }
+    #[inline(always)]
+    fn select(k: Self::K, a: Self::R, b: Self::R) -> Self::R {
+        (S::select(k.0, a.0, b.0), S::select(k.1, a.1, b.1))
+    }
+    #[inline(always)]
+    fn sign_negative(a: Self::R) -> Self::K {
+        (S::sign_negative(a.0), S::sign_negative(a.1))
+    }
+    #[inline(always)]
+    fn abs(a: Self::R) -> Self::R {
+        (S::abs(a.0), S::abs(a.1))
+    }
+    #[inline(always)]
+    fn neg(a: Self::R) -> Self::R {
+        (S::neg(a.0), S::neg(a.1))
+    }
+    #[inline(always)]
+    fn copysign(a: Self::R, b: Self::R) -> Self::R {
+        (S::copysign(a.0, b.0), S::copysign(a.1, b.1))
+    }
+    #[inline(always)]
+    fn shl23(a: Self::R) -> Self::R {
+        (S::shl23(a.0), S::shl23(a.1))
+    }
+    #[inline(always)]
+    fn rsqrt_seed(a: Self::R) -> Self::R {
+        (S::rsqrt_seed(a.0), S::rsqrt_seed(a.1))
+    }
+}
+
 #[inline(always)]
 fn each2(a: [f32; P32], b: [f32; P32], f: impl Fn(f32, f32) -> f32) -> [f32; P32] {
     std::array::from_fn(|l| f(a[l], b[l]))
@@ -917,7 +1041,8 @@ mod tests {
         assert!(worst <= 3, "{worst} ulp");
     }
 
-    /// The same values through every instruction set this processor has: the same bits.
+    /// The same values through every instruction set this processor has, one vector at a
+    /// time and two side by side ([`Two32`]): the same bits.
     #[cfg(target_arch = "x86_64")]
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
@@ -935,7 +1060,7 @@ mod tests {
             let n = xs.len();
             let mut out = vec![0.0f32; 6 * n];
             // Lanes kept by a mask of the values' signs, compressed one after another.
-            let mut kept = vec![0.0f32; n + MAX_LANES32];
+            let mut kept = vec![0.0f32; n + 2 * MAX_LANES32];
             let mut count = 0;
             let mut at = 0;
             while at < xs.len() {
@@ -965,7 +1090,15 @@ mod tests {
         fn avx512(xs: &[Real], ys: &[Real]) -> Vec<u32> {
             run::<Avx512x16>(xs, ys)
         }
+        #[target_feature(enable = "avx512f,avx512dq")]
+        fn avx512_two(xs: &[Real], ys: &[Real]) -> Vec<u32> {
+            run::<Two32<Avx512x16>>(xs, ys)
+        }
         let want = run::<Portable32>(&xs, &ys);
+        assert!(
+            run::<Two32<Portable32>>(&xs, &ys) == want,
+            "two side by side"
+        );
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: detected above.
             assert!(unsafe { avx2(&xs, &ys) } == want, "AVX2");
@@ -973,6 +1106,11 @@ mod tests {
         if std::is_x86_feature_detected!("avx512f") && std::is_x86_feature_detected!("avx512dq") {
             // SAFETY: detected above.
             assert!(unsafe { avx512(&xs, &ys) } == want, "AVX-512");
+            // SAFETY: as above.
+            assert!(
+                unsafe { avx512_two(&xs, &ys) } == want,
+                "AVX-512, two side by side"
+            );
         }
     }
 }
