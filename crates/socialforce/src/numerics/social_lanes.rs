@@ -596,7 +596,7 @@ fn single_forces<T: Simd32>(
     let mut at = 0;
     // CAP is a whole number of pairs of vectors, so the pairs' loads and stores stay within
     // the columns.
-    const { assert!(CAP % (2 * MAX_LANES32) == 0) };
+    const { assert!(CAP.is_multiple_of(2 * MAX_LANES32)) };
     while at < count {
         let l = |k: usize| F::<Two32<T>>::load(&lanes[k], at);
         let g = geometry32(p, [l(0), l(1), l(2), l(3), l(6)]);
