@@ -19,6 +19,7 @@
 use crate::forces::social::CorrectedSocial;
 use crate::numerics::lanes::{LANES, Simd, V};
 use crate::numerics::social_lanes::Run;
+use crate::numerics::{CHUNK, chunked, parallel};
 use crate::{Real, Vec2};
 
 /// The cells' side, in units of the reach of two agents at rest (`γ·M`): measured fastest
@@ -138,15 +139,8 @@ impl CellSearch {
         if n == 0 {
             return;
         }
-        let (lo, hi) = positions.iter().fold(
-            (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY)),
-            |(lo, hi), p| (lo.min(*p), hi.max(*p)),
-        );
-        let max_speed = velocities
-            .iter()
-            .map(|v| v.length_squared())
-            .fold(0.0, Real::max)
-            .sqrt();
+        let (lo, hi, max_speed_sq) = bounds(positions, velocities);
+        let max_speed = max_speed_sq.sqrt();
         let extent = hi - lo;
         let mut side = (params.gamma * params.max_exponent * CELL_IN_REACHES).max(1e-3);
         let cells_for = |side: Real| {
@@ -283,11 +277,15 @@ impl CellSearch {
         positions: &[Vec2],
         velocities: &[Vec2],
         n_cells: usize,
-        cell: impl Fn(Vec2) -> usize,
+        cell: impl Fn(Vec2) -> usize + Sync,
     ) {
         self.cell_of.clear();
-        self.cell_of
-            .extend(positions.iter().map(|p| cell(*p) as u32));
+        self.cell_of.resize(positions.len(), 0);
+        chunked(&mut self.cell_of, |first, cells| {
+            for (c, p) in cells.iter_mut().zip(&positions[first..]) {
+                *c = cell(*p) as u32;
+            }
+        });
         self.starts.clear();
         self.starts.resize(n_cells + 1, 0);
         self.boxes.clear();
@@ -384,6 +382,32 @@ impl CellSearch {
                 runs.push(Run { i: at, from, to });
             }
         }
+    }
+}
+
+/// The box of the positions and the largest squared speed, by chunks of [`CHUNK`] agents
+/// on rayon's pool for a crowd (minima and maxima are the same in any order).
+fn bounds(positions: &[Vec2], velocities: &[Vec2]) -> (Vec2, Vec2, Real) {
+    use rayon::prelude::*;
+    let empty = (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY), 0.0);
+    let of = |(ps, vs): (&[Vec2], &[Vec2])| {
+        let (lo, hi) = ps.iter().fold((empty.0, empty.1), |(lo, hi), p| {
+            (lo.min(*p), hi.max(*p))
+        });
+        let speed_sq = vs.iter().map(|v| v.length_squared()).fold(0.0, Real::max);
+        (lo, hi, speed_sq)
+    };
+    let merge = |a: (Vec2, Vec2, Real), b: (Vec2, Vec2, Real)| {
+        (a.0.min(b.0), a.1.max(b.1), a.2.max(b.2))
+    };
+    if parallel(positions.len()) {
+        positions
+            .par_chunks(CHUNK)
+            .zip(velocities.par_chunks(CHUNK))
+            .map(of)
+            .reduce(|| empty, merge)
+    } else {
+        of((positions, velocities))
     }
 }
 
