@@ -382,22 +382,88 @@ impl Sim {
     }
 
     fn compute_forces_with(&mut self, norm: impl Fn(Vec2) -> Real + Copy + Sync) {
-        let (positions, goals) = (&self.positions, &self.goals);
-        let (velocities, speeds) = (&self.velocities, &self.desired_speeds);
-        let cfg = &self.cfg.desired_force;
-        chunked2(
+        if self.cfg.profile == Profile::Corrected && parallel(self.positions.len()) {
+            // A crowd's social force (whose neighbour search is partly serial) beside the
+            // desired force and the walls on rayon's pool: each into its own forces, so the
+            // same values as one after another.
+            let Sim {
+                cfg,
+                eff,
+                positions,
+                velocities,
+                goals,
+                desired_speeds,
+                walls,
+                forces,
+                goal_dir,
+                search,
+                ..
+            } = self;
+            let Forces {
+                desired: desired_out,
+                social: social_out,
+                obstacle: obstacle_out,
+                ..
+            } = forces;
+            rayon::join(
+                || social::social_corrected(&eff.social, positions, velocities, search, social_out),
+                || {
+                    let (speeds, d) = (&desired_speeds[..], &cfg.desired_force);
+                    desired_forces(
+                        positions,
+                        goals,
+                        velocities,
+                        speeds,
+                        d,
+                        norm,
+                        goal_dir,
+                        desired_out,
+                    );
+                    obstacle::obstacle_segments(
+                        positions,
+                        walls.cells(),
+                        cfg.scene.agent_radius,
+                        &cfg.obstacle_force,
+                        obstacle_out,
+                    );
+                },
+            );
+        } else {
+            self.desired_social_walls(norm);
+        }
+        self.group_forces(norm);
+        let f = &mut self.forces;
+        let parts = [
+            &f.desired,
+            &f.social,
+            &f.obstacle,
+            &f.group_coherence,
+            &f.group_repulsive,
+            &f.group_gaze,
+        ];
+        chunked(&mut f.total, |first, total| {
+            for (k, out) in total.iter_mut().enumerate() {
+                let mut t = Vec2::ZERO;
+                for part in parts {
+                    t.x += part[first + k].x;
+                    t.y += part[first + k].y;
+                }
+                *out = t;
+            }
+        });
+    }
+
+    /// The desired, social and wall forces one after another.
+    fn desired_social_walls(&mut self, norm: impl Fn(Vec2) -> Real + Copy + Sync) {
+        desired_forces(
+            &self.positions,
+            &self.goals,
+            &self.velocities,
+            &self.desired_speeds,
+            &self.cfg.desired_force,
+            norm,
             &mut self.goal_dir,
             &mut self.forces.desired,
-            |first, goal_dir, desired| {
-                let of = first..first + goal_dir.len();
-                for (gd, (p, g)) in goal_dir
-                    .iter_mut()
-                    .zip(positions[of.clone()].iter().zip(&goals[of.clone()]))
-                {
-                    *gd = normalize_with(*g - *p, norm);
-                }
-                desired::desired(&velocities[of.clone()], goal_dir, &speeds[of], cfg, desired);
-            },
         );
         self.social_force();
         let w = &*self.walls;
@@ -422,26 +488,6 @@ impl Sim {
                 &mut self.forces.obstacle,
             );
         }
-        self.group_forces(norm);
-        let f = &mut self.forces;
-        let parts = [
-            &f.desired,
-            &f.social,
-            &f.obstacle,
-            &f.group_coherence,
-            &f.group_repulsive,
-            &f.group_gaze,
-        ];
-        chunked(&mut f.total, |first, total| {
-            for (k, out) in total.iter_mut().enumerate() {
-                let mut t = Vec2::ZERO;
-                for part in parts {
-                    t.x += part[first + k].x;
-                    t.y += part[first + k].y;
-                }
-                *out = t;
-            }
-        });
     }
 
     /// The social force of the profile into `forces.social`.
@@ -895,4 +941,29 @@ fn pair_force(
         }
         Profile::Corrected => corrected.pair(pi, vi, pj, vj).unwrap_or(Vec2::ZERO),
     }
+}
+
+/// Each agent's direction to its goal and distance (`goal_dir`) and its desired force, by
+/// chunks of agents.
+#[allow(clippy::too_many_arguments)]
+fn desired_forces(
+    positions: &[Vec2],
+    goals: &[Vec2],
+    velocities: &[Vec2],
+    speeds: &[Real],
+    cfg: &crate::config::DesiredForceConfig,
+    norm: impl Fn(Vec2) -> Real + Copy + Sync,
+    goal_dir: &mut [(Vec2, Real)],
+    desired: &mut [Vec2],
+) {
+    chunked2(goal_dir, desired, |first, goal_dir, desired| {
+        let of = first..first + goal_dir.len();
+        for (gd, (p, g)) in goal_dir
+            .iter_mut()
+            .zip(positions[of.clone()].iter().zip(&goals[of.clone()]))
+        {
+            *gd = normalize_with(*g - *p, norm);
+        }
+        desired::desired(&velocities[of.clone()], goal_dir, &speeds[of], cfg, desired);
+    });
 }

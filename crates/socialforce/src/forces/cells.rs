@@ -389,17 +389,20 @@ impl CellSearch {
 /// on rayon's pool for a crowd (minima and maxima are the same in any order).
 fn bounds(positions: &[Vec2], velocities: &[Vec2]) -> (Vec2, Vec2, Real) {
     use rayon::prelude::*;
-    let empty = (Vec2::splat(Real::INFINITY), Vec2::splat(Real::NEG_INFINITY), 0.0);
+    let empty = (
+        Vec2::splat(Real::INFINITY),
+        Vec2::splat(Real::NEG_INFINITY),
+        0.0,
+    );
     let of = |(ps, vs): (&[Vec2], &[Vec2])| {
-        let (lo, hi) = ps.iter().fold((empty.0, empty.1), |(lo, hi), p| {
-            (lo.min(*p), hi.max(*p))
-        });
+        let (lo, hi) = ps
+            .iter()
+            .fold((empty.0, empty.1), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
         let speed_sq = vs.iter().map(|v| v.length_squared()).fold(0.0, Real::max);
         (lo, hi, speed_sq)
     };
-    let merge = |a: (Vec2, Vec2, Real), b: (Vec2, Vec2, Real)| {
-        (a.0.min(b.0), a.1.max(b.1), a.2.max(b.2))
-    };
+    let merge =
+        |a: (Vec2, Vec2, Real), b: (Vec2, Vec2, Real)| (a.0.min(b.0), a.1.max(b.1), a.2.max(b.2));
     if parallel(positions.len()) {
         positions
             .par_chunks(CHUNK)
