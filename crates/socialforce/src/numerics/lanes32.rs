@@ -57,6 +57,17 @@ pub(crate) trait Simd32: Copy {
         }
         out.map(|o| Self::load(&o, 0))
     }
+    /// Lanes holding the bit patterns of `first, first + 1, …` (whole numbers carried
+    /// through loads, stores and compresses, never through arithmetic). By default lane by
+    /// lane.
+    #[inline(always)]
+    fn iota_bits(first: u32) -> Self::R {
+        let mut out = [0.0f32; MAX_LANES32];
+        for (l, o) in out.iter_mut().enumerate().take(Self::N) {
+            *o = f32::from_bits(first + l as u32);
+        }
+        Self::load(&out, 0)
+    }
     /// Writes the lanes to `xs[at..at + N]`.
     fn store(r: Self::R, xs: &mut [f32], at: usize);
     /// Writes the lanes whose bit is set in `keep`, in lane order, to `xs[at..]`, one
@@ -164,6 +175,11 @@ impl<S: Simd32> F<S> {
     #[inline(always)]
     pub(crate) fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self; 5] {
         S::pair_diffs(columns, at, own).map(Self::new)
+    }
+    /// [`Simd32::iota_bits`].
+    #[inline(always)]
+    pub(crate) fn iota_bits(first: u32) -> Self {
+        Self::new(S::iota_bits(first))
     }
     #[inline(always)]
     pub(crate) fn store(self, xs: &mut [f32], at: usize) {
@@ -383,6 +399,10 @@ impl<S: Simd32> Simd32 for Two32<S> {
             S::pair_diffs(columns, at + S::N, own),
         );
         std::array::from_fn(|k| (a[k], b[k]))
+    }
+    #[inline(always)]
+    fn iota_bits(first: u32) -> Self::R {
+        (S::iota_bits(first), S::iota_bits(first + S::N as u32))
     }
     #[inline(always)]
     fn store(r: Self::R, xs: &mut [f32], at: usize) {
@@ -692,6 +712,13 @@ mod x86 {
             }
         }
         #[inline(always)]
+        fn iota_bits(first: u32) -> Self::R {
+            unsafe {
+                let iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+                _mm256_castsi256_ps(_mm256_add_epi32(_mm256_set1_epi32(first as i32), iota))
+            }
+        }
+        #[inline(always)]
         fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
             // AVX2 has no compress: the kept lanes' indices come from a table indexed by
             // the mask, and one permutation moves them to the front.
@@ -850,6 +877,13 @@ mod x86 {
                         _mm512_insertf32x8::<1>(_mm512_castps256_ps512(halves[0][k]), halves[1][k]);
                 }
                 out
+            }
+        }
+        #[inline(always)]
+        fn iota_bits(first: u32) -> Self::R {
+            unsafe {
+                let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+                _mm512_castsi512_ps(_mm512_add_epi32(_mm512_set1_epi32(first as i32), iota))
             }
         }
         #[inline(always)]

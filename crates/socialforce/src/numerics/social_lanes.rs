@@ -537,10 +537,13 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &Sorted, runs: &[Run], su
         let i = run.i as usize;
         let mut j = run.from as usize;
         let to = run.to as usize;
-        let (i_lane, end) = (sp(i as f32), sp(to as f32));
+        // i and j travel as the bits of whole numbers (so the scatter reads them without a
+        // conversion); `at` is j as a float, for the test against the run's end.
+        let (i_lane, end) = (sp(f32::from_bits(i as u32)), sp(to as f32));
         let own = [s.px[i], s.py[i], s.vx[i], s.vy[i]];
         while j < to {
             let at = iota + sp(j as f32);
+            let at_bits = F::<T>::iota_bits(j as u32);
             let d = F::<T>::pair_diffs([&s.px, &s.py, &s.vx, &s.vy], j, own);
             let dist_sq = d[0].mul_add(d[0], d[1] * d[1]);
             let speed = d[2].mul_add(d[2], d[3] * d[3]).sqrt();
@@ -550,7 +553,7 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &Sorted, runs: &[Run], su
             i_lane.store(&mut lanes[4], count);
             for (k, value) in [0, 1, 2, 3, 5, 6]
                 .into_iter()
-                .zip([d[0], d[1], d[2], d[3], at, d[4]])
+                .zip([d[0], d[1], d[2], d[3], at_bits, d[4]])
             {
                 value.compress_store(keep, &mut lanes[k], count);
             }
@@ -610,7 +613,10 @@ fn single_forces<T: Simd32>(
     while bits != 0 {
         let k = bits.trailing_zeros() as usize;
         bits &= bits - 1;
-        let (i, j) = (lanes[4][k] as usize - s.base, lanes[5][k] as usize - s.base);
+        let (i, j) = (
+            lanes[4][k].to_bits() as usize - s.base,
+            lanes[5][k].to_bits() as usize - s.base,
+        );
         let (x, y) = (Real::from(fx[k]), Real::from(fy[k]));
         s.fx[i] += x;
         s.fy[i] += y;
