@@ -343,20 +343,35 @@ impl CellSearch {
             // reach has every cell out of reach (its box holds theirs, so its gap is no
             // longer and its velocity spread no narrower): one test for its cells.
             let (mut first_kept, mut last_kept) = (usize::MAX, 0);
-            for b in from / BLOCK..=right / BLOCK {
-                let block = &self.block_boxes[(row / BLOCK) * block_cols + b];
-                if !own.within_reach(block, own.gap_sq(block), params) {
-                    continue;
-                }
-                // The block's cells of this row within from..=right, as lanes.
-                let base = row * cols + b * BLOCK;
-                let lo = from.max(b * BLOCK) - b * BLOCK;
-                let hi = right.min(b * BLOCK + BLOCK - 1) - b * BLOCK;
-                let span = ((1u32 << (hi + 1)) - 1) & !((1u32 << lo) - 1);
+            if from > right {
+                continue;
+            }
+            if right - from < LANES {
+                // A short row (the common case, a reach of a cell or so): one vector of
+                // cells from `from`, without the blocks' tests (which keep the same cells).
+                let base = row * cols + from;
+                let span = (1u32 << (right - from + 1)) - 1;
                 let kept = self.kept_lanes::<S>(own, base, params) & span;
                 if kept != 0 {
-                    first_kept = first_kept.min(base + kept.trailing_zeros() as usize);
+                    first_kept = base + kept.trailing_zeros() as usize;
                     last_kept = base + 31 - kept.leading_zeros() as usize;
+                }
+            } else {
+                for b in from / BLOCK..=right / BLOCK {
+                    let block = &self.block_boxes[(row / BLOCK) * block_cols + b];
+                    if !own.within_reach(block, own.gap_sq(block), params) {
+                        continue;
+                    }
+                    // The block's cells of this row within from..=right, as lanes.
+                    let base = row * cols + b * BLOCK;
+                    let lo = from.max(b * BLOCK) - b * BLOCK;
+                    let hi = right.min(b * BLOCK + BLOCK - 1) - b * BLOCK;
+                    let span = ((1u32 << (hi + 1)) - 1) & !((1u32 << lo) - 1);
+                    let kept = self.kept_lanes::<S>(own, base, params) & span;
+                    if kept != 0 {
+                        first_kept = first_kept.min(base + kept.trailing_zeros() as usize);
+                        last_kept = base + 31 - kept.leading_zeros() as usize;
+                    }
                 }
             }
             if first_kept == usize::MAX {

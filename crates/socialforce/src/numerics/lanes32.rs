@@ -1095,6 +1095,8 @@ mod tests {
             let mut out = vec![0.0f32; 6 * n];
             // Lanes kept by a mask of the values' signs, compressed one after another.
             let mut kept = vec![0.0f32; n + 2 * MAX_LANES32];
+            // And the kept lanes' indices, as integer bits.
+            let mut kept_at = vec![0.0f32; n + 2 * MAX_LANES32];
             let mut count = 0;
             let mut at = 0;
             while at < xs.len() {
@@ -1105,6 +1107,7 @@ mod tests {
                 uy.store(&mut out, 5 * n + at);
                 let keep = x.lt(y).bits();
                 cross.compress_store(keep, &mut kept, count);
+                F::<S>::iota_bits(at as u32).compress_store(keep, &mut kept_at, count);
                 count += keep.count_ones() as usize;
                 y.atan2(x).store(&mut out, at);
                 (-(x * x)).exp_nonpositive().store(&mut out, n + at);
@@ -1114,7 +1117,11 @@ mod tests {
                 at += S::N;
             }
             out.extend_from_slice(&kept[..count]);
-            out.iter().map(|v| v.to_bits()).collect()
+            let mut bits: Vec<u32> = out.iter().map(|v| v.to_bits()).collect();
+            let at: Vec<u32> = kept_at[..count].iter().map(|v| v.to_bits()).collect();
+            assert!(at.windows(2).all(|w| w[0] < w[1]) && at.iter().all(|&a| (a as usize) < n));
+            bits.extend(at);
+            bits
         }
         #[target_feature(enable = "avx2,fma")]
         fn avx2(xs: &[Real], ys: &[Real]) -> Vec<u32> {
