@@ -62,8 +62,12 @@ impl Sorted {
         self.index.extend(order.map(|i| i as u32));
         let n = self.index.len();
         for xs in [&mut self.px, &mut self.py, &mut self.vx, &mut self.vy] {
-            xs.clear();
-            xs.resize(n + 4 * LANES, 0.0);
+            // The first n entries are all written below; the padding stays zero from the
+            // last resize, so a step of the same crowd writes no memory twice.
+            if xs.len() != n + 4 * LANES {
+                xs.clear();
+                xs.resize(n + 4 * LANES, 0.0);
+            }
         }
         let index = &self.index;
         for (xs, ys, of) in [
@@ -169,10 +173,13 @@ pub(crate) fn apply_runs_on(
     out: &mut [Vec2],
 ) {
     let padded = sorted.px.len();
-    sorted.fx.clear();
-    sorted.fx.resize(padded, 0.0);
-    sorted.fy.clear();
-    sorted.fy.resize(padded, 0.0);
+    for xs in [&mut sorted.fx, &mut sorted.fy] {
+        xs.resize(padded, 0.0);
+    }
+    chunked2(&mut sorted.fx, &mut sorted.fy, |_, fx, fy| {
+        fx.fill(0.0);
+        fy.fill(0.0);
+    });
     let n = sorted.index.len();
     // The cell list's runs in single precision (indices travel as f32: exact below 2²⁴);
     // crowds of at most SMALL go eight pairs at a time in double precision.
