@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release -p socialforce --example crowd -- [AGENTS] [STEPS] [walking] [double]`
 //! (`double`: the pair forces in double precision, where the crowd settings take single).
-//! A crowd of more than 1,024 agents steps on rayon's threads (`RAYON_NUM_THREADS=1` for
+//! A crowd of more than 512 agents steps on rayon's threads (`RAYON_NUM_THREADS=1` for
 //! one core), with the same positions on any number of them.
 
 use std::time::Instant;

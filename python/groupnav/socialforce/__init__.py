@@ -11,7 +11,7 @@ quirks included (``docs/socialforce.md``); ``profile="corrected"`` fixes them.
 ``crowd=True`` is for thousands of agents: the corrected profile with a cell list that
 skips every pair provably pushing less than 10⁻³ m/s², each pair's force in single
 precision (within 10⁻⁶ of double; linear in the crowd's size where the package is
-quadratic; ``docs/socialforce.md``, "Crowds"). A crowd of more than 1,024 agents steps
+quadratic; ``docs/socialforce.md``, "Crowds"). A crowd of more than 512 agents steps
 on every core (``RAYON_NUM_THREADS`` to choose how many), with the same results on any
 number of them::
 

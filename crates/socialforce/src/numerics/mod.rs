@@ -20,7 +20,7 @@ pub(crate) mod social_lanes32;
 /// pool (the crowd settings' pair loop, the cell search, the walls): the chunks are fixed
 /// ranges of agents, never a share of the threads, so results are the same on any number
 /// of threads. A crowd of at most this many is one chunk, worked on by the calling thread.
-pub(crate) const CHUNK: usize = 1024;
+pub(crate) const CHUNK: usize = 512;
 
 /// Whether a crowd of `n` agents is worked on in parallel: more than [`CHUNK`] agents, and
 /// more than one thread in rayon's pool (with one, the same chunks on the calling thread).
