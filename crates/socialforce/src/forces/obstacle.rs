@@ -77,10 +77,16 @@ pub(crate) fn obstacle_segments(
         sigma: cfg.sigma,
     };
     chunked(out, |first, out| {
-        for (f, p) in out.iter_mut().zip(&positions[first..]) {
-            let acc = obstacle_lanes::sum(&params, *p, cells.segments(), cells.run(*p));
-            *f = Vec2::new(acc.x * cfg.factor, acc.y * cfg.factor);
-        }
+        let positions = &positions[first..first + out.len()];
+        let run_of = |p: Vec2| cells.run(p);
+        obstacle_lanes::sum_all(
+            &params,
+            positions,
+            cells.segments(),
+            run_of,
+            cfg.factor,
+            out,
+        );
     });
 }
 

@@ -107,37 +107,74 @@ pub(crate) struct Params {
     pub(crate) sigma: Real,
 }
 
-/// `Σ ê·exp(−(d − r)/σ)` over the segments of `run` in reach of `p`, in run order (factor
-/// not applied). `run` starts and ends on whole vectors.
-pub(crate) fn sum(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
-    debug_assert!(run.start.is_multiple_of(LANES) && run.end.is_multiple_of(LANES));
-    debug_assert!(run.end <= segs.len());
-    if run.is_empty() {
-        return Vec2::ZERO;
+/// For every agent, `factor · Σ ê·exp(−(d − r)/σ)` over the segments of its run in reach
+/// of it, in run order: `out[k]` for `positions[k]` and the run `run_of(positions[k])`
+/// (starting and ending on whole vectors), the instruction set chosen once for all of them
+/// (an agent far from every wall, most of a crowd, costs its cell's lookup only).
+pub(crate) fn sum_all(
+    params: &Params,
+    positions: &[Vec2],
+    segs: &Segments,
+    run_of: impl Fn(Vec2) -> Range<usize>,
+    factor: Real,
+    out: &mut [Vec2],
+) {
+    #[inline(always)]
+    fn each<S: Simd>(
+        params: &Params,
+        positions: &[Vec2],
+        segs: &Segments,
+        run_of: impl Fn(Vec2) -> Range<usize>,
+        factor: Real,
+        out: &mut [Vec2],
+    ) {
+        for (f, p) in out.iter_mut().zip(positions) {
+            let run = run_of(*p);
+            debug_assert!(run.start.is_multiple_of(LANES) && run.end.is_multiple_of(LANES));
+            debug_assert!(run.end <= segs.len());
+            *f = if run.is_empty() {
+                Vec2::ZERO
+            } else {
+                let acc = body::<S>(params, *p, segs, run);
+                Vec2::new(acc.x * factor, acc.y * factor)
+            };
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    fn all_avx2(
+        params: &Params,
+        positions: &[Vec2],
+        segs: &Segments,
+        run_of: impl Fn(Vec2) -> Range<usize>,
+        factor: Real,
+        out: &mut [Vec2],
+    ) {
+        each::<crate::numerics::lanes::Avx2>(params, positions, segs, run_of, factor, out)
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn all_avx512(
+        params: &Params,
+        positions: &[Vec2],
+        segs: &Segments,
+        run_of: impl Fn(Vec2) -> Range<usize>,
+        factor: Real,
+        out: &mut [Vec2],
+    ) {
+        each::<crate::numerics::lanes::Avx512>(params, positions, segs, run_of, factor, out)
     }
     match Level::detect() {
-        Level::Portable => body::<Portable>(params, p, segs, run),
+        Level::Portable => each::<Portable>(params, positions, segs, run_of, factor, out),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Level::detect` found the instruction set on this processor.
-        Level::Avx2 => unsafe { body_avx2(params, p, segs, run) },
+        Level::Avx2 => unsafe { all_avx2(params, positions, segs, run_of, factor, out) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Level::Avx512 => unsafe { body_avx512(params, p, segs, run) },
+        Level::Avx512 => unsafe { all_avx512(params, positions, segs, run_of, factor, out) },
         #[cfg(not(target_arch = "x86_64"))]
-        _ => body::<Portable>(params, p, segs, run),
+        _ => each::<Portable>(params, positions, segs, run_of, factor, out),
     }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn body_avx2(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
-    body::<crate::numerics::lanes::Avx2>(params, p, segs, run)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq")]
-fn body_avx512(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
-    body::<crate::numerics::lanes::Avx512>(params, p, segs, run)
 }
 
 /// The scalar formula for one segment (the overlapping lanes).
@@ -203,6 +240,14 @@ fn body<S: Simd>(params: &Params, p: Vec2, c: &Segments, run: Range<usize>) -> V
         }
     }
     Vec2::new(sx, sy)
+}
+
+/// One agent's sum over `run` ([`sum_all`] with factor 1).
+#[cfg(test)]
+fn sum(params: &Params, p: Vec2, segs: &Segments, run: Range<usize>) -> Vec2 {
+    let mut out = [Vec2::ZERO];
+    sum_all(params, &[p], segs, |_| run.clone(), 1.0, &mut out);
+    out[0]
 }
 
 #[cfg(test)]
