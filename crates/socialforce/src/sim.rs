@@ -526,10 +526,15 @@ impl Sim {
     fn group_forces(&mut self, norm: impl Fn(Vec2) -> Real + Copy) {
         let cfg = &self.cfg;
         let f = &mut self.forces;
-        if !cfg.scene.enable_group {
-            f.group_coherence.fill(Vec2::ZERO);
-            f.group_repulsive.fill(Vec2::ZERO);
-            f.group_gaze.fill(Vec2::ZERO);
+        if !cfg.scene.enable_group || self.group_ranges.is_empty() {
+            // Zero since the simulator was made (the groups and the config are fixed), and
+            // written nowhere else: nothing to do each step (a crowd without groups would
+            // otherwise write and read three arrays of zeros).
+            debug_assert!(
+                [&f.group_coherence, &f.group_repulsive, &f.group_gaze]
+                    .iter()
+                    .all(|g| g.iter().all(|v| *v == Vec2::ZERO))
+            );
             return;
         }
         let groups = Groups {
