@@ -432,8 +432,9 @@ impl Sim {
             self.desired_social_walls(norm);
         }
         self.group_forces(norm);
+        let grouped = self.cfg.scene.enable_group && !self.group_ranges.is_empty();
         let f = &mut self.forces;
-        let parts = [
+        let all = [
             &f.desired,
             &f.social,
             &f.obstacle,
@@ -441,16 +442,13 @@ impl Sim {
             &f.group_repulsive,
             &f.group_gaze,
         ];
-        chunked(&mut f.total, |first, total| {
-            for (k, out) in total.iter_mut().enumerate() {
-                let mut t = Vec2::ZERO;
-                for part in parts {
-                    t.x += part[first + k].x;
-                    t.y += part[first + k].y;
-                }
-                *out = t;
-            }
-        });
+        // Without groups their three forces are zeros, and adding +0 to a sum that starts
+        // at +0 changes no bit (such a sum is never −0): the first three alone.
+        if grouped {
+            sum_forces(all, &mut f.total);
+        } else {
+            sum_forces([all[0], all[1], all[2]], &mut f.total);
+        }
     }
 
     /// The desired, social and wall forces one after another.
@@ -970,5 +968,19 @@ fn desired_forces(
             *gd = normalize_with(*g - *p, norm);
         }
         desired::desired(&velocities[of.clone()], goal_dir, &speeds[of], cfg, desired);
+    });
+}
+
+/// `total[k]` = the sum of `parts[..][k]` in order from +0, by chunks of agents.
+fn sum_forces<const N: usize>(parts: [&Vec<Vec2>; N], total: &mut [Vec2]) {
+    chunked(total, |first, total| {
+        for (k, out) in total.iter_mut().enumerate() {
+            let mut t = Vec2::ZERO;
+            for part in parts {
+                t.x += part[first + k].x;
+                t.y += part[first + k].y;
+            }
+            *out = t;
+        }
     });
 }
