@@ -46,13 +46,13 @@ pub(crate) struct Sorted {
     chunks: Vec<Sums>,
 }
 
-/// Force sums of a range of the search order: entries `base..base + fx.len()` (one
-/// chunk's in [`single_chunks`], else the whole order's).
+/// Force sums of a range of the search order: entries `base..base + f.len()` (one chunk's
+/// in [`single_chunks`], else the whole order's), `x` and `y` side by side (so that one
+/// pair's update of an agent is one load and one store of both).
 #[derive(Debug, Clone, Default)]
 struct Sums {
     base: usize,
-    fx: Vec<Real>,
-    fy: Vec<Real>,
+    f: Vec<[Real; 2]>,
 }
 
 impl Sorted {
@@ -234,10 +234,8 @@ fn single_chunks(level: Level, params: &CorrectedSocial, s: &mut Sorted, runs: &
             .map(|r| r.to as usize)
             .fold((base + CHUNK).min(n), usize::max);
         sums.base = base;
-        for xs in [&mut sums.fx, &mut sums.fy] {
-            xs.clear();
-            xs.resize(last - base, 0.0);
-        }
+        sums.f.clear();
+        sums.f.resize(last - base, [0.0; 2]);
         single_on(level, params, coords, runs, sums);
     };
     if parallel(n) {
@@ -246,11 +244,10 @@ fn single_chunks(level: Level, params: &CorrectedSocial, s: &mut Sorted, runs: &
         chunks.iter_mut().enumerate().for_each(work);
     }
     for sums in &chunks {
-        let at = sums.base;
-        for (acc, xs) in [(&mut s.fx, &sums.fx), (&mut s.fy, &sums.fy)] {
-            for (a, x) in acc[at..at + xs.len()].iter_mut().zip(xs) {
-                *a += x;
-            }
+        let at = sums.base..sums.base + sums.f.len();
+        for ((x, y), f) in s.fx[at.clone()].iter_mut().zip(&mut s.fy[at]).zip(&sums.f) {
+            *x += f[0];
+            *y += f[1];
         }
     }
     s.chunks = chunks;
@@ -625,10 +622,10 @@ fn single_forces<T: Simd32>(
             lanes[5][k].to_bits() as usize - s.base,
         );
         let (x, y) = (Real::from(fx[k]), Real::from(fy[k]));
-        s.fx[i] += x;
-        s.fy[i] += y;
-        s.fx[j] -= x;
-        s.fy[j] -= y;
+        let fi = &mut s.f[i];
+        (fi[0], fi[1]) = (fi[0] + x, fi[1] + y);
+        let fj = &mut s.f[j];
+        (fj[0], fj[1]) = (fj[0] - x, fj[1] - y);
     }
 }
 
@@ -1260,14 +1257,13 @@ mod tests {
         let padded = sorted.px.len();
         let mut sums = Sums {
             base: 0,
-            fx: vec![0.0; padded],
-            fy: vec![0.0; padded],
+            f: vec![[0.0; 2]; padded],
         };
         single_on(Level::Portable, &params, &sorted, &runs, &mut sums);
         let largest = one.iter().map(|f| f.length()).fold(0.0, Real::max);
         assert!(largest > 0.1, "{largest}");
         for (k, &i) in sorted.index.iter().enumerate() {
-            let unchunked = Vec2::new(sums.fx[k], sums.fy[k]);
+            let unchunked = Vec2::new(sums.f[k][0], sums.f[k][1]);
             assert!((unchunked - one[i as usize]).length() <= 1e-12 * largest);
         }
     }
