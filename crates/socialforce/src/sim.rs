@@ -394,6 +394,7 @@ impl Sim {
                 goals,
                 desired_speeds,
                 walls,
+                near_walls,
                 forces,
                 goal_dir,
                 search,
@@ -419,20 +420,14 @@ impl Sim {
                         goal_dir,
                         desired_out,
                     );
-                    obstacle::obstacle_segments(
-                        positions,
-                        walls.cells(),
-                        cfg.scene.agent_radius,
-                        &cfg.obstacle_force,
-                        obstacle_out,
-                    );
+                    wall_forces(cfg, walls, near_walls, positions, norm, obstacle_out);
                 },
             );
         } else {
             self.desired_social_walls(norm);
         }
         self.group_forces(norm);
-        let grouped = self.cfg.scene.enable_group && !self.group_ranges.is_empty();
+        let grouped = self.has_group_forces();
         let f = &mut self.forces;
         let all = [
             &f.desired,
@@ -464,28 +459,19 @@ impl Sim {
             &mut self.forces.desired,
         );
         self.social_force();
-        let w = &*self.walls;
-        if self.cfg.profile == Profile::PySocialForce {
-            obstacle::obstacle(
-                &self.positions,
-                &w.walls,
-                &w.grid,
-                &mut self.near_walls,
-                &w.points,
-                self.cfg.scene.agent_radius,
-                &self.cfg.obstacle_force,
-                norm,
-                &mut self.forces.obstacle,
-            );
-        } else {
-            obstacle::obstacle_segments(
-                &self.positions,
-                w.cells(),
-                self.cfg.scene.agent_radius,
-                &self.cfg.obstacle_force,
-                &mut self.forces.obstacle,
-            );
-        }
+        wall_forces(
+            &self.cfg,
+            &self.walls,
+            &mut self.near_walls,
+            &self.positions,
+            norm,
+            &mut self.forces.obstacle,
+        );
+    }
+
+    /// Whether the group forces can be other than zero: groups, and their forces on.
+    fn has_group_forces(&self) -> bool {
+        self.cfg.scene.enable_group && !self.group_ranges.is_empty()
     }
 
     /// The social force of the profile into `forces.social`.
@@ -522,9 +508,8 @@ impl Sim {
     /// The three group forces (coherence, repulsion, gaze) into `forces`, or zeros when
     /// groups are off.
     fn group_forces(&mut self, norm: impl Fn(Vec2) -> Real + Copy) {
-        let cfg = &self.cfg;
-        let f = &mut self.forces;
-        if !cfg.scene.enable_group || self.group_ranges.is_empty() {
+        if !self.has_group_forces() {
+            let f = &self.forces;
             // Zero since the simulator was made (the groups and the config are fixed), and
             // written nowhere else: nothing to do each step (a crowd without groups would
             // otherwise write and read three arrays of zeros).
@@ -535,6 +520,8 @@ impl Sim {
             );
             return;
         }
+        let cfg = &self.cfg;
+        let f = &mut self.forces;
         let groups = Groups {
             members: &self.group_members,
             ranges: &self.group_ranges,
@@ -969,6 +956,38 @@ fn desired_forces(
         }
         desired::desired(&velocities[of.clone()], goal_dir, &speeds[of], cfg, desired);
     });
+}
+
+/// The walls' force on every agent into `out`, by the profile's wall model.
+fn wall_forces(
+    cfg: &SocialForceConfig,
+    w: &WallSet,
+    near_walls: &mut Vec<u32>,
+    positions: &[Vec2],
+    norm: impl Fn(Vec2) -> Real + Copy,
+    out: &mut [Vec2],
+) {
+    if cfg.profile == Profile::PySocialForce {
+        obstacle::obstacle(
+            positions,
+            &w.walls,
+            &w.grid,
+            near_walls,
+            &w.points,
+            cfg.scene.agent_radius,
+            &cfg.obstacle_force,
+            norm,
+            out,
+        );
+    } else {
+        obstacle::obstacle_segments(
+            positions,
+            w.cells(),
+            cfg.scene.agent_radius,
+            &cfg.obstacle_force,
+            out,
+        );
+    }
 }
 
 /// `total[k]` = the sum of `parts[..][k]` in order from +0, by chunks of agents.

@@ -181,7 +181,8 @@ pub(crate) fn apply_runs_on(
         fy.fill(0.0);
     });
     let n = sorted.index.len();
-    // The cell list's runs in single precision (indices travel as f32: exact below 2²⁴);
+    // The cell list's runs in single precision (candidates' places are compared with their
+    // run's end as f32: exact below 2²⁴);
     // crowds of at most SMALL go eight pairs at a time in double precision.
     if sorted.packed && params.single && SMALL < n && n < 1 << 24 {
         single_chunks(level, params, sorted, runs);
