@@ -6,7 +6,8 @@
 Each SPEC is a binary (for example a copy of `target/release/examples/crowd` built from
 some commit) or `NAME=VALUE,...@BINARY` to run it with those environment variables. Every
 round runs each SPEC once with ARGS (e.g. `10000 60`); the summary gives, per SPEC, the
-median of the runs' median step and the fastest step of all runs. On a machine whose load
+median of the runs' median step, the fastest step of all runs and the median over rounds of
+the ratio of its median to the first SPEC's in the same round. On a machine whose load
 drifts over minutes, alternating is what makes two builds comparable. Standard library
 only.
 """
@@ -21,10 +22,11 @@ def main() -> None:
     reps = int(sys.argv[1])
     split = sys.argv.index("--")
     args, specs = sys.argv[2:split], sys.argv[split + 1 :]
-    medians: dict[str, list[int]] = {s: [] for s in specs}
-    fastest: dict[str, list[int]] = {s: [] for s in specs}
+    # By position, so that a SPEC given twice (an A/A run, for the noise) is timed twice.
+    medians: list[list[int]] = [[] for _ in specs]
+    fastest: list[list[int]] = [[] for _ in specs]
     for _ in range(reps):
-        for spec in specs:
+        for k, spec in enumerate(specs):
             env = dict(os.environ)
             binary = spec
             if "@" in spec:
@@ -38,12 +40,13 @@ def main() -> None:
             m = re.search(r"median (\d+) us .*fastest (\d+)\)", out)
             if m is None:
                 sys.exit(f"{binary}: no timing in its output: {out!r}")
-            medians[spec].append(int(m.group(1)))
-            fastest[spec].append(int(m.group(2)))
-    for spec in specs:
+            medians[k].append(int(m.group(1)))
+            fastest[k].append(int(m.group(2)))
+    for k, spec in enumerate(specs):
+        ratio = statistics.median(m / f for m, f in zip(medians[k], medians[0]))
         print(
-            f"{spec:40s} median of medians {statistics.median(medians[spec]):7.0f} us"
-            f"  fastest {min(fastest[spec]):6d} us"
+            f"{spec:40s} median of medians {statistics.median(medians[k]):7.0f} us"
+            f"  fastest {min(fastest[k]):6d} us  ratio {ratio:5.3f}"
         )
 
 

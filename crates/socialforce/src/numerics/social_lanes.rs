@@ -555,13 +555,14 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &Sorted, runs: &[Run], su
             let r = c * lambda.mul_add(speed, sp(1.0));
             // Lanes past the run hold other agents or padding; NaN lanes fail.
             let keep = dist_sq.le(r * r).and(at.lt(end)).bits();
-            i_lane.store(&mut lanes[4], count);
-            for (k, value) in [0, 1, 2, 3, 5, 6]
-                .into_iter()
-                .zip([d[0], d[1], d[2], d[3], at_bits, d[4]])
-            {
-                value.compress_store(keep, &mut lanes[k], count);
-            }
+            let [dx, dy, ux, uy, i_col, j_col, cross] = &mut lanes;
+            i_lane.store(i_col, count);
+            F::compress_store_all(
+                [d[0], d[1], d[2], d[3], at_bits, d[4]],
+                keep,
+                [dx, dy, ux, uy, j_col, cross],
+                count,
+            );
             count += keep.count_ones() as usize;
             if count >= CAP {
                 single_forces::<T>(&p32, sums, &lanes, CAP);
