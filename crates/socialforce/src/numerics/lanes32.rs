@@ -80,20 +80,24 @@ pub(crate) trait Simd32: Copy {
         Self::store(r, &mut buf, 0);
         crate::numerics::lanes::compress_lanes(&buf, keep, xs, at);
     }
-    /// [`Simd32::compress_store`] of each of `rs` (into the matching `xs`) with one mask.
-    /// By default one after another; AVX-512 compresses the lanes' places once and moves
-    /// every register's lanes by them (one `vpcompressd` and a `vpermps` each: 2 % faster a
-    /// step at 10,000 agents than six `vcompressps`), with the same result.
+    /// [`Simd32::compress_store`] of each of `rs` (into the matching `xs`) with one mask,
+    /// and of the lanes' places `first + k` as integer bits ([`Simd32::iota_bits`]) into
+    /// `places`. By default one after another; AVX-512 compresses the places once and moves
+    /// every register's lanes by them (one `vpcompressd` and a `vpermps` each, where six
+    /// `vcompressps` took 1–2 % longer a step at 10,000 agents), with the same result.
     #[inline(always)]
-    fn compress_store_all<const M: usize>(
+    fn compress_with_places<const M: usize>(
         rs: [Self::R; M],
         keep: u32,
         xs: [&mut [f32]; M],
+        first: u32,
+        places: &mut [f32],
         at: usize,
     ) {
         for (r, x) in rs.into_iter().zip(xs) {
             Self::compress_store(r, keep, x, at);
         }
+        Self::compress_store(Self::iota_bits(first), keep, places, at);
     }
     fn sqrt(a: Self::R) -> Self::R;
     fn add(a: Self::R, b: Self::R) -> Self::R;
@@ -191,24 +195,21 @@ impl<S: Simd32> F<S> {
     pub(crate) fn pair_diffs(columns: [&[Real]; 4], at: usize, own: [Real; 4]) -> [Self; 5] {
         S::pair_diffs(columns, at, own).map(Self::new)
     }
-    /// [`Simd32::iota_bits`].
-    #[inline(always)]
-    pub(crate) fn iota_bits(first: u32) -> Self {
-        Self::new(S::iota_bits(first))
-    }
     #[inline(always)]
     pub(crate) fn store(self, xs: &mut [f32], at: usize) {
         S::store(self.0, xs, at)
     }
-    /// [`Simd32::compress_store_all`].
+    /// [`Simd32::compress_with_places`].
     #[inline(always)]
-    pub(crate) fn compress_store_all<const M: usize>(
+    pub(crate) fn compress_with_places<const M: usize>(
         rs: [Self; M],
         keep: u32,
         xs: [&mut [f32]; M],
+        first: u32,
+        places: &mut [f32],
         at: usize,
     ) {
-        S::compress_store_all(rs.map(|r| r.0), keep, xs, at)
+        S::compress_with_places(rs.map(|r| r.0), keep, xs, first, places, at)
     }
     #[inline(always)]
     pub(crate) fn sqrt(self) -> Self {
@@ -913,14 +914,16 @@ mod x86 {
             unsafe { _mm512_storeu_ps(xs.as_mut_ptr(), _mm512_maskz_compress_ps(keep as u16, r)) }
         }
         #[inline(always)]
-        fn compress_store_all<const M: usize>(
+        fn compress_with_places<const M: usize>(
             rs: [Self::R; M],
             keep: u32,
             xs: [&mut [f32]; M],
+            first: u32,
+            places: &mut [f32],
             at: usize,
         ) {
             // Lane k of each result takes the lane of the k-th set bit (lanes past them take
-            // lane 0, as "arbitrary" allows).
+            // lane 0, as "arbitrary" allows); the places are those lanes plus `first`.
             let from = unsafe {
                 let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
                 _mm512_maskz_compress_epi32(keep as u16, iota)
@@ -928,6 +931,11 @@ mod x86 {
             for (r, x) in rs.into_iter().zip(xs) {
                 let x = &mut x[at..at + 16];
                 unsafe { _mm512_storeu_ps(x.as_mut_ptr(), _mm512_permutexvar_ps(from, r)) }
+            }
+            let places = &mut places[at..at + 16];
+            unsafe {
+                let shifted = _mm512_add_epi32(from, _mm512_set1_epi32(first as i32));
+                _mm512_storeu_ps(places.as_mut_ptr(), _mm512_castsi512_ps(shifted));
             }
         }
         #[inline(always)]
@@ -1144,12 +1152,7 @@ mod tests {
                 ux.store(&mut out, 4 * n + at);
                 uy.store(&mut out, 5 * n + at);
                 let keep = x.lt(y).bits();
-                F::compress_store_all(
-                    [cross, F::<S>::iota_bits(at as u32)],
-                    keep,
-                    [&mut kept, &mut kept_at],
-                    count,
-                );
+                F::compress_with_places([cross], keep, [&mut kept], at as u32, &mut kept_at, count);
                 count += keep.count_ones() as usize;
                 y.atan2(x).store(&mut out, at);
                 (-(x * x)).exp_nonpositive().store(&mut out, n + at);

@@ -548,7 +548,6 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &Sorted, runs: &[Run], su
         let own = [s.px[i], s.py[i], s.vx[i], s.vy[i]];
         while j < to {
             let at = iota + sp(j as f32);
-            let at_bits = F::<T>::iota_bits(j as u32);
             let d = F::<T>::pair_diffs([&s.px, &s.py, &s.vx, &s.vy], j, own);
             let dist_sq = d[0].mul_add(d[0], d[1] * d[1]);
             let speed = d[2].mul_add(d[2], d[3] * d[3]).sqrt();
@@ -557,10 +556,12 @@ fn body_single<T: Simd32>(params: &CorrectedSocial, s: &Sorted, runs: &[Run], su
             let keep = dist_sq.le(r * r).and(at.lt(end)).bits();
             let [dx, dy, ux, uy, i_col, j_col, cross] = &mut lanes;
             i_lane.store(i_col, count);
-            F::compress_store_all(
-                [d[0], d[1], d[2], d[3], at_bits, d[4]],
+            F::compress_with_places(
+                [d[0], d[1], d[2], d[3], d[4]],
                 keep,
-                [dx, dy, ux, uy, j_col, cross],
+                [dx, dy, ux, uy, cross],
+                j as u32,
+                j_col,
                 count,
             );
             count += keep.count_ones() as usize;
