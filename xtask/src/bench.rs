@@ -39,6 +39,12 @@ pub(crate) struct Args {
     /// results on any number; JuPedSim runs on one).
     #[arg(long, requires = "crowd", value_delimiter = ',', default_value = "1")]
     threads: Vec<usize>,
+    /// With `--crowd`: rounds per crowd, each timing JuPedSim (with `--vs-jupedsim`) and
+    /// then groupnav on every thread count, one right after the other. Each reports the
+    /// median over the rounds, and the speed-up is the median of the rounds' own ratios, so
+    /// that a machine whose load drifts spoils a round, not the ratio.
+    #[arg(long, requires = "crowd", default_value_t = 1)]
+    rounds: usize,
     /// Only cases whose name contains this.
     #[arg(long)]
     filter: Option<String>,
@@ -74,6 +80,7 @@ pub(crate) fn run(args: &Args) -> Result<()> {
             return crate::bench_crowd::run(
                 args.max_agents,
                 args.passes,
+                args.rounds,
                 args.vs_jupedsim,
                 &args.threads,
                 args.json,

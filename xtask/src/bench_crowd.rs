@@ -1,7 +1,8 @@
 //! `cargo xtask bench socialforce --crowd [--vs-jupedsim]`: the corrected profile at crowd
 //! scale (1,000 to 100,000 agents in a walled room, `socialforce::scenarios::crowd_room`),
 //! side by side with JuPedSim 1.4.2's `SocialForceModel` on the same agents and walls,
-//! each crowd timed in JuPedSim right before groupnav.
+//! each crowd timed in JuPedSim right before groupnav (`--rounds R`: R times over,
+//! alternating, the speed-up the median of the rounds' own ratios).
 //!
 //! One iteration is one force evaluation and update of every agent, at JuPedSim's time
 //! step (0.01 s) for both. Two states: every agent at rest (JuPedSim's own benchmark) and
@@ -12,7 +13,7 @@
 use std::io::Write;
 use std::time::{Duration, Instant};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::Serialize;
 use socialforce::scenarios::crowd_room;
 use socialforce::{Sim, SocialForceConfig};
@@ -38,6 +39,9 @@ struct CrowdRow {
     n_agents: usize,
     walking: bool,
     samples: usize,
+    /// Rounds of JuPedSim and groupnav one after the other (`--rounds`): the times are the
+    /// medians over them, the speed-up the median of their ratios.
+    rounds: usize,
     median_step_us: f64,
     ns_per_agent: f64,
     candidate_pairs_per_agent: f64,
@@ -131,10 +135,12 @@ fn time(sim: &Sim, c: &Crowd) -> (Duration, u64) {
 pub(crate) fn run(
     max_agents: Option<usize>,
     passes: usize,
+    rounds: usize,
     vs: bool,
     threads: &[usize],
     json: bool,
 ) -> Result<()> {
+    anyhow::ensure!(rounds > 0, "--rounds: 0 rounds time nothing");
     let pools = threads
         .iter()
         .map(|&t| {
@@ -145,35 +151,48 @@ pub(crate) fn run(
     let list = crowds(max_agents, passes);
     let mut rows = Vec::new();
     for c in &list {
-        // JuPedSim on this crowd just before groupnav, not every crowd's first: on a shared
-        // machine the load drifts over the minutes a whole pass takes.
-        let peer = if vs {
-            time_jupedsim(std::slice::from_ref(c))?
-                .get(&c.name)
-                .copied()
-        } else {
-            None
-        };
         let sim = build(c)?;
         let skipped = (c.n <= 10_000)
             .then(|| largest_skipped_force(&sim, c))
             .transpose()?;
-        for (threads, pool) in &pools {
-            let (step, candidates) = pool.install(|| time(&sim, c));
-            let s = step.as_secs_f64();
+        // Seconds per iteration by round: JuPedSim's, and groupnav's on each pool.
+        let mut peer = Vec::with_capacity(rounds);
+        let mut ours = vec![Vec::with_capacity(rounds); pools.len()];
+        let mut candidates = 0;
+        for _ in 0..rounds {
+            // JuPedSim on this crowd just before groupnav, not every crowd's first: on a
+            // shared machine the load drifts over the minutes a whole pass takes.
+            if vs {
+                let t = time_jupedsim(std::slice::from_ref(c))?;
+                let t = t.get(&c.name).copied();
+                peer.push(t.with_context(|| format!("JuPedSim gave no time for {}", c.name))?);
+            }
+            for ((_, pool), ours) in pools.iter().zip(&mut ours) {
+                let (step, last) = pool.install(|| time(&sim, c));
+                ours.push(step.as_secs_f64());
+                candidates = last;
+            }
+        }
+        for ((threads, _), ours) in pools.iter().zip(&ours) {
+            let s = median(ours);
+            let speedup = (!peer.is_empty()).then(|| {
+                let ratios: Vec<f64> = peer.iter().zip(ours).map(|(p, o)| p / o).collect();
+                median(&ratios)
+            });
             rows.push(CrowdRow {
                 case: c.name.clone(),
                 threads: *threads,
                 n_agents: c.n,
                 walking: c.walking,
                 samples: c.samples,
+                rounds,
                 median_step_us: s * 1e6,
                 ns_per_agent: s * 1e9 / c.n as f64,
                 candidate_pairs_per_agent: candidates as f64 / c.n as f64,
                 candidate_pairs_per_s: candidates as f64 / s,
                 largest_skipped_force: skipped,
-                jupedsim_step_us: peer.map(|p| p * 1e6),
-                speedup_vs_jupedsim: peer.map(|p| p / s),
+                jupedsim_step_us: (!peer.is_empty()).then(|| median(&peer) * 1e6),
+                speedup_vs_jupedsim: speedup,
             });
             if !json {
                 print_row(rows.last().expect("just pushed"), rows.len() == 1);
@@ -189,10 +208,11 @@ pub(crate) fn run(
 fn print_row(r: &CrowdRow, header: bool) {
     if header {
         println!(
-            "{:<22} {:>7} {:>7} {:>12} {:>10} {:>12} {:>13} {:>14} {:>9}",
+            "{:<22} {:>7} {:>7} {:>6} {:>12} {:>10} {:>12} {:>13} {:>14} {:>9}",
             "case",
             "threads",
             "samples",
+            "rounds",
             "step (µs)",
             "ns/agent",
             "pairs/agent",
@@ -211,10 +231,11 @@ fn print_row(r: &CrowdRow, header: bool) {
         .largest_skipped_force
         .map_or("-".to_owned(), |v| format!("{v:.1e}"));
     println!(
-        "{:<22} {:>7} {:>7} {:>12.1} {:>10.1} {:>12.1} {:>13} {:>14} {:>9}",
+        "{:<22} {:>7} {:>7} {:>6} {:>12.1} {:>10.1} {:>12.1} {:>13} {:>14} {:>9}",
         r.case,
         r.threads,
         r.samples,
+        r.rounds,
         r.median_step_us,
         r.ns_per_agent,
         r.candidate_pairs_per_agent,
@@ -223,6 +244,17 @@ fn print_row(r: &CrowdRow, header: bool) {
         speedup
     );
     let _ = std::io::stdout().flush();
+}
+
+/// The median of `xs` (the mean of the middle two for an even count).
+fn median(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
 }
 
 /// Installs JuPedSim 1.4.2 into `target/jupedsim-venv` if needed and times every crowd
