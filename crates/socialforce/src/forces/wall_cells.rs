@@ -10,9 +10,11 @@
 //! force is the same sum, bit for bit, as over every wall. Beyond the walls' box widened by
 //! `reach + c` no segment is in reach, and there are no cells.
 //!
-//! Memory is bounded: at most [`MAX_CELLS`] cells and [`MAX_ENTRIES`] entries (unless the
-//! walls alone are more: then one cell holds them all); a scene that would need more gets
-//! larger cells (longer runs, the same forces).
+//! Cells that hold the same walls share one run (along a straight wall, every cell within
+//! its reach holds that wall alone), so the segments an agent reads are a few runs that stay
+//! in the cache, not a copy per cell. Memory is bounded: at most [`MAX_CELLS`] cells and
+//! [`MAX_ENTRIES`] entries (unless the walls alone are more: then one cell holds them all);
+//! a scene that would need more gets larger cells (longer runs, the same forces).
 
 use std::ops::Range;
 
@@ -37,8 +39,12 @@ const MAX_ENTRIES: usize = 1 << 21;
 #[derive(Debug, Clone, Default)]
 pub(crate) struct WallCells {
     cells: CellLayout,
-    /// Cell `c`'s run is `offsets[c]..offsets[c + 1]` of `segs` (whole vectors).
-    offsets: Vec<u32>,
+    /// Cell `c`'s run is `runs[run_of[c]]` (start and end in `segs`, whole vectors). Cells
+    /// with the same segments share one run (along a straight wall, every cell within its
+    /// reach holds that wall alone): a few runs, which stay in the cache, however many
+    /// cells.
+    run_of: Vec<u32>,
+    runs: Vec<(u32, u32)>,
     segs: Segments,
 }
 
@@ -83,29 +89,60 @@ impl WallCells {
         if total > limit {
             return None;
         }
+        // Each cell's walls, in ascending order (walls are visited in order).
         let mut offsets = Vec::with_capacity(cells.len() + 1);
-        let mut at = 0usize;
         offsets.push(0u32);
+        let mut at = 0u32;
         for &k in &counts {
-            at += (k as usize).next_multiple_of(LANES);
-            if at > limit {
-                return None;
-            }
-            offsets.push(at as u32);
+            at += k;
+            offsets.push(at);
         }
-        let mut segs = Segments::with_padding(at);
+        let mut ids = vec![0u32; total];
         let mut cursor: Vec<u32> = offsets[..cells.len()].to_vec();
-        // Walls in ascending order, so each run is in wall order.
-        for w in walls {
-            let s = &w.segment;
-            cells.near_segment(s, take, |c, _| {
-                segs.set(cursor[c] as usize, s.start, s.end - s.start, w.inv_len_sq);
+        for (k, w) in walls.iter().enumerate() {
+            cells.near_segment(&w.segment, take, |c, _| {
+                ids[cursor[c] as usize] = k as u32;
                 cursor[c] += 1;
             });
         }
+        // One run per distinct list of walls, in the order cells first hold them (the map
+        // is only looked up, never iterated, so the runs do not depend on its order).
+        let mut interned: std::collections::HashMap<&[u32], u32> = std::collections::HashMap::new();
+        let mut runs = vec![(0u32, 0u32)];
+        // The walls of each run (those of the first cell that holds it).
+        let mut lists: Vec<&[u32]> = vec![&[]];
+        let mut entries = 0usize;
+        let mut run_of = Vec::with_capacity(cells.len());
+        for c in 0..cells.len() {
+            let list = &ids[offsets[c] as usize..offsets[c + 1] as usize];
+            if list.is_empty() {
+                run_of.push(0);
+                continue;
+            }
+            let next = runs.len() as u32;
+            let r = *interned.entry(list).or_insert_with(|| {
+                let start = entries;
+                entries += list.len().next_multiple_of(LANES);
+                runs.push((start as u32, entries as u32));
+                lists.push(list);
+                next
+            });
+            if entries > limit {
+                return None;
+            }
+            run_of.push(r);
+        }
+        let mut segs = Segments::with_padding(entries);
+        for (&(start, _), list) in runs.iter().zip(&lists) {
+            for (k, &w) in list.iter().enumerate() {
+                let (w, s) = (&walls[w as usize], &walls[w as usize].segment);
+                segs.set(start as usize + k, s.start, s.end - s.start, w.inv_len_sq);
+            }
+        }
         Some(Self {
             cells,
-            offsets,
+            run_of,
+            runs,
             segs,
         })
     }
@@ -114,7 +151,10 @@ impl WallCells {
     /// a non-finite `p`).
     pub(crate) fn run(&self, p: Vec2) -> Range<usize> {
         match self.cells.index(p) {
-            Some(c) => self.offsets[c] as usize..self.offsets[c + 1] as usize,
+            Some(c) => {
+                let (start, end) = self.runs[self.run_of[c] as usize];
+                start as usize..end as usize
+            }
             None => 0..0,
         }
     }
@@ -215,6 +255,32 @@ mod tests {
         }
         assert!(!cells.run(Vec2::new(0.5, 3.0)).is_empty());
         assert!(WallCells::new(&[], 3.7).run(Vec2::ZERO).is_empty());
+    }
+
+    /// Along one straight wall every cell in reach holds that wall alone: one run of one
+    /// vector for all of them, and the same run wherever the agent is.
+    #[test]
+    fn cells_with_the_same_walls_share_one_run() {
+        let ws = walls(&[Segment::new(Vec2::ZERO, Vec2::new(100.0, 0.0))]);
+        let cells = WallCells::new(&ws, 3.7);
+        assert_eq!(cells.segments().len(), LANES);
+        assert_eq!(cells.runs.len(), 2, "the empty run and the wall's");
+        let (a, b) = (
+            cells.run(Vec2::new(1.0, 1.0)),
+            cells.run(Vec2::new(90.0, -2.0)),
+        );
+        assert!(!a.is_empty() && a == b, "{a:?} {b:?}");
+        // The room's four walls: a run per side and per corner's pair of walls.
+        let side = 100.0;
+        let c = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(side, 0.0),
+            Vec2::new(side, side),
+            Vec2::new(0.0, side),
+        ];
+        let room: Vec<Segment> = (0..4).map(|k| Segment::new(c[k], c[(k + 1) % 4])).collect();
+        let cells = WallCells::new(&walls(&room), 3.7);
+        assert!(cells.runs.len() <= 1 + 4 + 4, "{} runs", cells.runs.len());
     }
 
     /// A wall kilometres long gets larger cells, not more memory than the bound.
