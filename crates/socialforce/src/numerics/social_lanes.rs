@@ -172,6 +172,13 @@ pub(crate) fn apply_runs_on(
     runs: &[Run],
     out: &mut [Vec2],
 ) {
+    let n = sorted.index.len();
+    // The cell list's runs in single precision (candidates' places are compared with their
+    // run's end as f32: exact below 2²⁴);
+    // crowds of at most SMALL go eight pairs at a time in double precision.
+    if sorted.packed && params.single && SMALL < n && n < 1 << 24 {
+        return single_chunks(level, params, sorted, runs, out);
+    }
     let padded = sorted.px.len();
     for xs in [&mut sorted.fx, &mut sorted.fy] {
         xs.resize(padded, 0.0);
@@ -180,15 +187,7 @@ pub(crate) fn apply_runs_on(
         fx.fill(0.0);
         fy.fill(0.0);
     });
-    let n = sorted.index.len();
-    // The cell list's runs in single precision (candidates' places are compared with their
-    // run's end as f32: exact below 2²⁴);
-    // crowds of at most SMALL go eight pairs at a time in double precision.
-    if sorted.packed && params.single && SMALL < n && n < 1 << 24 {
-        single_chunks(level, params, sorted, runs);
-    } else {
-        body_on(level, params, sorted, runs);
-    }
+    body_on(level, params, sorted, runs);
     for (k, &i) in sorted.index.iter().enumerate() {
         out[i as usize] = Vec2::new(sorted.fx[k], sorted.fy[k]);
     }
@@ -218,7 +217,13 @@ fn body_on(level: Level, params: &CorrectedSocial, sorted: &mut Sorted, runs: &[
 /// loop's only where an agent's pairs fall in two chunks and their `f32` forces do not add
 /// exactly in `f64` (a few such sums exist only when forces differ by more than 2²⁹: none
 /// changed a bit of the crowd example's 10,000 agents over 50 steps).
-fn single_chunks(level: Level, params: &CorrectedSocial, s: &mut Sorted, runs: &[Run]) {
+fn single_chunks(
+    level: Level,
+    params: &CorrectedSocial,
+    s: &mut Sorted,
+    runs: &[Run],
+    out: &mut [Vec2],
+) {
     use rayon::prelude::*;
     debug_assert!(runs.windows(2).all(|w| w[0].i <= w[1].i));
     let n = s.index.len();
@@ -244,11 +249,32 @@ fn single_chunks(level: Level, params: &CorrectedSocial, s: &mut Sorted, runs: &
     } else {
         chunks.iter_mut().enumerate().for_each(work);
     }
-    for sums in &chunks {
-        let at = sums.base..sums.base + sums.f.len();
-        for ((x, y), f) in s.fx[at.clone()].iter_mut().zip(&mut s.fy[at]).zip(&sums.f) {
-            *x += f[0];
-            *y += f[1];
+    // Each block of CHUNK entries of the search order: zero, plus every chunk's sums that
+    // reach it in chunk order (its own, and the tails of earlier chunks whose partners
+    // reach into it), written straight to the agents' places.
+    let mut block = [[0.0 as Real; 2]; CHUNK];
+    for d in 0..chunks.len() {
+        let base = d * CHUNK;
+        let len = CHUNK.min(n - base);
+        let block = &mut block[..len];
+        block.fill([0.0; 2]);
+        for sums in &chunks[..=d] {
+            let (from, to) = (
+                sums.base.max(base),
+                (sums.base + sums.f.len()).min(base + len),
+            );
+            if from >= to {
+                continue;
+            }
+            for (b, f) in block[from - base..to - base]
+                .iter_mut()
+                .zip(&sums.f[from - sums.base..to - sums.base])
+            {
+                *b = [b[0] + f[0], b[1] + f[1]];
+            }
+        }
+        for (f, &i) in block.iter().zip(&s.index[base..base + len]) {
+            out[i as usize] = Vec2::new(f[0], f[1]);
         }
     }
     s.chunks = chunks;
