@@ -28,7 +28,7 @@ use crate::numerics::{CHUNK, chunked2, parallel};
 use crate::{Real, Vec2};
 
 /// The agents in search order, one array per coordinate, padded by four vectors of zeros;
-/// and the force accumulators, in the same order.
+/// and the force accumulators of the double-precision loops, in the same order.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct Sorted {
     /// Original index of each entry.
@@ -209,8 +209,9 @@ fn body_on(level: Level, params: &CorrectedSocial, sorted: &mut Sorted, runs: &[
 }
 
 /// [`body_single`] over chunks of [`CHUNK`] agents of the search order on rayon's pool,
-/// each into its own sums, which are then added into `s`'s accumulators in chunk order (a
-/// crowd of at most [`CHUNK`] is one chunk, whose sums are the loop's).
+/// each into its own sums, which are then added in chunk order, a block of [`CHUNK`]
+/// entries at a time, and written to `out` (indexed by original agent; a crowd of at most
+/// [`CHUNK`] is one chunk, whose sums are the loop's). `s`'s accumulators are not used.
 /// The runs are the cell list's: by agent in search order, each agent's partners later in
 /// that order, so a chunk's pairs touch its own agents and later ones only. The chunks are
 /// fixed ranges, so the sums are the same on any number of threads; they differ from one
