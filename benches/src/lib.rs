@@ -121,6 +121,17 @@ pub fn median(xs: &[Duration]) -> Duration {
     }
 }
 
+/// Median of numbers (the mean of the two middle ones for an even count; NaN for none).
+pub fn median_f64(xs: &[f64]) -> f64 {
+    let mut v = xs.to_vec();
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
 /// A scene with walls that a benchmark case runs instead of the paper's crossing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -322,6 +333,9 @@ mod tests {
             median(&[d(4), d(1), d(2), d(3)]),
             Duration::from_nanos(2500)
         );
+        assert_eq!(median_f64(&[3.0, 1.0, 2.0]), 2.0);
+        assert_eq!(median_f64(&[4.0, 1.0, 2.0, 3.0]), 2.5);
+        assert!(median_f64(&[]).is_nan());
     }
 
     #[test]

@@ -14,6 +14,7 @@ use std::io::Write;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result};
+use groupnav_benches::median_f64;
 use serde::Serialize;
 use socialforce::scenarios::crowd_room;
 use socialforce::{Sim, SocialForceConfig};
@@ -174,10 +175,10 @@ pub(crate) fn run(
             }
         }
         for ((threads, _), ours) in pools.iter().zip(&ours) {
-            let s = median(ours);
+            let s = median_f64(ours);
             let speedup = (!peer.is_empty()).then(|| {
                 let ratios: Vec<f64> = peer.iter().zip(ours).map(|(p, o)| p / o).collect();
-                median(&ratios)
+                median_f64(&ratios)
             });
             rows.push(CrowdRow {
                 case: c.name.clone(),
@@ -191,7 +192,7 @@ pub(crate) fn run(
                 candidate_pairs_per_agent: candidates as f64 / c.n as f64,
                 candidate_pairs_per_s: candidates as f64 / s,
                 largest_skipped_force: skipped,
-                jupedsim_step_us: (!peer.is_empty()).then(|| median(&peer) * 1e6),
+                jupedsim_step_us: (!peer.is_empty()).then(|| median_f64(&peer) * 1e6),
                 speedup_vs_jupedsim: speedup,
             });
             if !json {
@@ -244,17 +245,6 @@ fn print_row(r: &CrowdRow, header: bool) {
         speedup
     );
     let _ = std::io::stdout().flush();
-}
-
-/// The median of `xs` (the mean of the middle two for an even count).
-fn median(xs: &[f64]) -> f64 {
-    let mut v = xs.to_vec();
-    v.sort_by(f64::total_cmp);
-    match v.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => v[n / 2],
-        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
-    }
 }
 
 /// Installs JuPedSim 1.4.2 into `target/jupedsim-venv` if needed and times every crowd

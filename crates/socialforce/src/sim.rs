@@ -429,7 +429,7 @@ impl Sim {
         self.group_forces(norm);
         let grouped = self.has_group_forces();
         let f = &mut self.forces;
-        let all = [
+        let all: [&[Vec2]; 6] = [
             &f.desired,
             &f.social,
             &f.obstacle,
@@ -991,7 +991,7 @@ fn wall_forces(
 }
 
 /// `total[k]` = the sum of `parts[..][k]` in order from +0, by chunks of agents.
-fn sum_forces<const N: usize>(parts: [&Vec<Vec2>; N], total: &mut [Vec2]) {
+fn sum_forces<const N: usize>(parts: [&[Vec2]; N], total: &mut [Vec2]) {
     chunked(total, |first, total| {
         for (k, out) in total.iter_mut().enumerate() {
             let mut t = Vec2::ZERO;

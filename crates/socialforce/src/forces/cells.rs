@@ -338,14 +338,14 @@ impl CellSearch {
         // The end of the own cell's row run (the own cell at least).
         let mut own_to = end as u32;
         for (r, (row, from)) in own_row.chain(later_rows).enumerate() {
+            if from > right {
+                continue;
+            }
             // The first and last kept cell, without branches: empty cells (whose boxes are
             // empty, so infinitely far) and cells out of reach are not kept. A block out of
             // reach has every cell out of reach (its box holds theirs, so its gap is no
             // longer and its velocity spread no narrower): one test for its cells.
             let (mut first_kept, mut last_kept) = (usize::MAX, 0);
-            if from > right {
-                continue;
-            }
             if right - from < LANES {
                 // A short row (the common case, a reach of a cell or so): one vector of
                 // cells from `from`, without the blocks' tests (which keep the same cells).

@@ -901,13 +901,6 @@ mod x86 {
             }
         }
         #[inline(always)]
-        fn iota_bits(first: u32) -> Self::R {
-            unsafe {
-                let iota = _mm512_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
-                _mm512_castsi512_ps(_mm512_add_epi32(_mm512_set1_epi32(first as i32), iota))
-            }
-        }
-        #[inline(always)]
         fn compress_store(r: Self::R, keep: u32, xs: &mut [f32], at: usize) {
             // The register form: the one storing to memory is microcoded on AMD's Zen 4.
             let xs = &mut xs[at..at + 16];
